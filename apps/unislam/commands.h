@@ -1,0 +1,31 @@
+// Subcommand registry: each cmd_*.cpp defines a static CommandRegistrar that adds its CLI11
+// subcommand and the function to run when it is chosen. main.cpp only dispatches.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace unislam::app {
+
+// Exit codes (design.md): 0 ok, 1 bad input, 2 usage.
+constexpr int kExitOk = 0;
+constexpr int kExitBadInput = 1;
+constexpr int kExitUsage = 2;
+
+struct Command {
+  std::string name;
+  // Adds the subcommand (and its options) to the app; returns the run function, called when the
+  // subcommand was parsed. The run function returns the exit code; it may throw InputError.
+  std::function<std::function<int()>(CLI::App& app)> setup;
+  int order = 100;  // position in --help
+};
+
+std::vector<Command>& command_registry();
+
+struct CommandRegistrar {
+  explicit CommandRegistrar(Command c) { command_registry().push_back(std::move(c)); }
+};
+
+}  // namespace unislam::app

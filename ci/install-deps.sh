@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Installs the build and test dependencies from Debian's packages. Idempotent: a machine that
+# already has them all skips apt entirely. Fails loudly (non-zero exit, apt's log on stderr).
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build ccache pkg-config git
+  libeigen3-dev libopencv-dev libcgal-dev libembree-dev libnanoflann-dev
+  libbenchmark-dev libopenexr-dev libgtest-dev libgmock-dev googletest
+  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libtbb-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "install-deps: installing ${missing[*]}"
+log=$(mktemp)
+if ! { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq \
+       --no-install-recommends "${missing[@]}"; } >"$log" 2>&1; then
+  cat "$log" >&2
+  echo "install-deps: apt-get failed (log above)" >&2
+  exit 1
+fi
+rm -f "$log"
+echo "install-deps: done"

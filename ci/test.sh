@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The README's test command: installs dependencies, builds (tests and benchmarks, warnings as
+# errors) and runs the whole ctest suite, unit and integration.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+"$root/ci/install-deps.sh"
+export BUILD_DIR=${BUILD_DIR:-$root/build}
+"$root/ci/build.sh" -DUNISLAM_BUILD_TESTS=ON -DUNISLAM_BUILD_BENCHMARKS=ON -DUNISLAM_WERROR=ON
+cd "$BUILD_DIR"
+ctest --output-on-failure -j "${JOBS:-2}" --timeout 900

@@ -1,0 +1,54 @@
+# Helpers shared by every folder: one library per folder, tests and benchmarks with the same flags.
+
+add_library(unislam_flags INTERFACE)
+target_compile_options(unislam_flags INTERFACE -Wall -Wextra -Wpedantic -Wno-sign-compare
+                       -Wno-restrict -Wno-maybe-uninitialized -Wno-uninitialized)
+# (GCC 12 false positives: std::string += (PR 105329) and its own avx512fintrin.h under Eigen.)
+if(UNISLAM_WERROR)
+  target_compile_options(unislam_flags INTERFACE -Werror)
+endif()
+if(UNISLAM_NATIVE)
+  target_compile_options(unislam_flags INTERFACE -march=native)
+endif()
+if(UNISLAM_SANITIZE)
+  target_compile_options(unislam_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                                 -fno-sanitize-recover=undefined)
+  target_link_options(unislam_flags INTERFACE -fsanitize=address,undefined)
+endif()
+# Eigen must not spawn its own threads: one outer parallel loop (performance.md).
+target_compile_definitions(unislam_flags INTERFACE EIGEN_DONT_PARALLELIZE
+                           UNISLAM_VERSION="${PROJECT_VERSION}")
+
+# unislam_add_library(NAME SOURCES a.cpp ... DEPS lib ... [PRIVATE_DEPS lib ...])
+function(unislam_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(${name} STATIC ${ARG_SOURCES})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC unislam_flags ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+endfunction()
+
+# unislam_add_test(NAME SOURCES a.cpp ... DEPS lib ... [LABELS l ...] [TIMEOUT s])
+function(unislam_add_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE unislam_flags ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS unit)
+  endif()
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 600)
+  endif()
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+                       ENVIRONMENT "UNISLAM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+
+# unislam_add_benchmark(NAME SOURCES a.cpp ... DEPS lib ...)
+function(unislam_add_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE unislam_flags ${ARG_DEPS} benchmark::benchmark
+                        benchmark::benchmark_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+endfunction()

@@ -1,0 +1,252 @@
+// Config loading on yaml-cpp.
+#include "core/config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "core/fileutil.h"
+
+namespace unislam {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string node_to_text(const YAML::Node& n) {
+  if (n.IsScalar()) return n.Scalar();
+  if (n.IsNull()) return "";
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
+void flatten(const YAML::Node& node, const std::string& prefix, const std::string& file,
+             std::map<std::string, Config::Entry>* out) {
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const std::string key = prefix.empty() ? it->first.as<std::string>() : prefix + "." + it->first.as<std::string>();
+    if (prefix.empty() && key == "inherit_from") continue;
+    const YAML::Node& v = it->second;
+    if (v.IsMap()) {
+      flatten(v, key, file, out);
+    } else {
+      (*out)[key] = {node_to_text(v), file, v.Mark().line + 1};
+    }
+  }
+}
+
+Result<Config> load_recursive(const std::string& path, int depth, std::vector<std::string>* chain) {
+  if (depth > 16) return error_at(path, "inherit_from nests deeper than 16 files (a cycle?)");
+  const std::string canon = fs::weakly_canonical(path).string();
+  for (const auto& c : *chain)
+    if (c == canon) return error_at(path, "inherit_from cycle");
+  chain->push_back(canon);
+  auto text = read_file(path);
+  if (!text) return text.status();
+  YAML::Node root;
+  try {
+    root = YAML::Load(*text);
+  } catch (const YAML::Exception& e) {
+    return error_at(path, e.mark.line + 1, "YAML parse error: " + e.msg);
+  }
+  if (!root.IsNull() && !root.IsMap()) return error_at(path, 1, "expected a YAML mapping at the top level");
+  Config merged;
+  if (root["inherit_from"]) {
+    std::vector<std::string> parents;
+    const YAML::Node p = root["inherit_from"];
+    if (p.IsScalar()) parents.push_back(p.Scalar());
+    else if (p.IsSequence()) for (const auto& e : p) parents.push_back(e.as<std::string>());
+    else return error_at(path, p.Mark().line + 1, "inherit_from must be a path or a list of paths");
+    for (const auto& parent : parents) {
+      fs::path pp(parent);
+      if (pp.is_relative()) pp = fs::path(path).parent_path() / pp;
+      auto pc = load_recursive(pp.string(), depth + 1, chain);
+      if (!pc) return Status::Error(pc.status().message() + " (inherited by " + path + ")");
+      merged.merge(*pc);
+    }
+  }
+  auto own = Config::parse(*text, path);
+  if (!own) return own.status();
+  merged.merge(*own);
+  chain->pop_back();
+  return merged;
+}
+
+}  // namespace
+
+Result<Config> Config::parse(const std::string& yaml, const std::string& name) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    return error_at(name, e.mark.line + 1, "YAML parse error: " + e.msg);
+  }
+  Config c;
+  if (root.IsNull()) return c;
+  if (!root.IsMap()) return error_at(name, 1, "expected a YAML mapping at the top level");
+  flatten(root, "", name, &c.entries_);
+  return c;
+}
+
+Result<Config> Config::load(const std::string& path) {
+  std::vector<std::string> chain;
+  return load_recursive(path, 0, &chain);
+}
+
+Status Config::set_from_string(const std::string& assignment, const std::string& source) {
+  const size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    return Status::Error(source + ": expected key=value, got '" + assignment + "'");
+  set(assignment.substr(0, eq), assignment.substr(eq + 1), source);
+  return Status::Ok();
+}
+
+void Config::set(const std::string& key, const std::string& value, const std::string& source) {
+  entries_[key] = {value, source, 0};
+}
+
+void Config::merge(const Config& other) {
+  for (const auto& [k, e] : other.entries_) entries_[k] = e;
+}
+
+namespace {
+Status bad_value(const std::string& key, const Config::Entry& e, const std::string& expected) {
+  return error_at(e.file, e.line, "key '" + key + "': expected " + expected + ", got '" + e.value + "'");
+}
+}  // namespace
+
+Result<double> Config::get_double(const std::string& key, double def) const {
+  known_.insert(key);
+  auto it = entries_.find(key);
+  if (it == entries_.end()) {
+    std::ostringstream s;
+    s << def;
+    defaults_used_[key] = s.str();
+    return def;
+  }
+  try {
+    size_t used = 0;
+    const double v = std::stod(it->second.value, &used);
+    if (used != it->second.value.size() || !std::isfinite(v)) return bad_value(key, it->second, "a finite number");
+    return v;
+  } catch (...) {
+    return bad_value(key, it->second, "a number");
+  }
+}
+
+Result<int64_t> Config::get_int(const std::string& key, int64_t def) const {
+  known_.insert(key);
+  auto it = entries_.find(key);
+  if (it == entries_.end()) {
+    defaults_used_[key] = std::to_string(def);
+    return def;
+  }
+  try {
+    size_t used = 0;
+    const long long v = std::stoll(it->second.value, &used);
+    if (used != it->second.value.size()) return bad_value(key, it->second, "an integer");
+    return static_cast<int64_t>(v);
+  } catch (...) {
+    return bad_value(key, it->second, "an integer");
+  }
+}
+
+Result<bool> Config::get_bool(const std::string& key, bool def) const {
+  known_.insert(key);
+  auto it = entries_.find(key);
+  if (it == entries_.end()) {
+    defaults_used_[key] = def ? "true" : "false";
+    return def;
+  }
+  const std::string& v = it->second.value;
+  if (v == "true" || v == "True" || v == "on" || v == "yes" || v == "1") return true;
+  if (v == "false" || v == "False" || v == "off" || v == "no" || v == "0") return false;
+  return bad_value(key, it->second, "true or false");
+}
+
+Result<std::string> Config::get_string(const std::string& key, const std::string& def) const {
+  known_.insert(key);
+  auto it = entries_.find(key);
+  if (it == entries_.end()) {
+    defaults_used_[key] = def;
+    return def;
+  }
+  return it->second.value;
+}
+
+Result<std::vector<double>> Config::get_doubles(const std::string& key, const std::vector<double>& def) const {
+  known_.insert(key);
+  auto it = entries_.find(key);
+  if (it == entries_.end()) {
+    std::ostringstream s;
+    s << "[";
+    for (size_t i = 0; i < def.size(); ++i) s << (i ? ", " : "") << def[i];
+    s << "]";
+    defaults_used_[key] = s.str();
+    return def;
+  }
+  try {
+    const YAML::Node n = YAML::Load(it->second.value);
+    std::vector<double> out;
+    if (n.IsSequence()) {
+      for (const auto& e : n) out.push_back(e.as<double>());
+    } else if (n.IsScalar()) {
+      out.push_back(n.as<double>());
+    } else {
+      return bad_value(key, it->second, "a list of numbers");
+    }
+    for (double v : out)
+      if (!std::isfinite(v)) return bad_value(key, it->second, "finite numbers");
+    return out;
+  } catch (...) {
+    return bad_value(key, it->second, "a list of numbers");
+  }
+}
+
+Status Config::check_no_unknown_keys() const {
+  for (const auto& [k, e] : entries_)
+    if (!known_.count(k)) return error_at(e.file, e.line, "unknown config key '" + k + "'");
+  return Status::Ok();
+}
+
+std::vector<std::string> Config::keys_with_prefix(const std::string& prefix) const {
+  std::vector<std::string> out;
+  for (const auto& [k, e] : entries_)
+    if (k.compare(0, prefix.size(), prefix) == 0) out.push_back(k);
+  return out;
+}
+
+std::string Config::to_yaml() const {
+  // Build a nested YAML node from the dotted keys: explicit values and the defaults used.
+  std::map<std::string, std::string> all = defaults_used_;
+  for (const auto& [k, e] : entries_) all[k] = e.value;
+  YAML::Node root(YAML::NodeType::Map);
+  for (const auto& [k, v] : all) {
+    std::vector<std::string> parts;
+    std::stringstream ss(k);
+    std::string part;
+    while (std::getline(ss, part, '.')) parts.push_back(part);
+    // yaml-cpp nodes are handles; walk with a chain of copies (they refer to the same data).
+    std::vector<YAML::Node> chain{root};
+    for (size_t i = 0; i + 1 < parts.size(); ++i) {
+      YAML::Node child = chain.back()[parts[i]];
+      if (!child.IsMap()) child = YAML::Node(YAML::NodeType::Map);
+      chain.back()[parts[i]] = child;
+      chain.push_back(child);
+    }
+    YAML::Node value;
+    try {
+      value = YAML::Load(v);
+    } catch (...) {
+      value = YAML::Node(v);
+    }
+    if (value.IsNull() && !v.empty()) value = YAML::Node(v);
+    chain.back()[parts.back()] = value;
+  }
+  YAML::Emitter e;
+  e << root;
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace unislam

@@ -1,0 +1,177 @@
+// Image I/O: OpenCV for PNG/JPEG, OpenEXR's RGBA/generic interface for float maps.
+#include "core/image_io.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/fileutil.h"
+
+namespace unislam {
+namespace fs = std::filesystem;
+
+namespace {
+Status missing_or_unreadable(const std::string& path, const std::string& expected) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return error_at(path, "file not found (expected " + expected + ")");
+  if (fs::file_size(path, ec) == 0) return error_at(path, "empty file (expected " + expected + ")");
+  return error_at(path, "unreadable or truncated image (expected " + expected + ")");
+}
+
+// Writes through a temporary file with the same extension so OpenCV picks the codec.
+Status imwrite_atomic(const std::string& path, const cv::Mat& m, const std::vector<int>& params) {
+  const fs::path p(path);
+  if (!p.parent_path().empty()) {
+    Status s = ensure_dir(p.parent_path().string());
+    if (!s) return s;
+  }
+  const std::string tmp = temp_path_for(path) + p.extension().string();
+  bool ok = false;
+  try {
+    ok = cv::imwrite(tmp, m, params);
+  } catch (const cv::Exception& e) {
+    ok = false;
+  }
+  if (!ok) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    return error_at(path, "cannot write image");
+  }
+  return commit_temp(tmp, path);
+}
+}  // namespace
+
+Result<ImageU8> read_rgb8(const std::string& path) {
+  cv::Mat m;
+  try {
+    m = cv::imread(path, cv::IMREAD_COLOR);
+  } catch (const cv::Exception&) {
+    m = cv::Mat();
+  }
+  if (m.empty()) return missing_or_unreadable(path, "an 8-bit colour image");
+  cv::cvtColor(m, m, cv::COLOR_BGR2RGB);
+  ImageU8 out(m.cols, m.rows, 3);
+  for (int y = 0; y < m.rows; ++y) std::memcpy(out.row(y), m.ptr(y), static_cast<size_t>(m.cols) * 3);
+  return out;
+}
+
+Result<ImageU16> read_u16(const std::string& path) {
+  cv::Mat m;
+  try {
+    m = cv::imread(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
+  } catch (const cv::Exception&) {
+    m = cv::Mat();
+  }
+  if (m.empty()) return missing_or_unreadable(path, "a 16-bit single-channel depth PNG");
+  if (m.type() != CV_16UC1)
+    return error_at(path, "expected a 16-bit single-channel depth PNG, got OpenCV type " + std::to_string(m.type()));
+  ImageU16 out(m.cols, m.rows, 1);
+  for (int y = 0; y < m.rows; ++y) std::memcpy(out.row(y), m.ptr(y), static_cast<size_t>(m.cols) * 2);
+  return out;
+}
+
+Result<DepthImage> read_depth_png(const std::string& path, double depth_scale) {
+  auto raw = read_u16(path);
+  if (!raw) return raw.status();
+  DepthImage out(raw->width, raw->height, 1);
+  const float inv = static_cast<float>(1.0 / depth_scale);
+  for (size_t i = 0; i < raw->data.size(); ++i) out.data[i] = raw->data[i] * inv;
+  return out;
+}
+
+Status write_rgb8(const std::string& path, const ImageU8& rgb, int jpeg_quality) {
+  UNISLAM_CHECK(rgb.channels == 3, "write_rgb8 needs 3 channels");
+  cv::Mat m(rgb.height, rgb.width, CV_8UC3, const_cast<uint8_t*>(rgb.data.data()));
+  cv::Mat bgr;
+  cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
+  return imwrite_atomic(path, bgr, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality});
+}
+
+Status write_u16(const std::string& path, const ImageU16& img) {
+  UNISLAM_CHECK(img.channels == 1, "write_u16 needs 1 channel");
+  cv::Mat m(img.height, img.width, CV_16UC1, const_cast<uint16_t*>(img.data.data()));
+  return imwrite_atomic(path, m, {});
+}
+
+ImageU16 quantize_depth(const DepthImage& depth_m, double depth_scale) {
+  ImageU16 out(depth_m.width, depth_m.height, 1);
+  for (size_t i = 0; i < depth_m.data.size(); ++i) {
+    const double d = depth_m.data[i];
+    const double q = std::isfinite(d) && d > 0 ? std::round(d * depth_scale) : 0.0;
+    out.data[i] = q > 65535.0 ? 0 : static_cast<uint16_t>(q);
+  }
+  return out;
+}
+
+Status write_depth_png(const std::string& path, const DepthImage& depth_m, double depth_scale) {
+  return write_u16(path, quantize_depth(depth_m, depth_scale));
+}
+
+Status write_exr(const std::string& path, const ImageF& img) {
+  UNISLAM_CHECK(img.channels == 1 || img.channels == 3, "write_exr needs 1 or 3 channels");
+  const fs::path p(path);
+  if (!p.parent_path().empty()) {
+    Status s = ensure_dir(p.parent_path().string());
+    if (!s) return s;
+  }
+  const std::string tmp = temp_path_for(path);
+  try {
+    Imf::Header header(img.width, img.height);
+    Imf::FrameBuffer fb;
+    const char* names1[] = {"Y"};
+    const char* names3[] = {"R", "G", "B"};
+    const char** names = img.channels == 1 ? names1 : names3;
+    const size_t xs = sizeof(float) * img.channels, ys = xs * img.width;
+    for (int c = 0; c < img.channels; ++c) {
+      header.channels().insert(names[c], Imf::Channel(Imf::FLOAT));
+      fb.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)(img.data.data() + c), xs, ys));
+    }
+    Imf::OutputFile file(tmp.c_str(), header);
+    file.setFrameBuffer(fb);
+    file.writePixels(img.height);
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    return error_at(path, std::string("cannot write OpenEXR: ") + e.what());
+  }
+  return commit_temp(tmp, path);
+}
+
+Result<ImageF> read_exr(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return error_at(path, "file not found (expected an OpenEXR image)");
+  try {
+    Imf::InputFile file(path.c_str());
+    const auto dw = file.header().dataWindow();
+    const int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
+    const auto& ch = file.header().channels();
+    const bool rgb = ch.findChannel("R") && ch.findChannel("G") && ch.findChannel("B");
+    const bool y = ch.findChannel("Y") != nullptr;
+    if (!rgb && !y) return error_at(path, "OpenEXR without Y or R,G,B channels");
+    ImageF img(w, h, rgb ? 3 : 1);
+    Imf::FrameBuffer fb;
+    const size_t xs = sizeof(float) * img.channels, ys = xs * w;
+    char* base = (char*)(img.data.data()) - (dw.min.x * xs + dw.min.y * ys);
+    if (rgb) {
+      fb.insert("R", Imf::Slice(Imf::FLOAT, base, xs, ys));
+      fb.insert("G", Imf::Slice(Imf::FLOAT, base + sizeof(float), xs, ys));
+      fb.insert("B", Imf::Slice(Imf::FLOAT, base + 2 * sizeof(float), xs, ys));
+    } else {
+      fb.insert("Y", Imf::Slice(Imf::FLOAT, base, xs, ys));
+    }
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+    return img;
+  } catch (const std::exception& e) {
+    return error_at(path, std::string("unreadable OpenEXR: ") + e.what());
+  }
+}
+
+}  // namespace unislam

@@ -1,0 +1,43 @@
+// Camera trajectories (world_from_cam per frame) and their text formats:
+//   tum     `timestamp tx ty tz qx qy qz qw` per line, '#' comments;
+//   replica `traj.txt`, 16 numbers per line: a row-major 4x4 camera-to-world matrix;
+//   kitti   12 numbers per line: the top 3 rows of that matrix.
+// Non-finite poses are data (ScanNet's -inf): they are read, kept and flagged, never an error.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/se3.h"
+#include "core/status.h"
+
+namespace unislam {
+
+enum class TrajectoryFormat { kTum, kReplica, kKitti };
+// Parses tum|replica|kitti.
+bool parse_trajectory_format(const std::string& name, TrajectoryFormat* out);
+std::string to_string(TrajectoryFormat f);
+
+struct Trajectory {
+  std::vector<double> timestamps;  // seconds; frame index when the format has none
+  std::vector<SE3d> world_from_cam;
+  bool has_timestamps = false;     // true only for formats that store them (TUM)
+
+  size_t size() const { return world_from_cam.size(); }
+  bool empty() const { return world_from_cam.empty(); }
+  void push_back(double t, const SE3d& pose) {
+    timestamps.push_back(t);
+    world_from_cam.push_back(pose);
+  }
+  size_t count_non_finite() const;
+};
+
+Result<Trajectory> read_trajectory(const std::string& path, TrajectoryFormat format);
+// Parses text already in memory; `path` only names the source in messages.
+Result<Trajectory> parse_trajectory(const std::string& text, TrajectoryFormat format,
+                                    const std::string& path);
+std::string format_trajectory(const Trajectory& traj, TrajectoryFormat format);
+// Atomic write.
+Status write_trajectory(const std::string& path, const Trajectory& traj, TrajectoryFormat format);
+
+}  // namespace unislam
