@@ -1,0 +1,1 @@
+unislam_add_test(test_mesh_marching_cubes SOURCES test_marching_cubes.cpp DEPS unislam_mesh)
