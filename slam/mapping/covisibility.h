@@ -1,0 +1,54 @@
+// Co-visibility between the current frame and keyframes (paper eq. "covisibility", supp. A.3)
+// and the keyframe windows of strategic bundle adjustment (paper 3.4): activated local BA over
+// the most co-visible keyframes, and local loop-closure optimisation (LLCO).
+#pragma once
+
+#include <vector>
+
+#include "core/camera.h"
+#include "core/frame.h"
+#include "core/rng.h"
+#include "core/se3.h"
+#include "slam/mapping/keyframe_database.h"
+
+namespace unislam {
+
+struct CovisibilityOptions {
+  int pixels = 50;              // valid-depth pixels sampled from the current frame
+  int points_per_ray = 8;       // points along each ray ...
+  double near_factor = 0.8;     // ... in [near_factor * d, d + far_offset_m]
+  double far_offset_m = 0.5;
+  double border_px = 20;        // a projection must land this far inside the image
+  std::string validate() const;
+};
+
+// Points (world frame) sampled along rays of the current frame's valid-depth pixels; empty when
+// the frame has no valid depth.
+std::vector<Vec3d> covisibility_points(const RgbdFrame& frame, const PinholeCamera& cam,
+                                       const SE3d& world_from_cam, const CovisibilityOptions& opt,
+                                       Rng& rng);
+// Fraction of points in front of the keyframe camera and inside its image minus the border.
+double covisibility_score(const std::vector<Vec3d>& points_in_world, const PinholeCamera& cam,
+                          const SE3d& keyframe_world_from_cam, const CovisibilityOptions& opt);
+// Scores against every keyframe (0 for all when there are no points).
+std::vector<double> covisibility_scores(const std::vector<Vec3d>& points_in_world, const PinholeCamera& cam,
+                                        const KeyframeDatabase& kfs, const CovisibilityOptions& opt);
+
+// Activated local BA window: the `window - 1` keyframes with the highest scores (ties broken by
+// the more recent keyframe), in increasing keyframe order. The current frame is added by the
+// caller.
+std::vector<int> select_local_window(const std::vector<double>& scores, int window);
+
+struct LoopCandidate {
+  bool found = false;
+  int keyframe = -1;   // the loop keyframe
+  double score = 0.0;
+};
+// LLCO trigger: the best-scoring keyframe older than `min_frame_gap` frames whose score exceeds
+// tau_cov (0.95).
+LoopCandidate detect_loop(const std::vector<double>& scores, const KeyframeDatabase& kfs, int current_frame,
+                          double tau_cov, int min_frame_gap);
+// LLCO window: the loop keyframe and every later keyframe.
+std::vector<int> loop_window(const LoopCandidate& loop, const KeyframeDatabase& kfs);
+
+}  // namespace unislam

@@ -1,0 +1,1 @@
+unislam_add_test(test_mapping_keyframes SOURCES test_keyframes.cpp test_covisibility.cpp DEPS unislam_mapping)
