@@ -1,0 +1,326 @@
+// Option binding: one visit() lists every key once; readers, writers and the key list use it.
+#include "slam/system/options.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace unislam {
+namespace {
+
+template <class V>
+void visit_weights(const std::string& p, LossWeights& w, V& v) {
+  v(p + ".rgb", w.rgb, "colour loss weight");
+  v(p + ".depth", w.depth, "depth loss weight");
+  v(p + ".center", w.center, "SDF centre-region loss weight (|b| <= 0.4 tau)");
+  v(p + ".tail", w.tail, "SDF tail-region loss weight (0.4 tau < |b| <= tau)");
+  v(p + ".free_space", w.free_space, "free-space loss weight (b > tau)");
+}
+
+template <class V>
+void visit_reweight(const std::string& p, Reweighting& r, V& v) {
+  v(p + ".sdf", r.sdf, "apply the confidence mask to the SDF terms");
+  v(p + ".depth", r.depth, "apply the confidence mask to the depth term");
+  v(p + ".rgb", r.rgb, "apply the confidence mask to the colour term");
+}
+
+template <class V>
+void visit(SlamOptions& o, V& v) {
+  auto& f = o.field;
+  v("field.levels", f.levels, "hash grid levels L");
+  v("field.features_per_level", f.features_per_level, "features per level F");
+  v("field.base_resolution", f.base_resolution, "coarsest grid resolution");
+  v("field.voxel_m", f.voxel_m, "finest grid cell in metres (finest resolution = ceil(max side / voxel))");
+  v("field.log2_table_geometry", f.log2_table_geometry, "log2 hash table size of the geometry grid");
+  v("field.log2_table_appearance", f.log2_table_appearance, "log2 hash table size of the appearance grid");
+  v("field.hidden_width", f.hidden_width, "decoder hidden width");
+  v("field.hidden_layers", f.hidden_layers, "decoder hidden layers");
+  v("field.init_range", f.init_range, "table entries initialised uniformly in [-r, r]");
+  v("field.decoupled", f.decoupled, "separate geometry and appearance grids (false: one shared grid)");
+  auto& r = o.render;
+  v("render.n_stratified", r.n_stratified, "stratified samples per ray");
+  v("render.n_surface", r.n_surface, "near-surface samples per ray");
+  v("render.near_m", r.near_m, "ray start in metres");
+  v("render.far_factor", r.far_factor, "stratified samples end at far_factor x depth");
+  v("render.truncation_m", r.truncation_m, "SDF truncation tau in metres");
+  v("render.surface_band", r.surface_band, "surface samples within +- surface_band x tau of the depth");
+  v("render.beta_init", r.beta_init, "initial SDF-to-density sharpness beta");
+  v("render.learn_beta", r.learn_beta, "optimise beta in mapping");
+  v("render.pixel_uncertainty_threshold", r.pixel_uncertainty_threshold,
+    "confidence CF = 1 when (1 - p)^2 <= this");
+  auto& t = o.tracking;
+  v("tracking.enabled", t.enabled, "optimise poses (false: constant-velocity prediction only)");
+  v("tracking.iterations", t.iterations, "pose iterations per frame");
+  v("tracking.rays", t.rays, "rays per iteration (redrawn each iteration)");
+  v("tracking.edge_margin_px", t.edge_margin_px, "rays are drawn from the image minus this border");
+  v("tracking.lr_translation", t.lr_translation, "Adam learning rate of the translation");
+  v("tracking.lr_rotation", t.lr_rotation, "Adam learning rate of the quaternion");
+  visit_weights("tracking.weights", t.weights, v);
+  visit_reweight("tracking.reweight", t.reweight, v);
+  v("tracking.outlier_factor", t.outlier_factor, "drop rays whose depth residual exceeds this x median");
+  v("tracking.constant_velocity", t.constant_velocity, "constant-velocity initialisation on SE(3)");
+  auto& m = o.mapping;
+  v("mapping.every", m.every, "global BA every n frames");
+  v("mapping.rays", m.rays, "rays per mapping iteration");
+  v("mapping.iterations", m.iterations, "iterations per mapping call");
+  v("mapping.first_frame_iterations", m.first_frame_iterations, "iterations on the first frame");
+  v("mapping.lr_grid", m.lr_grid, "Adam learning rate of both hash grids");
+  v("mapping.lr_decoder", m.lr_decoder, "Adam learning rate of the decoders and beta");
+  v("mapping.lr_pose", m.lr_pose, "Adam learning rate of keyframe poses in BA");
+  visit_weights("mapping.weights", m.weights, v);
+  visit_reweight("mapping.reweight", m.reweight, v);
+  v("mapping.keyframe_pixel_fraction", m.keyframe_pixel_fraction, "fraction of valid pixels a keyframe stores");
+  v("mapping.ba", m.ba, "BA strategy: none | global | local | global+local | global+local+llco");
+  v("mapping.optimize_keyframe_poses", m.optimize_keyframe_poses, "refine keyframe poses in BA (not the first)");
+  v("mapping.uncertainty_threshold", m.uncertainty_threshold, "image-level uncertainty that activates local BA");
+  v("mapping.local_window", m.local_window, "local BA window: most co-visible keyframes + the current frame");
+  v("mapping.local_iteration_factor", m.local_iteration_factor, "local BA / LLCO iterations = this x iterations");
+  v("mapping.loop_threshold", m.loop_threshold, "co-visibility tau_cov that triggers LLCO");
+  v("mapping.loop_min_gap_frames", m.loop_min_gap_frames, "LLCO needs a keyframe at least this many frames older");
+  v("mapping.covisibility_pixels", m.covisibility_pixels, "pixels sampled for co-visibility");
+  v("mapping.covisibility_points", m.covisibility_points, "points per pixel ray for co-visibility");
+  v("mesh.voxel_m", o.mesh.voxel_m, "marching cubes cell in metres");
+  v("mesh.write", o.mesh.write, "write mesh.ply at the end of the run");
+  auto& s = o.system;
+  v("system.mode", s.mode, "sync (deterministic) | threaded (tracking and mapping concurrently)");
+  v("system.seed", s.seed, "random seed");
+  v("system.threads", s.threads, "worker threads (0 = all cores)");
+  v("system.checkpoint_every", s.checkpoint_every, "frames between checkpoints (0 = only at the end)");
+  v("system.render_every", s.render_every, "write renders/ every k frames (0 = off)");
+  v("system.bounds", s.bounds, "scene box [xmin, xmax, ymin, ymax, zmin, zmax] in metres (empty = estimate)");
+  v("system.bounds_margin_m", s.bounds_margin_m, "margin added to estimated bounds");
+  v("system.max_frames", s.max_frames, "stop after this many frames (0 = all)");
+}
+
+struct Reader {
+  const Config& cfg;
+  Status status = Status::Ok();
+  void fail(const Status& s) {
+    if (status.ok()) status = s;
+  }
+  void operator()(const std::string& k, int& x, const char*) {
+    auto r = cfg.get_int(k, x);
+    if (!r) return fail(r.status());
+    if (*r < INT32_MIN || *r > INT32_MAX) return fail(Status::Error("key '" + k + "' out of range"));
+    x = static_cast<int>(*r);
+  }
+  void operator()(const std::string& k, uint64_t& x, const char*) {
+    auto r = cfg.get_int(k, static_cast<int64_t>(x));
+    if (!r) return fail(r.status());
+    if (*r < 0) return fail(Status::Error("key '" + k + "' must be >= 0"));
+    x = static_cast<uint64_t>(*r);
+  }
+  void operator()(const std::string& k, double& x, const char*) {
+    auto r = cfg.get_double(k, x);
+    if (!r) return fail(r.status());
+    x = *r;
+  }
+  void operator()(const std::string& k, bool& x, const char*) {
+    auto r = cfg.get_bool(k, x);
+    if (!r) return fail(r.status());
+    x = *r;
+  }
+  void operator()(const std::string& k, std::string& x, const char*) {
+    auto r = cfg.get_string(k, x);
+    if (!r) return fail(r.status());
+    x = *r;
+  }
+  void operator()(const std::string& k, std::vector<double>& x, const char*) {
+    auto r = cfg.get_doubles(k, x);
+    if (!r) return fail(r.status());
+    x = *r;
+  }
+};
+
+struct YamlWriter {
+  YAML::Node root{YAML::NodeType::Map};
+  template <class T>
+  void operator()(const std::string& k, T& x, const char*) {
+    const size_t dot = k.find('.');
+    std::vector<std::string> parts;
+    std::stringstream ss(k);
+    std::string p;
+    while (std::getline(ss, p, '.')) parts.push_back(p);
+    (void)dot;
+    set(root, parts, 0, x);
+  }
+  template <class T>
+  void set(YAML::Node node, const std::vector<std::string>& parts, size_t i, const T& x) {
+    if (i + 1 == parts.size()) {
+      node[parts[i]] = x;
+      return;
+    }
+    YAML::Node child = node[parts[i]];
+    if (!child.IsMap()) {
+      child = YAML::Node(YAML::NodeType::Map);
+      node[parts[i]] = child;
+    }
+    set(child, parts, i + 1, x);
+  }
+};
+
+struct KeyLister {
+  std::vector<std::pair<std::string, std::string>> keys;
+  template <class T>
+  void operator()(const std::string& k, T&, const char* doc) {
+    keys.emplace_back(k, doc);
+  }
+};
+
+}  // namespace
+
+const std::vector<std::string>& dataset_families() {
+  static const std::vector<std::string> f = {"replica", "scannet", "tum", "synthetic"};
+  return f;
+}
+
+Result<SlamOptions> preset_options(const std::string& preset, const std::string& family) {
+  SlamOptions o;
+  o.preset = preset;
+  o.family = family;
+  // Paper values per family (method.md; supp. A.1). Replica is the struct default.
+  if (family == "replica" || family == "synthetic") {
+  } else if (family == "scannet") {
+    o.field.voxel_m = 0.02;
+    o.field.log2_table_appearance = 16;
+    o.tracking.lr_translation = 5e-4;
+    o.tracking.lr_rotation = 3e-3;
+    o.tracking.iterations = 20;
+    o.tracking.edge_margin_px = 75;
+    o.mapping.every = 5;
+    o.mapping.iterations = 20;
+  } else if (family == "tum") {
+    o.field.log2_table_appearance = 16;
+    o.tracking.lr_translation = 1e-2;
+    o.tracking.lr_rotation = 5e-3;
+    o.tracking.iterations = 20;
+    o.tracking.rays = 4000;
+    o.tracking.edge_margin_px = 20;
+    o.mapping.iterations = 20;
+    o.mapping.lr_grid = 2e-2;
+    o.mapping.uncertainty_threshold = 2e-3;
+    o.render.learn_beta = false;
+  } else {
+    return Status::Error("unknown dataset family '" + family + "' (expected replica, scannet, tum or synthetic)");
+  }
+  if (preset == "paper") {
+  } else if (preset == "fast") {
+    // CPU real-time: fewer rays, iterations and samples (method.md "Presets"); the accuracy
+    // cost is measured by the regression tests and reported, not assumed.
+    o.tracking.rays = 512;
+    o.tracking.iterations = 6;
+    o.mapping.rays = 1024;
+    o.mapping.iterations = 10;
+    o.mapping.every = 5;
+    o.mapping.first_frame_iterations = 100;
+    o.render.n_stratified = 24;
+    o.render.n_surface = 8;
+    o.field.log2_table_appearance = std::min(o.field.log2_table_appearance, 16);
+  } else {
+    return Status::Error("unknown preset '" + preset + "' (expected paper or fast)");
+  }
+  return o;
+}
+
+Status apply_config(const Config& cfg, SlamOptions* opt) {
+  Reader r{cfg};
+  cfg.mark_known("preset");
+  cfg.mark_known("dataset");
+  visit(*opt, r);
+  if (!r.status) return r.status;
+  Status unknown = cfg.check_no_unknown_keys();
+  if (!unknown) return unknown;
+  const std::string problem = opt->validate();
+  if (!problem.empty()) return Status::Error(problem);
+  return Status::Ok();
+}
+
+std::string options_to_yaml(const SlamOptions& opt) {
+  SlamOptions copy = opt;
+  YamlWriter w;
+  w.root["preset"] = copy.preset;
+  w.root["dataset"] = copy.family;
+  visit(copy, w);
+  YAML::Emitter e;
+  e << w.root;
+  return std::string(e.c_str()) + "\n";
+}
+
+std::vector<std::pair<std::string, std::string>> option_keys() {
+  SlamOptions o;
+  KeyLister l;
+  visit(o, l);
+  return l.keys;
+}
+
+namespace {
+std::string positive(const std::string& key, double v) {
+  return (v > 0 && std::isfinite(v)) ? "" : "option '" + key + "' must be positive, got " + std::to_string(v);
+}
+std::string non_negative(const std::string& key, double v) {
+  return (v >= 0 && std::isfinite(v)) ? "" : "option '" + key + "' must be >= 0, got " + std::to_string(v);
+}
+}  // namespace
+
+std::string SlamOptions::validate() const {
+  std::vector<std::string> problems = {
+      positive("field.levels", field.levels), positive("field.features_per_level", field.features_per_level),
+      positive("field.base_resolution", field.base_resolution), positive("field.voxel_m", field.voxel_m),
+      positive("field.hidden_width", field.hidden_width), positive("field.hidden_layers", field.hidden_layers),
+      positive("field.init_range", field.init_range),
+      positive("render.n_stratified", render.n_stratified), non_negative("render.n_surface", render.n_surface),
+      non_negative("render.near_m", render.near_m), positive("render.far_factor", render.far_factor),
+      positive("render.truncation_m", render.truncation_m), positive("render.surface_band", render.surface_band),
+      positive("render.beta_init", render.beta_init),
+      positive("render.pixel_uncertainty_threshold", render.pixel_uncertainty_threshold),
+      non_negative("tracking.iterations", tracking.iterations), positive("tracking.rays", tracking.rays),
+      non_negative("tracking.edge_margin_px", tracking.edge_margin_px),
+      non_negative("tracking.lr_translation", tracking.lr_translation),
+      non_negative("tracking.lr_rotation", tracking.lr_rotation),
+      positive("tracking.outlier_factor", tracking.outlier_factor),
+      positive("mapping.every", mapping.every), positive("mapping.rays", mapping.rays),
+      non_negative("mapping.iterations", mapping.iterations),
+      non_negative("mapping.first_frame_iterations", mapping.first_frame_iterations),
+      non_negative("mapping.lr_grid", mapping.lr_grid), non_negative("mapping.lr_decoder", mapping.lr_decoder),
+      non_negative("mapping.lr_pose", mapping.lr_pose),
+      positive("mapping.uncertainty_threshold", mapping.uncertainty_threshold),
+      positive("mapping.local_window", mapping.local_window),
+      positive("mapping.local_iteration_factor", mapping.local_iteration_factor),
+      positive("mapping.covisibility_pixels", mapping.covisibility_pixels),
+      positive("mapping.covisibility_points", mapping.covisibility_points),
+      non_negative("mapping.loop_min_gap_frames", mapping.loop_min_gap_frames),
+      positive("mesh.voxel_m", mesh.voxel_m), non_negative("system.threads", system.threads),
+      non_negative("system.checkpoint_every", system.checkpoint_every),
+      non_negative("system.render_every", system.render_every),
+      non_negative("system.bounds_margin_m", system.bounds_margin_m),
+      non_negative("system.max_frames", system.max_frames)};
+  for (const auto& p : problems)
+    if (!p.empty()) return p;
+  for (const LossWeights* w : {&tracking.weights, &mapping.weights})
+    for (double x : {w->rgb, w->depth, w->center, w->tail, w->free_space})
+      if (!(x >= 0) || !std::isfinite(x)) return "loss weights must be >= 0";
+  if (field.log2_table_geometry < 10 || field.log2_table_geometry > 24)
+    return "option 'field.log2_table_geometry' must be in [10, 24]";
+  if (field.log2_table_appearance < 10 || field.log2_table_appearance > 24)
+    return "option 'field.log2_table_appearance' must be in [10, 24]";
+  if (!(mapping.keyframe_pixel_fraction > 0 && mapping.keyframe_pixel_fraction <= 1))
+    return "option 'mapping.keyframe_pixel_fraction' must be in (0, 1]";
+  if (!(mapping.loop_threshold > 0 && mapping.loop_threshold <= 1))
+    return "option 'mapping.loop_threshold' must be in (0, 1]";
+  static const std::vector<std::string> kBa = {"none", "global", "local", "global+local", "global+local+llco"};
+  if (std::find(kBa.begin(), kBa.end(), mapping.ba) == kBa.end())
+    return "option 'mapping.ba' must be one of none, global, local, global+local, global+local+llco; got '" +
+           mapping.ba + "'";
+  if (system.mode != "sync" && system.mode != "threaded")
+    return "option 'system.mode' must be sync or threaded, got '" + system.mode + "'";
+  if (!system.bounds.empty()) {
+    if (system.bounds.size() != 6) return "option 'system.bounds' needs 6 numbers [xmin, xmax, ymin, ymax, zmin, zmax]";
+    for (int a = 0; a < 3; ++a)
+      if (!(system.bounds[2 * a] < system.bounds[2 * a + 1])) return "option 'system.bounds': each min must be < max";
+  }
+  return "";
+}
+
+}  // namespace unislam

@@ -1,0 +1,1 @@
+unislam_add_test(test_system_options SOURCES test_options.cpp DEPS unislam_system)

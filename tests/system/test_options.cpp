@@ -1,0 +1,86 @@
+// SLAM options: presets carry method.md's values, configs override them, bad keys and values
+// fail with messages naming key and file, and the resolved YAML reads back to the same options.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "slam/system/options.h"
+
+namespace unislam {
+namespace {
+
+TEST(SlamOptions, PaperPresetsFollowTheMethodPage) {
+  auto replica = preset_options("paper", "replica");
+  ASSERT_TRUE(replica.ok());
+  EXPECT_EQ(replica->field.log2_table_appearance, 19);
+  EXPECT_EQ(replica->tracking.iterations, 8);
+  EXPECT_EQ(replica->mapping.every, 4);
+  EXPECT_DOUBLE_EQ(replica->tracking.weights.center, 200);
+  EXPECT_DOUBLE_EQ(replica->mapping.weights.depth, 0.1);
+  EXPECT_FALSE(replica->mapping.reweight.rgb);
+  auto scannet = preset_options("paper", "scannet");
+  EXPECT_DOUBLE_EQ(scannet->field.voxel_m, 0.02);
+  EXPECT_EQ(scannet->tracking.edge_margin_px, 75);
+  EXPECT_EQ(scannet->mapping.every, 5);
+  auto tum = preset_options("paper", "tum");
+  EXPECT_EQ(tum->tracking.rays, 4000);
+  EXPECT_FALSE(tum->render.learn_beta);
+  EXPECT_DOUBLE_EQ(tum->mapping.uncertainty_threshold, 2e-3);
+  for (const auto& f : dataset_families()) {
+    auto o = preset_options("fast", f);
+    ASSERT_TRUE(o.ok());
+    EXPECT_EQ(o->validate(), "");
+  }
+  EXPECT_FALSE(preset_options("slow", "replica").ok());
+  EXPECT_FALSE(preset_options("paper", "kitti").ok());
+}
+
+TEST(SlamOptions, ConfigOverridesAndRejectsUnknownKeys) {
+  auto o = preset_options("paper", "replica");
+  auto cfg = Config::parse("tracking:\n  iterations: 12\nmapping:\n  ba: global\n", "my.yaml");
+  ASSERT_TRUE(cfg.ok());
+  ASSERT_TRUE(apply_config(*cfg, &*o).ok());
+  EXPECT_EQ(o->tracking.iterations, 12);
+  EXPECT_EQ(o->mapping.ba, "global");
+
+  auto bad = Config::parse("tracking:\n  iterationz: 12\n", "typo.yaml");
+  const Status s = apply_config(*bad, &*o);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("tracking.iterationz"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("typo.yaml:2"), std::string::npos) << s.message();
+
+  auto bad_value = Config::parse("mapping:\n  rays: many\n", "v.yaml");
+  const Status s2 = apply_config(*bad_value, &*o);
+  ASSERT_FALSE(s2.ok());
+  EXPECT_NE(s2.message().find("mapping.rays"), std::string::npos) << s2.message();
+
+  auto out_of_range = Config::parse("mapping:\n  ba: sometimes\n", "r.yaml");
+  const Status s3 = apply_config(*out_of_range, &*o);
+  ASSERT_FALSE(s3.ok());
+  EXPECT_NE(s3.message().find("mapping.ba"), std::string::npos) << s3.message();
+}
+
+TEST(SlamOptions, ResolvedYamlReadsBackToTheSameOptions) {
+  auto o = preset_options("fast", "tum");
+  o->system.bounds = {-1, 2, -3, 4, 0, 2.5};
+  o->system.seed = 42;
+  o->tracking.reweight.rgb = false;
+  const std::string yaml = options_to_yaml(*o);
+  auto cfg = Config::parse(yaml, "config.resolved.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.status().message();
+  auto back = preset_options("paper", "replica");
+  ASSERT_TRUE(apply_config(*cfg, &*back).ok());
+  back->preset = o->preset;
+  back->family = o->family;
+  EXPECT_EQ(options_to_yaml(*back), yaml);
+}
+
+TEST(SlamOptions, EveryKeyIsDocumented) {
+  const auto keys = option_keys();
+  EXPECT_GT(keys.size(), 60u);
+  for (const auto& [k, doc] : keys) EXPECT_FALSE(doc.empty()) << k;
+}
+
+}  // namespace
+}  // namespace unislam
