@@ -235,13 +235,17 @@ std::string Config::to_yaml() const {
       chain.back()[parts[i]] = child;
       chain.push_back(child);
     }
-    YAML::Node value;
-    try {
-      value = YAML::Load(v);
-    } catch (...) {
-      value = YAML::Node(v);
+    // Entries hold scalar text or, for sequences and maps, the flow text node_to_text made of
+    // them; only the latter is parsed back into a node. A scalar stays a string scalar (the
+    // emitter quotes it where needed), so text such as 'a: b # c' is not re-read as a map.
+    YAML::Node value(v);
+    if (!v.empty() && (v.front() == '[' || v.front() == '{')) {
+      try {
+        value = YAML::Load(v);
+      } catch (...) {
+        value = YAML::Node(v);
+      }
     }
-    if (value.IsNull() && !v.empty()) value = YAML::Node(v);
     chain.back()[parts.back()] = value;
   }
   YAML::Emitter e;

@@ -7,7 +7,9 @@
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -18,13 +20,6 @@ namespace unislam {
 namespace fs = std::filesystem;
 
 namespace {
-Status missing_or_unreadable(const std::string& path, const std::string& expected) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return error_at(path, "file not found (expected " + expected + ")");
-  if (fs::file_size(path, ec) == 0) return error_at(path, "empty file (expected " + expected + ")");
-  return error_at(path, "unreadable or truncated image (expected " + expected + ")");
-}
-
 // Writes through a temporary file with the same extension so OpenCV picks the codec.
 Status imwrite_atomic(const std::string& path, const cv::Mat& m, const std::vector<int>& params) {
   const fs::path p(path);
@@ -48,14 +43,42 @@ Status imwrite_atomic(const std::string& path, const cv::Mat& m, const std::vect
 }
 }  // namespace
 
-Result<ImageU8> read_rgb8(const std::string& path) {
+namespace {
+// Reads the file's bytes and decodes them with OpenCV. Decoding from memory lets us name the
+// file in every message and catch what OpenCV lets through: libjpeg decodes a truncated JPEG
+// with a warning and grey filler, so a JPEG must end with its EOI marker (FF D9). Inside the
+// entropy-coded data a 0xFF byte is always followed by 0x00 or a restart marker, so FF D9 near
+// the end can only be the real EOI.
+Result<cv::Mat> decode_image(const std::string& path, int flags, const std::string& expected) {
+  auto bytes = read_file(path);
+  if (!bytes) return Status::Error(bytes.status().message() + " (expected " + expected + ")");
+  const std::string& b = *bytes;
+  if (b.empty()) return error_at(path, "empty file (expected " + expected + ")");
+  const bool jpeg = b.size() >= 3 && static_cast<uint8_t>(b[0]) == 0xFF && static_cast<uint8_t>(b[1]) == 0xD8 &&
+                    static_cast<uint8_t>(b[2]) == 0xFF;
+  if (jpeg) {
+    const size_t eoi = b.rfind("\xFF\xD9");
+    if (eoi == std::string::npos || eoi + 2 + 64 < b.size())  // allow a little trailing padding
+      return error_at(path, "truncated JPEG (no end-of-image marker; expected " + expected + ")");
+  }
   cv::Mat m;
   try {
-    m = cv::imread(path, cv::IMREAD_COLOR);
+    const cv::Mat buf(1, static_cast<int>(b.size()), CV_8UC1, const_cast<char*>(b.data()));
+    m = cv::imdecode(buf, flags);
   } catch (const cv::Exception&) {
     m = cv::Mat();
   }
-  if (m.empty()) return missing_or_unreadable(path, "an 8-bit colour image");
+  if (m.empty()) return error_at(path, "unreadable or truncated image (expected " + expected + ")");
+  return m;
+}
+}  // namespace
+
+Result<ImageU8> read_rgb8(const std::string& path) {
+  auto decoded = decode_image(path, cv::IMREAD_COLOR, "an 8-bit colour image");
+  if (!decoded) return decoded.status();
+  cv::Mat m = std::move(decoded).value();
+  if (m.type() != CV_8UC3)
+    return error_at(path, "expected an 8-bit colour image, got OpenCV type " + std::to_string(m.type()));
   cv::cvtColor(m, m, cv::COLOR_BGR2RGB);
   ImageU8 out(m.cols, m.rows, 3);
   for (int y = 0; y < m.rows; ++y) std::memcpy(out.row(y), m.ptr(y), static_cast<size_t>(m.cols) * 3);
@@ -63,13 +86,9 @@ Result<ImageU8> read_rgb8(const std::string& path) {
 }
 
 Result<ImageU16> read_u16(const std::string& path) {
-  cv::Mat m;
-  try {
-    m = cv::imread(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
-  } catch (const cv::Exception&) {
-    m = cv::Mat();
-  }
-  if (m.empty()) return missing_or_unreadable(path, "a 16-bit single-channel depth PNG");
+  auto decoded = decode_image(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE, "a 16-bit single-channel depth PNG");
+  if (!decoded) return decoded.status();
+  const cv::Mat& m = *decoded;
   if (m.type() != CV_16UC1)
     return error_at(path, "expected a 16-bit single-channel depth PNG, got OpenCV type " + std::to_string(m.type()));
   ImageU16 out(m.cols, m.rows, 1);

@@ -184,6 +184,7 @@ class AsciiCursor {
     return true;
   }
   int line() const { return line_; }
+  size_t remaining() const { return pos_ < s_.size() ? s_.size() - pos_ : 0; }
 
  private:
   const std::string& s_;
@@ -264,18 +265,67 @@ Result<TriangleMesh> read_ply(const std::string& path) {
 
   TriangleMesh mesh;
   const int body_line = line_no + 1;
+  const bool ascii = fmt == PlyFormat::kAscii;
   BinaryCursor bin(data.data() + pos, data.size() - pos, fmt == PlyFormat::kBinaryBE);
   AsciiCursor asc(data, pos, body_line);
-  auto read_value = [&](PlyType t, double* v) {
-    return fmt == PlyFormat::kAscii ? asc.read(v) : bin.read(t, v);
-  };
+  auto read_value = [&](PlyType t, double* v) { return ascii ? asc.read(v) : bin.read(t, v); };
+  auto where = [&]() { return ascii ? asc.line() : 0; };
   auto truncated = [&](const PlyElement& e, size_t i) {
-    return error_at(path, fmt == PlyFormat::kAscii ? asc.line() : 0,
+    return error_at(path, where(),
                     "file ends inside element '" + e.name + "' " + std::to_string(i) + " of " +
                         std::to_string(e.count) + " the header declares (truncated, or the header lies about its size)");
   };
+  // A header may declare any count; before allocating or looping, check that the body can hold
+  // that many records at their smallest (1 byte a count or value in binary, 1 char a token in
+  // ASCII), so a lying header is an error instead of a huge allocation.
+  auto check_fits = [&](const PlyElement& e) {
+    size_t min_record = 0;
+    for (const auto& p : e.props) min_record += ascii ? 1 : ply_type_size(p.is_list ? p.count_type : p.type);
+    if (min_record == 0) return Status::Ok();
+    const size_t remaining = ascii ? asc.remaining() : bin.remaining();
+    if (e.count > remaining / min_record) return truncated(e, 0);
+    return Status::Ok();
+  };
+  // A list count must be a non-negative integer that the rest of the file can hold.
+  auto read_count = [&](const PlyElement& e, size_t i, const PlyProperty& p, size_t* count) {
+    double cnt;
+    if (!read_value(p.count_type, &cnt)) return truncated(e, i);
+    const size_t remaining = ascii ? asc.remaining() : bin.remaining() / ply_type_size(p.type);
+    if (!(cnt >= 0) || cnt != std::floor(cnt) || cnt > static_cast<double>(remaining))
+      return error_at(path, where(),
+                      "element '" + e.name + "' " + std::to_string(i) + ": list '" + p.name +
+                          "' has an invalid count (expected a non-negative integer the file can hold)");
+    *count = static_cast<size_t>(cnt);
+    return Status::Ok();
+  };
+  // Reads (and discards) one element record, or the named properties into vals / poly.
+  auto read_record = [&](const PlyElement& e, size_t i, std::vector<double>* vals, int list_index,
+                         std::vector<double>* list) {
+    for (size_t k = 0; k < e.props.size(); ++k) {
+      const auto& p = e.props[k];
+      double v;
+      if (p.is_list) {
+        size_t cnt = 0;
+        Status s = read_count(e, i, p, &cnt);
+        if (!s) return s;
+        const bool keep = static_cast<int>(k) == list_index;
+        if (keep) list->clear();
+        for (size_t c = 0; c < cnt; ++c) {
+          if (!read_value(p.type, &v)) return truncated(e, i);
+          if (keep) list->push_back(v);
+        }
+      } else {
+        if (!read_value(p.type, &v)) return truncated(e, i);
+        if (vals) (*vals)[k] = v;
+      }
+    }
+    return Status::Ok();
+  };
 
   for (const auto& e : elements) {
+    Status fits = check_fits(e);
+    if (!fits) return fits;
+    if (e.props.empty()) continue;  // nothing stored, whatever the count
     if (e.name == "vertex") {
       int ix = -1, iy = -1, iz = -1, ir = -1, ig = -1, ib = -1;
       for (size_t k = 0; k < e.props.size(); ++k) {
@@ -287,75 +337,48 @@ Result<TriangleMesh> read_ply(const std::string& path) {
       }
       if (ix < 0 || iy < 0 || iz < 0) return error_at(path, "vertex element lacks x, y or z");
       const bool colored = ir >= 0 && ig >= 0 && ib >= 0;
-      // Guard against a header that declares more data than the file holds before allocating.
-      if (fmt != PlyFormat::kAscii && e.count > bin.remaining()) return truncated(e, 0);
       mesh.vertices.resize(e.count);
       if (colored) mesh.colors.resize(e.count);
-      std::vector<double> vals(e.props.size());
+      std::vector<double> vals(e.props.size()), unused;
+      auto to_u8 = [&](int k) {
+        const bool is_float = e.props[k].type == PlyType::kFloat32 || e.props[k].type == PlyType::kFloat64;
+        const double v = is_float ? vals[k] * 255.0 : vals[k];
+        if (!(v > 0)) return uint8_t{0};  // also NaN
+        if (v >= 255) return uint8_t{255};
+        return static_cast<uint8_t>(std::lround(v));
+      };
       for (size_t i = 0; i < e.count; ++i) {
-        for (size_t k = 0; k < e.props.size(); ++k) {
-          const auto& p = e.props[k];
-          if (p.is_list) {
-            double cnt;
-            if (!read_value(p.count_type, &cnt)) return truncated(e, i);
-            for (int c = 0; c < static_cast<int>(cnt); ++c)
-              if (!read_value(p.type, &vals[k])) return truncated(e, i);
-          } else if (!read_value(p.type, &vals[k])) {
-            return truncated(e, i);
-          }
-        }
+        Status s = read_record(e, i, &vals, -1, &unused);
+        if (!s) return s;
         mesh.vertices[i] = Vec3f(static_cast<float>(vals[ix]), static_cast<float>(vals[iy]), static_cast<float>(vals[iz]));
-        if (colored) {
-          auto to_u8 = [&](int k) {
-            const bool is_float = e.props[k].type == PlyType::kFloat32 || e.props[k].type == PlyType::kFloat64;
-            const double v = is_float ? vals[k] * 255.0 : vals[k];
-            return static_cast<uint8_t>(std::clamp(std::lround(v), 0L, 255L));
-          };
-          mesh.colors[i] = {to_u8(ir), to_u8(ig), to_u8(ib)};
-        }
+        if (colored) mesh.colors[i] = {to_u8(ir), to_u8(ig), to_u8(ib)};
       }
     } else if (e.name == "face") {
       int iv = -1;
       for (size_t k = 0; k < e.props.size(); ++k)
         if (e.props[k].is_list && (e.props[k].name == "vertex_indices" || e.props[k].name == "vertex_index")) iv = k;
       if (iv < 0) return error_at(path, "face element lacks a vertex_indices list");
-      if (fmt != PlyFormat::kAscii && e.count > bin.remaining()) return truncated(e, 0);
       mesh.faces.reserve(e.count);
-      std::vector<int32_t> poly;
+      std::vector<double> poly;
       for (size_t i = 0; i < e.count; ++i) {
-        for (size_t k = 0; k < e.props.size(); ++k) {
-          const auto& p = e.props[k];
-          double v;
-          if (p.is_list) {
-            double cnt;
-            if (!read_value(p.count_type, &cnt)) return truncated(e, i);
-            if (cnt < 0 || cnt > 1e6) return error_at(path, "face " + std::to_string(i) + " has an invalid index count");
-            if (static_cast<int>(k) == iv) poly.clear();
-            for (int c = 0; c < static_cast<int>(cnt); ++c) {
-              if (!read_value(p.type, &v)) return truncated(e, i);
-              if (static_cast<int>(k) == iv) poly.push_back(static_cast<int32_t>(v));
-            }
-          } else if (!read_value(p.type, &v)) {
-            return truncated(e, i);
-          }
-        }
-        if (poly.size() < 3) return error_at(path, "face " + std::to_string(i) + " has fewer than 3 vertices");
-        for (size_t c = 1; c + 1 < poly.size(); ++c) mesh.faces.push_back({poly[0], poly[c], poly[c + 1]});
+        Status s = read_record(e, i, nullptr, iv, &poly);
+        if (!s) return s;
+        if (poly.size() < 3)
+          return error_at(path, where(), "face " + std::to_string(i) + " has fewer than 3 vertices");
+        for (double v : poly)
+          if (v != std::floor(v) || v < std::numeric_limits<int32_t>::min() || v > std::numeric_limits<int32_t>::max())
+            return error_at(path, where(), "face " + std::to_string(i) + " has a vertex index that is not a 32-bit integer");
+        // Polygons are fan-triangulated around their first vertex.
+        for (size_t c = 1; c + 1 < poly.size(); ++c)
+          mesh.faces.push_back({static_cast<int32_t>(poly[0]), static_cast<int32_t>(poly[c]), static_cast<int32_t>(poly[c + 1])});
       }
     } else {
       // Unknown element: skip its data.
-      for (size_t i = 0; i < e.count; ++i)
-        for (const auto& p : e.props) {
-          double v;
-          if (p.is_list) {
-            double cnt;
-            if (!read_value(p.count_type, &cnt)) return truncated(e, i);
-            for (int c = 0; c < static_cast<int>(cnt); ++c)
-              if (!read_value(p.type, &v)) return truncated(e, i);
-          } else if (!read_value(p.type, &v)) {
-            return truncated(e, i);
-          }
-        }
+      std::vector<double> unused;
+      for (size_t i = 0; i < e.count; ++i) {
+        Status s = read_record(e, i, nullptr, -1, &unused);
+        if (!s) return s;
+      }
     }
   }
   const std::string problem = mesh.validate();

@@ -1,10 +1,12 @@
 // Trajectory readers and writers.
 #include "core/trajectory.h"
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <sstream>
 
 #include "core/fileutil.h"
@@ -110,25 +112,36 @@ Result<Trajectory> read_trajectory(const std::string& path, TrajectoryFormat for
   return parse_trajectory(*text, format, path);
 }
 
+namespace {
+// Shortest text that reads back to the same double (std::to_chars round-trip guarantee), so a
+// write -> read cycle is exact; non-finite values are written as inf / -inf / nan.
+void append_number(std::string* out, double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
+  out->append(buf, res.ptr);
+}
+}  // namespace
+
 std::string format_trajectory(const Trajectory& traj, TrajectoryFormat format) {
   std::string out;
-  char buf[512];
   if (format == TrajectoryFormat::kTum) out += "# timestamp tx ty tz qx qy qz qw\n";
   for (size_t i = 0; i < traj.size(); ++i) {
     const SE3d& p = traj.world_from_cam[i];
     if (format == TrajectoryFormat::kTum) {
       const Quatd q = quat_of(p);
       const Vec3d t = p.translation();
-      std::snprintf(buf, sizeof(buf), "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n", traj.timestamps[i], t.x(),
-                    t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
-      out += buf;
+      const double stamp = i < traj.timestamps.size() ? traj.timestamps[i] : static_cast<double>(i);
+      const double vals[8] = {stamp, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()};
+      for (int k = 0; k < 8; ++k) {
+        append_number(&out, vals[k]);
+        out += k == 7 ? '\n' : ' ';
+      }
     } else {
       const Mat4d m = p.matrix();
       const int rows = format == TrajectoryFormat::kReplica ? 4 : 3;
       for (int r = 0; r < rows; ++r)
         for (int c = 0; c < 4; ++c) {
-          std::snprintf(buf, sizeof(buf), "%.17g", m(r, c));
-          out += buf;
+          append_number(&out, m(r, c));
           out += (r == rows - 1 && c == 3) ? '\n' : ' ';
         }
     }

@@ -1,0 +1,197 @@
+// Config: inherit_from chains (child overrides parent, lists of parents, relative paths), the
+// unknown-key and bad-value errors naming key, file and line, command-line overrides, and the
+// resolved YAML round-tripping through parse.
+#include <gtest/gtest.h>
+
+#include "core/config.h"
+#include "core/fileutil.h"
+#include "tests/core/test_util.h"
+
+namespace unislam {
+namespace {
+
+using testing_util::Contains;
+using testing_util::TempDir;
+
+void write(const std::string& path, const std::string& text) { ASSERT_TRUE(write_file_atomic(path, text).ok()); }
+
+TEST(Config, ChildOverridesParentThroughAChain) {
+  TempDir dir;
+  write(dir.file("base.yaml"), "tracking:\n  iters: 10\n  lr: 0.001\nmapping:\n  every: 5\nname: base\n");
+  write(dir.file("mid/replica.yaml"), "inherit_from: ../base.yaml\ntracking:\n  iters: 20\nname: replica\n");
+  write(dir.file("mid/scenes/room0.yaml"),
+        "inherit_from: ../replica.yaml\nname: room0\nmapping:\n  every: 3\n");
+  auto c = Config::load(dir.file("mid/scenes/room0.yaml"));
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(*c->get_int("tracking.iters", 0), 20);       // from mid
+  EXPECT_DOUBLE_EQ(*c->get_double("tracking.lr", 0), 0.001);  // from base
+  EXPECT_EQ(*c->get_int("mapping.every", 0), 3);         // from the child
+  EXPECT_EQ(*c->get_string("name", ""), "room0");
+  EXPECT_FALSE(c->has("inherit_from"));
+  // Each entry remembers where it was set.
+  EXPECT_TRUE(Contains(c->entries().at("tracking.lr").file, "base.yaml"));
+  EXPECT_TRUE(Contains(c->entries().at("tracking.iters").file, "replica.yaml"));
+  EXPECT_EQ(c->entries().at("tracking.iters").line, 3);
+  EXPECT_TRUE(c->check_no_unknown_keys().ok());
+}
+
+TEST(Config, ListOfParentsLaterWins) {
+  TempDir dir;
+  write(dir.file("a.yaml"), "x: 1\ny: 1\nz: 1\n");
+  write(dir.file("b.yaml"), "y: 2\nz: 2\n");
+  write(dir.file("child.yaml"), "inherit_from: [a.yaml, b.yaml]\nz: 3\n");
+  auto c = Config::load(dir.file("child.yaml"));
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(*c->get_int("x", 0), 1);
+  EXPECT_EQ(*c->get_int("y", 0), 2);
+  EXPECT_EQ(*c->get_int("z", 0), 3);
+  // Block-sequence form, and an absolute path.
+  write(dir.file("child2.yaml"), "inherit_from:\n  - " + dir.file("b.yaml") + "\n  - a.yaml\n");
+  auto c2 = Config::load(dir.file("child2.yaml"));
+  ASSERT_TRUE(c2.ok()) << c2.status().message();
+  EXPECT_EQ(*c2->get_int("y", 0), 1);
+}
+
+TEST(Config, MissingParentAndCycleAreErrors) {
+  TempDir dir;
+  write(dir.file("child.yaml"), "inherit_from: nowhere.yaml\nx: 1\n");
+  auto c = Config::load(dir.file("child.yaml"));
+  ASSERT_FALSE(c.ok());
+  EXPECT_TRUE(Contains(c.status().message(), "nowhere.yaml"));
+  EXPECT_TRUE(Contains(c.status().message(), "child.yaml"));
+  write(dir.file("p.yaml"), "inherit_from: q.yaml\n");
+  write(dir.file("q.yaml"), "inherit_from: p.yaml\n");
+  auto cyc = Config::load(dir.file("p.yaml"));
+  ASSERT_FALSE(cyc.ok());
+  EXPECT_TRUE(Contains(cyc.status().message(), "cycle"));
+  auto missing = Config::load(dir.file("absent.yaml"));
+  ASSERT_FALSE(missing.ok());
+  EXPECT_TRUE(Contains(missing.status().message(), "absent.yaml"));
+}
+
+TEST(Config, UnknownKeyNamesKeyFileAndLine) {
+  TempDir dir;
+  write(dir.file("base.yaml"), "tracking:\n  iters: 10\n  itres: 5\n");
+  write(dir.file("child.yaml"), "inherit_from: base.yaml\ntracking:\n  iters: 12\n");
+  auto c = Config::load(dir.file("child.yaml"));
+  ASSERT_TRUE(c.ok());
+  ASSERT_TRUE(c->get_int("tracking.iters", 0).ok());
+  const Status s = c->check_no_unknown_keys();
+  ASSERT_FALSE(s.ok());
+  EXPECT_TRUE(Contains(s.message(), "'tracking.itres'"));
+  EXPECT_TRUE(Contains(s.message(), dir.file("base.yaml") + ":3:"));
+  // Once something asks for it (or marks it known), it is no longer unknown.
+  c->mark_known("tracking.itres");
+  EXPECT_TRUE(c->check_no_unknown_keys().ok());
+}
+
+TEST(Config, BadValuesNameKeyFileAndLine) {
+  auto c = Config::parse("a: hello\nb: 1.5\nc: maybe\nd: [1, x]\ne: nan\nf: 12abc\n", "cfg.yaml");
+  ASSERT_TRUE(c.ok());
+  auto a = c->get_double("a", 0);
+  ASSERT_FALSE(a.ok());
+  EXPECT_TRUE(Contains(a.status().message(), "cfg.yaml:1:"));
+  EXPECT_TRUE(Contains(a.status().message(), "'a'"));
+  EXPECT_TRUE(Contains(a.status().message(), "'hello'"));
+  auto b = c->get_int("b", 0);
+  ASSERT_FALSE(b.ok());
+  EXPECT_TRUE(Contains(b.status().message(), "cfg.yaml:2:"));
+  EXPECT_TRUE(Contains(b.status().message(), "integer"));
+  auto cc = c->get_bool("c", false);
+  ASSERT_FALSE(cc.ok());
+  EXPECT_TRUE(Contains(cc.status().message(), "cfg.yaml:3:"));
+  auto d = c->get_doubles("d", {});
+  ASSERT_FALSE(d.ok());
+  EXPECT_TRUE(Contains(d.status().message(), "cfg.yaml:4:"));
+  auto e = c->get_double("e", 0);
+  ASSERT_FALSE(e.ok());
+  EXPECT_TRUE(Contains(e.status().message(), "finite"));
+  auto f = c->get_int("f", 0);
+  ASSERT_FALSE(f.ok());
+  EXPECT_TRUE(Contains(f.status().message(), "cfg.yaml:6:"));
+}
+
+TEST(Config, TypedGettersAndDefaults) {
+  auto c = Config::parse("n: -42\nx: 2.5e-3\nflag: true\noff: no\nlist: [1, 2.5, -3]\none: 7\ns: text here\n", "t");
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(*c->get_int("n", 0), -42);
+  EXPECT_DOUBLE_EQ(*c->get_double("x", 0), 2.5e-3);
+  EXPECT_TRUE(*c->get_bool("flag", false));
+  EXPECT_FALSE(*c->get_bool("off", true));
+  EXPECT_EQ(*c->get_doubles("list", {}), (std::vector<double>{1, 2.5, -3}));
+  EXPECT_EQ(*c->get_doubles("one", {}), (std::vector<double>{7}));
+  EXPECT_EQ(*c->get_string("s", ""), "text here");
+  EXPECT_EQ(*c->get_int("absent", 9), 9);
+  EXPECT_EQ(*c->get_doubles("absent_list", {1, 2}), (std::vector<double>{1, 2}));
+  EXPECT_TRUE(c->check_no_unknown_keys().ok());
+  EXPECT_EQ(c->keys_with_prefix("o"), (std::vector<std::string>{"off", "one"}));
+}
+
+TEST(Config, YamlSyntaxErrorNamesFileAndLine) {
+  auto c = Config::parse("a: 1\nb: [1, 2\nc: 3\n", "broken.yaml");
+  ASSERT_FALSE(c.ok());
+  EXPECT_TRUE(Contains(c.status().message(), "broken.yaml"));
+  auto top = Config::parse("- 1\n- 2\n", "list.yaml");
+  ASSERT_FALSE(top.ok());
+  EXPECT_TRUE(Contains(top.status().message(), "mapping"));
+  auto empty = Config::parse("", "empty.yaml");
+  ASSERT_TRUE(empty.ok());
+  EXPECT_TRUE(empty->entries().empty());
+}
+
+TEST(Config, SetFromStringOverrides) {
+  auto c = Config::parse("tracking:\n  iters: 10\n", "cfg.yaml");
+  ASSERT_TRUE(c.ok());
+  ASSERT_TRUE(c->set_from_string("tracking.iters=25").ok());
+  ASSERT_TRUE(c->set_from_string("mapping.lr=0.5", "--set").ok());
+  ASSERT_TRUE(c->set_from_string("name=a=b").ok());  // only the first '=' splits
+  EXPECT_EQ(*c->get_int("tracking.iters", 0), 25);
+  EXPECT_DOUBLE_EQ(*c->get_double("mapping.lr", 0), 0.5);
+  EXPECT_EQ(*c->get_string("name", ""), "a=b");
+  EXPECT_EQ(c->entries().at("tracking.iters").file, "--set");
+  EXPECT_FALSE(c->set_from_string("novalue").ok());
+  EXPECT_FALSE(c->set_from_string("=5").ok());
+  // A bad override is reported against its source.
+  ASSERT_TRUE(c->set_from_string("tracking.iters=many", "--set").ok());
+  auto bad = c->get_int("tracking.iters", 0);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_TRUE(Contains(bad.status().message(), "--set"));
+  EXPECT_TRUE(Contains(bad.status().message(), "tracking.iters"));
+}
+
+TEST(Config, ToYamlRoundTripsThroughParse) {
+  auto c = Config::parse(
+      "tracking:\n  iters: 10\n  lr: 0.001\n  nested:\n    deep: yes\nlist: [1, 2, 3]\n"
+      "title: 'a: b # not a comment'\nempty: ''\npath: /data/replica/room0\n",
+      "cfg.yaml");
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  // Defaults a getter used are written too.
+  ASSERT_TRUE(c->get_double("mapping.weight", 0.25).ok());
+  ASSERT_TRUE(c->get_string("mapping.mode", "local").ok());
+  const std::string yaml = c->to_yaml();
+  auto back = Config::parse(yaml, "resolved.yaml");
+  ASSERT_TRUE(back.ok()) << back.status().message() << "\n" << yaml;
+  std::map<std::string, std::string> want, got;
+  for (const auto& [k, e] : c->entries()) want[k] = e.value;
+  want["mapping.weight"] = "0.25";
+  want["mapping.mode"] = "local";
+  for (const auto& [k, e] : back->entries()) got[k] = e.value;
+  EXPECT_EQ(got, want) << yaml;
+  // And the typed values agree.
+  EXPECT_EQ(*back->get_doubles("list", {}), (std::vector<double>{1, 2, 3}));
+  EXPECT_TRUE(*back->get_bool("tracking.nested.deep", false));
+  EXPECT_EQ(*back->get_string("title", ""), "a: b # not a comment");
+}
+
+TEST(Config, MergeOverridesKeyByKey) {
+  auto a = Config::parse("x: 1\ny: 2\n", "a");
+  auto b = Config::parse("y: 3\nz: 4\n", "b");
+  a->merge(*b);
+  EXPECT_EQ(*a->get_int("x", 0), 1);
+  EXPECT_EQ(*a->get_int("y", 0), 3);
+  EXPECT_EQ(*a->get_int("z", 0), 4);
+  EXPECT_EQ(a->entries().at("y").file, "b");
+}
+
+}  // namespace
+}  // namespace unislam

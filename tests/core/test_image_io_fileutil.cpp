@@ -1,0 +1,252 @@
+// Image files (PNG16 depth with quantisation, PNG/JPEG colour, EXR float maps) and bad image
+// files; file utilities (SHA-256 test vectors from FIPS 180-4, atomic writes leave no temp file).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "core/fileutil.h"
+#include "core/frame.h"
+#include "core/image_io.h"
+#include "core/rng.h"
+#include "tests/core/test_util.h"
+
+namespace unislam {
+namespace {
+
+namespace fs = std::filesystem;
+using testing_util::Contains;
+using testing_util::TempDir;
+
+ImageU8 random_rgb(uint64_t seed, int w, int h) {
+  Rng rng(seed);
+  ImageU8 img(w, h, 3);
+  for (auto& v : img.data) v = static_cast<uint8_t>(rng.uniform_int(256));
+  return img;
+}
+
+// A smooth image, which JPEG compresses with small error.
+ImageU8 smooth_rgb(int w, int h) {
+  ImageU8 img(w, h, 3);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      img.at(x, y, 0) = static_cast<uint8_t>(x * 255 / (w - 1));
+      img.at(x, y, 1) = static_cast<uint8_t>(y * 255 / (h - 1));
+      img.at(x, y, 2) = static_cast<uint8_t>(128 + 100 * std::sin(0.1 * (x + y)));
+    }
+  return img;
+}
+
+TEST(ImageIo, DepthPngRoundTripQuantisesToTheDepthScale) {
+  TempDir dir;
+  const double scale = 6553.5;  // Replica's units per metre
+  Rng rng(71);
+  DepthImage d(40, 30, 1);
+  for (auto& v : d.data) v = static_cast<float>(rng.uniform(0.1, 9.9));
+  d.at(0, 0) = 0.0f;                                        // invalid stays invalid
+  d.at(1, 0) = std::numeric_limits<float>::quiet_NaN();     // non-finite -> 0
+  d.at(2, 0) = -1.0f;                                       // negative -> 0
+  d.at(3, 0) = 11.0f;                                       // 72088 units > 65535 -> 0
+  d.at(4, 0) = static_cast<float>(65535 / scale);           // the largest representable depth
+  const std::string path = dir.file("depth/000000.png");
+  ASSERT_TRUE(write_depth_png(path, d, scale).ok());
+  auto back = read_depth_png(path, scale);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  ASSERT_EQ(back->width, 40);
+  ASSERT_EQ(back->height, 30);
+  EXPECT_EQ(back->at(0, 0), 0.0f);
+  EXPECT_EQ(back->at(1, 0), 0.0f);
+  EXPECT_EQ(back->at(2, 0), 0.0f);
+  EXPECT_EQ(back->at(3, 0), 0.0f);
+  EXPECT_NEAR(back->at(4, 0), 65535 / scale, 1e-5);
+  for (size_t i = 5; i < d.data.size(); ++i) {
+    // Quantisation error at most half a unit.
+    EXPECT_LE(std::abs(back->data[i] - d.data[i]), 0.5 / scale + 1e-6) << i;
+  }
+  // The raw file holds exactly the rounded units.
+  auto raw = read_u16(path);
+  ASSERT_TRUE(raw.ok());
+  const ImageU16 q = quantize_depth(d, scale);
+  EXPECT_EQ(raw->data, q.data);
+  EXPECT_EQ(q.data[5], static_cast<uint16_t>(std::lround(d.data[5] * scale)));
+}
+
+TEST(ImageIo, PngColourRoundTripIsExactJpegIsClose) {
+  TempDir dir;
+  const ImageU8 img = random_rgb(72, 33, 17);
+  ASSERT_TRUE(write_rgb8(dir.file("c.png"), img).ok());
+  auto png = read_rgb8(dir.file("c.png"));
+  ASSERT_TRUE(png.ok()) << png.status().message();
+  EXPECT_EQ(png->width, 33);
+  EXPECT_EQ(png->height, 17);
+  EXPECT_EQ(png->data, img.data);  // also checks the RGB <-> BGR order
+
+  const ImageU8 smooth = smooth_rgb(64, 48);
+  ASSERT_TRUE(write_rgb8(dir.file("c.jpg"), smooth, 95).ok());
+  auto jpg = read_rgb8(dir.file("c.jpg"));
+  ASSERT_TRUE(jpg.ok()) << jpg.status().message();
+  double err = 0;
+  for (size_t i = 0; i < smooth.data.size(); ++i) err += std::abs(int(jpg->data[i]) - int(smooth.data[i]));
+  EXPECT_LT(err / smooth.data.size(), 3.0);  // mean absolute error in 8-bit levels
+  // Channel order survives JPEG too: red ramps along x, green along y.
+  EXPECT_GT(jpg->at(60, 2, 0), 200);
+  EXPECT_LT(jpg->at(60, 2, 1), 40);
+}
+
+TEST(ImageIo, ExrRoundTripsAreExact) {
+  TempDir dir;
+  Rng rng(73);
+  for (int channels : {1, 3}) {
+    ImageF img(21, 13, channels);
+    for (auto& v : img.data) v = static_cast<float>(rng.normal() * 100.0);
+    img.data[0] = 0.0f;
+    img.data[1] = 1e-30f;
+    const std::string path = dir.file("m" + std::to_string(channels) + ".exr");
+    ASSERT_TRUE(write_exr(path, img).ok());
+    auto back = read_exr(path);
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    EXPECT_EQ(back->width, 21);
+    EXPECT_EQ(back->height, 13);
+    EXPECT_EQ(back->channels, channels);
+    EXPECT_EQ(back->data, img.data);
+  }
+}
+
+TEST(ImageIo, MissingImagesAreNamed) {
+  for (const std::string path : {"/nonexistent/a.png", "/nonexistent/b.jpg"}) {
+    auto r = read_rgb8(path);
+    ASSERT_FALSE(r.ok());
+    EXPECT_TRUE(Contains(r.status().message(), path));
+    EXPECT_TRUE(Contains(r.status().message(), "not found"));
+  }
+  auto d = read_depth_png("/nonexistent/d.png", 1000);
+  ASSERT_FALSE(d.ok());
+  EXPECT_TRUE(Contains(d.status().message(), "/nonexistent/d.png"));
+  auto e = read_exr("/nonexistent/e.exr");
+  ASSERT_FALSE(e.ok());
+  EXPECT_TRUE(Contains(e.status().message(), "/nonexistent/e.exr"));
+}
+
+// Writes the first `keep` bytes of `src` to `dst`.
+void truncate_copy(const std::string& src, const std::string& dst, double keep_fraction) {
+  auto bytes = read_file(src);
+  ASSERT_TRUE(bytes.ok());
+  ASSERT_TRUE(write_file_atomic(dst, bytes->substr(0, static_cast<size_t>(bytes->size() * keep_fraction))).ok());
+}
+
+TEST(ImageIo, TruncatedAndCorruptImagesAreErrorsNamingTheFile) {
+  TempDir dir;
+  const ImageU8 img = random_rgb(74, 64, 48);
+  ASSERT_TRUE(write_rgb8(dir.file("full.png"), img).ok());
+  ASSERT_TRUE(write_rgb8(dir.file("full.jpg"), img).ok());
+  DepthImage d(64, 48, 1, 1.5f);
+  ASSERT_TRUE(write_depth_png(dir.file("depth.png"), d, 1000).ok());
+  ImageF f(64, 48, 3, 0.25f);
+  ASSERT_TRUE(write_exr(dir.file("full.exr"), f).ok());
+  for (double keep : {0.5, 0.9}) {
+    truncate_copy(dir.file("full.png"), dir.file("cut.png"), keep);
+    truncate_copy(dir.file("full.jpg"), dir.file("cut.jpg"), keep);
+    truncate_copy(dir.file("depth.png"), dir.file("cut_depth.png"), keep);
+    truncate_copy(dir.file("full.exr"), dir.file("cut.exr"), keep);
+    auto p = read_rgb8(dir.file("cut.png"));
+    ASSERT_FALSE(p.ok()) << keep;
+    EXPECT_TRUE(Contains(p.status().message(), dir.file("cut.png")));
+    auto j = read_rgb8(dir.file("cut.jpg"));
+    ASSERT_FALSE(j.ok()) << keep;
+    EXPECT_TRUE(Contains(j.status().message(), dir.file("cut.jpg")));
+    auto dp = read_depth_png(dir.file("cut_depth.png"), 1000);
+    ASSERT_FALSE(dp.ok()) << keep;
+    EXPECT_TRUE(Contains(dp.status().message(), dir.file("cut_depth.png")));
+    auto e = read_exr(dir.file("cut.exr"));
+    ASSERT_FALSE(e.ok()) << keep;
+    EXPECT_TRUE(Contains(e.status().message(), dir.file("cut.exr")));
+  }
+  // Garbage and empty files.
+  ASSERT_TRUE(write_file_atomic(dir.file("junk.png"), std::string(1000, 'x')).ok());
+  ASSERT_TRUE(write_file_atomic(dir.file("empty.jpg"), "").ok());
+  ASSERT_TRUE(write_file_atomic(dir.file("junk.exr"), "v/1\x01 not an exr").ok());
+  for (const std::string name : {"junk.png", "empty.jpg"}) {
+    auto r = read_rgb8(dir.file(name));
+    ASSERT_FALSE(r.ok());
+    EXPECT_TRUE(Contains(r.status().message(), dir.file(name)));
+  }
+  EXPECT_TRUE(Contains(read_rgb8(dir.file("empty.jpg")).status().message(), "empty"));
+  auto je = read_exr(dir.file("junk.exr"));
+  ASSERT_FALSE(je.ok());
+  EXPECT_TRUE(Contains(je.status().message(), dir.file("junk.exr")));
+  // A colour PNG where a 16-bit depth PNG is expected.
+  auto wrong = read_u16(dir.file("full.png"));
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_TRUE(Contains(wrong.status().message(), "16-bit"));
+}
+
+TEST(Frame, FloatAndByteColourConversions) {
+  ImageU8 u(2, 1, 3);
+  u.data = {0, 128, 255, 1, 2, 3};
+  const ImageF f = to_float_rgb(u);
+  EXPECT_FLOAT_EQ(f.data[1], 128 / 255.0f);
+  EXPECT_EQ(to_u8_rgb(f).data, u.data);
+  ImageF g(1, 1, 3);
+  g.data = {-0.5f, 2.0f, std::numeric_limits<float>::quiet_NaN()};
+  EXPECT_EQ(to_u8_rgb(g).data, (std::vector<uint8_t>{0, 255, 0}));
+  RgbdFrame fr;
+  fr.depth_m = DepthImage(3, 1, 1);
+  fr.depth_m.data = {0.0f, 1.0f, std::numeric_limits<float>::infinity()};
+  EXPECT_EQ(fr.valid_depth_count(), 1u);
+}
+
+TEST(FileUtil, Sha256KnownVectors) {
+  // FIPS 180-4 / NIST CAVP examples.
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  EXPECT_EQ(sha256_hex(std::string(1000000, 'a')),
+            "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+  TempDir dir;
+  // 55, 56 and 64 bytes straddle the padding boundary; the file hash equals the string hash.
+  for (size_t n : {0, 55, 56, 63, 64, 65, 200000}) {
+    std::string s(n, '\0');
+    for (size_t i = 0; i < n; ++i) s[i] = static_cast<char>(i * 31 + 7);
+    const std::string path = dir.file("h" + std::to_string(n));
+    ASSERT_TRUE(write_file_atomic(path, s).ok());
+    auto h = sha256_file(path);
+    ASSERT_TRUE(h.ok());
+    EXPECT_EQ(*h, sha256_hex(s)) << n;
+  }
+  EXPECT_FALSE(sha256_file(dir.file("absent")).ok());
+  EXPECT_TRUE(Contains(sha256_file(dir.file("absent")).status().message(), "absent"));
+}
+
+TEST(FileUtil, WriteFileAtomicLeavesNoTempFile) {
+  TempDir dir;
+  const std::string path = dir.file("a/b/out.txt");
+  ASSERT_TRUE(write_file_atomic(path, "first").ok());
+  ASSERT_TRUE(write_file_atomic(path, "second, longer content").ok());
+  auto back = read_file(path);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(*back, "second, longer content");
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir.file("a/b"))) names.push_back(e.path().filename().string());
+  EXPECT_EQ(names, (std::vector<std::string>{"out.txt"}));
+  // Binary content with NULs survives.
+  const std::string bin("a\0b\0c", 5);
+  ASSERT_TRUE(write_file_atomic(path, bin).ok());
+  EXPECT_EQ(*read_file(path), bin);
+  // A destination that is a folder fails, and the temp file is cleaned up.
+  fs::create_directories(dir.file("a/b/folder"));
+  ASSERT_FALSE(write_file_atomic(dir.file("a/b/folder"), "x").ok());
+  names.clear();
+  for (const auto& e : fs::directory_iterator(dir.file("a/b"))) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"folder", "out.txt"}));
+  // Reading a missing file names it.
+  auto missing = read_file(dir.file("nope.txt"));
+  ASSERT_FALSE(missing.ok());
+  EXPECT_TRUE(Contains(missing.status().message(), "nope.txt"));
+  EXPECT_TRUE(ensure_dir(dir.file("x/y/z")).ok());
+  EXPECT_TRUE(fs::is_directory(dir.file("x/y/z")));
+}
+
+}  // namespace
+}  // namespace unislam
