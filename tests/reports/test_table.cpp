@@ -1,0 +1,105 @@
+// Result tables: median aggregation (odd and even run counts), best-value marking per column
+// direction, and the numbers landing in the right cells of every output format.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "reports/table.h"
+
+namespace unislam {
+namespace {
+
+TEST(AggregateRuns, MedianOfOddAndEvenCounts) {
+  auto odd = aggregate_runs({5.0, 1.0, 3.0, 9.0, 7.0});
+  ASSERT_TRUE(odd);
+  EXPECT_EQ(odd->count, 5);
+  EXPECT_DOUBLE_EQ(odd->median, 5.0);
+  EXPECT_DOUBLE_EQ(odd->min, 1.0);
+  EXPECT_DOUBLE_EQ(odd->max, 9.0);
+  auto even = aggregate_runs({4.0, 1.0, 10.0, 2.0});
+  EXPECT_DOUBLE_EQ(even->median, 3.0);
+  EXPECT_EQ(even->count, 4);
+  EXPECT_FALSE(aggregate_runs({}));
+  // Non-finite runs are dropped, never propagated into a table.
+  auto with_nan = aggregate_runs({1.0, std::nan(""), 3.0});
+  EXPECT_EQ(with_nan->count, 2);
+  EXPECT_DOUBLE_EQ(with_nan->median, 2.0);
+}
+
+ResultTable make_table() {
+  ResultTable t("ate", "ATE RMSE [cm], protocol co-slam", {{"room", true, 2}, {"office", true, 2}}, true);
+  for (double v : {1.0, 3.0, 2.0}) t.add("ours", "room", v);
+  for (double v : {0.5, 0.7}) t.add("ours", "office", v);
+  t.add("baseline", "room", 1.5);
+  t.add("baseline", "office", 0.4);
+  t.add("paper", "room", 0.49, true);
+  return t;
+}
+
+TEST(ResultTable, CellsAveragesAndBestMarks) {
+  const ResultTable t = make_table();
+  ASSERT_EQ(t.rows().size(), 3u);
+  ASSERT_EQ(t.columns().size(), 3u);
+  EXPECT_DOUBLE_EQ(t.cell(0, 0)->median, 2.0);
+  EXPECT_DOUBLE_EQ(t.cell(0, 1)->median, 0.6);
+  EXPECT_DOUBLE_EQ(t.cell(0, 2)->median, 1.3);   // (2.0 + 0.6) / 2
+  EXPECT_DOUBLE_EQ(t.cell(1, 2)->median, 0.95);  // (1.5 + 0.4) / 2
+  EXPECT_FALSE(t.cell(2, 2));                     // the paper row lacks office: no average
+  EXPECT_TRUE(t.is_best(2, 0));                   // 0.49 is the lowest room value
+  EXPECT_FALSE(t.is_best(0, 0));
+  EXPECT_TRUE(t.is_best(1, 1));
+  EXPECT_TRUE(t.is_best(1, 2));
+  EXPECT_FALSE(t.is_best(0, 2));
+}
+
+TEST(ResultTable, HigherIsBetterColumnsMarkTheMaximum) {
+  ResultTable t("psnr", "PSNR", {{"PSNR", false, 2}, {"ATE", true, 2}}, false);
+  t.add("a", "PSNR", 30.0);
+  t.add("a", "ATE", 2.0);
+  t.add("b", "PSNR", 31.0);
+  t.add("b", "ATE", 1.0);
+  EXPECT_TRUE(t.is_best(1, 0));
+  EXPECT_FALSE(t.is_best(0, 0));
+  EXPECT_TRUE(t.is_best(1, 1));
+}
+
+TEST(ResultTable, MarkdownHasTheNumbersInTheirCells) {
+  const std::string md = make_table().to_markdown();
+  std::istringstream in(md);
+  std::string line;
+  std::vector<std::string> lines;
+  while (std::getline(in, line)) lines.push_back(line);
+  ASSERT_GE(lines.size(), 7u);
+  EXPECT_NE(lines[0].find("protocol co-slam"), std::string::npos);
+  EXPECT_EQ(lines[2], "| | room ↓ | office ↓ | Avg. ↓ |");
+  EXPECT_EQ(lines[4], "| ours | 2.00 <sub>[1.00, 3.00] n=3</sub> | 0.60 <sub>[0.50, 0.70] n=2</sub> | 1.30 |");
+  EXPECT_EQ(lines[5], "| baseline | 1.50 | **0.40** | **0.95** |");
+  EXPECT_EQ(lines[6], "| *paper* (paper) | **0.49** | - | - |");
+}
+
+TEST(ResultTable, LatexUsesBooktabsAndBold) {
+  const std::string tex = make_table().to_latex();
+  EXPECT_NE(tex.find("\\toprule"), std::string::npos);
+  EXPECT_NE(tex.find("\\bottomrule"), std::string::npos);
+  EXPECT_NE(tex.find("baseline & 1.50 & \\textbf{0.40} & \\textbf{0.95} \\\\"), std::string::npos) << tex;
+  EXPECT_NE(tex.find("ours & 2.00\\,{\\scriptsize[1.00, 3.00]}"), std::string::npos) << tex;
+  EXPECT_NE(tex.find("\\caption{ATE RMSE [cm], protocol co-slam}"), std::string::npos);
+}
+
+TEST(ResultTable, CsvAndJsonCarryMedianRangeCountAndBest) {
+  const ResultTable t = make_table();
+  const std::string csv = t.to_csv();
+  EXPECT_NE(csv.find("\"ate\",\"ours\",0,\"room\",2,1,3,3,0\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("\"ate\",\"baseline\",0,\"office\",0.4,0.4,0.4,1,1\n"), std::string::npos) << csv;
+  const auto j = nlohmann::json::parse(t.to_json());
+  EXPECT_EQ(j["rows"][0]["label"], "ours");
+  EXPECT_DOUBLE_EQ(j["rows"][0]["cells"]["office"]["median"].get<double>(), 0.6);
+  EXPECT_EQ(j["rows"][0]["cells"]["room"]["count"], 3);
+  EXPECT_TRUE(j["rows"][2]["reference"].get<bool>());
+  EXPECT_TRUE(j["rows"][1]["cells"]["Avg."]["best"].get<bool>());
+  EXPECT_FALSE(j["rows"][2]["cells"].contains("office"));
+}
+
+}  // namespace
+}  // namespace unislam
