@@ -103,3 +103,39 @@ TEST(ResultTable, CsvAndJsonCarryMedianRangeCountAndBest) {
 
 }  // namespace
 }  // namespace unislam
+
+#include "reports/reference.h"
+
+namespace unislam {
+namespace {
+
+TEST(ReferenceTables, ReplicaNumbersLandInTheirCells) {
+  auto tables = reference_tables("replica");
+  ASSERT_TRUE(tables.ok()) << tables.status().message();
+  const ResultTable* ate = nullptr;
+  const ResultTable* cr1 = nullptr;
+  for (const auto& t : *tables) {
+    if (t.id() == "ref_replica_ate") ate = &t;
+    if (t.id() == "ref_replica_completion_ratio_1cm_pct") cr1 = &t;
+  }
+  ASSERT_TRUE(ate && cr1);
+  EXPECT_NE(ate->caption().find("reported by the paper"), std::string::npos);
+  // Uni-SLAM room0 0.49 cm, average as printed 0.45 (paper Table tab:trackingReplica).
+  size_t uni = ate->rows().size();
+  for (size_t r = 0; r < ate->rows().size(); ++r)
+    if (ate->rows()[r].label == "Uni-SLAM") uni = r;
+  ASSERT_LT(uni, ate->rows().size());
+  EXPECT_DOUBLE_EQ(ate->cell(uni, 0)->median, 0.49);
+  EXPECT_DOUBLE_EQ(ate->cell(uni, 8)->median, 0.45);
+  EXPECT_TRUE(ate->is_best(uni, 0));
+  // Completion ratio < 1 cm: higher is better; Uni-SLAM office1 88.18 is the column's best.
+  for (size_t r = 0; r < cr1->rows().size(); ++r)
+    if (cr1->rows()[r].label == "Uni-SLAM") {
+      EXPECT_DOUBLE_EQ(cr1->cell(r, 4)->median, 88.18);
+      EXPECT_TRUE(cr1->is_best(r, 4));
+    }
+  EXPECT_FALSE(reference_tables("kitti").ok());
+}
+
+}  // namespace
+}  // namespace unislam
