@@ -1,0 +1,182 @@
+// `unislam dataset info`: what a dataset folder holds as the loaders see it (type, frames,
+// camera, depth scale, ground truth, association drops, missing files), as a table or JSON.
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "apps/unislam/commands.h"
+#include "core/status.h"
+#include "datasets/dataset.h"
+
+namespace unislam::app {
+namespace {
+
+struct DatasetInfoOptions {
+  std::string path;
+  std::string dataset = "auto";
+  bool json = false;
+  bool check_all = false;
+  double max_dt = 0.08;
+};
+
+nlohmann::json camera_json(const PinholeCamera& c) {
+  return {{"width", c.width}, {"height", c.height}, {"fx", c.fx},  {"fy", c.fy},  {"cx", c.cx},
+          {"cy", c.cy},       {"k1", c.distortion.k1}, {"k2", c.distortion.k2}, {"p1", c.distortion.p1},
+          {"p2", c.distortion.p2}, {"k3", c.distortion.k3}};
+}
+
+// A pose as frame index, timestamp, translation and unit quaternion (x y z w, TUM order).
+nlohmann::json pose_json(const FrameSource& src, size_t i) {
+  const SE3d& p = src.gt_pose(i).world_from_cam;
+  const Quatd q = quat_of(p);
+  const Vec3d t = p.translation();
+  return {{"frame", i}, {"timestamp", src.timestamp(i)}, {"t", {t.x(), t.y(), t.z()}},
+          {"q", {q.x(), q.y(), q.z(), q.w()}}};
+}
+
+std::string fmt(const char* f, double a) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), f, a);
+  return buf;
+}
+
+std::string pose_text(const nlohmann::json& p) {
+  if (p.is_null()) return "none";
+  std::ostringstream s;
+  s << "frame " << p["frame"].get<size_t>() << "  t = (" << fmt("%.4f", p["t"][0]) << ", "
+    << fmt("%.4f", p["t"][1]) << ", " << fmt("%.4f", p["t"][2]) << ")  q(xyzw) = ("
+    << fmt("%.4f", p["q"][0]) << ", " << fmt("%.4f", p["q"][1]) << ", " << fmt("%.4f", p["q"][2])
+    << ", " << fmt("%.4f", p["q"][3]) << ")";
+  return s.str();
+}
+
+std::string camera_text(const nlohmann::json& c) {
+  std::ostringstream s;
+  s << c["width"].get<int>() << "x" << c["height"].get<int>() << "  fx " << fmt("%.4f", c["fx"])
+    << "  fy " << fmt("%.4f", c["fy"]) << "  cx " << fmt("%.4f", c["cx"]) << "  cy "
+    << fmt("%.4f", c["cy"]);
+  const double k[5] = {c["k1"], c["k2"], c["p1"], c["p2"], c["k3"]};
+  if (k[0] != 0 || k[1] != 0 || k[2] != 0 || k[3] != 0 || k[4] != 0)
+    s << "  distortion (k1 k2 p1 p2 k3) " << fmt("%g", k[0]) << " " << fmt("%g", k[1]) << " "
+      << fmt("%g", k[2]) << " " << fmt("%g", k[3]) << " " << fmt("%g", k[4]);
+  return s.str();
+}
+
+int run_info(const DatasetInfoOptions& opt) {
+  DatasetOptions options;
+  options.allow_missing_files = true;  // list them instead of stopping at the first
+  options.tum_max_time_diff_s = opt.max_dt;
+  auto opened = open_dataset(opt.path, opt.dataset, options);
+  if (!opened) throw InputError(opened.status());
+  const FrameSource& src = **opened;
+  const DatasetSummary& sum = src.summary();
+
+  // First and last frames with a valid ground-truth pose.
+  nlohmann::json first = nullptr, last = nullptr;
+  for (size_t i = 0; i < src.size(); ++i)
+    if (src.gt_pose(i).valid) {
+      if (first.is_null()) first = pose_json(src, i);
+      last = pose_json(src, i);
+    }
+  // Read the first and last frames (or all with --check-all) so that unreadable, truncated or
+  // mis-sized images show up here rather than mid-run.
+  nlohmann::json frame_errors = nlohmann::json::array();
+  size_t frames_read = 0;
+  auto try_read = [&](size_t i) {
+    auto f = src.frame(i);
+    ++frames_read;
+    if (!f) frame_errors.push_back(f.status().message());
+  };
+  if (opt.check_all) {
+    for (size_t i = 0; i < src.size(); ++i) try_read(i);
+  } else if (src.size() > 0) {
+    try_read(0);
+    if (src.size() > 1) try_read(src.size() - 1);
+  }
+
+  nlohmann::json j;
+  j["path"] = opt.path;
+  j["type"] = sum.type;
+  j["frames"] = src.size();
+  j["listed_frames"] = sum.listed_frames;
+  j["width"] = src.camera().width;
+  j["height"] = src.camera().height;
+  j["intrinsics"] = camera_json(src.camera());
+  j["native_intrinsics"] = camera_json(sum.native_camera);
+  j["intrinsics_source"] = sum.intrinsics_source;
+  j["depth_scale"] = src.depth_scale();
+  j["has_ground_truth"] = src.has_ground_truth();
+  j["gt_poses"] = sum.gt_pose_count;
+  j["invalid_poses"] = sum.invalid_pose_count;
+  j["dropped_frames"] = sum.dropped_frames;
+  j["dropped_no_depth"] = sum.dropped_no_depth;
+  j["dropped_no_pose"] = sum.dropped_no_pose;
+  j["first_timestamp"] = src.size() ? src.timestamp(0) : 0.0;
+  j["last_timestamp"] = src.size() ? src.timestamp(src.size() - 1) : 0.0;
+  j["first_pose"] = first;
+  j["last_pose"] = last;
+  j["missing_files"] = sum.missing_files;
+  j["frames_read"] = frames_read;
+  j["frame_errors"] = frame_errors;
+  j["warnings"] = sum.warnings;
+  if (!sum.mesh_path.empty()) j["mesh"] = sum.mesh_path;
+  if (!sum.bounds_path.empty()) j["bounds"] = sum.bounds_path;
+
+  if (opt.json) {
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    auto row = [](const std::string& k, const std::string& v) {
+      std::printf("%-20s %s\n", k.c_str(), v.c_str());
+    };
+    row("path", opt.path);
+    row("type", sum.type);
+    row("frames", std::to_string(src.size()) + " (listed " + std::to_string(sum.listed_frames) + ")");
+    row("camera", camera_text(j["intrinsics"]));
+    row("native camera", camera_text(j["native_intrinsics"]) + "  [" + sum.intrinsics_source + "]");
+    row("depth scale", fmt("%g", src.depth_scale()) + " units/m");
+    row("ground truth", src.has_ground_truth() ? std::to_string(sum.gt_pose_count) + " poses" : "none");
+    row("invalid poses", std::to_string(sum.invalid_pose_count));
+    if (sum.type == "tum")
+      row("dropped frames", std::to_string(sum.dropped_frames) + " (no depth " +
+                                std::to_string(sum.dropped_no_depth) + ", no pose " +
+                                std::to_string(sum.dropped_no_pose) + ", within " +
+                                fmt("%g", opt.max_dt) + " s)");
+    row("time span", fmt("%.3f", j["first_timestamp"]) + " .. " + fmt("%.3f", j["last_timestamp"]) + " s");
+    row("first pose", pose_text(first));
+    row("last pose", pose_text(last));
+    if (!sum.mesh_path.empty()) row("mesh", sum.mesh_path);
+    if (!sum.bounds_path.empty()) row("bounds", sum.bounds_path);
+    row("missing files", std::to_string(sum.missing_files.size()));
+    for (const auto& m : sum.missing_files) row("", m);
+    row("frames read", std::to_string(frames_read) + ", " + std::to_string(frame_errors.size()) + " errors");
+    for (const auto& e : frame_errors) row("", e.get<std::string>());
+    for (const auto& w : sum.warnings) row("warning", w);
+  }
+  std::fflush(stdout);
+  if (!sum.missing_files.empty())
+    throw InputError(sum.missing_files.front() + ": file not found (" +
+                     std::to_string(sum.missing_files.size()) + " missing file(s) in all)");
+  if (!frame_errors.empty()) throw InputError(frame_errors.front().get<std::string>());
+  return kExitOk;
+}
+
+CommandRegistrar reg({"dataset", [](CLI::App& app) -> std::function<int()> {
+  auto* sub = app.add_subcommand("dataset", "inspect dataset folders (replica, tum, scannet, synthetic)");
+  sub->require_subcommand(1);
+  auto* info = sub->add_subcommand("info", "summarise a dataset folder as the loaders see it");
+  auto opt = std::make_shared<DatasetInfoOptions>();
+  info->add_option("--path", opt->path, "dataset folder")->required();
+  info->add_option("--dataset", opt->dataset, "replica|tum|scannet|synthetic|auto")->capture_default_str();
+  info->add_flag("--json", opt->json, "print one JSON object to stdout");
+  info->add_flag("--check-all", opt->check_all, "read every frame (default: the first and the last)");
+  info->add_option("--max-dt", opt->max_dt, "TUM association tolerance in seconds")->capture_default_str();
+  return [opt, info]() -> int {
+    if (info->parsed()) return run_info(*opt);
+    return kExitUsage;
+  };
+}, /*order=*/40});
+
+}  // namespace
+}  // namespace unislam::app

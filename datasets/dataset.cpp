@@ -1,0 +1,50 @@
+// Dataset factory and layout detection.
+#include "datasets/dataset.h"
+
+#include "datasets/replica.h"
+#include "datasets/scannet.h"
+#include "datasets/sequence_source.h"
+#include "datasets/tum.h"
+
+namespace unislam {
+
+Result<DatasetType> detect_dataset_type(const std::string& root) {
+  if (!is_dir(root)) return error_at(root, "dataset folder not found");
+  if (is_file(join_path(root, "rgb.txt"))) return DatasetType::kTum;
+  if (is_dir(join_path(root, "color")) && is_dir(join_path(root, "pose"))) return DatasetType::kScanNet;
+  const bool results = is_dir(join_path(root, "results"));
+  if (results && is_file(join_path(root, "cam.json")) && is_file(join_path(root, "mesh.ply")))
+    return DatasetType::kSynthetic;
+  if (results && is_file(join_path(root, "traj.txt"))) return DatasetType::kReplica;
+  return error_at(root, "cannot detect the dataset type (expected rgb.txt for tum, color/ + pose/ for "
+                        "scannet, results/ + cam.json + mesh.ply for synthetic, results/ + traj.txt "
+                        "for replica); pass the type explicitly");
+}
+
+Result<std::unique_ptr<FrameSource>> open_dataset(const std::string& root, DatasetType type,
+                                                  const DatasetOptions& options) {
+  Status s = options.validate();
+  if (!s) return s;
+  switch (type) {
+    case DatasetType::kReplica: return open_replica(root, options, /*synthetic=*/false);
+    case DatasetType::kSynthetic: return open_replica(root, options, /*synthetic=*/true);
+    case DatasetType::kTum: return open_tum(root, options);
+    case DatasetType::kScanNet: return open_scannet(root, options);
+  }
+  return Status::Error("unknown dataset type");
+}
+
+Result<std::unique_ptr<FrameSource>> open_dataset(const std::string& root, const std::string& type,
+                                                  const DatasetOptions& options) {
+  DatasetType t;
+  if (type.empty() || type == "auto") {
+    auto detected = detect_dataset_type(root);
+    if (!detected) return detected.status();
+    t = *detected;
+  } else if (!parse_dataset_type(type, &t)) {
+    return Status::Error("unknown dataset type '" + type + "' (expected replica, tum, scannet, synthetic or auto)");
+  }
+  return open_dataset(root, t, options);
+}
+
+}  // namespace unislam

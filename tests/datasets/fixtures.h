@@ -1,0 +1,144 @@
+// Test fixtures for the dataset loaders: tiny Replica / TUM / ScanNet / synthetic folders written
+// into a fresh temporary directory, with depth values that encode the pixel so tests can check
+// resampling against an independent expectation.
+#pragma once
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "core/fileutil.h"
+#include "core/image_io.h"
+#include "core/rng.h"
+#include "core/se3.h"
+#include "core/trajectory.h"
+
+namespace unislam::test {
+
+// A unique empty folder under the system temp dir, removed with the object.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& leaf = "") {
+    static std::atomic<int> counter{0};
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string name = "unislam_datasets_";
+    if (info) name += std::string(info->test_suite_name()) + "_" + info->name();
+    name += "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
+    for (char& c : name)
+      if (c == '/') c = '_';
+    base_ = std::filesystem::temp_directory_path() / name;
+    std::filesystem::remove_all(base_);
+    path_ = leaf.empty() ? base_ : base_ / leaf;
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(base_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  std::string path() const { return path_.string(); }
+  std::string file(const std::string& rel) const { return (path_ / rel).string(); }
+
+ private:
+  std::filesystem::path base_, path_;
+};
+
+inline ::testing::AssertionResult Contains(const std::string& haystack, const std::string& needle) {
+  if (haystack.find(needle) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "'" << haystack << "' does not contain '" << needle << "'";
+}
+
+inline void write_text(const std::string& path, const std::string& text) {
+  ASSERT_TRUE(write_file_atomic(path, text).ok()) << path;
+}
+
+// Raw depth that encodes its pixel: 1 + x + 100 * y + 5000 * frame (decodable after resampling).
+inline uint16_t raw_depth_value(int x, int y, int frame) {
+  return static_cast<uint16_t>(1 + x + 100 * y + 5000 * frame);
+}
+inline ImageU16 coded_depth(int w, int h, int frame) {
+  ImageU16 d(w, h, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) d.at(x, y) = raw_depth_value(x, y, frame);
+  return d;
+}
+// Uniform colour per frame (survives JPEG and resizing nearly exactly).
+inline std::array<uint8_t, 3> frame_rgb(int frame) {
+  return {static_cast<uint8_t>(40 + 20 * (frame % 10)), static_cast<uint8_t>(200 - 15 * (frame % 10)),
+          static_cast<uint8_t>(90 + 7 * frame % 100)};
+}
+inline ImageU8 uniform_rgb(int w, int h, int frame) {
+  ImageU8 c(w, h, 3);
+  const auto rgb = frame_rgb(frame);
+  for (size_t i = 0; i < c.pixel_count(); ++i)
+    for (int k = 0; k < 3; ++k) c.data[i * 3 + k] = rgb[k];
+  return c;
+}
+
+// A smooth random-ish trajectory, seeded.
+inline std::vector<SE3d> make_poses(int n, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<SE3d> poses;
+  for (int i = 0; i < n; ++i) {
+    Eigen::Matrix<double, 6, 1> xi;
+    for (int k = 0; k < 6; ++k) xi[k] = rng.uniform(-0.5, 0.5);
+    xi.head<3>() += Vec3d(0.1 * i, 0.02 * i, 1.0);
+    poses.push_back(se3_exp(xi));
+  }
+  return poses;
+}
+
+inline void write_replica_traj(const std::string& path, const std::vector<SE3d>& poses) {
+  Trajectory t;
+  for (size_t i = 0; i < poses.size(); ++i) t.push_back(static_cast<double>(i), poses[i]);
+  ASSERT_TRUE(write_trajectory(path, t, TrajectoryFormat::kReplica).ok());
+}
+
+inline std::string cam_json(int w, int h, double fx, double fy, double cx, double cy, double scale) {
+  char buf[256];
+  std::snprintf(buf, sizeof(buf),
+                "{\"width\": %d, \"height\": %d, \"fx\": %.17g, \"fy\": %.17g, \"cx\": %.17g, "
+                "\"cy\": %.17g, \"depth_scale\": %.17g}\n",
+                w, h, fx, fy, cx, cy, scale);
+  return buf;
+}
+
+// Replica layout: results/frame%06d.jpg, results/depth%06d.png, traj.txt.
+inline std::vector<SE3d> write_replica(const std::string& root, int n, int w, int h, uint64_t seed = 1) {
+  std::filesystem::create_directories(root + "/results");
+  char name[64];
+  for (int i = 0; i < n; ++i) {
+    std::snprintf(name, sizeof(name), "/results/frame%06d.jpg", i);
+    EXPECT_TRUE(write_rgb8(root + name, uniform_rgb(w, h, i)).ok());
+    std::snprintf(name, sizeof(name), "/results/depth%06d.png", i);
+    EXPECT_TRUE(write_u16(root + name, coded_depth(w, h, i)).ok());
+  }
+  auto poses = make_poses(n, seed);
+  write_replica_traj(root + "/traj.txt", poses);
+  return poses;
+}
+
+// Truncates a file to `fraction` of its size (a half-written download).
+inline void truncate_file(const std::string& path, double fraction) {
+  const auto size = std::filesystem::file_size(path);
+  std::filesystem::resize_file(path, static_cast<uintmax_t>(size * fraction));
+}
+
+inline std::string tum_line(double t, const SE3d& p) {
+  const Quatd q = quat_of(p);
+  const Vec3d x = p.translation();
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", t, x.x(), x.y(), x.z(),
+                q.x(), q.y(), q.z(), q.w());
+  return buf;
+}
+
+}  // namespace unislam::test

@@ -1,0 +1,126 @@
+// `unislam dataset info --json` on generated fixtures: the built binary's JSON against what the
+// fixtures hold, and exit code 1 with a message naming the file on bad input.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "tests/datasets/fixtures.h"
+
+#ifndef UNISLAM_BINARY
+#error "UNISLAM_BINARY must name the unislam executable"
+#endif
+
+namespace unislam {
+namespace {
+using test::Contains;
+using test::TempDir;
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr (redirected to a file)
+};
+
+RunResult run_unislam(const std::string& args, const TempDir& scratch) {
+  const std::string err_path = scratch.file("stderr.txt");
+  const std::string cmd = std::string(UNISLAM_BINARY) + " " + args + " 2>" + err_path;
+  RunResult r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) r.out.append(buf.data(), n);
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err_path);
+  r.err.assign(std::istreambuf_iterator<char>(in), {});
+  return r;
+}
+
+TEST(DatasetsCli, InfoJsonOnReplicaWithInvalidPose) {
+  TempDir dir, scratch;
+  test::write_replica(dir.path(), 4, 32, 24);
+  test::write_text(dir.file("cam.json"), test::cam_json(32, 24, 30, 29, 15.5, 11.5, 1000.0));
+  auto poses = test::make_poses(4, 1);
+  poses[3].matrix().setConstant(-std::numeric_limits<double>::infinity());
+  test::write_replica_traj(dir.file("traj.txt"), poses);
+  const RunResult r = run_unislam("dataset info --json --path " + dir.path(), scratch);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["type"], "replica");
+  EXPECT_EQ(j["frames"], 4);
+  EXPECT_EQ(j["width"], 32);
+  EXPECT_EQ(j["height"], 24);
+  EXPECT_EQ(j["intrinsics"]["fy"], 29.0);
+  EXPECT_EQ(j["depth_scale"], 1000.0);
+  EXPECT_EQ(j["invalid_poses"], 1);
+  EXPECT_EQ(j["missing_files"].size(), 0u);
+  // First and last *valid* poses: frames 0 and 2.
+  EXPECT_EQ(j["first_pose"]["frame"], 0);
+  EXPECT_EQ(j["last_pose"]["frame"], 2);
+  const Vec3d t = poses[2].translation();
+  EXPECT_NEAR(j["last_pose"]["t"][0].get<double>(), t.x(), 1e-9);
+  EXPECT_NEAR(j["last_pose"]["t"][2].get<double>(), t.z(), 1e-9);
+  // The human table names the same things.
+  const RunResult table = run_unislam("dataset info --path " + dir.path(), scratch);
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_TRUE(Contains(table.out, "invalid poses        1"));
+  EXPECT_TRUE(Contains(table.out, "replica"));
+}
+
+TEST(DatasetsCli, InfoJsonOnTumCountsDrops) {
+  TempDir dir("rgbd_dataset_freiburg3_cli"), scratch;
+  std::filesystem::create_directories(dir.file("rgb"));
+  std::filesystem::create_directories(dir.file("depth"));
+  // Three frames; the middle RGB frame has no depth within 0.08 s.
+  test::write_text(dir.file("rgb.txt"), "1.00 rgb/a.png\n1.50 rgb/b.png\n2.00 rgb/c.png\n");
+  test::write_text(dir.file("depth.txt"), "1.01 depth/a.png\n2.02 depth/c.png\n");
+  test::write_text(dir.file("groundtruth.txt"), "0.99 0 0 0 0 0 0 1\n1.5 1 0 0 0 0 0 1\n2.01 2 0 0 0 0 0 1\n");
+  for (const char* n : {"a", "b", "c"}) {
+    ASSERT_TRUE(write_rgb8(dir.file(std::string("rgb/") + n + ".png"), test::uniform_rgb(640, 480, 0)).ok());
+    if (std::string(n) != "b") {
+      ASSERT_TRUE(write_u16(dir.file(std::string("depth/") + n + ".png"), ImageU16(640, 480, 1, 5000)).ok());
+    }
+  }
+  const RunResult r = run_unislam("dataset info --json --path " + dir.path(), scratch);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["type"], "tum");
+  EXPECT_EQ(j["frames"], 2);
+  EXPECT_EQ(j["dropped_frames"], 1);
+  EXPECT_EQ(j["dropped_no_depth"], 1);
+  EXPECT_EQ(j["intrinsics"]["fx"], 535.4);  // fr3 from the folder name
+  EXPECT_EQ(j["depth_scale"], 5000.0);
+  // Ground truth relative to the first frame: the last is 2 m along x.
+  EXPECT_NEAR(j["last_pose"]["t"][0].get<double>(), 2.0, 1e-9);
+  EXPECT_NEAR(j["first_pose"]["t"][0].get<double>(), 0.0, 1e-9);
+}
+
+TEST(DatasetsCli, InfoReportsMissingFilesAndExitsOne) {
+  TempDir dir, scratch;
+  test::write_replica(dir.path(), 3, 32, 24);
+  test::write_text(dir.file("cam.json"), test::cam_json(32, 24, 30, 30, 15.5, 11.5, 1000.0));
+  std::filesystem::remove(dir.file("results/frame000001.jpg"));
+  const RunResult r = run_unislam("dataset info --json --path " + dir.path(), scratch);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(Contains(r.err, "frame000001.jpg"));
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["missing_files"].size(), 1u);
+  EXPECT_TRUE(Contains(j["missing_files"][0].get<std::string>(), "frame000001.jpg"));
+}
+
+TEST(DatasetsCli, BadInputExitsOneNamingTheFolder) {
+  TempDir scratch;
+  const std::string missing = scratch.file("nope");
+  const RunResult r = run_unislam("dataset info --path " + missing, scratch);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(Contains(r.err, missing));
+  EXPECT_TRUE(r.out.empty());
+  EXPECT_EQ(run_unislam("dataset info", scratch).exit_code, 2);  // --path is required
+}
+
+}  // namespace
+}  // namespace unislam

@@ -1,0 +1,122 @@
+// ScanNet loader: integer file ordering, colour resized to the depth size, -inf poses flagged,
+// intrinsics from intrinsic_depth.txt, edge crop.
+#include <gtest/gtest.h>
+
+#include "datasets/dataset.h"
+#include "datasets/scannet.h"
+#include "tests/datasets/fixtures.h"
+
+namespace unislam {
+namespace {
+using test::Contains;
+using test::TempDir;
+
+constexpr int kDw = 32, kDh = 24;  // depth size; colour is twice as large
+
+std::string matrix_text(const Mat4d& m) {
+  std::string s;
+  char buf[64];
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      std::snprintf(buf, sizeof(buf), "%s%.17g", c ? " " : "", m(r, c));
+      s += buf;
+    }
+    s += "\n";
+  }
+  return s;
+}
+
+// Frames 0..n-1 (n > 10 so that "10" must sort after "9"); pose `invalid` is all -inf.
+std::vector<SE3d> write_scannet(const std::string& root, int n, int invalid) {
+  for (const char* d : {"color", "depth", "pose", "intrinsic"}) std::filesystem::create_directories(root + "/" + d);
+  const auto poses = test::make_poses(n, 5);
+  for (int i = 0; i < n; ++i) {
+    const std::string s = std::to_string(i);
+    EXPECT_TRUE(write_rgb8(root + "/color/" + s + ".jpg", test::uniform_rgb(2 * kDw, 2 * kDh, i)).ok());
+    EXPECT_TRUE(write_u16(root + "/depth/" + s + ".png", test::coded_depth(kDw, kDh, i)).ok());
+    Mat4d m = poses[i].matrix();
+    if (i == invalid) m.setConstant(-std::numeric_limits<double>::infinity());
+    // ScanNet writes a lost pose as 16 "-inf" entries.
+    test::write_text(root + "/pose/" + s + ".txt", matrix_text(m));
+  }
+  Mat4d k = Mat4d::Identity();
+  k(0, 0) = 28.5;
+  k(1, 1) = 29.5;
+  k(0, 2) = 15.75;
+  k(1, 2) = 11.25;
+  test::write_text(root + "/intrinsic/intrinsic_depth.txt", matrix_text(k));
+  return poses;
+}
+
+TEST(DatasetsScanNet, LoadsWithInvalidPoseFlagged) {
+  TempDir dir("scene0000_00");
+  const auto poses = write_scannet(dir.path(), 12, 5);
+  auto src = open_dataset(dir.path(), "auto");
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  EXPECT_EQ((*src)->type_name(), "scannet");
+  ASSERT_EQ((*src)->size(), 12u);
+  const PinholeCamera& c = (*src)->camera();
+  EXPECT_EQ(c.width, kDw);
+  EXPECT_EQ(c.height, kDh);
+  EXPECT_EQ(c.fx, 28.5);
+  EXPECT_EQ(c.fy, 29.5);
+  EXPECT_EQ(c.cx, 15.75);
+  EXPECT_EQ(c.cy, 11.25);
+  EXPECT_EQ((*src)->depth_scale(), 1000.0);
+  EXPECT_EQ((*src)->summary().invalid_pose_count, 1u);
+  EXPECT_EQ((*src)->summary().gt_pose_count, 12u);
+  EXPECT_TRUE((*src)->gt_pose(5).present);
+  EXPECT_FALSE((*src)->gt_pose(5).valid);
+  for (size_t i : {0u, 5u, 9u, 10u, 11u}) {
+    auto f = (*src)->frame(i);
+    ASSERT_TRUE(f.ok()) << f.status().message();
+    // Integer order: frame i is i.png, not the i-th name in lexicographic order.
+    EXPECT_TRUE(Contains(f->depth_path, "/depth/" + std::to_string(i) + ".png"));
+    EXPECT_FLOAT_EQ(f->depth_m.at(4, 3), test::raw_depth_value(4, 3, i) / 1000.0f);
+    ASSERT_EQ(f->color.width, kDw);
+    ASSERT_EQ(f->color.height, kDh);
+    const auto rgb = test::frame_rgb(i);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(f->color.at(16, 12, k), rgb[k] / 255.0f, 3.0f / 255.0f);
+    EXPECT_EQ(f->gt_pose_valid, i != 5);
+    if (i != 5) {
+      EXPECT_LT((f->world_from_cam_gt.matrix() - poses[i].matrix()).cwiseAbs().maxCoeff(), 1e-9);
+    } else {
+      EXPECT_FALSE(is_finite(f->world_from_cam_gt));
+    }
+  }
+}
+
+TEST(DatasetsScanNet, EdgeCropShiftsPrincipalPointAndPixels) {
+  TempDir dir;
+  write_scannet(dir.path(), 2, -1);
+  DatasetOptions opt;
+  opt.crop_edge = 3;
+  auto src = open_dataset(dir.path(), "scannet", opt);
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  EXPECT_EQ((*src)->camera().width, kDw - 6);
+  EXPECT_EQ((*src)->camera().cx, 15.75 - 3);
+  EXPECT_EQ((*src)->summary().invalid_pose_count, 0u);
+  auto f = (*src)->frame(1);
+  ASSERT_TRUE(f.ok());
+  EXPECT_FLOAT_EQ(f->depth_m.at(0, 0), test::raw_depth_value(3, 3, 1) / 1000.0f);
+  EXPECT_FLOAT_EQ(f->depth_m.at(25, 17), test::raw_depth_value(28, 20, 1) / 1000.0f);
+}
+
+TEST(DatasetsScanNet, MatrixReaderErrors) {
+  TempDir dir;
+  test::write_text(dir.file("a.txt"), "1 0 0 0\n0 1 0 0\n0 0 1 x\n0 0 0 1\n");
+  auto m = read_matrix4(dir.file("a.txt"));
+  ASSERT_FALSE(m.ok());
+  EXPECT_TRUE(Contains(m.status().message(), dir.file("a.txt") + ":3"));
+  test::write_text(dir.file("b.txt"), "1 0 0 0\n0 1 0 0\n0 0 1 0\n");
+  m = read_matrix4(dir.file("b.txt"));
+  ASSERT_FALSE(m.ok());
+  EXPECT_TRUE(Contains(m.status().message(), "4 rows"));
+  test::write_text(dir.file("c.txt"), "1 0 0\n");
+  m = read_matrix4(dir.file("c.txt"));
+  ASSERT_FALSE(m.ok());
+  EXPECT_TRUE(Contains(m.status().message(), "c.txt:1"));
+}
+
+}  // namespace
+}  // namespace unislam
