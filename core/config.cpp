@@ -31,7 +31,8 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
     if (v.IsMap()) {
       flatten(v, key, file, out);
     } else {
-      (*out)[key] = {node_to_text(v), file, v.Mark().line + 1};
+      // The key's line: a null value's own mark points past it, at the next token.
+      (*out)[key] = {node_to_text(v), file, it->first.Mark().line + 1};
     }
   }
 }
@@ -55,9 +56,16 @@ Result<Config> load_recursive(const std::string& path, int depth, std::vector<st
   if (root["inherit_from"]) {
     std::vector<std::string> parents;
     const YAML::Node p = root["inherit_from"];
-    if (p.IsScalar()) parents.push_back(p.Scalar());
-    else if (p.IsSequence()) for (const auto& e : p) parents.push_back(e.as<std::string>());
-    else return error_at(path, p.Mark().line + 1, "inherit_from must be a path or a list of paths");
+    if (p.IsScalar()) {
+      parents.push_back(p.Scalar());
+    } else if (p.IsSequence()) {
+      for (const auto& e : p) {
+        if (!e.IsScalar()) return error_at(path, e.Mark().line + 1, "inherit_from must be a path or a list of paths");
+        parents.push_back(e.Scalar());
+      }
+    } else {
+      return error_at(path, p.Mark().line + 1, "inherit_from must be a path or a list of paths");
+    }
     for (const auto& parent : parents) {
       fs::path pp(parent);
       if (pp.is_relative()) pp = fs::path(path).parent_path() / pp;
@@ -85,7 +93,12 @@ Result<Config> Config::parse(const std::string& yaml, const std::string& name) {
   Config c;
   if (root.IsNull()) return c;
   if (!root.IsMap()) return error_at(name, 1, "expected a YAML mapping at the top level");
-  flatten(root, "", name, &c.entries_);
+  try {
+    flatten(root, "", name, &c.entries_);
+  } catch (const YAML::Exception& e) {
+    // e.g. a key that is itself a sequence or map ("? [a, b]").
+    return error_at(name, e.mark.line + 1, "expected plain scalar keys: " + e.msg);
+  }
   return c;
 }
 

@@ -60,15 +60,22 @@ Status write_file_atomic(const std::string& path, const std::string& content) {
 }
 
 Result<std::string> read_file(const std::string& path) {
+  std::error_code ec;
+  // A folder opens as a stream on Linux and reads as empty: name it instead.
+  if (fs::is_directory(path, ec)) return error_at(path, "is a folder, expected a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    std::error_code ec;
     if (!fs::exists(path, ec)) return error_at(path, "file not found");
     return error_at(path, "cannot open for reading");
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  std::string content;
+  std::vector<char> buf(1 << 16);
+  while (in) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    content.append(buf.data(), static_cast<size_t>(in.gcount()));
+  }
+  if (in.bad()) return error_at(path, "read error");
+  return content;
 }
 
 namespace {
@@ -150,6 +157,8 @@ std::string sha256_hex(const std::string& bytes) {
 }
 
 Result<std::string> sha256_file(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return error_at(path, "is a folder, expected a file to hash");
   std::ifstream in(path, std::ios::binary);
   if (!in) return error_at(path, "cannot open for hashing");
   Sha256 s;
@@ -158,6 +167,7 @@ Result<std::string> sha256_file(const std::string& path) {
     in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
     s.update(reinterpret_cast<const uint8_t*>(buf.data()), static_cast<size_t>(in.gcount()));
   }
+  if (in.bad()) return error_at(path, "read error while hashing");
   return s.hex();
 }
 

@@ -97,6 +97,8 @@ Result<ImageU16> read_u16(const std::string& path) {
 }
 
 Result<DepthImage> read_depth_png(const std::string& path, double depth_scale) {
+  if (!(depth_scale > 0) || !std::isfinite(depth_scale))
+    return error_at(path, "depth scale must be positive and finite, got " + std::to_string(depth_scale));
   auto raw = read_u16(path);
   if (!raw) return raw.status();
   DepthImage out(raw->width, raw->height, 1);
@@ -107,6 +109,8 @@ Result<DepthImage> read_depth_png(const std::string& path, double depth_scale) {
 
 Status write_rgb8(const std::string& path, const ImageU8& rgb, int jpeg_quality) {
   UNISLAM_CHECK(rgb.channels == 3, "write_rgb8 needs 3 channels");
+  UNISLAM_CHECK(rgb.data.size() == rgb.pixel_count() * 3, "write_rgb8: data size does not match width x height");
+  if (rgb.empty()) return error_at(path, "cannot write an empty image");
   cv::Mat m(rgb.height, rgb.width, CV_8UC3, const_cast<uint8_t*>(rgb.data.data()));
   cv::Mat bgr;
   cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
@@ -115,6 +119,8 @@ Status write_rgb8(const std::string& path, const ImageU8& rgb, int jpeg_quality)
 
 Status write_u16(const std::string& path, const ImageU16& img) {
   UNISLAM_CHECK(img.channels == 1, "write_u16 needs 1 channel");
+  UNISLAM_CHECK(img.data.size() == img.pixel_count(), "write_u16: data size does not match width x height");
+  if (img.empty()) return error_at(path, "cannot write an empty image");
   cv::Mat m(img.height, img.width, CV_16UC1, const_cast<uint16_t*>(img.data.data()));
   return imwrite_atomic(path, m, {});
 }
@@ -135,6 +141,8 @@ Status write_depth_png(const std::string& path, const DepthImage& depth_m, doubl
 
 Status write_exr(const std::string& path, const ImageF& img) {
   UNISLAM_CHECK(img.channels == 1 || img.channels == 3, "write_exr needs 1 or 3 channels");
+  UNISLAM_CHECK(img.data.size() == img.pixel_count() * img.channels, "write_exr: data size does not match");
+  if (img.empty()) return error_at(path, "cannot write an empty image");
   const fs::path p(path);
   if (!p.parent_path().empty()) {
     Status s = ensure_dir(p.parent_path().string());

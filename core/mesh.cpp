@@ -75,6 +75,7 @@ void TriangleMesh::remove_unreferenced_vertices() {
 }
 
 TriangleMesh TriangleMesh::filter_faces(const std::vector<bool>& keep) const {
+  UNISLAM_CHECK(keep.size() == faces.size(), "filter_faces needs one flag per face");
   TriangleMesh out;
   out.vertices = vertices;
   out.colors = colors;

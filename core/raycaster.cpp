@@ -3,6 +3,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -165,7 +166,17 @@ CameraRender RayCaster::render(const PinholeCamera& cam, const SE3d& world_from_
   return out;
 }
 
-Vec3f closest_point_on_triangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c) {
+namespace {
+Vec3f closest_point_on_segment(const Vec3f& p, const Vec3f& a, const Vec3f& b) {
+  const Vec3f ab = b - a;
+  const float l2 = ab.squaredNorm();
+  const float t = l2 > 0 ? std::clamp((p - a).dot(ab) / l2, 0.0f, 1.0f) : 0.0f;
+  return a + t * ab;
+}
+
+// Ericson's Voronoi-region walk; divides by zero (and returns non-finite values) on zero-area
+// triangles, which the caller then handles.
+Vec3f closest_point_on_triangle_ericson(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c) {
   const Vec3f ab = b - a, ac = c - a, ap = p - a;
   const float d1 = ab.dot(ap), d2 = ac.dot(ap);
   if (d1 <= 0 && d2 <= 0) return a;
@@ -183,6 +194,18 @@ Vec3f closest_point_on_triangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, 
   if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
   const float denom = 1.0f / (va + vb + vc);
   return a + ab * (vb * denom) + ac * (vc * denom);
+}
+}  // namespace
+
+Vec3f closest_point_on_triangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c) {
+  const Vec3f q = closest_point_on_triangle_ericson(p, a, b, c);
+  if (q.allFinite()) return q;
+  // Zero-area triangle (repeated or collinear vertices, common in marching-cubes output): it is
+  // the union of its edges, so the answer is the nearest edge point.
+  Vec3f best = closest_point_on_segment(p, a, b);
+  for (const Vec3f& cand : {closest_point_on_segment(p, b, c), closest_point_on_segment(p, c, a)})
+    if ((cand - p).squaredNorm() < (best - p).squaredNorm()) best = cand;
+  return best;
 }
 
 ClosestPoint RayCaster::closest_point(const Vec3f& p, float max_distance) const {

@@ -79,7 +79,8 @@ class RayCaster {
   std::unique_ptr<Impl> impl_;
 };
 
-// Exact closest point on triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).
+// Exact closest point on triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5);
+// zero-area triangles are treated as the union of their edges (always a finite answer).
 Vec3f closest_point_on_triangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c);
 
 }  // namespace unislam

@@ -183,6 +183,35 @@ TEST(Config, ToYamlRoundTripsThroughParse) {
   EXPECT_EQ(*back->get_string("title", ""), "a: b # not a comment");
 }
 
+TEST(Config, NonScalarKeysAndBadInheritFromAreErrorsNotExceptions) {
+  auto k = Config::parse("ok: 1\n? [a, b]\n: 1\n", "keys.yaml");
+  ASSERT_FALSE(k.ok());
+  EXPECT_TRUE(Contains(k.status().message(), "keys.yaml"));
+  TempDir dir;
+  write(dir.file("c.yaml"), "inherit_from: [{a: 1}]\n");
+  auto c = Config::load(dir.file("c.yaml"));
+  ASSERT_FALSE(c.ok());
+  EXPECT_TRUE(Contains(c.status().message(), "inherit_from"));
+  write(dir.file("d.yaml"), "inherit_from: {a: 1}\n");
+  EXPECT_FALSE(Config::load(dir.file("d.yaml")).ok());
+  // A folder where a config file is expected.
+  auto f = Config::load(dir.path());
+  ASSERT_FALSE(f.ok());
+  EXPECT_TRUE(Contains(f.status().message(), "folder"));
+}
+
+TEST(Config, KeyWithoutValueReportsItsOwnLine) {
+  auto c = Config::parse("first: 1\nempty_one:\nlast: 2\n", "n.yaml");
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c->entries().at("empty_one").value, "");
+  ASSERT_TRUE(c->get_int("first", 0).ok());
+  ASSERT_TRUE(c->get_int("last", 0).ok());
+  const Status s = c->check_no_unknown_keys();
+  ASSERT_FALSE(s.ok());
+  EXPECT_TRUE(Contains(s.message(), "n.yaml:2:"));
+  EXPECT_TRUE(Contains(s.message(), "'empty_one'"));
+}
+
 TEST(Config, MergeOverridesKeyByKey) {
   auto a = Config::parse("x: 1\ny: 2\n", "a");
   auto b = Config::parse("y: 3\nz: 4\n", "b");

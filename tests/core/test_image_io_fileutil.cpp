@@ -180,6 +180,24 @@ TEST(ImageIo, TruncatedAndCorruptImagesAreErrorsNamingTheFile) {
   EXPECT_TRUE(Contains(wrong.status().message(), "16-bit"));
 }
 
+TEST(ImageIo, EmptyImagesAndBadDepthScaleAreErrors) {
+  TempDir dir;
+  EXPECT_FALSE(write_rgb8(dir.file("e.png"), ImageU8(0, 0, 3)).ok());
+  EXPECT_FALSE(write_u16(dir.file("e16.png"), ImageU16(0, 5, 1)).ok());
+  EXPECT_FALSE(write_exr(dir.file("e.exr"), ImageF(0, 0, 1)).ok());
+  DepthImage d(4, 4, 1, 1.0f);
+  ASSERT_TRUE(write_depth_png(dir.file("d.png"), d, 1000).ok());
+  for (double bad : {0.0, -5.0, std::nan("")}) {
+    auto r = read_depth_png(dir.file("d.png"), bad);
+    ASSERT_FALSE(r.ok());
+    EXPECT_TRUE(Contains(r.status().message(), "depth scale"));
+  }
+  // Nothing but the one good file was left behind.
+  size_t n = 0;
+  for (const auto& e : fs::directory_iterator(dir.path())) n += e.is_regular_file();
+  EXPECT_EQ(n, 1u);
+}
+
 TEST(Frame, FloatAndByteColourConversions) {
   ImageU8 u(2, 1, 3);
   u.data = {0, 128, 255, 1, 2, 3};
@@ -245,6 +263,11 @@ TEST(FileUtil, WriteFileAtomicLeavesNoTempFile) {
   ASSERT_FALSE(missing.ok());
   EXPECT_TRUE(Contains(missing.status().message(), "nope.txt"));
   EXPECT_TRUE(ensure_dir(dir.file("x/y/z")).ok());
+  // A folder is not a file: an error, not an empty string.
+  auto folder = read_file(dir.file("x/y"));
+  ASSERT_FALSE(folder.ok());
+  EXPECT_TRUE(Contains(folder.status().message(), "folder"));
+  EXPECT_FALSE(sha256_file(dir.file("x/y")).ok());
   EXPECT_TRUE(fs::is_directory(dir.file("x/y/z")));
 }
 

@@ -134,9 +134,9 @@ TEST(RayCaster, AgreesWithBruteForceMollerTrumbore) {
       }
       ++hits;
       EXPECT_EQ(got[i].prim_id, want.prim) << "seed " << seed << " ray " << i;
-      EXPECT_NEAR(got[i].t, want.t, 1e-4 * std::max(1.0, want.t));
-      EXPECT_NEAR(got[i].u, want.u, 1e-3);
-      EXPECT_NEAR(got[i].v, want.v, 1e-3);
+      EXPECT_NEAR(got[i].t, want.t, 2e-5 * std::max(1.0, want.t));
+      EXPECT_NEAR(got[i].u, want.u, 1e-4);
+      EXPECT_NEAR(got[i].v, want.v, 1e-4);
       EXPECT_NEAR(got[i].distance, want.t * rays[i].direction.cast<double>().norm(), 1e-4 * std::max(1.0, want.t));
       // The reported hit point lies on the triangle at the barycentrics.
       const auto& f = mesh.faces[got[i].prim_id];
@@ -446,6 +446,33 @@ TEST(RayCaster, ClosestPointMatchesBruteForceOverAllTriangles) {
     }
   }
   EXPECT_GT(compared, 1900);
+}
+
+TEST(RayCaster, DegenerateTrianglesGiveFiniteAnswers) {
+  // Zero-area faces (a repeated vertex, three collinear vertices) occur in marching-cubes output.
+  TriangleMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {0, 1, 0}, {5, 5, 5}};
+  m.faces = {{0, 1, 2}, {4, 4, 4}, {0, 0, 3}, {0, 1, 3}};
+  const RayCaster rc(m);
+  Rng rng(71);
+  for (int i = 0; i < 500; ++i) {
+    const Vec3f p(rng.uniform(-3, 6), rng.uniform(-3, 6), rng.uniform(-3, 6));
+    const ClosestPoint cp = rc.closest_point(p);
+    ASSERT_GE(cp.prim_id, 0);
+    ASSERT_TRUE(cp.point.allFinite()) << p.transpose();
+    ASSERT_TRUE(std::isfinite(cp.distance));
+    for (const auto& f : m.faces) {
+      const Vec3f c = closest_point_on_triangle(p, m.vertices[f[0]], m.vertices[f[1]], m.vertices[f[2]]);
+      ASSERT_TRUE(c.allFinite());
+      EXPECT_LE(cp.distance, (c - p).norm() + 1e-5f);
+    }
+  }
+  Ray r;
+  r.origin = Vec3f(0.2f, 0.2f, 1);
+  r.direction = Vec3f(0, 0, -1);
+  const RayHit h = rc.cast({r})[0];
+  EXPECT_EQ(h.prim_id, 3);
+  EXPECT_FLOAT_EQ(h.t, 1.0f);
 }
 
 TEST(RayCaster, ParallelQueriesEqualSerialOnes) {

@@ -202,6 +202,13 @@ TEST(Trajectory, MissingFileIsNamed) {
   EXPECT_TRUE(Contains(r.status().message(), "/nonexistent/dir/traj.txt"));
 }
 
+TEST(Trajectory, FolderInsteadOfFileIsAnError) {
+  TempDir dir;
+  auto r = read_trajectory(dir.path(), TrajectoryFormat::kTum);
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(Contains(r.status().message(), dir.path()));
+}
+
 TEST(Trajectory, EmptyFileIsAnEmptyTrajectory) {
   auto r = parse_trajectory("# only a comment\n", TrajectoryFormat::kTum, "gt.txt");
   ASSERT_TRUE(r.ok());
