@@ -1,0 +1,60 @@
+// Depth L1 (eval-protocols.md): z-depth of the ground-truth and reconstructed meshes rendered from
+// seeded virtual views inside the ground-truth mesh's oriented bounding box, compared per pixel.
+//   all-pixels  mean |D_gt - D_rec| over every pixel, zeros included (NICE-SLAM, ESLAM, Uni-SLAM)
+//   gt-valid    mean over pixels with 0 < D_gt < 19, views with <= 100 such pixels skipped (Co-SLAM)
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/mesh.h"
+#include "core/se3.h"
+#include "core/status.h"
+#include "eval/stats.h"
+
+namespace unislam::eval {
+
+enum class DepthL1Variant { kAllPixels, kGtValid };
+bool parse_depth_l1_variant(const std::string& name, DepthL1Variant* out);  // all-pixels|gt-valid
+std::string to_string(DepthL1Variant v);
+
+struct DepthL1Options {
+  int views = 1000;
+  int width = 500, height = 500;
+  double focal_px = 300.0;       // fx = fy
+  double principal_px = 249.5;   // cx = cy
+  Vec3d extent_scale{0.3, 0.7, 0.7};   // applied to the OBB extents sorted ascending
+  Vec3d origin_shift_m{0.0, 0.0, 0.4}; // world-frame shift of the sampling box (Replica: +0.4 z)
+  Vec3d up_hint{0.0, 0.0, -1.0};
+  double target_range_m = 1e4;   // look-at target uniform in [-r, r]^3 (rounded to 0.01 as NICE-SLAM)
+  DepthL1Variant variant = DepthL1Variant::kAllPixels;
+  double gt_valid_max_m = 19.0;
+  int gt_valid_min_pixels = 100; // a view needs more than this many valid pixels
+  float near_m = 0.01f, far_m = 10.0f;
+  int max_rejections = 1000;     // per view, when unseen points reject poses
+  PinholeCamera camera() const;
+};
+
+// Seeded virtual views (camera-to-world) in `gt`'s OBB; poses that see any of `unseen_points`
+// (in front of the camera and inside the image) are redrawn.
+Result<std::vector<SE3d>> sample_depth_l1_views(const TriangleMesh& gt, const DepthL1Options& opt, uint64_t seed,
+                                                const std::vector<Vec3f>& unseen_points = {});
+
+struct DepthL1Result {
+  double depth_l1_m = 0;           // mean over used views of the per-view mean
+  ErrorStats per_view_m;
+  size_t views_used = 0, views_skipped = 0;
+  uint64_t rays_cast = 0;
+  std::string variant;
+};
+
+// Error when no view can be used (all skipped), the poses are empty, or a mesh is invalid.
+Result<DepthL1Result> depth_l1(const TriangleMesh& gt, const TriangleMesh& rec, const std::vector<SE3d>& views,
+                               const DepthL1Options& opt);
+
+// Reads "x y z" lines or a PLY's vertices (the unseen-points file).
+Result<std::vector<Vec3f>> read_points(const std::string& path);
+
+}  // namespace unislam::eval

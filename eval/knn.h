@@ -1,0 +1,33 @@
+// Exact 1-nearest-neighbour queries on a 3-D point set (nanoflann KD-tree behind a pImpl), with
+// queries parallel over the batch (core parallel_for).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "core/se3.h"
+
+namespace unislam::eval {
+
+class PointKdTree {
+ public:
+  // Keeps a copy of the points. An empty set answers every query with distance +inf, index -1.
+  explicit PointKdTree(std::vector<Vec3f> points);
+  ~PointKdTree();
+  PointKdTree(const PointKdTree&) = delete;
+  PointKdTree& operator=(const PointKdTree&) = delete;
+
+  // Euclidean distance to, and index of, the nearest point, for each query (in parallel).
+  // `index_out` may be null.
+  void nearest(const Vec3f* queries, size_t n, float* distance_out, int32_t* index_out) const;
+  std::vector<float> nearest_distances(const std::vector<Vec3f>& queries) const;
+  size_t size() const;
+  const std::vector<Vec3f>& points() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace unislam::eval

@@ -1,0 +1,9 @@
+# Tests of the evaluation suite: analytic cases and brute-force oracles written here.
+unislam_add_test(test_eval_trajectory SOURCES test_trajectory.cpp DEPS unislam_eval)
+unislam_add_test(test_eval_recon SOURCES test_recon.cpp DEPS unislam_eval)
+unislam_add_test(test_eval_culling SOURCES test_culling.cpp DEPS unislam_eval)
+unislam_add_test(test_eval_depth_l1 SOURCES test_depth_l1.cpp DEPS unislam_eval)
+unislam_add_test(test_eval_image SOURCES test_image.cpp DEPS unislam_eval)
+unislam_add_test(test_eval_protocol SOURCES test_protocol.cpp DEPS unislam_eval)
+set_source_files_properties(test_trajectory.cpp test_recon.cpp test_culling.cpp test_depth_l1.cpp
+                            PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds")
