@@ -97,6 +97,34 @@ TEST(DatasetsErrors, TruncatedImages) {
   }
 }
 
+TEST(DatasetsErrors, SlightlyTruncatedImagesOfRealisticSize) {
+  // A file cut near its end (a half-finished copy) must be refused, not decoded into a partly
+  // grey image. Noise keeps the files large enough that the cut hits image data.
+  TempDir dir;
+  const int w = 320, h = 240;
+  test::write_replica(dir.path(), 2, w, h);
+  test::write_text(dir.file("cam.json"), test::cam_json(w, h, 300, 300, 159.5, 119.5, 1000.0));
+  ImageU8 noise(w, h, 3);
+  Rng rng(9);
+  for (auto& v : noise.data) v = static_cast<uint8_t>(rng.uniform() * 255);
+  ASSERT_TRUE(write_rgb8(dir.file("results/frame000000.jpg"), noise).ok());
+  ImageU16 depth_noise(w, h, 1);
+  for (auto& v : depth_noise.data) v = static_cast<uint16_t>(1 + rng.uniform() * 60000);
+  ASSERT_TRUE(write_u16(dir.file("results/depth000001.png"), depth_noise).ok());
+  auto src = open_dataset(dir.path(), "replica");
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  ASSERT_TRUE((*src)->frame(0).ok());
+  ASSERT_TRUE((*src)->frame(1).ok());
+  test::truncate_file(dir.file("results/frame000000.jpg"), 0.95);
+  test::truncate_file(dir.file("results/depth000001.png"), 0.999);
+  auto f0 = (*src)->frame(0);
+  ASSERT_FALSE(f0.ok());
+  EXPECT_TRUE(Contains(f0.status().message(), dir.file("results/frame000000.jpg")));
+  auto f1 = (*src)->frame(1);
+  ASSERT_FALSE(f1.ok());
+  EXPECT_TRUE(Contains(f1.status().message(), dir.file("results/depth000001.png")));
+}
+
 TEST(DatasetsErrors, ColourDepthSizeMismatch) {
   TempDir dir;
   write_small_replica(dir, 2);
