@@ -1,0 +1,147 @@
+// Dense and sparse Adam (Kingma & Ba) with bias correction; see adam.h for the sparse semantics.
+#include "slam/field/adam.h"
+
+#include <cmath>
+#include <istream>
+#include <ostream>
+
+#include "core/parallel.h"
+
+namespace unislam::field {
+
+const char* AdamGroupConfig::validate() const {
+  if (!(lr >= 0) || !std::isfinite(lr)) return "lr must be finite and >= 0";
+  if (!(beta1 >= 0 && beta1 < 1)) return "beta1 must be in [0, 1)";
+  if (!(beta2 >= 0 && beta2 < 1)) return "beta2 must be in [0, 1)";
+  if (!(eps > 0)) return "eps must be > 0";
+  return "";
+}
+
+namespace {
+template <class T>
+void write_vec(std::ostream& os, const std::vector<T>& v) {
+  const uint64_t n = v.size();
+  os.write(reinterpret_cast<const char*>(&n), sizeof(n));
+  os.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+}
+template <class T>
+bool read_vec(std::istream& is, std::vector<T>* v) {
+  uint64_t n = 0;
+  if (!is.read(reinterpret_cast<char*>(&n), sizeof(n))) return false;
+  if (n != v->size()) return false;  // sizes are fixed by the field layout
+  return static_cast<bool>(
+      is.read(reinterpret_cast<char*>(v->data()), static_cast<std::streamsize>(n * sizeof(T))));
+}
+}  // namespace
+
+template <class T>
+DenseAdam<T>::DenseAdam(int64_t begin, int64_t end, const AdamGroupConfig& cfg)
+    : begin_(begin), end_(end), cfg_(cfg), m_(end - begin, T(0)), v_(end - begin, T(0)) {}
+
+template <class T>
+void DenseAdam<T>::reset_state() {
+  step_ = 0;
+  std::fill(m_.begin(), m_.end(), T(0));
+  std::fill(v_.begin(), v_.end(), T(0));
+}
+
+template <class T>
+void DenseAdam<T>::step(T* params, T* grads) {
+  ++step_;
+  const double bc1 = 1.0 - std::pow(cfg_.beta1, static_cast<double>(step_));
+  const double bc2 = 1.0 - std::pow(cfg_.beta2, static_cast<double>(step_));
+  const T step_size = static_cast<T>(cfg_.lr / bc1);
+  const T inv_sqrt_bc2 = static_cast<T>(1.0 / std::sqrt(bc2));
+  const T b1 = static_cast<T>(cfg_.beta1), b2 = static_cast<T>(cfg_.beta2);
+  const T eps = static_cast<T>(cfg_.eps);
+  T* p = params + begin_;
+  T* g = grads + begin_;
+  for (int64_t i = 0; i < end_ - begin_; ++i) {
+    m_[i] = b1 * m_[i] + (T(1) - b1) * g[i];
+    v_[i] = b2 * v_[i] + (T(1) - b2) * g[i] * g[i];
+    p[i] -= step_size * m_[i] / (std::sqrt(v_[i]) * inv_sqrt_bc2 + eps);
+    g[i] = T(0);
+  }
+}
+
+template <class T>
+void DenseAdam<T>::write(std::ostream& os) const {
+  os.write(reinterpret_cast<const char*>(&step_), sizeof(step_));
+  write_vec(os, m_);
+  write_vec(os, v_);
+}
+
+template <class T>
+bool DenseAdam<T>::read(std::istream& is) {
+  if (!is.read(reinterpret_cast<char*>(&step_), sizeof(step_))) return false;
+  return read_vec(is, &m_) && read_vec(is, &v_);
+}
+
+template <class T>
+SparseAdam<T>::SparseAdam(int64_t begin, int64_t rows, int row_size, const AdamGroupConfig& cfg)
+    : begin_(begin),
+      rows_(rows),
+      row_size_(row_size),
+      cfg_(cfg),
+      m_(rows * row_size, T(0)),
+      v_(rows * row_size, T(0)),
+      steps_(rows, 0) {}
+
+template <class T>
+void SparseAdam<T>::reset_state() {
+  std::fill(m_.begin(), m_.end(), T(0));
+  std::fill(v_.begin(), v_.end(), T(0));
+  std::fill(steps_.begin(), steps_.end(), 0u);
+}
+
+template <class T>
+void SparseAdam<T>::step(T* params, T* grads, TouchedRows* touched) {
+  const T b1 = static_cast<T>(cfg_.beta1), b2 = static_cast<T>(cfg_.beta2);
+  const T eps = static_cast<T>(cfg_.eps);
+  const double lr = cfg_.lr;
+  const double lb1 = std::log(cfg_.beta1), lb2 = std::log(cfg_.beta2);
+  const int rs = row_size_;
+  T* p = params + begin_;
+  T* g = grads + begin_;
+  const int64_t levels = static_cast<int64_t>(touched->rows.size());
+  parallel_for(0, levels, 1, [&](int64_t l0, int64_t l1, int64_t) {
+    for (int64_t l = l0; l < l1; ++l) {
+      for (uint32_t r : touched->rows[l]) {
+        const uint32_t k = ++steps_[r];
+        // Bias corrections from the row's own step count (beta^k via exp(k log beta)).
+        const double bc1 = 1.0 - std::exp(k * lb1);
+        const double bc2 = 1.0 - std::exp(k * lb2);
+        const T step_size = static_cast<T>(lr / bc1);
+        const T inv_sqrt_bc2 = static_cast<T>(1.0 / std::sqrt(bc2));
+        const int64_t base = static_cast<int64_t>(r) * rs;
+        for (int f = 0; f < rs; ++f) {
+          const int64_t i = base + f;
+          m_[i] = b1 * m_[i] + (T(1) - b1) * g[i];
+          v_[i] = b2 * v_[i] + (T(1) - b2) * g[i] * g[i];
+          p[i] -= step_size * m_[i] / (std::sqrt(v_[i]) * inv_sqrt_bc2 + eps);
+          g[i] = T(0);
+        }
+      }
+    }
+  });
+  touched->clear();
+}
+
+template <class T>
+void SparseAdam<T>::write(std::ostream& os) const {
+  write_vec(os, m_);
+  write_vec(os, v_);
+  write_vec(os, steps_);
+}
+
+template <class T>
+bool SparseAdam<T>::read(std::istream& is) {
+  return read_vec(is, &m_) && read_vec(is, &v_) && read_vec(is, &steps_);
+}
+
+template class DenseAdam<float>;
+template class DenseAdam<double>;
+template class SparseAdam<float>;
+template class SparseAdam<double>;
+
+}  // namespace unislam::field

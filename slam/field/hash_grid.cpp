@@ -1,0 +1,304 @@
+// Hash grid kernels: level-by-level forward (performance.md: ~3x faster than point-by-point since
+// one level's table stays in cache), per-level scatter backward, spatial Jacobian in the same pass.
+#include "slam/field/hash_grid.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/status.h"
+
+namespace unislam::field {
+
+namespace {
+constexpr uint32_t kPrime1 = 2654435761u;  // Instant-NGP primes (1, 2654435761, 805459861)
+constexpr uint32_t kPrime2 = 805459861u;
+}  // namespace
+
+const char* HashGridConfig::validate() const {
+  if (levels < 1 || levels > 32) return "levels must be in [1, 32]";
+  if (features != 1 && features != 2 && features != 4) return "features must be 1, 2 or 4";
+  if (log2_table_size < 4 || log2_table_size > 24) return "log2_table_size must be in [4, 24]";
+  if (base_resolution < 1) return "base_resolution must be >= 1";
+  if (finest_resolution < base_resolution) return "finest_resolution must be >= base_resolution";
+  if (!(init_scale >= 0)) return "init_scale must be >= 0";
+  return "";
+}
+
+int finest_resolution_for(double max_side_m, double voxel_m, int base_resolution) {
+  UNISLAM_CHECK(max_side_m > 0 && voxel_m > 0, "finest_resolution_for: sizes must be positive");
+  return std::max(base_resolution, static_cast<int>(std::ceil(max_side_m / voxel_m - 1e-9)));
+}
+
+void TouchedRows::reset(int64_t num_rows, int levels) {
+  flags.assign(static_cast<size_t>(num_rows), 0);
+  rows.assign(static_cast<size_t>(levels), {});
+}
+
+void TouchedRows::clear() {
+  for (auto& list : rows) {
+    for (uint32_t r : list) flags[r] = 0;
+    list.clear();
+  }
+}
+
+int64_t TouchedRows::count() const {
+  int64_t c = 0;
+  for (const auto& list : rows) c += static_cast<int64_t>(list.size());
+  return c;
+}
+
+template <class T>
+HashGrid<T>::HashGrid(const HashGridConfig& cfg) : cfg_(cfg) {
+  const std::string problem = cfg.validate();
+  UNISLAM_CHECK(problem.empty(), "HashGridConfig: " + problem);
+  const int L = cfg.levels;
+  const double b = L > 1 ? std::exp((std::log(static_cast<double>(cfg.finest_resolution)) -
+                                     std::log(static_cast<double>(cfg.base_resolution))) /
+                                    (L - 1))
+                         : 1.0;
+  const int64_t table = int64_t{1} << cfg.log2_table_size;
+  level_offset_.resize(L);
+  level_rows_.resize(L);
+  level_scale_.resize(L);
+  level_vertices_.resize(L);
+  level_dense_.resize(L);
+  int64_t offset = 0;
+  for (int l = 0; l < L; ++l) {
+    const double scale = cfg.base_resolution * std::pow(b, l);
+    const int verts = static_cast<int>(std::ceil(scale - 1e-9)) + 1;
+    const int64_t dense_rows = int64_t{verts} * verts * verts;
+    level_scale_[l] = scale;
+    level_vertices_[l] = verts;
+    level_dense_[l] = dense_rows <= table ? 1 : 0;
+    level_rows_[l] = std::min(dense_rows, table);
+    level_offset_[l] = offset;
+    offset += level_rows_[l];
+  }
+  total_rows_ = offset;
+  UNISLAM_CHECK(total_rows_ < (int64_t{1} << 32), "hash grid: too many rows for 32-bit indices");
+}
+
+template <class T>
+uint32_t HashGrid<T>::vertex_row(int l, uint32_t ix, uint32_t iy, uint32_t iz) const {
+  if (level_dense_[l]) {
+    const uint32_t v = static_cast<uint32_t>(level_vertices_[l]);
+    return ix + v * (iy + v * iz);
+  }
+  const uint32_t mask = (uint32_t{1} << cfg_.log2_table_size) - 1u;
+  return (ix ^ (iy * kPrime1) ^ (iz * kPrime2)) & mask;
+}
+
+template <class T>
+void HashGrid<T>::init_params(T* params, Rng& rng) const {
+  const double s = cfg_.init_scale;
+  for (int64_t i = 0; i < num_params(); ++i) params[i] = static_cast<T>(rng.uniform(-s, s));
+}
+
+namespace {
+
+// Cell and fractional position along one axis; inside = the position was not clamped.
+template <class T>
+inline void cell_of(T p, T scale, int max_cell, uint32_t* cell, T* frac, T* inside) {
+  *inside = (p >= T(0) && p <= T(1)) ? T(1) : T(0);
+  p = std::min(std::max(p, T(0)), T(1));
+  const T x = p * scale;
+  int c = static_cast<int>(x);  // x >= 0, so truncation is floor
+  if (c > max_cell) c = max_cell;
+  *cell = static_cast<uint32_t>(c);
+  *frac = x - static_cast<T>(c);
+}
+
+// The 8 corner rows of a cell (bit 0 = x, bit 1 = y, bit 2 = z).
+struct CornerIndexer {
+  bool dense;
+  uint32_t verts, mask;
+  inline void rows(uint32_t cx, uint32_t cy, uint32_t cz, uint32_t* out) const {
+    if (dense) {
+      const uint32_t base = cx + verts * (cy + verts * cz);
+      const uint32_t sy = verts, sz = verts * verts;
+      out[0] = base;
+      out[1] = base + 1;
+      out[2] = base + sy;
+      out[3] = base + sy + 1;
+      out[4] = base + sz;
+      out[5] = base + sz + 1;
+      out[6] = base + sz + sy;
+      out[7] = base + sz + sy + 1;
+    } else {
+      const uint32_t hx0 = cx, hx1 = cx + 1;
+      const uint32_t hy0 = cy * kPrime1, hy1 = (cy + 1) * kPrime1;
+      const uint32_t hz0 = cz * kPrime2, hz1 = (cz + 1) * kPrime2;
+      out[0] = (hx0 ^ hy0 ^ hz0) & mask;
+      out[1] = (hx1 ^ hy0 ^ hz0) & mask;
+      out[2] = (hx0 ^ hy1 ^ hz0) & mask;
+      out[3] = (hx1 ^ hy1 ^ hz0) & mask;
+      out[4] = (hx0 ^ hy0 ^ hz1) & mask;
+      out[5] = (hx1 ^ hy0 ^ hz1) & mask;
+      out[6] = (hx0 ^ hy1 ^ hz1) & mask;
+      out[7] = (hx1 ^ hy1 ^ hz1) & mask;
+    }
+  }
+};
+
+template <class T, int F, bool kJac>
+void forward_level(const T* table, const CornerIndexer& idx, T scale, int max_cell, const T* px,
+                   const T* py, const T* pz, int64_t n, T* feats, int64_t ld, T* jx, T* jy, T* jz,
+                   int64_t jstride) {
+  for (int64_t i = 0; i < n; ++i) {
+    uint32_t cx, cy, cz;
+    T fx, fy, fz, ix, iy, iz;
+    cell_of(px[i], scale, max_cell, &cx, &fx, &ix);
+    cell_of(py[i], scale, max_cell, &cy, &fy, &iy);
+    cell_of(pz[i], scale, max_cell, &cz, &fz, &iz);
+    uint32_t rows[8];
+    idx.rows(cx, cy, cz, rows);
+    const T wx[2] = {T(1) - fx, fx}, wy[2] = {T(1) - fy, fy}, wz[2] = {T(1) - fz, fz};
+    T acc[F] = {};
+    T gx[F] = {}, gy[F] = {}, gz[F] = {};
+    for (int c = 0; c < 8; ++c) {
+      const int bx = c & 1, by = (c >> 1) & 1, bz = (c >> 2) & 1;
+      const T* e = table + static_cast<int64_t>(rows[c]) * F;
+      const T w = wx[bx] * wy[by] * wz[bz];
+      for (int f = 0; f < F; ++f) acc[f] += w * e[f];
+      if constexpr (kJac) {
+        const T sx = bx ? T(1) : T(-1), sy = by ? T(1) : T(-1), sz = bz ? T(1) : T(-1);
+        const T dwx = sx * wy[by] * wz[bz], dwy = sy * wx[bx] * wz[bz], dwz = sz * wx[bx] * wy[by];
+        for (int f = 0; f < F; ++f) {
+          gx[f] += dwx * e[f];
+          gy[f] += dwy * e[f];
+          gz[f] += dwz * e[f];
+        }
+      }
+    }
+    for (int f = 0; f < F; ++f) feats[f * ld + i] = acc[f];
+    if constexpr (kJac) {
+      const T ax = scale * ix, ay = scale * iy, az = scale * iz;
+      for (int f = 0; f < F; ++f) {
+        jx[f * jstride + i] = gx[f] * ax;
+        jy[f * jstride + i] = gy[f] * ay;
+        jz[f * jstride + i] = gz[f] * az;
+      }
+    }
+  }
+}
+
+template <class T, int F>
+void backward_level(T* grad, const CornerIndexer& idx, T scale, int max_cell, const T* px,
+                    const T* py, const T* pz, int64_t n, const T* d_feats, int64_t ld,
+                    uint8_t* flags, std::vector<uint32_t>* touched, uint32_t row_offset) {
+  for (int64_t i = 0; i < n; ++i) {
+    T g[F];
+    bool any = false;
+    for (int f = 0; f < F; ++f) {
+      g[f] = d_feats[f * ld + i];
+      any |= g[f] != T(0);
+    }
+    if (!any) continue;  // masked samples (zero upstream gradient) touch nothing
+    uint32_t cx, cy, cz;
+    T fx, fy, fz, ix, iy, iz;
+    cell_of(px[i], scale, max_cell, &cx, &fx, &ix);
+    cell_of(py[i], scale, max_cell, &cy, &fy, &iy);
+    cell_of(pz[i], scale, max_cell, &cz, &fz, &iz);
+    uint32_t rows[8];
+    idx.rows(cx, cy, cz, rows);
+    const T wx[2] = {T(1) - fx, fx}, wy[2] = {T(1) - fy, fy}, wz[2] = {T(1) - fz, fz};
+    for (int c = 0; c < 8; ++c) {
+      const T w = wx[c & 1] * wy[(c >> 1) & 1] * wz[(c >> 2) & 1];
+      T* e = grad + static_cast<int64_t>(rows[c]) * F;
+      for (int f = 0; f < F; ++f) e[f] += w * g[f];
+      if (flags) {
+        const uint32_t r = row_offset + rows[c];
+        if (!flags[r]) {
+          flags[r] = 1;
+          touched->push_back(r);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+template <class T>
+void HashGrid<T>::forward(const T* params, const T* px, const T* py, const T* pz, int64_t n,
+                          T* feats, int64_t ld, T* jac) const {
+  const int F = cfg_.features;
+  const int K = feature_dim();
+  const uint32_t mask = (uint32_t{1} << cfg_.log2_table_size) - 1u;
+  for (int l = 0; l < cfg_.levels; ++l) {
+    const CornerIndexer idx{level_dense_[l] != 0, static_cast<uint32_t>(level_vertices_[l]), mask};
+    const T* table = params + level_offset_[l] * F;
+    const T scale = static_cast<T>(level_scale_[l]);
+    const int max_cell = level_vertices_[l] - 2;
+    T* out = feats + static_cast<int64_t>(l) * F * ld;
+    T* jx = jac ? jac + (0 * K + l * F) * ld : nullptr;
+    T* jy = jac ? jac + (1 * K + l * F) * ld : nullptr;
+    T* jz = jac ? jac + (2 * K + l * F) * ld : nullptr;
+    if (F == 2) {
+      if (jac)
+        forward_level<T, 2, true>(table, idx, scale, max_cell, px, py, pz, n, out, ld, jx, jy, jz, ld);
+      else
+        forward_level<T, 2, false>(table, idx, scale, max_cell, px, py, pz, n, out, ld, jx, jy, jz, ld);
+    } else if (F == 1) {
+      if (jac)
+        forward_level<T, 1, true>(table, idx, scale, max_cell, px, py, pz, n, out, ld, jx, jy, jz, ld);
+      else
+        forward_level<T, 1, false>(table, idx, scale, max_cell, px, py, pz, n, out, ld, jx, jy, jz, ld);
+    } else if (F == 4) {
+      if (jac)
+        forward_level<T, 4, true>(table, idx, scale, max_cell, px, py, pz, n, out, ld, jx, jy, jz, ld);
+      else
+        forward_level<T, 4, false>(table, idx, scale, max_cell, px, py, pz, n, out, ld, jx, jy, jz, ld);
+    } else {
+      UNISLAM_CHECK(false, "hash grid: features per level must be 1, 2 or 4");
+    }
+  }
+}
+
+template <class T>
+void HashGrid<T>::backward(const T* px, const T* py, const T* pz, int64_t n, const T* d_feats,
+                           int64_t ld, int l0, int l1, T* grad, TouchedRows* touched) const {
+  const int F = cfg_.features;
+  const uint32_t mask = (uint32_t{1} << cfg_.log2_table_size) - 1u;
+  for (int l = l0; l < l1; ++l) {
+    const CornerIndexer idx{level_dense_[l] != 0, static_cast<uint32_t>(level_vertices_[l]), mask};
+    T* g = grad + level_offset_[l] * F;
+    const T scale = static_cast<T>(level_scale_[l]);
+    const int max_cell = level_vertices_[l] - 2;
+    const T* d = d_feats + static_cast<int64_t>(l) * F * ld;
+    uint8_t* flags = touched ? touched->flags.data() : nullptr;
+    std::vector<uint32_t>* list = touched ? &touched->rows[l] : nullptr;
+    const uint32_t off = static_cast<uint32_t>(level_offset_[l]);
+    if (F == 2)
+      backward_level<T, 2>(g, idx, scale, max_cell, px, py, pz, n, d, ld, flags, list, off);
+    else if (F == 1)
+      backward_level<T, 1>(g, idx, scale, max_cell, px, py, pz, n, d, ld, flags, list, off);
+    else if (F == 4)
+      backward_level<T, 4>(g, idx, scale, max_cell, px, py, pz, n, d, ld, flags, list, off);
+    else
+      UNISLAM_CHECK(false, "hash grid: features per level must be 1, 2 or 4");
+  }
+}
+
+template <class T>
+void HashGrid<T>::spatial_backward(const T* jac, const T* d_feats, int64_t n, int64_t ld, T* d_px,
+                                   T* d_py, T* d_pz, bool accumulate) const {
+  const int K = feature_dim();
+  T* outs[3] = {d_px, d_py, d_pz};
+  for (int a = 0; a < 3; ++a) {
+    T* o = outs[a];
+    if (!accumulate)
+      for (int64_t i = 0; i < n; ++i) o[i] = T(0);
+    const T* ja = jac + static_cast<int64_t>(a) * K * ld;
+    for (int k = 0; k < K; ++k) {
+      const T* jk = ja + k * ld;
+      const T* dk = d_feats + k * ld;
+      for (int64_t i = 0; i < n; ++i) o[i] += jk[i] * dk[i];
+    }
+  }
+}
+
+template class HashGrid<float>;
+template class HashGrid<double>;
+
+}  // namespace unislam::field

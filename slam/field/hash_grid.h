@@ -1,0 +1,86 @@
+// Instant-NGP multiresolution hash encoding (paper 3.1, supp. A.1; method.md "Scene
+// representation"): L levels of F features, dense coarse levels, hashed fine levels, trilinear.
+// The grid owns no parameters: it is a layout plus kernels over a flat buffer the optimiser views.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/rng.h"
+
+namespace unislam::field {
+
+struct HashGridConfig {
+  int levels = 16;             // L
+  int features = 2;            // F per level (1, 2 or 4)
+  int log2_table_size = 16;    // T = 2^log2 rows per level at most
+  int base_resolution = 16;    // coarsest level scale
+  int finest_resolution = 512; // R = ceil(max box side / voxel) (see finest_resolution_for)
+  double init_scale = 1e-4;    // parameters uniform in [-init_scale, init_scale]
+  // Empty when valid, else the first problem.
+  const char* validate() const;
+};
+
+// R = ceil(max side / voxel), never below the base resolution.
+int finest_resolution_for(double max_side_m, double voxel_m, int base_resolution = 16);
+
+// Rows touched by a backward pass, per level, for the sparse Adam (performance.md: only ~8% of
+// the table is touched per batch). flags[row] marks membership; rows[l] lists the rows of level l
+// in first-touch order (deterministic: one owner per level).
+struct TouchedRows {
+  std::vector<uint8_t> flags;
+  std::vector<std::vector<uint32_t>> rows;
+  void reset(int64_t num_rows, int levels);
+  void clear();  // empties the lists and their flags (cost: touched rows only)
+  int64_t count() const;
+};
+
+template <class T>
+class HashGrid {
+ public:
+  HashGrid() = default;
+  explicit HashGrid(const HashGridConfig& cfg);
+
+  const HashGridConfig& config() const { return cfg_; }
+  int num_levels() const { return cfg_.levels; }
+  int feature_dim() const { return cfg_.levels * cfg_.features; }
+  int64_t num_rows() const { return total_rows_; }
+  int64_t num_params() const { return total_rows_ * cfg_.features; }
+  int64_t level_row_offset(int l) const { return level_offset_[l]; }
+  int64_t level_rows(int l) const { return level_rows_[l]; }
+  bool level_dense(int l) const { return level_dense_[l] != 0; }
+  double level_scale(int l) const { return level_scale_[l]; }
+  int level_vertices(int l) const { return level_vertices_[l]; }
+  // Row of the grid vertex (ix, iy, iz) at level l (dense or hashed), relative to the level.
+  uint32_t vertex_row(int l, uint32_t ix, uint32_t iy, uint32_t iz) const;
+
+  void init_params(T* params, Rng& rng) const;
+
+  // Features of n positions normalised into [0,1] (clamped), struct of arrays px/py/pz.
+  // feats is feature-major: feats[(l*F + f) * ld + i]. When jac is given it receives
+  // d feats / d p (normalised coordinates) as jac[(a * feature_dim() + k) * ld + i], a = axis;
+  // zero along an axis where the position was clamped. Evaluated level by level.
+  void forward(const T* params, const T* px, const T* py, const T* pz, int64_t n, T* feats,
+               int64_t ld, T* jac = nullptr) const;
+  // Scatter-adds d loss / d feats into grad (same layout as params) for levels [l0, l1) and
+  // records touched rows. One caller per level at a time (per-level ownership, no atomics).
+  void backward(const T* px, const T* py, const T* pz, int64_t n, const T* d_feats, int64_t ld,
+                int l0, int l1, T* grad, TouchedRows* touched) const;
+  // d loss / d p (normalised coordinates) from d loss / d feats and the forward's jac; writes
+  // (or adds when accumulate) into d_px/d_py/d_pz.
+  void spatial_backward(const T* jac, const T* d_feats, int64_t n, int64_t ld, T* d_px, T* d_py,
+                        T* d_pz, bool accumulate) const;
+
+ private:
+  HashGridConfig cfg_;
+  int64_t total_rows_ = 0;
+  std::vector<int64_t> level_offset_, level_rows_;
+  std::vector<double> level_scale_;
+  std::vector<int> level_vertices_;
+  std::vector<uint8_t> level_dense_;
+};
+
+extern template class HashGrid<float>;
+extern template class HashGrid<double>;
+
+}  // namespace unislam::field

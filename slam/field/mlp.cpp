@@ -1,0 +1,216 @@
+// MLP kernels: register-blocked dense layers over sample blocks of 16 (one AVX-512 vector of
+// floats), written so that the compiler vectorises them without relaxed floating point.
+#include "slam/field/mlp.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "core/status.h"
+
+namespace unislam::field {
+
+const char* MlpConfig::validate() const {
+  if (input_dim < 1 || hidden_dim < 1 || output_dim < 1) return "MLP dimensions must be >= 1";
+  if (hidden_layers < 0 || hidden_layers > 8) return "hidden_layers must be in [0, 8]";
+  return "";
+}
+
+template <class T>
+Mlp<T>::Mlp(const MlpConfig& cfg) : cfg_(cfg) {
+  const std::string problem = cfg.validate();
+  UNISLAM_CHECK(problem.empty(), "MlpConfig: " + problem);
+}
+
+template <class T>
+int64_t Mlp<T>::weight_offset(int k) const {
+  int64_t off = 0;
+  for (int j = 0; j < k; ++j) off += int64_t{layer_out(j)} * layer_in(j) + layer_out(j);
+  return off;
+}
+
+template <class T>
+int64_t Mlp<T>::scratch_size(int64_t n) const {
+  const int widest = std::max({cfg_.input_dim, cfg_.hidden_dim, cfg_.output_dim});
+  return 2 * int64_t{widest} * n;
+}
+
+template <class T>
+void Mlp<T>::init_params(T* params, Rng& rng) const {
+  for (int k = 0; k < num_layers(); ++k) {
+    const double bound = 1.0 / std::sqrt(static_cast<double>(layer_in(k)));
+    const int64_t count = int64_t{layer_out(k)} * layer_in(k) + layer_out(k);
+    T* p = params + weight_offset(k);
+    for (int64_t i = 0; i < count; ++i) p[i] = static_cast<T>(rng.uniform(-bound, bound));
+  }
+}
+
+namespace {
+constexpr int kNB = 16;  // samples per register block
+
+template <class T, int OB>
+inline void dense_block(const T* w, int64_t w_so, int64_t w_si, const T* b, const T* x, int in,
+                        int o0, int64_t n, int64_t s0, T* y) {
+  T acc[OB][kNB];
+  for (int oo = 0; oo < OB; ++oo) {
+    const T bias = b ? b[o0 + oo] : T(0);
+    for (int k = 0; k < kNB; ++k) acc[oo][k] = bias;
+  }
+  for (int i = 0; i < in; ++i) {
+    const T* xi = x + i * n + s0;
+    for (int oo = 0; oo < OB; ++oo) {
+      const T wv = w[(o0 + oo) * w_so + i * w_si];
+      for (int k = 0; k < kNB; ++k) acc[oo][k] += wv * xi[k];
+    }
+  }
+  for (int oo = 0; oo < OB; ++oo) {
+    T* yo = y + (o0 + oo) * n + s0;
+    for (int k = 0; k < kNB; ++k) yo[k] = acc[oo][k];
+  }
+}
+}  // namespace
+
+template <class T>
+void dense_forward(const T* w, int64_t w_so, int64_t w_si, const T* b, const T* x, int in,
+                   int out, int64_t n, T* y) {
+  const int64_t full = n - n % kNB;
+  for (int64_t s0 = 0; s0 < full; s0 += kNB) {
+    int o0 = 0;
+    for (; o0 + 8 <= out; o0 += 8) dense_block<T, 8>(w, w_so, w_si, b, x, in, o0, n, s0, y);
+    for (; o0 + 3 <= out; o0 += 3) dense_block<T, 3>(w, w_so, w_si, b, x, in, o0, n, s0, y);
+    for (; o0 < out; ++o0) dense_block<T, 1>(w, w_so, w_si, b, x, in, o0, n, s0, y);
+  }
+  for (int64_t s = full; s < n; ++s) {
+    for (int o = 0; o < out; ++o) {
+      T acc = b ? b[o] : T(0);
+      for (int i = 0; i < in; ++i) acc += w[o * w_so + i * w_si] * x[i * n + s];
+      y[o * n + s] = acc;
+    }
+  }
+}
+
+template <class T>
+void dense_weight_grad(const T* dy, const T* x, int in, int out, int64_t n, T* dw, T* db) {
+  const int64_t full = n - n % kNB;
+  for (int o = 0; o < out; ++o) {
+    const T* dyo = dy + o * n;
+    if (db) {
+      T acc[kNB] = {};
+      for (int64_t s0 = 0; s0 < full; s0 += kNB)
+        for (int k = 0; k < kNB; ++k) acc[k] += dyo[s0 + k];
+      T sum = 0;
+      for (int k = 0; k < kNB; ++k) sum += acc[k];
+      for (int64_t s = full; s < n; ++s) sum += dyo[s];
+      db[o] += sum;
+    }
+    int i0 = 0;
+    for (; i0 + 4 <= in; i0 += 4) {
+      T acc[4][kNB] = {};
+      for (int64_t s0 = 0; s0 < full; s0 += kNB) {
+        for (int ii = 0; ii < 4; ++ii) {
+          const T* xi = x + (i0 + ii) * n + s0;
+          for (int k = 0; k < kNB; ++k) acc[ii][k] += dyo[s0 + k] * xi[k];
+        }
+      }
+      for (int ii = 0; ii < 4; ++ii) {
+        T sum = 0;
+        for (int k = 0; k < kNB; ++k) sum += acc[ii][k];
+        for (int64_t s = full; s < n; ++s) sum += dyo[s] * x[(i0 + ii) * n + s];
+        dw[o * in + i0 + ii] += sum;
+      }
+    }
+    for (; i0 < in; ++i0) {
+      T sum = 0;
+      for (int64_t s = 0; s < n; ++s) sum += dyo[s] * x[i0 * n + s];
+      dw[o * in + i0] += sum;
+    }
+  }
+}
+
+namespace {
+template <class T>
+void apply_activation(Activation act, T* y, int64_t count) {
+  switch (act) {
+    case Activation::kNone:
+      break;
+    case Activation::kReLU:
+      for (int64_t i = 0; i < count; ++i) y[i] = y[i] > T(0) ? y[i] : T(0);
+      break;
+    case Activation::kTanh:
+      for (int64_t i = 0; i < count; ++i) y[i] = std::tanh(y[i]);
+      break;
+    case Activation::kSigmoid:
+      for (int64_t i = 0; i < count; ++i) y[i] = T(1) / (T(1) + std::exp(-y[i]));
+      break;
+  }
+}
+
+// d pre-activation from d post-activation, using the post-activation value a.
+template <class T>
+void activation_backward(Activation act, const T* a, const T* d_a, T* d_z, int64_t count) {
+  switch (act) {
+    case Activation::kNone:
+      for (int64_t i = 0; i < count; ++i) d_z[i] = d_a[i];
+      break;
+    case Activation::kReLU:
+      for (int64_t i = 0; i < count; ++i) d_z[i] = a[i] > T(0) ? d_a[i] : T(0);
+      break;
+    case Activation::kTanh:
+      for (int64_t i = 0; i < count; ++i) d_z[i] = d_a[i] * (T(1) - a[i] * a[i]);
+      break;
+    case Activation::kSigmoid:
+      for (int64_t i = 0; i < count; ++i) d_z[i] = d_a[i] * a[i] * (T(1) - a[i]);
+      break;
+  }
+}
+}  // namespace
+
+template <class T>
+void Mlp<T>::forward(const T* params, const T* x, int64_t n, T* work, T* out) const {
+  const T* in = x;
+  for (int k = 0; k < num_layers(); ++k) {
+    const int ni = layer_in(k), no = layer_out(k);
+    const bool last = k == cfg_.hidden_layers;
+    T* y = last ? out : work + int64_t{k} * cfg_.hidden_dim * n;
+    dense_forward(params + weight_offset(k), ni, 1, params + bias_offset(k), in, ni, no, n, y);
+    apply_activation(last ? cfg_.output_activation : Activation::kReLU, y, int64_t{no} * n);
+    in = y;
+  }
+}
+
+template <class T>
+void Mlp<T>::backward(const T* params, const T* x, const T* work, const T* out, const T* d_out,
+                      int64_t n, T* d_x, T* d_params, T* scratch) const {
+  const int widest = std::max({cfg_.input_dim, cfg_.hidden_dim, cfg_.output_dim});
+  T* delta = scratch;                      // d loss / d pre-activation of layer k
+  T* other = scratch + int64_t{widest} * n;  // ping-pong buffer
+  activation_backward(cfg_.output_activation, out, d_out, delta, int64_t{cfg_.output_dim} * n);
+  for (int k = cfg_.hidden_layers; k >= 0; --k) {
+    const int ni = layer_in(k), no = layer_out(k);
+    const T* input = k == 0 ? x : work + int64_t{k - 1} * cfg_.hidden_dim * n;
+    if (d_params)
+      dense_weight_grad(delta, input, ni, no, n, d_params + weight_offset(k),
+                        d_params + bias_offset(k));
+    if (k == 0 && !d_x) break;
+    // d input = W^T delta: the transpose is the same kernel with swapped strides.
+    T* d_input = k == 0 ? d_x : other;
+    dense_forward<T>(params + weight_offset(k), 1, ni, nullptr, delta, no, ni, n, d_input);
+    if (k > 0) {
+      activation_backward(Activation::kReLU, input, d_input, d_input, int64_t{ni} * n);
+      std::swap(delta, other);
+    }
+  }
+}
+
+template void dense_forward<float>(const float*, int64_t, int64_t, const float*, const float*,
+                                   int, int, int64_t, float*);
+template void dense_forward<double>(const double*, int64_t, int64_t, const double*,
+                                    const double*, int, int, int64_t, double*);
+template void dense_weight_grad<float>(const float*, const float*, int, int, int64_t, float*,
+                                       float*);
+template void dense_weight_grad<double>(const double*, const double*, int, int, int64_t, double*,
+                                        double*);
+template class Mlp<float>;
+template class Mlp<double>;
+
+}  // namespace unislam::field

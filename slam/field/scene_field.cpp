@@ -1,0 +1,357 @@
+// Scene field layout, queries, optimiser groups and the checkpoint file format.
+#include "slam/field/scene_field.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "core/fileutil.h"
+#include "core/parallel.h"
+
+namespace unislam::field {
+
+Status SceneFieldConfig::validate() const {
+  for (int a = 0; a < 3; ++a) {
+    if (!std::isfinite(bounds_min_m[a]) || !std::isfinite(bounds_max_m[a]) ||
+        !(bounds_max_m[a] > bounds_min_m[a]))
+      return Status::Error("field.bounds: max must exceed min on every axis (finite values)");
+  }
+  if (!(voxel_m > 0)) return Status::Error("field.voxel_m must be > 0");
+  if (!(tau_m > 0)) return Status::Error("field.tau_m must be > 0");
+  if (!(beta_init > 0)) return Status::Error("field.beta_init must be > 0");
+  if (hidden_dim < 1 || hidden_layers < 0) return Status::Error("field.hidden_dim/hidden_layers invalid");
+  HashGridConfig g;
+  g.levels = levels;
+  g.features = features;
+  g.base_resolution = base_resolution;
+  g.log2_table_size = log2_table_geometry;
+  g.finest_resolution = base_resolution;
+  if (std::string p = g.validate(); !p.empty()) return Status::Error("field (geometry grid): " + p);
+  g.log2_table_size = log2_table_appearance;
+  if (std::string p = g.validate(); !p.empty()) return Status::Error("field (appearance grid): " + p);
+  return Status::Ok();
+}
+
+template <class T>
+SceneField<T>::SceneField(const SceneFieldConfig& cfg, uint64_t seed) : cfg_(cfg) {
+  const Status s = cfg.validate();
+  UNISLAM_CHECK(s.ok(), "SceneFieldConfig: " + s.message());
+  double max_side = 0;
+  for (int a = 0; a < 3; ++a) {
+    max_side = std::max(max_side, cfg.bounds_max_m[a] - cfg.bounds_min_m[a]);
+    lo_[a] = static_cast<T>(cfg.bounds_min_m[a]);
+    inv_extent_[a] = static_cast<T>(1.0 / (cfg.bounds_max_m[a] - cfg.bounds_min_m[a]));
+  }
+  HashGridConfig g;
+  g.levels = cfg.levels;
+  g.features = cfg.features;
+  g.base_resolution = cfg.base_resolution;
+  g.finest_resolution = finest_resolution_for(max_side, cfg.voxel_m, cfg.base_resolution);
+  g.init_scale = cfg.init_scale;
+  g.log2_table_size = cfg.log2_table_geometry;
+  geo_grid_ = HashGrid<T>(g);
+  g.log2_table_size = cfg.log2_table_appearance;
+  app_grid_ = HashGrid<T>(g);
+  MlpConfig m;
+  m.input_dim = geo_grid_.feature_dim();
+  m.hidden_dim = cfg.hidden_dim;
+  m.hidden_layers = cfg.hidden_layers;
+  m.output_dim = 1;
+  m.output_activation = Activation::kTanh;  // SDF in truncation units
+  geo_mlp_ = Mlp<T>(m);
+  m.output_dim = 3;
+  m.output_activation = Activation::kSigmoid;  // RGB in [0,1]
+  app_mlp_ = Mlp<T>(m);
+
+  params_.assign(num_params(), T(0));
+  grads_.assign(num_params(), T(0));
+  Rng rng(seed);
+  Rng r_geo = rng.fork(0), r_app = rng.fork(1), r_gm = rng.fork(2), r_am = rng.fork(3);
+  geo_grid_.init_params(params_.data() + geometry_grid_offset(), r_geo);
+  app_grid_.init_params(params_.data() + appearance_grid_offset(), r_app);
+  geo_mlp_.init_params(params_.data() + geometry_mlp_offset(), r_gm);
+  app_mlp_.init_params(params_.data() + appearance_mlp_offset(), r_am);
+  params_[beta_offset()] = static_cast<T>(cfg.beta_init);
+  geo_touched_.reset(geo_grid_.num_rows(), cfg.levels);
+  app_touched_.reset(app_grid_.num_rows(), cfg.levels);
+}
+
+template <class T>
+void SceneField<T>::normalise(const T* x, const T* y, const T* z, int64_t n, T* px, T* py,
+                              T* pz) const {
+  for (int64_t i = 0; i < n; ++i) {
+    px[i] = (x[i] - lo_[0]) * inv_extent_[0];
+    py[i] = (y[i] - lo_[1]) * inv_extent_[1];
+    pz[i] = (z[i] - lo_[2]) * inv_extent_[2];
+  }
+}
+
+namespace {
+constexpr int64_t kQueryChunk = 2048;
+}
+
+template <class T>
+void SceneField<T>::query_sdf(const T* x, const T* y, const T* z, int64_t n, T* sdf_m) const {
+  parallel_for(0, n, kQueryChunk, [&](int64_t b, int64_t e, int64_t) {
+    const int64_t m = e - b;
+    const int K = geo_grid_.feature_dim();
+    std::vector<T> buf(3 * m + K * m + geo_mlp_.workspace_size(m) + m);
+    T* px = buf.data();
+    T* py = px + m;
+    T* pz = py + m;
+    T* feats = pz + m;
+    T* work = feats + K * m;
+    T* out = work + geo_mlp_.workspace_size(m);
+    normalise(x + b, y + b, z + b, m, px, py, pz);
+    geo_grid_.forward(params_.data() + geometry_grid_offset(), px, py, pz, m, feats, m);
+    geo_mlp_.forward(params_.data() + geometry_mlp_offset(), feats, m, work, out);
+    for (int64_t i = 0; i < m; ++i) sdf_m[b + i] = out[i] * tau();
+  });
+}
+
+template <class T>
+void SceneField<T>::query_color(const T* x, const T* y, const T* z, int64_t n, T* rgb) const {
+  parallel_for(0, n, kQueryChunk, [&](int64_t b, int64_t e, int64_t) {
+    const int64_t m = e - b;
+    const int K = app_grid_.feature_dim();
+    std::vector<T> buf(3 * m + K * m + app_mlp_.workspace_size(m) + 3 * m);
+    T* px = buf.data();
+    T* py = px + m;
+    T* pz = py + m;
+    T* feats = pz + m;
+    T* work = feats + K * m;
+    T* out = work + app_mlp_.workspace_size(m);
+    normalise(x + b, y + b, z + b, m, px, py, pz);
+    app_grid_.forward(params_.data() + appearance_grid_offset(), px, py, pz, m, feats, m);
+    app_mlp_.forward(params_.data() + appearance_mlp_offset(), feats, m, work, out);
+    for (int c = 0; c < 3; ++c)
+      for (int64_t i = 0; i < m; ++i) rgb[c * n + b + i] = out[c * m + i];
+  });
+}
+
+// ---- serialisation ----------------------------------------------------------------------------
+namespace {
+constexpr char kMagic[8] = {'U', 'S', 'L', 'M', 'F', 'L', 'D', '1'};
+constexpr uint32_t kVersion = 1;
+
+template <class V>
+void put(std::ostream& os, const V& v) {
+  os.write(reinterpret_cast<const char*>(&v), sizeof(V));
+}
+template <class V>
+bool get(std::istream& is, V* v) {
+  return static_cast<bool>(is.read(reinterpret_cast<char*>(v), sizeof(V)));
+}
+
+uint64_t fnv1a(const std::string& s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+void write_config(std::ostream& os, const SceneFieldConfig& c) {
+  for (int a = 0; a < 3; ++a) put(os, c.bounds_min_m[a]);
+  for (int a = 0; a < 3; ++a) put(os, c.bounds_max_m[a]);
+  put(os, c.voxel_m);
+  const int32_t ints[7] = {c.levels, c.features, c.base_resolution, c.log2_table_geometry,
+                           c.log2_table_appearance, c.hidden_dim, c.hidden_layers};
+  for (int32_t v : ints) put(os, v);
+  put(os, c.init_scale);
+  put(os, c.tau_m);
+  put(os, c.beta_init);
+}
+
+bool read_config(std::istream& is, SceneFieldConfig* c) {
+  bool ok = true;
+  for (int a = 0; a < 3; ++a) ok = ok && get(is, &c->bounds_min_m[a]);
+  for (int a = 0; a < 3; ++a) ok = ok && get(is, &c->bounds_max_m[a]);
+  ok = ok && get(is, &c->voxel_m);
+  int32_t ints[7] = {};
+  for (int32_t& v : ints) ok = ok && get(is, &v);
+  c->levels = ints[0];
+  c->features = ints[1];
+  c->base_resolution = ints[2];
+  c->log2_table_geometry = ints[3];
+  c->log2_table_appearance = ints[4];
+  c->hidden_dim = ints[5];
+  c->hidden_layers = ints[6];
+  ok = ok && get(is, &c->init_scale) && get(is, &c->tau_m) && get(is, &c->beta_init);
+  return ok;
+}
+}  // namespace
+
+template <class T>
+void SceneField<T>::write(std::ostream& os) const {
+  write_config(os, cfg_);
+  const uint64_t n = params_.size();
+  put(os, n);
+  os.write(reinterpret_cast<const char*>(params_.data()), static_cast<std::streamsize>(n * sizeof(T)));
+}
+
+template <class T>
+Result<SceneField<T>> SceneField<T>::read(std::istream& is, const std::string& name) {
+  SceneFieldConfig cfg;
+  if (!read_config(is, &cfg)) return error_at(name, "truncated field configuration");
+  if (Status s = cfg.validate(); !s.ok()) return error_at(name, "invalid field configuration: " + s.message());
+  SceneField<T> field(cfg, 0);
+  uint64_t n = 0;
+  if (!get(is, &n)) return error_at(name, "truncated parameter count");
+  if (n != field.params_.size())
+    return error_at(name, "parameter count " + std::to_string(n) + " does not match the layout (" +
+                              std::to_string(field.params_.size()) + ")");
+  if (!is.read(reinterpret_cast<char*>(field.params_.data()), static_cast<std::streamsize>(n * sizeof(T))))
+    return error_at(name, "truncated parameters");
+  for (T v : field.params_)
+    if (!std::isfinite(static_cast<double>(v))) return error_at(name, "non-finite parameter");
+  return field;
+}
+
+template <class T>
+Status save_field_state(const std::string& path, const SceneField<T>& field,
+                        const FieldOptimizer<T>* optimizer) {
+  std::ostringstream payload(std::ios::binary);
+  field.write(payload);
+  const uint32_t has_opt = optimizer ? 1 : 0;
+  put(payload, has_opt);
+  if (optimizer) optimizer->write(payload);
+  const std::string body = payload.str();
+  std::ostringstream file(std::ios::binary);
+  file.write(kMagic, sizeof(kMagic));
+  put(file, kVersion);
+  const uint32_t scalar = sizeof(T);
+  put(file, scalar);
+  const uint64_t size = body.size();
+  put(file, size);
+  put(file, fnv1a(body));
+  file << body;
+  return write_file_atomic(path, file.str());
+}
+
+template <class T>
+Status load_field_state(const std::string& path, SceneField<T>* field,
+                        FieldOptimizer<T>* optimizer) {
+  Result<std::string> bytes = read_file(path);
+  if (!bytes.ok()) return bytes.status();
+  const std::string& s = bytes.value();
+  constexpr size_t kHeader = sizeof(kMagic) + 4 + 4 + 8 + 8;
+  if (s.size() < kHeader || std::memcmp(s.data(), kMagic, sizeof(kMagic)) != 0)
+    return error_at(path, "not a unislam field state file (bad magic)");
+  uint32_t version = 0, scalar = 0;
+  uint64_t size = 0, checksum = 0;
+  std::memcpy(&version, s.data() + 8, 4);
+  std::memcpy(&scalar, s.data() + 12, 4);
+  std::memcpy(&size, s.data() + 16, 8);
+  std::memcpy(&checksum, s.data() + 24, 8);
+  if (version != kVersion)
+    return error_at(path, "unsupported field state version " + std::to_string(version) +
+                              " (expected " + std::to_string(kVersion) + ")");
+  if (scalar != sizeof(T)) return error_at(path, "scalar size mismatch (float vs double state)");
+  if (s.size() != kHeader + size)
+    return error_at(path, "file size " + std::to_string(s.size()) + " does not match the header (" +
+                              std::to_string(kHeader + size) + " expected)");
+  const std::string body = s.substr(kHeader);
+  if (fnv1a(body) != checksum) return error_at(path, "checksum mismatch (corrupted file)");
+  std::istringstream is(body, std::ios::binary);
+  Result<SceneField<T>> loaded = SceneField<T>::read(is, path);
+  if (!loaded.ok()) return loaded.status();
+  uint32_t has_opt = 0;
+  if (!get(is, &has_opt)) return error_at(path, "truncated optimiser flag");
+  *field = std::move(loaded).value();
+  if (optimizer) {
+    *optimizer = FieldOptimizer<T>(*field, optimizer->config());
+    if (has_opt && !optimizer->read(is)) return error_at(path, "truncated or mismatched optimiser state");
+  }
+  return Status::Ok();
+}
+
+template <class T>
+Status SceneField<T>::save(const std::string& path) const {
+  return save_field_state<T>(path, *this, nullptr);
+}
+
+template <class T>
+Result<SceneField<T>> SceneField<T>::load(const std::string& path) {
+  SceneField<T> f;
+  if (Status s = load_field_state<T>(path, &f, nullptr); !s.ok()) return s;
+  return f;
+}
+
+// ---- optimiser --------------------------------------------------------------------------------
+Status FieldOptimizerConfig::validate() const {
+  if (std::string p = grids.validate(); !p.empty()) return Status::Error("optimizer.grids: " + p);
+  if (std::string p = decoders.validate(); !p.empty()) return Status::Error("optimizer.decoders: " + p);
+  if (std::string p = beta.validate(); !p.empty()) return Status::Error("optimizer.beta: " + p);
+  return Status::Ok();
+}
+
+template <class T>
+FieldOptimizer<T>::FieldOptimizer(const SceneField<T>& f, const FieldOptimizerConfig& cfg)
+    : cfg_(cfg),
+      geo_grid_(f.geometry_grid_offset(), f.geometry_grid().num_rows(), f.config().features, cfg.grids),
+      app_grid_(f.appearance_grid_offset(), f.appearance_grid().num_rows(), f.config().features, cfg.grids),
+      geo_mlp_(f.geometry_mlp_offset(), f.appearance_mlp_offset(), cfg.decoders),
+      app_mlp_(f.appearance_mlp_offset(), f.beta_offset(), cfg.decoders),
+      beta_(f.beta_offset(), f.beta_offset() + 1, cfg.beta) {}
+
+template <class T>
+void FieldOptimizer<T>::set_grid_lr(double lr) {
+  cfg_.grids.lr = lr;
+  geo_grid_.config().lr = lr;
+  app_grid_.config().lr = lr;
+}
+
+template <class T>
+void FieldOptimizer<T>::set_decoder_lr(double lr) {
+  cfg_.decoders.lr = lr;
+  geo_mlp_.config().lr = lr;
+  app_mlp_.config().lr = lr;
+}
+
+template <class T>
+void FieldOptimizer<T>::step(SceneField<T>* f) {
+  T* p = f->params().data();
+  T* g = f->grads().data();
+  geo_grid_.step(p, g, &f->geometry_touched());
+  app_grid_.step(p, g, &f->appearance_touched());
+  geo_mlp_.step(p, g);
+  app_mlp_.step(p, g);
+  if (cfg_.learn_beta) {
+    beta_.step(p, g);
+    // beta must stay positive for sigma = beta Sigmoid(-beta s) to be a density.
+    p[f->beta_offset()] = std::max(p[f->beta_offset()], T(1e-3));
+  } else {
+    g[f->beta_offset()] = T(0);
+  }
+}
+
+template <class T>
+void FieldOptimizer<T>::write(std::ostream& os) const {
+  geo_grid_.write(os);
+  app_grid_.write(os);
+  geo_mlp_.write(os);
+  app_mlp_.write(os);
+  beta_.write(os);
+}
+
+template <class T>
+bool FieldOptimizer<T>::read(std::istream& is) {
+  return geo_grid_.read(is) && app_grid_.read(is) && geo_mlp_.read(is) && app_mlp_.read(is) &&
+         beta_.read(is);
+}
+
+template class SceneField<float>;
+template class SceneField<double>;
+template class FieldOptimizer<float>;
+template class FieldOptimizer<double>;
+template Status save_field_state<float>(const std::string&, const SceneField<float>&,
+                                        const FieldOptimizer<float>*);
+template Status save_field_state<double>(const std::string&, const SceneField<double>&,
+                                         const FieldOptimizer<double>*);
+template Status load_field_state<float>(const std::string&, SceneField<float>*, FieldOptimizer<float>*);
+template Status load_field_state<double>(const std::string&, SceneField<double>*, FieldOptimizer<double>*);
+
+}  // namespace unislam::field

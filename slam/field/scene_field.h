@@ -1,0 +1,133 @@
+// The decoupled scene field of Uni-SLAM (paper eq. 1, supp. A.1): geometry grid + SDF decoder,
+// appearance grid + colour decoder, learnable sharpness beta; one flat parameter buffer
+// [geometry grid | appearance grid | geometry MLP | appearance MLP | beta] and a matching
+// gradient buffer that the optimiser views; save/load of the whole state.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "slam/field/adam.h"
+#include "slam/field/hash_grid.h"
+#include "slam/field/mlp.h"
+
+namespace unislam::field {
+
+struct SceneFieldConfig {
+  std::array<double, 3> bounds_min_m{-1, -1, -1};  // scene box (per-scene config)
+  std::array<double, 3> bounds_max_m{1, 1, 1};
+  double voxel_m = 0.01;             // finest grid cell (Replica/TUM 0.01, ScanNet 0.02)
+  int levels = 16;                   // L
+  int features = 2;                  // F
+  int base_resolution = 16;
+  int log2_table_geometry = 16;      // paper supp. A.1
+  int log2_table_appearance = 16;    // 19 on Replica
+  int hidden_dim = 32;               // decoders 32 -> 32 -> 32 -> out
+  int hidden_layers = 2;
+  double init_scale = 1e-4;          // table init U[-1e-4, 1e-4]
+  double tau_m = 0.06;               // truncation: metric SDF = tanh output * tau
+  double beta_init = 10.0;           // sharpness of sigma = beta Sigmoid(-beta s)
+  Status validate() const;           // names the offending key
+};
+
+template <class T>
+class SceneField {
+ public:
+  SceneField() = default;
+  // Builds the layout and initialises every parameter from `seed` (contract: cfg valid).
+  SceneField(const SceneFieldConfig& cfg, uint64_t seed);
+
+  const SceneFieldConfig& config() const { return cfg_; }
+  const HashGrid<T>& geometry_grid() const { return geo_grid_; }
+  const HashGrid<T>& appearance_grid() const { return app_grid_; }
+  const Mlp<T>& geometry_mlp() const { return geo_mlp_; }
+  const Mlp<T>& appearance_mlp() const { return app_mlp_; }
+
+  // Flat buffers and the offsets of each group inside them.
+  std::vector<T>& params() { return params_; }
+  const std::vector<T>& params() const { return params_; }
+  std::vector<T>& grads() { return grads_; }
+  const std::vector<T>& grads() const { return grads_; }
+  int64_t geometry_grid_offset() const { return 0; }
+  int64_t appearance_grid_offset() const { return geo_grid_.num_params(); }
+  int64_t geometry_mlp_offset() const { return appearance_grid_offset() + app_grid_.num_params(); }
+  int64_t appearance_mlp_offset() const { return geometry_mlp_offset() + geo_mlp_.num_params(); }
+  int64_t beta_offset() const { return appearance_mlp_offset() + app_mlp_.num_params(); }
+  int64_t num_params() const { return beta_offset() + 1; }
+  T beta() const { return params_[beta_offset()]; }
+  T tau() const { return static_cast<T>(cfg_.tau_m); }
+  // Rows of the grids' gradients written since the last optimiser step.
+  TouchedRows& geometry_touched() { return geo_touched_; }
+  TouchedRows& appearance_touched() { return app_touched_; }
+
+  // World metres -> [0,1] per axis (grid input) and the scale d p_norm / d x per axis.
+  void normalise(const T* x, const T* y, const T* z, int64_t n, T* px, T* py, T* pz) const;
+  const std::array<T, 3>& inv_extent() const { return inv_extent_; }
+
+  // Batched queries at world points (meshing, visualisation): metric SDF (tanh * tau) and RGB
+  // ([3][n] channel-major). Parallel over chunks; no gradients.
+  void query_sdf(const T* x, const T* y, const T* z, int64_t n, T* sdf_m) const;
+  void query_color(const T* x, const T* y, const T* z, int64_t n, T* rgb) const;
+
+  // Binary, versioned, checksummed state file (config + parameters); optimiser state is
+  // written by FieldOptimizer into the same stream format (see save_field_state).
+  Status save(const std::string& path) const;
+  static Result<SceneField> load(const std::string& path);
+  void write(std::ostream& os) const;
+  static Result<SceneField> read(std::istream& is, const std::string& name);
+
+ private:
+  SceneFieldConfig cfg_;
+  HashGrid<T> geo_grid_, app_grid_;
+  Mlp<T> geo_mlp_, app_mlp_;
+  std::vector<T> params_, grads_;
+  TouchedRows geo_touched_, app_touched_;
+  std::array<T, 3> lo_{}, inv_extent_{};
+};
+
+struct FieldOptimizerConfig {
+  AdamGroupConfig grids{5e-2, 0.9, 0.99, 1e-15};      // both grids (TUM 2e-2)
+  AdamGroupConfig decoders{5e-3, 0.9, 0.99, 1e-15};   // both decoders
+  AdamGroupConfig beta{5e-3, 0.9, 0.99, 1e-15};       // "beta with the decoders"
+  bool learn_beta = true;                             // fixed on TUM
+  Status validate() const;
+};
+
+// Sparse Adam on the two grids (touched rows), dense Adam on the decoders and beta.
+template <class T>
+class FieldOptimizer {
+ public:
+  FieldOptimizer() = default;
+  FieldOptimizer(const SceneField<T>& field, const FieldOptimizerConfig& cfg);
+  FieldOptimizerConfig& config() { return cfg_; }
+  void set_grid_lr(double lr);
+  void set_decoder_lr(double lr);
+  // Applies every group, zeroes the gradient buffer's used entries and the touched lists.
+  void step(SceneField<T>* field);
+  void write(std::ostream& os) const;
+  bool read(std::istream& is);
+
+ private:
+  FieldOptimizerConfig cfg_;
+  SparseAdam<T> geo_grid_, app_grid_;
+  DenseAdam<T> geo_mlp_, app_mlp_, beta_;
+};
+
+// Field + optimiser in one checkpoint file (magic, version, payload size, FNV-1a checksum).
+template <class T>
+Status save_field_state(const std::string& path, const SceneField<T>& field,
+                        const FieldOptimizer<T>* optimizer);
+template <class T>
+Status load_field_state(const std::string& path, SceneField<T>* field,
+                        FieldOptimizer<T>* optimizer);
+
+extern template class SceneField<float>;
+extern template class SceneField<double>;
+extern template class FieldOptimizer<float>;
+extern template class FieldOptimizer<double>;
+
+}  // namespace unislam::field

@@ -1,0 +1,102 @@
+// Ray sampling kernels (see sampling.h).
+#include "slam/render/sampling.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace unislam::render {
+
+Status SamplingConfig::validate() const {
+  if (n_strat < 1) return Status::Error("sampling.n_strat must be >= 1");
+  if (n_imp < 0) return Status::Error("sampling.n_imp must be >= 0");
+  if (!(near_m >= 0)) return Status::Error("sampling.near_m must be >= 0");
+  if (!(far_factor > 1)) return Status::Error("sampling.far_factor must be > 1");
+  if (!(imp_halfwidth_tau > 0)) return Status::Error("sampling.imp_halfwidth_tau must be > 0");
+  if (!(tau_m > 0)) return Status::Error("sampling.tau_m must be > 0");
+  if (!(min_weight > 0)) return Status::Error("sampling.min_weight must be > 0");
+  return Status::Ok();
+}
+
+template <class T>
+void sample_stratified(int n, T lo, T hi, Rng* rng, T* t) {
+  const T step = (hi - lo) / static_cast<T>(n);
+  for (int k = 0; k < n; ++k) {
+    const T u = rng ? static_cast<T>(rng->uniform()) : T(0.5);
+    t[k] = lo + (static_cast<T>(k) + u) * step;
+  }
+}
+
+namespace {
+template <class T>
+void merge_sorted(const T* a, int na, const T* b, int nb, T* out) {
+  std::merge(a, a + na, b, b + nb, out);
+}
+}  // namespace
+
+template <class T>
+void sample_depth_guided(const SamplingConfig& cfg, T depth, Rng* rng, T* t) {
+  T strat[256], imp[256];
+  UNISLAM_CHECK(cfg.n_strat <= 256 && cfg.n_imp <= 256, "sampling: at most 256 samples per pass");
+  const T near = static_cast<T>(cfg.near_m);
+  const T far = std::max(static_cast<T>(cfg.far_factor) * depth, near + T(1e-4));
+  sample_stratified(cfg.n_strat, near, far, rng, strat);
+  const T half = static_cast<T>(cfg.imp_halfwidth_tau * cfg.tau_m);
+  const T lo = std::max(depth - half, T(0));
+  sample_stratified(cfg.n_imp, lo, depth + half, rng, imp);
+  merge_sorted(strat, cfg.n_strat, imp, cfg.n_imp, t);
+}
+
+template <class T>
+void sample_from_weights(const SamplingConfig& cfg, const T* t_strat, const T* w, T lo, T hi,
+                         Rng* rng, T* t) {
+  const int n = cfg.n_strat;
+  T cdf[257], imp[256];
+  UNISLAM_CHECK(n <= 256 && cfg.n_imp <= 256, "sampling: at most 256 samples per pass");
+  cdf[0] = 0;
+  for (int k = 0; k < n; ++k) cdf[k + 1] = cdf[k] + std::max(w[k], T(0)) + static_cast<T>(cfg.min_weight);
+  const T total = cdf[n];
+  const T bin = (hi - lo) / static_cast<T>(n);
+  int k = 0;
+  for (int j = 0; j < cfg.n_imp; ++j) {
+    // Stratified u in [0,1) (sorted), so the inverse CDF walk is monotone.
+    const T u = (static_cast<T>(j) + (rng ? static_cast<T>(rng->uniform()) : T(0.5))) /
+                static_cast<T>(cfg.n_imp) * total;
+    while (k < n - 1 && cdf[k + 1] < u) ++k;
+    const T frac = std::min(std::max((u - cdf[k]) / (cdf[k + 1] - cdf[k]), T(0)), T(1));
+    imp[j] = lo + (static_cast<T>(k) + frac) * bin;
+  }
+  merge_sorted(t_strat, n, imp, cfg.n_imp, t);
+}
+
+template <class T>
+T ray_box_exit(const T o[3], const T d[3], const double lo[3], const double hi[3]) {
+  T t_near = 0, t_far = std::numeric_limits<T>::max();
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(d[a]) < T(1e-12)) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return T(0);
+      continue;
+    }
+    T t0 = (static_cast<T>(lo[a]) - o[a]) / d[a];
+    T t1 = (static_cast<T>(hi[a]) - o[a]) / d[a];
+    if (t0 > t1) std::swap(t0, t1);
+    t_near = std::max(t_near, t0);
+    t_far = std::min(t_far, t1);
+  }
+  if (t_far < t_near) return T(0);
+  return t_far;
+}
+
+template void sample_stratified<float>(int, float, float, Rng*, float*);
+template void sample_stratified<double>(int, double, double, Rng*, double*);
+template void sample_depth_guided<float>(const SamplingConfig&, float, Rng*, float*);
+template void sample_depth_guided<double>(const SamplingConfig&, double, Rng*, double*);
+template void sample_from_weights<float>(const SamplingConfig&, const float*, const float*, float,
+                                         float, Rng*, float*);
+template void sample_from_weights<double>(const SamplingConfig&, const double*, const double*,
+                                          double, double, Rng*, double*);
+template float ray_box_exit<float>(const float[3], const float[3], const double[3], const double[3]);
+template double ray_box_exit<double>(const double[3], const double[3], const double[3],
+                                     const double[3]);
+
+}  // namespace unislam::render

@@ -1,0 +1,11 @@
+# Tests of slam/field (and slam/render when it is built): finite differences, oracles, fitting.
+unislam_add_test(test_slam_hash_grid SOURCES test_hash_grid.cpp DEPS unislam_field)
+unislam_add_test(test_slam_mlp SOURCES test_mlp.cpp DEPS unislam_field)
+unislam_add_test(test_slam_adam SOURCES test_adam.cpp DEPS unislam_field)
+unislam_add_test(test_slam_scene_field SOURCES test_scene_field.cpp DEPS unislam_field)
+if(TARGET unislam_render)
+  unislam_add_test(test_slam_composite SOURCES test_composite.cpp DEPS unislam_render)
+  unislam_add_test(test_slam_sampling SOURCES test_sampling.cpp DEPS unislam_render)
+  unislam_add_test(test_slam_losses SOURCES test_losses.cpp DEPS unislam_render)
+  unislam_add_test(test_slam_fitting SOURCES test_fitting.cpp DEPS unislam_render TIMEOUT 300)
+endif()

@@ -1,0 +1,229 @@
+// Hash grid: brute-force oracle (a direct per-point implementation written here), level layout,
+// and central finite differences w.r.t. table entries and positions on dense and hashed levels.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+#include <vector>
+
+#include "core/rng.h"
+#include "slam/field/hash_grid.h"
+
+namespace unislam::field {
+namespace {
+
+HashGridConfig small_config() {
+  HashGridConfig c;
+  c.levels = 8;
+  c.features = 2;
+  c.log2_table_size = 12;  // 4096 rows: levels up to 15^3 dense, the rest hashed
+  c.base_resolution = 4;
+  c.finest_resolution = 64;
+  c.init_scale = 1.0;
+  return c;
+}
+
+// Oracle: Instant-NGP encoding of one point, straight from the definition.
+std::vector<double> oracle_features(const HashGridConfig& c, const std::vector<double>& table,
+                                    double p[3]) {
+  std::vector<double> out;
+  const double b = std::exp((std::log(double(c.finest_resolution)) - std::log(double(c.base_resolution))) /
+                            (c.levels - 1));
+  size_t offset = 0;
+  const uint64_t T = uint64_t{1} << c.log2_table_size;
+  for (int l = 0; l < c.levels; ++l) {
+    const double scale = c.base_resolution * std::pow(b, l);
+    const uint64_t v = static_cast<uint64_t>(std::ceil(scale - 1e-9)) + 1;
+    const bool dense = v * v * v <= T;
+    const uint64_t rows = dense ? v * v * v : T;
+    int cell[3];
+    double frac[3];
+    for (int a = 0; a < 3; ++a) {
+      const double x = std::min(std::max(p[a], 0.0), 1.0) * scale;
+      cell[a] = std::min(static_cast<int>(std::floor(x)), static_cast<int>(v) - 2);
+      frac[a] = x - cell[a];
+    }
+    for (int f = 0; f < c.features; ++f) {
+      double acc = 0;
+      for (int dz = 0; dz < 2; ++dz)
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx) {
+            const uint64_t ix = cell[0] + dx, iy = cell[1] + dy, iz = cell[2] + dz;
+            uint64_t row;
+            if (dense) {
+              row = ix + v * iy + v * v * iz;
+            } else {
+              const uint32_t h = static_cast<uint32_t>(ix) ^ (static_cast<uint32_t>(iy) * 2654435761u) ^
+                                 (static_cast<uint32_t>(iz) * 805459861u);
+              row = h % T;
+            }
+            const double w = (dx ? frac[0] : 1 - frac[0]) * (dy ? frac[1] : 1 - frac[1]) *
+                             (dz ? frac[2] : 1 - frac[2]);
+            acc += w * table[(offset + row) * c.features + f];
+          }
+      out.push_back(acc);
+    }
+    offset += rows;
+  }
+  return out;
+}
+
+TEST(HashGrid, LayoutHasDenseThenHashedLevels) {
+  const HashGridConfig c = small_config();
+  HashGrid<float> g(c);
+  EXPECT_TRUE(g.level_dense(0));
+  EXPECT_FALSE(g.level_dense(c.levels - 1));
+  EXPECT_NEAR(g.level_scale(0), 4.0, 1e-12);
+  EXPECT_NEAR(g.level_scale(c.levels - 1), 64.0, 1e-9);
+  int64_t rows = 0;
+  for (int l = 0; l < c.levels; ++l) {
+    EXPECT_EQ(g.level_row_offset(l), rows);
+    EXPECT_LE(g.level_rows(l), 4096);
+    rows += g.level_rows(l);
+  }
+  EXPECT_EQ(g.num_rows(), rows);
+  EXPECT_EQ(finest_resolution_for(3.2, 0.01), 320);
+  EXPECT_EQ(finest_resolution_for(0.1, 0.01), 16);  // never below the base resolution
+}
+
+TEST(HashGrid, ForwardMatchesBruteForceOracle) {
+  const HashGridConfig c = small_config();
+  HashGrid<float> g(c);
+  Rng rng(3);
+  std::vector<float> table(g.num_params());
+  g.init_params(table.data(), rng);
+  std::vector<double> table_d(table.begin(), table.end());
+  const int n = 500;
+  std::vector<float> px(n), py(n), pz(n);
+  for (int i = 0; i < n; ++i) {
+    px[i] = static_cast<float>(rng.uniform(-0.05, 1.05));  // includes clamped positions
+    py[i] = static_cast<float>(rng.uniform());
+    pz[i] = static_cast<float>(rng.uniform());
+  }
+  px[0] = 1.0f;  // the upper face itself
+  py[1] = 0.0f;
+  const int K = g.feature_dim();
+  std::vector<float> feats(K * n);
+  g.forward(table.data(), px.data(), py.data(), pz.data(), n, feats.data(), n);
+  for (int i = 0; i < n; ++i) {
+    double p[3] = {px[i], py[i], pz[i]};
+    const std::vector<double> ref = oracle_features(c, table_d, p);
+    for (int k = 0; k < K; ++k) ASSERT_NEAR(feats[k * n + i], ref[k], 1e-5) << "sample " << i << " feature " << k;
+  }
+}
+
+TEST(HashGrid, TableGradientMatchesFiniteDifferences) {
+  const HashGridConfig c = small_config();
+  HashGrid<double> g(c);
+  Rng rng(5);
+  std::vector<double> table(g.num_params());
+  g.init_params(table.data(), rng);
+  const int n = 64, K = g.feature_dim();
+  std::vector<double> px(n), py(n), pz(n), coef(K * n);
+  for (int i = 0; i < n; ++i) px[i] = rng.uniform(), py[i] = rng.uniform(), pz[i] = rng.uniform();
+  for (auto& v : coef) v = rng.normal();
+  auto loss = [&](const std::vector<double>& tb) {
+    std::vector<double> f(K * n);
+    g.forward(tb.data(), px.data(), py.data(), pz.data(), n, f.data(), n);
+    double s = 0;
+    for (int k = 0; k < K * n; ++k) s += coef[k] * f[k];
+    return s;
+  };
+  std::vector<double> grad(g.num_params(), 0.0);
+  TouchedRows touched;
+  touched.reset(g.num_rows(), c.levels);
+  g.backward(px.data(), py.data(), pz.data(), n, coef.data(), n, 0, c.levels, grad.data(), &touched);
+  // Touched rows are exactly the rows with a gradient (plus possibly exact cancellations).
+  int64_t nonzero_rows = 0;
+  for (int64_t r = 0; r < g.num_rows(); ++r) {
+    bool nz = false;
+    for (int f = 0; f < c.features; ++f) nz |= grad[r * c.features + f] != 0;
+    nonzero_rows += nz;
+    if (nz) {
+      EXPECT_TRUE(touched.flags[r]) << r;
+    }
+  }
+  EXPECT_GE(touched.count(), nonzero_rows);
+  EXPECT_LE(touched.count(), int64_t{8} * n * c.levels);
+  bool saw_dense = false, saw_hashed = false;
+  int checked = 0;
+  for (int l = 0; l < c.levels; ++l) {
+    for (size_t j = 0; j < touched.rows[l].size(); j += 7) {
+      const uint32_t row = touched.rows[l][j];
+      for (int f = 0; f < c.features; ++f) {
+        const int64_t idx = int64_t{row} * c.features + f;
+        std::vector<double> tp = table, tm = table;
+        const double h = 1e-4;
+        tp[idx] += h;
+        tm[idx] -= h;
+        const double fd = (loss(tp) - loss(tm)) / (2 * h);
+        ASSERT_NEAR(grad[idx], fd, 1e-8 * (1 + std::abs(fd))) << "level " << l << " row " << row;
+        ++checked;
+      }
+      (g.level_dense(l) ? saw_dense : saw_hashed) = true;
+    }
+  }
+  EXPECT_TRUE(saw_dense);
+  EXPECT_TRUE(saw_hashed);
+  EXPECT_GT(checked, 50);
+  touched.clear();
+  EXPECT_EQ(touched.count(), 0);
+  for (uint8_t f : touched.flags) ASSERT_EQ(f, 0);
+}
+
+TEST(HashGrid, SpatialGradientMatchesFiniteDifferences) {
+  for (int level_pick : {0, 1}) {  // 0: only dense levels active, 1: only hashed levels
+    const HashGridConfig c = small_config();
+    HashGrid<double> g(c);
+    Rng rng(7 + level_pick);
+    std::vector<double> table(g.num_params());
+    g.init_params(table.data(), rng);
+    const int n = 40, K = g.feature_dim();
+    std::vector<double> px(n), py(n), pz(n), coef(K * n, 0.0);
+    for (int i = 0; i < n; ++i)
+      px[i] = rng.uniform(0.02, 0.98), py[i] = rng.uniform(0.02, 0.98), pz[i] = rng.uniform(0.02, 0.98);
+    for (int l = 0; l < c.levels; ++l) {
+      if (g.level_dense(l) != (level_pick == 0)) continue;
+      for (int f = 0; f < c.features; ++f)
+        for (int i = 0; i < n; ++i) coef[(l * c.features + f) * n + i] = rng.normal();
+    }
+    std::vector<double> feats(K * n), jac(3 * K * n), dpx(n), dpy(n), dpz(n);
+    g.forward(table.data(), px.data(), py.data(), pz.data(), n, feats.data(), n, jac.data());
+    g.spatial_backward(jac.data(), coef.data(), n, n, dpx.data(), dpy.data(), dpz.data(), false);
+    auto loss_at = [&](int i, int axis, double delta) {
+      double p[3] = {px[i], py[i], pz[i]};
+      p[axis] += delta;
+      std::vector<double> f(K);
+      g.forward(table.data(), &p[0], &p[1], &p[2], 1, f.data(), 1);
+      double s = 0;
+      for (int k = 0; k < K; ++k) s += coef[k * n + i] * f[k];
+      return s;
+    };
+    for (int i = 0; i < n; ++i) {
+      const double h = 1e-7;
+      const double an[3] = {dpx[i], dpy[i], dpz[i]};
+      for (int a = 0; a < 3; ++a) {
+        const double fd = (loss_at(i, a, h) - loss_at(i, a, -h)) / (2 * h);
+        EXPECT_NEAR(an[a], fd, 1e-5 * (1 + std::abs(fd))) << "sample " << i << " axis " << a;
+      }
+    }
+  }
+}
+
+TEST(HashGrid, ClampedAxisHasZeroSpatialGradient) {
+  HashGrid<double> g(small_config());
+  Rng rng(9);
+  std::vector<double> table(g.num_params());
+  g.init_params(table.data(), rng);
+  const int K = g.feature_dim();
+  double px = 1.3, py = 0.5, pz = -0.2;
+  std::vector<double> f(K), jac(3 * K);
+  g.forward(table.data(), &px, &py, &pz, 1, f.data(), 1, jac.data());
+  for (int k = 0; k < K; ++k) {
+    EXPECT_EQ(jac[0 * K + k], 0.0);
+    EXPECT_EQ(jac[2 * K + k], 0.0);
+  }
+}
+
+}  // namespace
+}  // namespace unislam::field

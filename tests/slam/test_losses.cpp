@@ -1,0 +1,325 @@
+// Losses and the whole backward chain (double precision): central finite differences of each
+// loss term w.r.t. decoder weights, table entries and beta; of the tracking loss w.r.t. the
+// camera pose (quaternion + translation through sample positions and ray directions); the
+// confidence mask and outlier drop against independent recomputation; empty sets; determinism.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "core/parallel.h"
+#include "core/rng.h"
+#include "slam/render/renderer.h"
+
+namespace unislam::render {
+namespace {
+
+using field::SceneField;
+using field::SceneFieldConfig;
+
+SceneFieldConfig test_field_config() {
+  SceneFieldConfig c;
+  c.bounds_min_m = {-1, -1, -1};
+  c.bounds_max_m = {1, 1, 1};
+  c.voxel_m = 0.05;  // finest resolution 40
+  c.levels = 8;
+  c.log2_table_geometry = 12;
+  c.log2_table_appearance = 12;
+  c.hidden_dim = 16;
+  c.init_scale = 0.5;  // large features, so every path carries a visible gradient
+  c.beta_init = 4.0;
+  return c;
+}
+
+// Camera-frame directions (z = 1) of n pixels and targets.
+struct Pixels {
+  std::vector<double> dcx, dcy, dcz, r, g, b, depth;
+};
+
+Pixels make_pixels(int n, Rng& rng) {
+  Pixels p;
+  for (int i = 0; i < n; ++i) {
+    p.dcx.push_back(rng.uniform(-0.4, 0.4));
+    p.dcy.push_back(rng.uniform(-0.3, 0.3));
+    p.dcz.push_back(1.0);
+    p.r.push_back(rng.uniform());
+    p.g.push_back(rng.uniform());
+    p.b.push_back(rng.uniform());
+    p.depth.push_back(rng.uniform(0.5, 1.2));
+  }
+  return p;
+}
+
+RayBatch<double> make_rays(const PoseParams& pose, const Pixels& px) {
+  RayBatch<double> rays;
+  const int64_t n = static_cast<int64_t>(px.dcx.size());
+  rays.resize(n);
+  rays_from_pose(pose, px.dcx.data(), px.dcy.data(), px.dcz.data(), n, &rays);
+  rays.r = px.r;
+  rays.g = px.g;
+  rays.b = px.b;
+  rays.depth = px.depth;
+  return rays;
+}
+
+// A field whose SDF leans positive (free space), so termination probabilities spread over (0, 1)
+// instead of saturating at 1.
+SceneField<double> uncertain_field(uint64_t seed) {
+  SceneField<double> f(test_field_config(), seed);
+  const auto& mlp = f.geometry_mlp();
+  f.params()[f.geometry_mlp_offset() + mlp.bias_offset(mlp.num_layers() - 1)] = 1.0;
+  return f;
+}
+
+PoseParams test_pose() {
+  PoseParams p;
+  const double n = std::sqrt(0.9 * 0.9 + 0.1 * 0.1 + 0.3 * 0.3 + 0.05 * 0.05);
+  p.q = {0.9 / n, 0.1 / n, -0.3 / n, 0.05 / n};
+  p.t = {0.1, -0.05, -0.6};
+  return p;
+}
+
+LossConfig only(int term) {
+  LossConfig c = LossConfig::mapping();
+  c.w_rgb = term == 0;
+  c.w_depth = term == 1;
+  c.w_center = term == 2;
+  c.w_tail = term == 3;
+  c.w_fs = term == 4;
+  c.cf_threshold = 1.0;  // every ray confident: the mask cannot flip under perturbation
+  return c;
+}
+
+class LossTermGrad : public ::testing::TestWithParam<int> {};
+
+TEST_P(LossTermGrad, ParametersMatchFiniteDifferences) {
+  const int term = GetParam();
+  SceneField<double> field(test_field_config(), 21);
+  Rng rng(8);
+  const Pixels px = make_pixels(40, rng);
+  const RayBatch<double> rays = make_rays(test_pose(), px);
+  Renderer<double> renderer;
+  const LossConfig lc = only(term);
+  const uint64_t seed = 99;
+  const StepStats st = renderer.mapping_step(&field, rays, lc, seed);
+  ASSERT_GT(st.loss, 0.0);
+  const std::vector<double> grads = field.grads();
+  // Indices to check: decoder weights, beta, and touched table rows of both grids.
+  std::vector<int64_t> idx;
+  for (int k = 0; k < 40; ++k) idx.push_back(field.geometry_mlp_offset() + rng.uniform_int(field.geometry_mlp().num_params()));
+  for (int k = 0; k < 40; ++k) idx.push_back(field.appearance_mlp_offset() + rng.uniform_int(field.appearance_mlp().num_params()));
+  idx.push_back(field.beta_offset());
+  for (auto* touched : {&field.geometry_touched(), &field.appearance_touched()}) {
+    const int64_t off = touched == &field.geometry_touched() ? field.geometry_grid_offset() : field.appearance_grid_offset();
+    for (const auto& level : touched->rows)
+      for (size_t j = 0; j < level.size(); j += std::max<size_t>(1, level.size() / 3))
+        idx.push_back(off + int64_t{level[j]} * field.config().features);
+  }
+  double max_abs = 0;
+  for (int64_t k : idx) max_abs = std::max(max_abs, std::abs(grads[k]));
+  ASSERT_GT(max_abs, 0.0);
+  int nonzero = 0;
+  for (int64_t k : idx) {
+    SceneField<double> fp = field, fm = field;
+    const double h = 1e-6 * std::max(1.0, std::abs(field.params()[k]));
+    fp.params()[k] += h;
+    fm.params()[k] -= h;
+    const double lp = renderer.evaluate_loss(fp, rays, lc, seed, false).loss;
+    const double lm = renderer.evaluate_loss(fm, rays, lc, seed, false).loss;
+    const double fd = (lp - lm) / (2 * h);
+    EXPECT_NEAR(grads[k], fd, 1e-6 * max_abs + 1e-5 * std::abs(fd)) << "term " << term << " param " << k;
+    nonzero += grads[k] != 0;
+  }
+  EXPECT_GT(nonzero, 10);
+}
+
+INSTANTIATE_TEST_SUITE_P(Terms, LossTermGrad, ::testing::Values(0, 1, 2, 3, 4));
+
+TEST(Losses, TotalMatchesWeightedTermsAndSetDefinitions) {
+  SceneField<double> field(test_field_config(), 3);
+  Rng rng(1);
+  const Pixels px = make_pixels(30, rng);
+  const RayBatch<double> rays = make_rays(test_pose(), px);
+  Renderer<double> renderer;
+  LossConfig lc = LossConfig::mapping();
+  lc.cf_threshold = 1.0;
+  const uint64_t seed = 5;
+  const StepStats st = renderer.evaluate_loss(field, rays, lc, seed, false);
+  EXPECT_NEAR(st.loss, 5 * st.rgb + 0.1 * st.depth + 200 * st.center + 10 * st.tail + 5 * st.fs, 1e-12);
+  // Independent recomputation of the depth and colour terms from the rendered rays.
+  RayRenders<double> out;
+  renderer.render_rays(field, rays, &out, &seed);
+  double dep = 0, rgb = 0;
+  for (int i = 0; i < 30; ++i) {
+    dep += (out.depth[i] - px.depth[i]) * (out.depth[i] - px.depth[i]);
+    rgb += (out.r[i] - px.r[i]) * (out.r[i] - px.r[i]) + (out.g[i] - px.g[i]) * (out.g[i] - px.g[i]) +
+           (out.b[i] - px.b[i]) * (out.b[i] - px.b[i]);
+  }
+  EXPECT_NEAR(st.depth, dep / 30, 1e-12);
+  EXPECT_NEAR(st.rgb, rgb / 90, 1e-12);
+  EXPECT_EQ(st.depth_rays, 30);
+  EXPECT_GT(st.center_samples, 0);
+  EXPECT_GT(st.tail_samples, 0);
+  EXPECT_GT(st.fs_samples, 0);
+  EXPECT_LE(st.center_samples + st.tail_samples + st.fs_samples, 30 * 42);
+}
+
+TEST(Losses, ConfidenceMaskSelectsRaysByUncertainty) {
+  SceneField<double> field = uncertain_field(4);
+  Rng rng(2);
+  const Pixels px = make_pixels(60, rng);
+  const RayBatch<double> rays = make_rays(test_pose(), px);
+  Renderer<double> renderer;
+  const uint64_t seed = 6;
+  RayRenders<double> out;
+  renderer.render_rays(field, rays, &out, &seed);
+  std::vector<double> bm = out.beta_m;
+  std::nth_element(bm.begin(), bm.begin() + 30, bm.end());
+  LossConfig lc = LossConfig::tracking();
+  lc.drop_depth_outliers = false;
+  lc.cf_threshold = bm[30];
+  const StepStats st = renderer.evaluate_loss(field, rays, lc, seed, true);
+  int64_t conf = 0;
+  double dep = 0, rgb = 0;
+  for (int i = 0; i < 60; ++i) {
+    if (out.beta_m[i] > lc.cf_threshold) continue;
+    ++conf;
+    dep += (out.depth[i] - px.depth[i]) * (out.depth[i] - px.depth[i]);
+    rgb += (out.r[i] - px.r[i]) * (out.r[i] - px.r[i]) + (out.g[i] - px.g[i]) * (out.g[i] - px.g[i]) +
+           (out.b[i] - px.b[i]) * (out.b[i] - px.b[i]);
+  }
+  ASSERT_GT(conf, 10);
+  ASSERT_LT(conf, 60);
+  EXPECT_EQ(st.confident_rays, conf);
+  EXPECT_EQ(st.depth_rays, conf);
+  EXPECT_EQ(st.rgb_rays, conf);  // tracking reweights colour too
+  EXPECT_NEAR(st.depth, dep / conf, 1e-12);
+  EXPECT_NEAR(st.rgb, rgb / (3 * conf), 1e-12);
+  double mean_bm = 0;
+  for (double v : out.beta_m) mean_bm += v;
+  EXPECT_NEAR(st.mean_pixel_uncertainty, mean_bm / 60, 1e-12);
+  // Mapping leaves colour unmasked (YYN).
+  LossConfig lm = LossConfig::mapping();
+  lm.cf_threshold = lc.cf_threshold;
+  const StepStats sm = renderer.evaluate_loss(field, rays, lm, seed, false);
+  EXPECT_EQ(sm.rgb_rays, 60);
+  EXPECT_EQ(sm.depth_rays, conf);
+}
+
+TEST(Losses, EmptySetsGiveZeroNotNaN) {
+  SceneField<double> field = uncertain_field(5);
+  Rng rng(3);
+  Pixels px = make_pixels(20, rng);
+  Renderer<double> renderer;
+  // Nothing confident: tracking loss is exactly 0 and so are its gradients.
+  LossConfig lc = LossConfig::tracking();
+  lc.cf_threshold = 0.0;
+  RayBatch<double> rays = make_rays(test_pose(), px);
+  RayGrads<double> rg;
+  StepStats st = renderer.tracking_step(field, rays, lc, 1, &rg);
+  EXPECT_EQ(st.loss, 0.0);
+  for (double v : rg.d_ox) EXPECT_EQ(v, 0.0);
+  // No valid depth at all: tracking skips every ray; mapping keeps colour only.
+  for (auto& d : px.depth) d = 0.0;
+  rays = make_rays(test_pose(), px);
+  st = renderer.tracking_step(field, rays, LossConfig::tracking(), 1, &rg);
+  EXPECT_EQ(st.loss, 0.0);
+  EXPECT_EQ(st.valid_depth_rays, 0);
+  st = renderer.mapping_step(&field, rays, LossConfig::mapping(), 1);
+  EXPECT_TRUE(std::isfinite(st.loss));
+  EXPECT_GT(st.rgb, 0.0);
+  EXPECT_EQ(st.depth, 0.0);
+  EXPECT_EQ(st.center_samples + st.tail_samples + st.fs_samples, 0);
+  double gsum = 0;
+  for (double g : field.grads()) {
+    ASSERT_TRUE(std::isfinite(g));
+    gsum += std::abs(g);
+  }
+  EXPECT_GT(gsum, 0.0);
+  EXPECT_EQ(field.geometry_touched().count() > 0, true);  // colour flows into geometry (weights)
+}
+
+TEST(Losses, TrackingDropsDepthOutliers) {
+  SceneField<double> field(test_field_config(), 6);
+  Rng rng(4);
+  Pixels px = make_pixels(30, rng);
+  px.depth[7] = 40.0;  // residual far above 10x the median
+  const RayBatch<double> rays = make_rays(test_pose(), px);
+  Renderer<double> renderer;
+  LossConfig lc = LossConfig::tracking();
+  lc.cf_threshold = 1.0;
+  const StepStats st = renderer.evaluate_loss(field, rays, lc, 2, true);
+  EXPECT_EQ(st.dropped_rays, 1);
+  EXPECT_EQ(st.depth_rays, 29);
+}
+
+TEST(Losses, PoseChainMatchesFiniteDifferences) {
+  SceneField<double> field(test_field_config(), 7);
+  Rng rng(5);
+  const Pixels px = make_pixels(50, rng);
+  const PoseParams pose = test_pose();
+  Renderer<double> renderer;
+  LossConfig lc = LossConfig::tracking();
+  lc.cf_threshold = 1.0;
+  const uint64_t seed = 17;
+  RayBatch<double> rays = make_rays(pose, px);
+  RayGrads<double> rg;
+  const StepStats st = renderer.tracking_step(field, rays, lc, seed, &rg);
+  ASSERT_GT(st.loss, 0.0);
+  std::array<double, 4> dq;
+  std::array<double, 3> dt;
+  pose_backward(pose, px.dcx.data(), px.dcy.data(), px.dcz.data(), rg, 0, rays.size(), &dq, &dt);
+  auto loss_at = [&](const PoseParams& p) {
+    return renderer.evaluate_loss(field, make_rays(p, px), lc, seed, true).loss;
+  };
+  const double h = 1e-6;
+  double scale = 0;
+  for (double v : dq) scale = std::max(scale, std::abs(v));
+  for (double v : dt) scale = std::max(scale, std::abs(v));
+  ASSERT_GT(scale, 0.0);
+  for (int k = 0; k < 4; ++k) {
+    PoseParams pp = pose, pm = pose;
+    pp.q[k] += h;
+    pm.q[k] -= h;
+    const double fd = (loss_at(pp) - loss_at(pm)) / (2 * h);
+    EXPECT_NEAR(dq[k], fd, 2e-3 * scale) << "q " << k;
+  }
+  for (int k = 0; k < 3; ++k) {
+    PoseParams pp = pose, pm = pose;
+    pp.t[k] += h;
+    pm.t[k] -= h;
+    const double fd = (loss_at(pp) - loss_at(pm)) / (2 * h);
+    EXPECT_NEAR(dt[k], fd, 2e-3 * scale) << "t " << k;
+  }
+  // The normalisation makes the loss invariant to the quaternion's scale: d L / d q . q = 0.
+  EXPECT_NEAR(dq[0] * pose.q[0] + dq[1] * pose.q[1] + dq[2] * pose.q[2] + dq[3] * pose.q[3], 0.0, 1e-9 * scale);
+  // The mapping step's ray gradients (bundle adjustment) equal the tracking ones for the same
+  // loss configuration.
+  RayGrads<double> rg_map;
+  SceneField<double> f2 = field;
+  LossConfig lm = lc;
+  renderer.mapping_step(&f2, rays, lm, seed, &rg_map);
+  // Mapping counts invalid-depth rays for colour, tracking does not; all rays are valid here.
+  for (int64_t i = 0; i < rays.size(); ++i) EXPECT_NEAR(rg_map.d_dx[i], rg.d_dx[i], 1e-12 * (1 + std::abs(rg.d_dx[i])));
+}
+
+TEST(Losses, DeterministicForAnyThreadCount) {
+  Rng rng(6);
+  const Pixels px = make_pixels(300, rng);
+  const RayBatch<double> rays = make_rays(test_pose(), px);
+  std::vector<double> g1, g2;
+  for (int threads : {1, 2}) {
+    set_num_threads(threads);
+    SceneField<double> field(test_field_config(), 8);
+    Renderer<double> renderer;
+    renderer.mapping_step(&field, rays, LossConfig::mapping(), 3);
+    (threads == 1 ? g1 : g2) = field.grads();
+  }
+  set_num_threads(0);
+  ASSERT_EQ(g1.size(), g2.size());
+  for (size_t k = 0; k < g1.size(); ++k) ASSERT_EQ(g1[k], g2[k]) << k;
+}
+
+}  // namespace
+}  // namespace unislam::render

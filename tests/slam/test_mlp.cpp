@@ -1,0 +1,122 @@
+// MLP: central finite differences (double) w.r.t. every weight and every input, for each output
+// activation, at batch sizes that exercise the 16-sample blocks and the scalar tail.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "core/rng.h"
+#include "slam/field/mlp.h"
+
+namespace unislam::field {
+namespace {
+
+struct Case {
+  Activation act;
+  int out;
+  int64_t n;
+};
+
+class MlpGrad : public ::testing::TestWithParam<Case> {};
+
+TEST_P(MlpGrad, WeightsAndInputsMatchFiniteDifferences) {
+  const Case cs = GetParam();
+  MlpConfig cfg;
+  cfg.input_dim = 12;
+  cfg.hidden_dim = 16;
+  cfg.hidden_layers = 2;
+  cfg.output_dim = cs.out;
+  cfg.output_activation = cs.act;
+  Mlp<double> mlp(cfg);
+  Rng rng(11);
+  std::vector<double> params(mlp.num_params());
+  mlp.init_params(params.data(), rng);
+  const int64_t n = cs.n;
+  std::vector<double> x(cfg.input_dim * n), coef(cs.out * n);
+  for (auto& v : x) v = rng.normal();
+  for (auto& v : coef) v = rng.normal();
+  std::vector<double> work(mlp.workspace_size(n)), out(cs.out * n), scratch(mlp.scratch_size(n));
+  auto loss = [&](const std::vector<double>& p, const std::vector<double>& xx) {
+    std::vector<double> w(mlp.workspace_size(n)), o(cs.out * n);
+    mlp.forward(p.data(), xx.data(), n, w.data(), o.data());
+    double s = 0;
+    for (int64_t k = 0; k < cs.out * n; ++k) s += coef[k] * o[k];
+    return s;
+  };
+  mlp.forward(params.data(), x.data(), n, work.data(), out.data());
+  std::vector<double> d_params(mlp.num_params(), 0.0), d_x(x.size());
+  mlp.backward(params.data(), x.data(), work.data(), out.data(), coef.data(), n, d_x.data(),
+               d_params.data(), scratch.data());
+  const double h = 1e-6;
+  for (int64_t k = 0; k < mlp.num_params(); ++k) {
+    std::vector<double> pp = params, pm = params;
+    pp[k] += h;
+    pm[k] -= h;
+    const double fd = (loss(pp, x) - loss(pm, x)) / (2 * h);
+    ASSERT_NEAR(d_params[k], fd, 1e-6 * (1 + std::abs(fd))) << "param " << k;
+  }
+  for (size_t k = 0; k < x.size(); k += 3) {
+    std::vector<double> xp = x, xm = x;
+    xp[k] += h;
+    xm[k] -= h;
+    const double fd = (loss(params, xp) - loss(params, xm)) / (2 * h);
+    ASSERT_NEAR(d_x[k], fd, 1e-6 * (1 + std::abs(fd))) << "input " << k;
+  }
+  // Input gradients alone (tracking) equal those of the full backward.
+  std::vector<double> d_x2(x.size());
+  mlp.backward(params.data(), x.data(), work.data(), out.data(), coef.data(), n, d_x2.data(),
+               nullptr, scratch.data());
+  for (size_t k = 0; k < x.size(); ++k) ASSERT_EQ(d_x[k], d_x2[k]);
+}
+
+INSTANTIATE_TEST_SUITE_P(Activations, MlpGrad,
+                         ::testing::Values(Case{Activation::kTanh, 1, 37},
+                                           Case{Activation::kSigmoid, 3, 48},
+                                           Case{Activation::kNone, 2, 5}));
+
+TEST(Mlp, FloatForwardAgreesWithDouble) {
+  MlpConfig cfg;  // the paper's decoder: 32 -> 32 -> 32 -> 1, tanh
+  Mlp<float> mf(cfg);
+  Mlp<double> md(cfg);
+  Rng rng(2);
+  std::vector<double> pd(md.num_params());
+  md.init_params(pd.data(), rng);
+  std::vector<float> pf(pd.begin(), pd.end());
+  EXPECT_EQ(md.num_params(), 32 * 32 + 32 + 32 * 32 + 32 + 32 + 1);
+  const int64_t n = 100;
+  std::vector<double> xd(32 * n);
+  for (auto& v : xd) v = rng.normal();
+  std::vector<float> xf(xd.begin(), xd.end());
+  std::vector<double> wd(md.workspace_size(n)), od(n);
+  std::vector<float> wf(mf.workspace_size(n)), of(n);
+  md.forward(pd.data(), xd.data(), n, wd.data(), od.data());
+  mf.forward(pf.data(), xf.data(), n, wf.data(), of.data());
+  for (int64_t i = 0; i < n; ++i) {
+    // Direct evaluation for sample i (oracle for the blocked kernels).
+    std::vector<double> a(xd.begin(), xd.end());
+    std::vector<double> h(32), h2(32);
+    const double* W0 = pd.data();
+    const double* b0 = W0 + 32 * 32;
+    const double* W1 = b0 + 32;
+    const double* b1 = W1 + 32 * 32;
+    const double* W2 = b1 + 32;
+    const double* b2 = W2 + 32;
+    for (int o = 0; o < 32; ++o) {
+      double s = b0[o];
+      for (int j = 0; j < 32; ++j) s += W0[o * 32 + j] * xd[j * n + i];
+      h[o] = std::max(s, 0.0);
+    }
+    for (int o = 0; o < 32; ++o) {
+      double s = b1[o];
+      for (int j = 0; j < 32; ++j) s += W1[o * 32 + j] * h[j];
+      h2[o] = std::max(s, 0.0);
+    }
+    double s = b2[0];
+    for (int j = 0; j < 32; ++j) s += W2[j] * h2[j];
+    EXPECT_NEAR(od[i], std::tanh(s), 1e-12);
+    EXPECT_NEAR(of[i], od[i], 1e-5);
+  }
+}
+
+}  // namespace
+}  // namespace unislam::field

@@ -1,0 +1,154 @@
+// Scene field: layout of the flat buffer, bounds normalisation, queries against the parts, and
+// the state file (round trip with optimiser, and every kind of bad file -> Status error).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <vector>
+
+#include <unistd.h>
+
+#include "core/fileutil.h"
+#include "slam/field/scene_field.h"
+
+namespace unislam::field {
+namespace {
+
+SceneFieldConfig small_config() {
+  SceneFieldConfig c;
+  c.bounds_min_m = {-1.0, -0.5, 0.0};
+  c.bounds_max_m = {1.0, 0.5, 2.0};
+  c.voxel_m = 0.05;
+  c.log2_table_geometry = 12;
+  c.log2_table_appearance = 13;
+  return c;
+}
+
+std::string temp_dir() {
+  auto d = std::filesystem::temp_directory_path() / ("unislam_field_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(d);
+  return d.string();
+}
+
+TEST(SceneField, LayoutAndInit) {
+  SceneField<float> f(small_config(), 1);
+  EXPECT_EQ(f.geometry_grid().config().finest_resolution, 40);  // ceil(2.0 / 0.05)
+  EXPECT_EQ(f.geometry_grid().config().log2_table_size, 12);
+  EXPECT_EQ(f.appearance_grid().config().log2_table_size, 13);
+  EXPECT_EQ(f.geometry_mlp().config().output_dim, 1);
+  EXPECT_EQ(f.appearance_mlp().config().output_dim, 3);
+  EXPECT_EQ(f.appearance_grid_offset(), f.geometry_grid().num_params());
+  EXPECT_EQ(f.num_params(), static_cast<int64_t>(f.params().size()));
+  EXPECT_EQ(f.beta(), 10.0f);
+  for (int64_t i = 0; i < f.geometry_mlp_offset(); ++i) ASSERT_LE(std::abs(f.params()[i]), 1e-4f);
+  SceneField<float> g(small_config(), 1), h(small_config(), 2);
+  EXPECT_EQ(f.params(), g.params());  // seeded
+  EXPECT_NE(f.params(), h.params());
+}
+
+TEST(SceneField, QueriesMatchComposedParts) {
+  SceneField<double> f(small_config(), 3);
+  const int n = 50;
+  std::vector<double> x(n), y(n), z(n), sdf(n), rgb(3 * n);
+  Rng rng(2);
+  for (int i = 0; i < n; ++i) x[i] = rng.uniform(-1, 1), y[i] = rng.uniform(-0.5, 0.5), z[i] = rng.uniform(0, 2);
+  f.query_sdf(x.data(), y.data(), z.data(), n, sdf.data());
+  f.query_color(x.data(), y.data(), z.data(), n, rgb.data());
+  for (int i = 0; i < n; ++i) {
+    double p[3] = {(x[i] + 1) / 2, (y[i] + 0.5) / 1, z[i] / 2};
+    std::vector<double> feats(32), work(64), out(3);
+    f.geometry_grid().forward(f.params().data(), &p[0], &p[1], &p[2], 1, feats.data(), 1);
+    f.geometry_mlp().forward(f.params().data() + f.geometry_mlp_offset(), feats.data(), 1, work.data(), out.data());
+    EXPECT_NEAR(sdf[i], out[0] * 0.06, 1e-12);
+    f.appearance_grid().forward(f.params().data() + f.appearance_grid_offset(), &p[0], &p[1], &p[2], 1, feats.data(), 1);
+    f.appearance_mlp().forward(f.params().data() + f.appearance_mlp_offset(), feats.data(), 1, work.data(), out.data());
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(rgb[c * n + i], out[c], 1e-12);
+      EXPECT_GT(rgb[c * n + i], 0.0);
+      EXPECT_LT(rgb[c * n + i], 1.0);
+    }
+  }
+}
+
+TEST(SceneField, SaveLoadRoundTripWithOptimizer) {
+  const std::string dir = temp_dir();
+  SceneField<float> f(small_config(), 4);
+  FieldOptimizer<float> opt(f, FieldOptimizerConfig());
+  // One optimiser step with some gradient so the state is non-trivial.
+  f.grads()[f.geometry_mlp_offset() + 3] = 0.5f;
+  f.grads()[5] = 1.0f;
+  f.geometry_touched().flags[2] = 1;
+  f.geometry_touched().rows[0].push_back(2);
+  opt.step(&f);
+  const std::string path = dir + "/field.bin";
+  ASSERT_TRUE(save_field_state(path, f, &opt).ok());
+  SceneField<float> g;
+  FieldOptimizer<float> opt2;
+  const Status s = load_field_state(path, &g, &opt2);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(f.params(), g.params());
+  // Same state: one more identical step gives identical parameters.
+  f.grads()[7] = 0.25f;
+  g.grads()[7] = 0.25f;
+  for (auto* fld : {&f, &g}) {
+    fld->geometry_touched().flags[3] = 1;
+    fld->geometry_touched().rows[0].push_back(3);
+  }
+  opt.step(&f);
+  opt2.step(&g);
+  EXPECT_EQ(f.params(), g.params());
+  // Field-only save/load.
+  ASSERT_TRUE(f.save(dir + "/f2.bin").ok());
+  Result<SceneField<float>> h = SceneField<float>::load(dir + "/f2.bin");
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  EXPECT_EQ(h->params(), f.params());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SceneField, BadFilesGiveErrors) {
+  const std::string dir = temp_dir();
+  SceneField<float> f(small_config(), 5);
+  const std::string path = dir + "/field.bin";
+  ASSERT_TRUE(f.save(path).ok());
+  const std::string good = read_file(path).value();
+  auto expect_error = [&](const std::string& bytes, const std::string& what) {
+    const std::string p = dir + "/bad.bin";
+    ASSERT_TRUE(write_file_atomic(p, bytes).ok());
+    Result<SceneField<float>> r = SceneField<float>::load(p);
+    ASSERT_FALSE(r.ok()) << what;
+    EXPECT_NE(r.status().message().find(p), std::string::npos) << r.status().message();
+  };
+  expect_error("", "empty");
+  expect_error("hello world, not a field state file at all......", "magic");
+  expect_error(good.substr(0, good.size() - 10), "truncated");
+  std::string flipped = good;
+  flipped[flipped.size() / 2] ^= 0x40;
+  expect_error(flipped, "checksum");
+  std::string version = good;
+  version[8] = 9;
+  expect_error(version, "version");
+  EXPECT_FALSE(SceneField<float>::load(dir + "/missing.bin").ok());
+  // Double state read as float.
+  SceneField<double> d(small_config(), 5);
+  ASSERT_TRUE(d.save(dir + "/d.bin").ok());
+  EXPECT_FALSE(SceneField<float>::load(dir + "/d.bin").ok());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SceneField, ConfigValidationNamesTheKey) {
+  SceneFieldConfig c = small_config();
+  c.bounds_max_m[1] = c.bounds_min_m[1];
+  EXPECT_NE(c.validate().message().find("bounds"), std::string::npos);
+  c = small_config();
+  c.voxel_m = 0;
+  EXPECT_NE(c.validate().message().find("voxel"), std::string::npos);
+  c = small_config();
+  c.log2_table_geometry = 40;
+  EXPECT_FALSE(c.validate().ok());
+  EXPECT_TRUE(small_config().validate().ok());
+}
+
+}  // namespace
+}  // namespace unislam::field
