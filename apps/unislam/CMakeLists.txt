@@ -19,4 +19,5 @@ endfunction()
 
 unislam_add_command(cmd_dataset.cpp unislam_datasets)
 unislam_add_command(cmd_synth.cpp unislam_synth)
-unislam_add_command(cmd_eval.cpp unislam_eval)
+unislam_add_command(cmd_run.cpp unislam_system unislam_tracking unislam_mesh unislam_datasets)
+unislam_add_command(cmd_eval.cpp unislam_eval unislam_datasets)

@@ -1,3 +1,8 @@
-# slam/system: options and presets (the run loop lands with the SLAM system issue).
+# slam/system: options and presets, and the run loop once the SLAM layers below are built.
 unislam_add_library(unislam_system SOURCES options.cpp DEPS unislam_core PRIVATE_DEPS yaml-cpp)
 set_source_files_properties(options.cpp PROPERTIES COMPILE_OPTIONS "-Wno-dangling-pointer")
+if(TARGET unislam_tracking AND TARGET unislam_mapping AND TARGET unislam_mesh AND TARGET unislam_datasets)
+  target_sources(unislam_system PRIVATE slam_system.cpp)
+  target_link_libraries(unislam_system PUBLIC unislam_tracking unislam_mapping unislam_mesh unislam_datasets
+                        PRIVATE nlohmann_json::nlohmann_json)
+endif()

@@ -1,0 +1,86 @@
+// `unislam run`: the SLAM system on a dataset folder, writing a run directory.
+#include <cstdio>
+#include <memory>
+
+#include "apps/unislam/commands.h"
+#include "core/config.h"
+#include "core/log.h"
+#include "core/progress.h"
+#include "core/status.h"
+#include "datasets/dataset.h"
+#include "datasets/prefetch.h"
+#include "slam/system/options.h"
+#include "slam/system/slam_system.h"
+
+namespace unislam::app {
+namespace {
+
+struct RunArgs {
+  std::string data, dataset = "auto", config, preset = "paper", out = "run-out";
+  int frames = 0;
+  int64_t seed = -1;
+  int threads = 0;
+  bool resume = false;
+  bool list_keys = false;
+  std::vector<std::string> sets;
+};
+
+int run_command(const RunArgs& a) {
+  if (a.list_keys) {
+    for (const auto& [k, doc] : option_keys()) std::printf("%-40s %s\n", k.c_str(), doc.c_str());
+    return kExitOk;
+  }
+  if (a.data.empty()) throw InputError("--data is required");
+  DatasetOptions dopt;
+  dopt.prefetch_frames = 0;
+  auto src = value_or_throw(open_dataset(a.data, a.dataset, dopt));
+  const std::string family = src->type_name();
+  SlamOptions opt = value_or_throw(preset_options(a.preset, family));
+  Config cfg;
+  if (!a.config.empty()) cfg = value_or_throw(Config::load(a.config));
+  for (const auto& s : a.sets) ok_or_throw(cfg.set_from_string(s, "--set"));
+  if (a.frames > 0) cfg.set("system.max_frames", std::to_string(a.frames), "--frames");
+  if (a.seed >= 0) cfg.set("system.seed", std::to_string(a.seed), "--seed");
+  if (a.threads > 0) cfg.set("system.threads", std::to_string(a.threads), "--threads");
+  // Validate everything before any work (unknown keys, bad values).
+  ok_or_throw(apply_config(cfg, &opt));
+  auto source = make_prefetching_source(std::move(src), 4);
+  const int total = opt.system.max_frames > 0 ? std::min<int>(opt.system.max_frames, source->size())
+                                              : static_cast<int>(source->size());
+  ProgressBar bar(total, "unislam run");
+  RunControl control;
+  control.resume = a.resume;
+  control.on_frame = [&](const FrameReport& r) {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "frame %d  %.2f fps  unc %.2e  %s", r.frame, r.fps, r.uncertainty, r.events.c_str());
+    bar.tick(1, buf);
+    if (!bar.enabled() && (r.frame % 50 == 0 || r.frame + 1 == r.frames_total)) log_info(buf);
+  };
+  ok_or_throw(run_slam(opt, *source, a.out, control));
+  bar.finish();
+  std::printf("run directory: %s\n", a.out.c_str());
+  return kExitOk;
+}
+
+CommandRegistrar reg({"run",
+                      [](CLI::App& app) -> std::function<int()> {
+                        auto* sub = app.add_subcommand("run", "run Uni-SLAM on an RGB-D sequence and write a run directory");
+                        auto a = std::make_shared<RunArgs>();
+                        sub->add_option("--data", a->data, "dataset folder");
+                        sub->add_option("--dataset", a->dataset, "auto|replica|tum|scannet|synthetic")->capture_default_str();
+                        sub->add_option("--config", a->config, "YAML config (inherit_from supported)");
+                        sub->add_option("--preset", a->preset, "paper|fast")->capture_default_str();
+                        sub->add_option("--out", a->out, "run directory")->capture_default_str();
+                        sub->add_option("--frames", a->frames, "process at most N frames (0 = all)");
+                        sub->add_option("--seed", a->seed, "random seed (default: system.seed)");
+                        sub->add_option("--threads", a->threads, "worker threads (0 = all cores)");
+                        sub->add_flag("--resume", a->resume, "continue from the run directory's last checkpoint");
+                        sub->add_option("--set", a->sets, "override a config key: --set tracking.iterations=10")
+                            ->take_all();
+                        sub->add_flag("--list-keys", a->list_keys, "print every config key with its meaning");
+                        return [a]() { return run_command(*a); };
+                      },
+                      20});
+
+}  // namespace
+}  // namespace unislam::app

@@ -1,0 +1,151 @@
+// Mapping / bundle adjustment iterations.
+#include "slam/mapping/mapper.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "slam/field/adam.h"
+
+namespace unislam {
+
+std::string MapperConfig::validate() const {
+  if (rays < 1) return "mapping.rays must be >= 1";
+  if (!(lr_pose >= 0)) return "mapping.lr_pose must be >= 0";
+  return "";
+}
+
+namespace {
+struct Source {
+  int keyframe = -1;           // -1: the current frame
+  int64_t pool_begin = 0, pool_size = 0;
+  render::PoseParams pose;
+  bool optimise = false;
+  field::DenseAdam<double> adam;
+  int64_t ray_begin = 0, ray_end = 0;
+};
+}  // namespace
+
+MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<float>* optimizer,
+                      render::Renderer<float>& renderer, KeyframeDatabase* kfs, const std::vector<int>& window,
+                      const RgbdFrame* current, SE3d* current_pose, bool current_is_first,
+                      const PinholeCamera& cam, int iterations, Rng& rng) {
+  MapResult res;
+  std::vector<Source> sources;
+  int64_t pool = 0;
+  const field::AdamGroupConfig pose_adam{cfg_.lr_pose, 0.9, 0.999, 1e-8};
+  for (int k : window) {
+    const Keyframe& kf = (*kfs)[k];
+    if (kf.pixels.empty()) continue;
+    Source s;
+    s.keyframe = k;
+    s.pool_begin = pool;
+    s.pool_size = static_cast<int64_t>(kf.pixels.size());
+    s.pose = render::PoseParams::from_se3(kf.world_from_cam);
+    s.optimise = cfg_.optimize_poses && k != 0;
+    s.adam = field::DenseAdam<double>(0, 7, pose_adam);
+    pool += s.pool_size;
+    sources.push_back(std::move(s));
+  }
+  if (current) {
+    Source s;
+    s.keyframe = -1;
+    s.pool_begin = pool;
+    s.pool_size = static_cast<int64_t>(current->depth_m.pixel_count());
+    s.pose = render::PoseParams::from_se3(*current_pose);
+    s.optimise = cfg_.optimize_poses && !current_is_first;
+    s.adam = field::DenseAdam<double>(0, 7, pose_adam);
+    pool += s.pool_size;
+    sources.push_back(std::move(s));
+  }
+  if (pool == 0 || iterations <= 0) return res;
+  for (const auto& s : sources) res.poses_optimized += s.optimise ? 1 : 0;
+
+  const int n = cfg_.rays;
+  std::vector<int64_t> picks(n);
+  for (int it = 0; it < iterations; ++it) {
+    for (auto& p : picks) p = static_cast<int64_t>(rng.uniform_int(static_cast<uint64_t>(pool)));
+    std::sort(picks.begin(), picks.end());  // rays of one source become contiguous
+    rays_.resize(n);
+    dcx_.resize(n);
+    dcy_.resize(n);
+    dcz_.resize(n);
+    for (auto& s : sources) {
+      s.ray_begin = std::lower_bound(picks.begin(), picks.end(), s.pool_begin) - picks.begin();
+      s.ray_end = std::lower_bound(picks.begin(), picks.end(), s.pool_begin + s.pool_size) - picks.begin();
+    }
+    size_t si = 0;
+    for (int r = 0; r < n; ++r) {
+      while (r >= sources[si].ray_end) ++si;
+      const int64_t local = picks[r] - sources[si].pool_begin;
+      int x, y;
+      if (sources[si].keyframe >= 0) {
+        const KeyframePixel& px = (*kfs)[sources[si].keyframe].pixels[local];
+        x = px.x;
+        y = px.y;
+        rays_.r[r] = px.rgb[0] / 255.0f;
+        rays_.g[r] = px.rgb[1] / 255.0f;
+        rays_.b[r] = px.rgb[2] / 255.0f;
+        rays_.depth[r] = px.depth_m;
+      } else {
+        const int w = current->depth_m.width;
+        x = static_cast<int>(local % w);
+        y = static_cast<int>(local / w);
+        rays_.r[r] = current->color.at(x, y, 0);
+        rays_.g[r] = current->color.at(x, y, 1);
+        rays_.b[r] = current->color.at(x, y, 2);
+        const float d = current->depth_m.at(x, y);
+        rays_.depth[r] = std::isfinite(d) && d > 0 ? d : 0.0f;
+      }
+      const Vec3d dir = cam.pixel_center_ray(x, y);
+      dcx_[r] = static_cast<float>(dir.x());
+      dcy_[r] = static_cast<float>(dir.y());
+      dcz_[r] = static_cast<float>(dir.z());
+    }
+    for (auto& s : sources)
+      if (s.ray_end > s.ray_begin)
+        render::rays_from_pose(s.pose, dcx_.data() + s.ray_begin, dcy_.data() + s.ray_begin, dcz_.data() + s.ray_begin,
+                               s.ray_end - s.ray_begin, &rays_, s.ray_begin);
+    const bool any_pose = res.poses_optimized > 0;
+    grads_.resize(n);
+    const render::StepStats st =
+        renderer.mapping_step(field, rays_, cfg_.loss, rng.next_u64(), any_pose ? &grads_ : nullptr);
+    if (it == 0) res.first_loss = st.loss;
+    res.last_loss = st.loss;
+    res.iterations = it + 1;
+    res.rays_per_iteration = st.rays;
+    optimizer->step(field);
+    if (any_pose) {
+      for (auto& s : sources) {
+        if (!s.optimise || s.ray_end <= s.ray_begin) continue;
+        std::array<double, 4> d_q{};
+        std::array<double, 3> d_t{};
+        render::pose_backward(s.pose, dcx_.data() + s.ray_begin, dcy_.data() + s.ray_begin, dcz_.data() + s.ray_begin,
+                              grads_, s.ray_begin, s.ray_end, &d_q, &d_t);
+        double params[7], g[7];
+        bool finite = true;
+        for (int k = 0; k < 4; ++k) {
+          params[k] = s.pose.q[k];
+          g[k] = d_q[k];
+          finite &= std::isfinite(g[k]);
+        }
+        for (int k = 0; k < 3; ++k) {
+          params[4 + k] = s.pose.t[k];
+          g[4 + k] = d_t[k];
+          finite &= std::isfinite(g[4 + k]);
+        }
+        if (!finite) continue;
+        s.adam.step(params, g);
+        for (int k = 0; k < 4; ++k) s.pose.q[k] = params[k];
+        for (int k = 0; k < 3; ++k) s.pose.t[k] = params[4 + k];
+      }
+    }
+  }
+  for (auto& s : sources) {
+    if (!s.optimise) continue;
+    if (s.keyframe >= 0) (*kfs)[s.keyframe].world_from_cam = s.pose.to_se3();
+    else *current_pose = s.pose.to_se3();
+  }
+  return res;
+}
+
+}  // namespace unislam

@@ -1,0 +1,54 @@
+// One mapping call (paper 3.4): joint optimisation of the scene field and, in bundle
+// adjustment, the camera poses of a window of keyframes plus the current frame. Rays are drawn
+// uniformly from the pooled stored pixels of the window's keyframes and every pixel of the
+// current frame (whose invalid-depth pixels take the two-pass sampling path). The first
+// keyframe's pose is never optimised (it fixes the gauge).
+#pragma once
+
+#include <vector>
+
+#include "core/camera.h"
+#include "core/frame.h"
+#include "core/rng.h"
+#include "core/se3.h"
+#include "slam/field/scene_field.h"
+#include "slam/mapping/keyframe_database.h"
+#include "slam/render/renderer.h"
+
+namespace unislam {
+
+struct MapperConfig {
+  int rays = 4000;
+  double lr_pose = 1e-3;
+  bool optimize_poses = true;
+  render::LossConfig loss = render::LossConfig::mapping();
+  std::string validate() const;
+};
+
+struct MapResult {
+  int iterations = 0;
+  double first_loss = 0, last_loss = 0;
+  int poses_optimized = 0;
+  int64_t rays_per_iteration = 0;
+};
+
+class Mapper {
+ public:
+  explicit Mapper(const MapperConfig& cfg) : cfg_(cfg) {}
+  const MapperConfig& config() const { return cfg_; }
+  // Optimises the field over `window` (keyframe indices) and, when `current` is given, the
+  // current frame with pose *current_pose. Refined poses are written back into `kfs` and
+  // *current_pose. `current_is_first` fixes the current pose (the very first frame).
+  MapResult run(field::SceneField<float>* field, field::FieldOptimizer<float>* optimizer,
+                render::Renderer<float>& renderer, KeyframeDatabase* kfs, const std::vector<int>& window,
+                const RgbdFrame* current, SE3d* current_pose, bool current_is_first, const PinholeCamera& cam,
+                int iterations, Rng& rng);
+
+ private:
+  MapperConfig cfg_;
+  render::RayBatch<float> rays_;
+  render::RayGrads<float> grads_;
+  std::vector<float> dcx_, dcy_, dcz_;
+};
+
+}  // namespace unislam

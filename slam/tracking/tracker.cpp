@@ -1,0 +1,103 @@
+// Tracking loop.
+#include "slam/tracking/tracker.h"
+
+#include <cmath>
+#include <limits>
+
+#include "slam/field/adam.h"
+
+namespace unislam {
+
+std::string TrackerConfig::validate() const {
+  if (iterations < 0) return "tracking.iterations must be >= 0";
+  if (rays < 1) return "tracking.rays must be >= 1";
+  if (edge_margin_px < 0) return "tracking.edge_margin_px must be >= 0";
+  if (!(lr_translation >= 0) || !(lr_rotation >= 0)) return "tracking learning rates must be >= 0";
+  return "";
+}
+
+std::vector<uint32_t> tracking_pixel_pool(const RgbdFrame& frame, int edge_margin_px) {
+  std::vector<uint32_t> pool;
+  const auto& d = frame.depth_m;
+  for (int y = edge_margin_px; y < d.height - edge_margin_px; ++y)
+    for (int x = edge_margin_px; x < d.width - edge_margin_px; ++x) {
+      const float v = d.at(x, y);
+      if (std::isfinite(v) && v > 0) pool.push_back(static_cast<uint32_t>(y) * d.width + x);
+    }
+  return pool;
+}
+
+void draw_frame_rays(const RgbdFrame& frame, const PinholeCamera& cam, const std::vector<uint32_t>& pool,
+                     int n, const render::PoseParams& pose, Rng& rng, render::RayBatch<float>* rays,
+                     std::vector<float>* dcx, std::vector<float>* dcy, std::vector<float>* dcz) {
+  rays->resize(n);
+  dcx->resize(n);
+  dcy->resize(n);
+  dcz->resize(n);
+  const int w = frame.depth_m.width;
+  for (int k = 0; k < n; ++k) {
+    const uint32_t idx = pool[rng.uniform_int(pool.size())];
+    const int x = static_cast<int>(idx % w), y = static_cast<int>(idx / w);
+    const Vec3d d = cam.pixel_center_ray(x, y);
+    (*dcx)[k] = static_cast<float>(d.x());
+    (*dcy)[k] = static_cast<float>(d.y());
+    (*dcz)[k] = static_cast<float>(d.z());
+    rays->r[k] = frame.color.at(x, y, 0);
+    rays->g[k] = frame.color.at(x, y, 1);
+    rays->b[k] = frame.color.at(x, y, 2);
+    rays->depth[k] = frame.depth_m.at(x, y);
+  }
+  render::rays_from_pose(pose, dcx->data(), dcy->data(), dcz->data(), n, rays);
+}
+
+TrackResult Tracker::track(const field::SceneField<float>& field, render::Renderer<float>& renderer,
+                           const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& init, Rng& rng) {
+  TrackResult res;
+  res.world_from_cam = init;
+  const std::vector<uint32_t> pool = tracking_pixel_pool(frame, cfg_.edge_margin_px);
+  if (pool.empty() || cfg_.iterations == 0) return res;
+
+  // Pose parameters: [qw qx qy qz | tx ty tz], Adam groups with separate learning rates.
+  render::PoseParams pose = render::PoseParams::from_se3(init);
+  double params[7], grads[7];
+  field::DenseAdam<double> adam_q(0, 4, {cfg_.lr_rotation, 0.9, 0.999, 1e-8});
+  field::DenseAdam<double> adam_t(4, 7, {cfg_.lr_translation, 0.9, 0.999, 1e-8});
+  double best = std::numeric_limits<double>::infinity();
+  for (int it = 0; it < cfg_.iterations; ++it) {
+    draw_frame_rays(frame, cam, pool, cfg_.rays, pose, rng, &rays_, &dcx_, &dcy_, &dcz_);
+    grads_.resize(cfg_.rays);
+    const render::StepStats st = renderer.tracking_step(field, rays_, cfg_.loss, rng.next_u64(), &grads_);
+    res.iterations = it + 1;
+    res.image_uncertainty = st.mean_pixel_uncertainty;
+    res.rays_used = st.rays;
+    if (it == 0) res.first_loss = st.loss;
+    // The loss belongs to the pose the rays were built from (before this iteration's update).
+    if (std::isfinite(st.loss) && st.loss < best) {
+      best = st.loss;
+      res.world_from_cam = pose.to_se3();
+      res.tracked = true;
+    }
+    std::array<double, 4> d_q{};
+    std::array<double, 3> d_t{};
+    render::pose_backward(pose, dcx_.data(), dcy_.data(), dcz_.data(), grads_, 0, cfg_.rays, &d_q, &d_t);
+    for (int k = 0; k < 4; ++k) {
+      params[k] = pose.q[k];
+      grads[k] = d_q[k];
+    }
+    for (int k = 0; k < 3; ++k) {
+      params[4 + k] = pose.t[k];
+      grads[4 + k] = d_t[k];
+    }
+    bool finite = true;
+    for (double g : grads) finite &= std::isfinite(g);
+    if (!finite) break;
+    adam_q.step(params, grads);
+    adam_t.step(params, grads);
+    for (int k = 0; k < 4; ++k) pose.q[k] = params[k];
+    for (int k = 0; k < 3; ++k) pose.t[k] = params[4 + k];
+  }
+  res.best_loss = std::isfinite(best) ? best : 0.0;
+  return res;
+}
+
+}  // namespace unislam

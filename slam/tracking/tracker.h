@@ -1,0 +1,64 @@
+// Per-frame camera tracking (paper 3.3, supp. A.1, algorithm box): starting from the
+// constant-velocity prediction, optimise the camera-to-world quaternion and translation with
+// Adam against the frozen map, redrawing rays each iteration from the image minus an edge margin,
+// with the confidence-masked tracking losses; keep the pose with the lowest loss, and report the
+// image-level uncertainty (mean pixel uncertainty beta_m) of the last iteration.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/frame.h"
+#include "core/rng.h"
+#include "core/se3.h"
+#include "slam/field/scene_field.h"
+#include "slam/render/renderer.h"
+
+namespace unislam {
+
+struct TrackerConfig {
+  int iterations = 8;
+  int rays = 2000;
+  int edge_margin_px = 0;
+  double lr_translation = 2e-3;
+  double lr_rotation = 1e-3;
+  render::LossConfig loss = render::LossConfig::tracking();
+  std::string validate() const;
+};
+
+struct TrackResult {
+  SE3d world_from_cam = SE3d::Identity();
+  bool tracked = false;           // false: no usable rays (no valid depth), init pose returned
+  int iterations = 0;
+  double best_loss = 0;
+  double first_loss = 0;
+  double image_uncertainty = 0;   // mean beta_m over the last iteration's rays
+  int64_t rays_used = 0;          // rays with valid depth in the last iteration
+};
+
+// Valid-depth pixels (row-major indices) inside the margin: the tracking ray pool of a frame.
+std::vector<uint32_t> tracking_pixel_pool(const RgbdFrame& frame, int edge_margin_px);
+
+// Fills `rays` with `n` rays drawn uniformly from `pool` at the given pose; camera-frame
+// directions go to dc* (for the pose backward).
+void draw_frame_rays(const RgbdFrame& frame, const PinholeCamera& cam, const std::vector<uint32_t>& pool,
+                     int n, const render::PoseParams& pose, Rng& rng, render::RayBatch<float>* rays,
+                     std::vector<float>* dcx, std::vector<float>* dcy, std::vector<float>* dcz);
+
+class Tracker {
+ public:
+  explicit Tracker(const TrackerConfig& cfg) : cfg_(cfg) {}
+  const TrackerConfig& config() const { return cfg_; }
+  TrackResult track(const field::SceneField<float>& field, render::Renderer<float>& renderer,
+                    const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& init_world_from_cam,
+                    Rng& rng);
+
+ private:
+  TrackerConfig cfg_;
+  render::RayBatch<float> rays_;
+  render::RayGrads<float> grads_;
+  std::vector<float> dcx_, dcy_, dcz_;
+};
+
+}  // namespace unislam
