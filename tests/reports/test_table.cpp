@@ -139,3 +139,46 @@ TEST(ReferenceTables, ReplicaNumbersLandInTheirCells) {
 
 }  // namespace
 }  // namespace unislam
+
+#include "reports/figures.h"
+
+namespace unislam {
+namespace {
+
+TEST(Figures, TopDownPlotDrawsBothPathsInTheirColours) {
+  // A square loop in the z = 1 plane (the principal plane); the estimate is offset.
+  std::vector<Vec3d> gt, est;
+  for (int i = 0; i <= 40; ++i) {
+    const double a = 2 * M_PI * i / 40;
+    gt.emplace_back(2 * std::cos(a), 2 * std::sin(a), 1.0);
+    est.emplace_back(2 * std::cos(a) + 0.3, 2 * std::sin(a), 1.0);
+  }
+  const ImageU8 img = plot_trajectories_topdown(gt, est, 400, 400);
+  ASSERT_EQ(img.width, 400);
+  int green = 0, red = 0;
+  for (int y = 60; y < 380; ++y)  // below the legend
+    for (int x = 0; x < 400; ++x) {
+      const uint8_t r = img.at(x, y, 0), g = img.at(x, y, 1), b = img.at(x, y, 2);
+      if (g > 140 && r < 100 && b < 100) ++green;
+      if (r > 200 && g < 80 && b < 80) ++red;
+    }
+  EXPECT_GT(green, 300);
+  EXPECT_GT(red, 100);
+}
+
+TEST(Figures, ColorizeMapsTheRangeEnds) {
+  ImageF m(2, 1, 1);
+  m.at(0, 0) = 0.0f;
+  m.at(1, 0) = 1.0f;
+  const ImageU8 c = colorize(m, 0.0f, 1.0f);
+  // Jet: low values blue, high values red.
+  EXPECT_GT(c.at(0, 0, 2), 100);
+  EXPECT_LT(c.at(0, 0, 0), 50);
+  EXPECT_GT(c.at(1, 0, 0), 100);
+  EXPECT_LT(c.at(1, 0, 2), 50);
+  const ImageU8 s = side_by_side({c, c}, 3);
+  EXPECT_EQ(s.width, 7);
+}
+
+}  // namespace
+}  // namespace unislam
