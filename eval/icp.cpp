@@ -46,6 +46,7 @@ IcpResult icp_point_to_point(const std::vector<Vec3f>& source, const std::vector
   r.inlier_rmse_m = m.rmse;
   for (int it = 0; it < opt.max_iterations; ++it) {
     if (m.src.size() < 3) break;
+    if (m.fitness == 1.0 && m.rmse == 0.0) break;  // already aligned exactly (a mesh against itself)
     Eigen::Matrix3Xd a(3, m.src.size()), b(3, m.src.size());
     for (size_t k = 0; k < m.src.size(); ++k) {
       a.col(k) = moved[m.src[k]].cast<double>();

@@ -7,3 +7,9 @@ unislam_add_test(test_eval_image SOURCES test_image.cpp DEPS unislam_eval)
 unislam_add_test(test_eval_protocol SOURCES test_protocol.cpp DEPS unislam_eval)
 set_source_files_properties(test_trajectory.cpp test_recon.cpp test_culling.cpp test_depth_l1.cpp
                             PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds")
+# The command line, end to end (needs the binary with its eval subcommand).
+if(TARGET unislam AND TARGET unislam_datasets)
+  unislam_add_test(test_eval_cli SOURCES test_cli.cpp DEPS unislam_eval LABELS integration TIMEOUT 300)
+  target_compile_definitions(test_eval_cli PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
+  add_dependencies(test_eval_cli unislam)
+endif()

@@ -1,0 +1,220 @@
+// End-to-end checks of `unislam eval ...`: fixtures written to a temp folder (a small room mesh, a
+// Replica-layout dataset rendered from it, trajectories, images), the binary run, its exit code
+// and JSON checked. Includes the acceptance case: a ground-truth mesh against itself scores 0
+// and 100 % completion ratio under every protocol.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/fileutil.h"
+#include "core/image_io.h"
+#include "core/raycaster.h"
+#include "core/rng.h"
+#include "core/trajectory.h"
+#include "tests/eval/fixtures.h"
+
+namespace unislam::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int rc;
+  std::string out;
+};
+
+class EvalCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("unislam_eval_cli_" + std::to_string(::getpid()));
+    fs::create_directories(dir_ / "data" / "results");
+    room_ = testing::box(Vec3f(0, 0, 0), Vec3f(4, 3, 2.5f), 16);
+    room_.append(testing::uv_sphere(0.4f, 10, 20, Vec3f(2.8f, 1.5f, 1.0f)));
+    ASSERT_TRUE(write_ply(path("gt.ply"), room_).ok());
+    TriangleMesh shifted = room_;
+    SE3d t = SE3d::Identity();
+    t.translation() = Vec3d(0.01, 0, 0);
+    shifted.transform(t);
+    ASSERT_TRUE(write_ply(path("rec.ply"), shifted).ok());
+    // A Replica-layout dataset: camera moving around the room centre, depth rendered from the mesh.
+    PinholeCamera k;
+    k.width = 80;
+    k.height = 60;
+    k.fx = k.fy = 50;
+    k.cx = 39.5;
+    k.cy = 29.5;
+    std::ofstream(path("data/cam.json")) << R"({"width": 80, "height": 60, "fx": 50, "fy": 50, "cx": 39.5, "cy": 29.5, "depth_scale": 1000})";
+    fs::copy_file(path("data/cam.json"), path("cam.json"));
+    Trajectory traj;
+    const RayCaster rc(room_);
+    for (int i = 0; i < 12; ++i) {
+      const double th = 2 * M_PI * i / 12;
+      const Vec3d z(std::cos(th), std::sin(th), -0.1);
+      const Vec3d x = Vec3d(0, 0, -1).cross(z).normalized(), y = z.normalized().cross(x);
+      SE3d p = SE3d::Identity();
+      p.linear() << x, y, z.normalized();
+      p.translation() = Vec3d(1.5 + 0.05 * i, 1.4, 1.2);
+      traj.push_back(i, p);
+      char name[64];
+      std::snprintf(name, sizeof(name), "data/results/depth%06d.png", i);
+      ASSERT_TRUE(write_depth_png(path(name), rc.render(k, p).depth_m, 1000.0).ok());
+      std::snprintf(name, sizeof(name), "data/results/frame%06d.png", i);
+      ASSERT_TRUE(write_rgb8(path(name), ImageU8(80, 60, 3, 128)).ok());
+    }
+    ASSERT_TRUE(write_trajectory(path("data/traj.txt"), traj, TrajectoryFormat::kReplica).ok());
+    ASSERT_TRUE(write_trajectory(path("traj.txt"), traj, TrajectoryFormat::kReplica).ok());
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static std::string path(const std::string& name) { return (dir_ / name).string(); }
+
+  static CliRun run(const std::string& args) {
+    const std::string out = path("stdout.txt");
+    const std::string cmd = std::string(UNISLAM_BIN) + " --log-level quiet " + args + " > " + out + " 2> " + path("stderr.txt");
+    const int status = std::system(cmd.c_str());
+    CliRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, ""};
+    std::ifstream in(out);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    r.out = ss.str();
+    return r;
+  }
+  static nlohmann::json run_json(const std::string& args) {
+    const CliRun r = run(args + " --json");
+    EXPECT_EQ(r.rc, 0) << args;
+    return nlohmann::json::parse(r.out, nullptr, false);
+  }
+
+  static inline fs::path dir_;
+  static inline TriangleMesh room_;
+};
+
+TEST_F(EvalCli, MeshAgainstItselfIsPerfectUnderEveryProtocol) {
+  for (const std::string protocol : {"nice-slam", "co-slam", "uni-slam"}) {
+    const auto j = run_json("eval mesh --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --data " +
+                            path("data") + " --protocol " + protocol + " --samples 20000");
+    ASSERT_FALSE(j.is_discarded()) << protocol;
+    for (const char* variant : {"sample_to_sample", "point_to_mesh"}) {
+      const auto& m = j["result"][variant];
+      EXPECT_LT(m["accuracy_m"].get<double>(), 1e-6) << protocol << " " << variant;
+      EXPECT_LT(m["completion_m"].get<double>(), 1e-6) << protocol << " " << variant;
+      for (const auto& cr : m["completion_ratio"]) EXPECT_EQ(cr["ratio"].get<double>(), 1.0) << protocol;
+    }
+    EXPECT_EQ(j["protocol"]["name"], protocol);
+    EXPECT_EQ(j["inputs"][0]["sha256"].get<std::string>().size(), 64u);
+    EXPECT_LT(j["culling"]["gt"]["faces_kept"].get<int>(), j["culling"]["gt"]["faces_in"].get<int>());
+  }
+}
+
+TEST_F(EvalCli, ShiftedMeshReportsTheShiftWithoutIcp) {
+  const auto j = run_json("eval mesh --gt " + path("gt.ply") + " --rec " + path("rec.ply") + " --traj " +
+                          path("traj.txt") + " --cam " + path("cam.json") + " --no-icp --samples 20000 --set " +
+                          "completion_ratio_thresholds_m=[0.005,0.05]");
+  ASSERT_FALSE(j.is_discarded());
+  const auto& m = j["result"]["point_to_mesh"];
+  // Walls normal to x move by 1 cm, the others slide within their plane: mean well below 1 cm.
+  EXPECT_GT(m["accuracy_m"].get<double>(), 0.0005);
+  EXPECT_LT(m["accuracy_m"].get<double>(), 0.0101);
+  EXPECT_EQ(j["protocol"]["completion_ratio_thresholds_m"].size(), 2u);
+  EXPECT_TRUE(j["icp"].is_null());
+}
+
+TEST_F(EvalCli, DepthL1PosesRoundTrip) {
+  const std::string base = "eval depth-l1 --gt " + path("gt.ply") + " --rec " + path("rec.ply") + " --no-icp --views 10";
+  const auto a = run_json(base + " --poses-out " + path("views.txt"));
+  const auto b = run_json(base + " --poses-in " + path("views.txt"));
+  ASSERT_FALSE(a.is_discarded() || b.is_discarded());
+  EXPECT_GT(a["result"]["depth_l1_m"].get<double>(), 0.0);
+  EXPECT_NEAR(a["result"]["depth_l1_m"].get<double>(), b["result"]["depth_l1_m"].get<double>(), 1e-6);
+  const auto self = run_json("eval depth-l1 --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --views 5");
+  EXPECT_LT(self["result"]["depth_l1_m"].get<double>(), 1e-9);
+}
+
+TEST_F(EvalCli, TrajectoryRigidMotionAndPartialInput) {
+  Rng rng(3);
+  Trajectory gt, est;
+  SE3d pose = SE3d::Identity();
+  Eigen::Matrix<double, 6, 1> tw;
+  tw << 0.5, 0.2, -0.3, 0.1, 0.2, 0.3;
+  const SE3d move = se3_exp(tw);
+  for (int i = 0; i < 30; ++i) {
+    Eigen::Matrix<double, 6, 1> step;
+    for (int k = 0; k < 6; ++k) step[k] = 0.05 * rng.normal();
+    pose = pose * se3_exp(step);
+    gt.push_back(10.0 + i * 0.1, pose);
+    est.push_back(10.0 + i * 0.1 + 0.003, move * pose);
+  }
+  gt.has_timestamps = est.has_timestamps = true;
+  ASSERT_TRUE(write_trajectory(path("gt_tum.txt"), gt, TrajectoryFormat::kTum).ok());
+  ASSERT_TRUE(write_trajectory(path("est_tum.txt"), est, TrajectoryFormat::kTum).ok());
+  const auto j = run_json("eval traj --gt " + path("gt_tum.txt") + " --est " + path("est_tum.txt"));
+  ASSERT_FALSE(j.is_discarded());
+  EXPECT_EQ(j["options"]["association"], "tum");
+  EXPECT_EQ(j["result"]["association"]["pairs"], 30);
+  EXPECT_LT(j["result"]["ate_m"]["rmse"].get<double>(), 1e-5);
+  est.world_from_cam.resize(12);
+  est.timestamps.resize(12);
+  ASSERT_TRUE(write_trajectory(path("est_short.txt"), est, TrajectoryFormat::kTum).ok());
+  const CliRun partial = run("eval traj --gt " + path("gt_tum.txt") + " --est " + path("est_short.txt"));
+  EXPECT_EQ(partial.rc, 0);
+  EXPECT_NE(partial.out.find("12 pairs"), std::string::npos);
+  EXPECT_NE(partial.out.find("partial"), std::string::npos);
+  EXPECT_EQ(partial.out.find("nan"), std::string::npos);
+  std::ofstream(path("empty.txt")) << "# nothing\n";
+  EXPECT_EQ(run("eval traj --gt " + path("gt_tum.txt") + " --est " + path("empty.txt")).rc, 1);
+  EXPECT_EQ(run("eval traj --gt " + path("gt_tum.txt") + " --est " + path("missing.txt")).rc, 1);
+}
+
+TEST_F(EvalCli, RenderPairsByFrameNumber) {
+  fs::create_directories(path("gt_img"));
+  fs::create_directories(path("est_img"));
+  Rng rng(5);
+  for (int i = 0; i < 10; ++i) {
+    ImageU8 img(170, 168, 3);
+    for (auto& v : img.data) v = static_cast<uint8_t>(rng.uniform_int(256));
+    char name[64];
+    std::snprintf(name, sizeof(name), "gt_img/frame%06d.png", i);
+    ASSERT_TRUE(write_rgb8(path(name), img).ok());
+    std::snprintf(name, sizeof(name), "est_img/render_%04d.png", i);
+    ASSERT_TRUE(write_rgb8(path(name), img).ok());
+  }
+  const auto j = run_json("eval render --gt-dir " + path("gt_img") + " --est-dir " + path("est_img") + " --every 5");
+  ASSERT_FALSE(j.is_discarded());
+  EXPECT_EQ(j["result"]["frames"], 2);
+  EXPECT_EQ(j["result"]["psnr_db"].get<double>(), 100.0);
+  EXPECT_NEAR(j["result"]["ssim"].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(j["result"]["ms_ssim"].get<double>(), 1.0, 1e-6);
+  EXPECT_TRUE(j["result"]["lpips"].is_null());
+  // A different size is an error; so is having no pairs.
+  ASSERT_TRUE(write_rgb8(path("est_img/render_0005.png"), ImageU8(20, 20, 3, 0)).ok());
+  EXPECT_EQ(run("eval render --gt-dir " + path("gt_img") + " --est-dir " + path("est_img") + " --every 5").rc, 1);
+  fs::create_directories(path("none_img"));
+  EXPECT_EQ(run("eval render --gt-dir " + path("gt_img") + " --est-dir " + path("none_img")).rc, 1);
+}
+
+TEST_F(EvalCli, BadMeshesAreErrors) {
+  // A face index out of range, and a mesh without faces.
+  std::ofstream out(path("bad.ply"));
+  out << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+         "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n";
+  out.close();
+  std::ofstream(path("empty.ply")) << "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+                                      "property float z\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const char* m : {"bad.ply", "empty.ply", "missing.ply"}) {
+    EXPECT_EQ(run("eval mesh --gt " + path("gt.ply") + " --rec " + path(m)).rc, 1) << m;
+    EXPECT_EQ(run("eval depth-l1 --gt " + path(m) + " --rec " + path("gt.ply")).rc, 1) << m;
+  }
+  // uni-slam culling without the dataset's depth is a clear error, not a silent other protocol.
+  const CliRun r = run("eval mesh --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --protocol uni-slam --traj " +
+                    path("traj.txt") + " --cam " + path("cam.json"));
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(run("eval mesh --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --protocol eslam").rc, 1);
+}
+
+}  // namespace
+}  // namespace unislam::eval
