@@ -1,0 +1,134 @@
+// `unislam synth`: renders a synthetic RGB-D sequence with exact ground truth (docs/synth.md).
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "apps/unislam/commands.h"
+#include "core/progress.h"
+#include "core/status.h"
+#include "datasets/synth/sequence.h"
+
+namespace unislam::app {
+namespace {
+
+struct SynthCliOptions {
+  synth::SequenceOptions seq;
+  std::string out;
+  std::string size = "640x480";
+  std::string variant = "clean";
+  std::string format = "replica";
+  bool list = false;
+  bool json = false;
+};
+
+CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
+  auto* sub = app.add_subcommand("synth", "render a synthetic RGB-D sequence with exact ground truth");
+  auto opt = std::make_shared<SynthCliOptions>();
+  synth::SequenceOptions& s = opt->seq;
+  sub->add_option("--scene", s.scene, "scene name (see --list)")->capture_default_str();
+  sub->add_option("--out", opt->out, "output folder (created)");
+  sub->add_option("--frames", s.frames, "number of frames")->capture_default_str();
+  sub->add_option("--size", opt->size, "image size WxH")->capture_default_str();
+  sub->add_option("--variant", opt->variant, "clean | degraded (fast-motion burst, noisy depth with holes)")
+      ->capture_default_str();
+  sub->add_option("--format", opt->format, "replica | tum output layout")->capture_default_str();
+  sub->add_option("--seed", s.seed, "seed for layout, path and sensor noise")->capture_default_str();
+  sub->add_flag("--list", opt->list, "list the scenes and exit");
+  sub->add_flag("--json", opt->json, "print one JSON summary object to stdout");
+  auto* g = "Sequence";
+  sub->add_option("--fps", s.fps, "frame rate for timestamps")->capture_default_str()->group(g);
+  sub->add_option("--depth-scale", s.depth_scale, "depth PNG units per metre; 0 = format default (6553.5 / 5000)")
+      ->capture_default_str()->group(g);
+  sub->add_option("--jpeg-quality", s.jpeg_quality, "JPEG quality of Replica colour frames")->capture_default_str()->group(g);
+  sub->add_option("--max-edge", s.max_edge_m, "longest mesh edge (m)")->capture_default_str()->group(g);
+  g = "Path";
+  sub->add_option("--step", s.path.step_m, "translation per frame (m)")->capture_default_str()->group(g);
+  sub->add_option("--deg-per-frame", s.path.deg_per_frame, "rotation per frame (degrees)")->capture_default_str()->group(g);
+  sub->add_option("--clearance", s.path.clearance_m, "minimum camera distance to any surface (m)")
+      ->capture_default_str()->group(g);
+  sub->add_option("--height", s.path.height_m, "mean camera height (m)")->capture_default_str()->group(g);
+  g = "Degraded variant";
+  sub->add_option("--burst-frames", s.path.burst_frames, "frames of fast motion")->capture_default_str()->group(g);
+  sub->add_option("--burst-speed", s.path.burst_speed, "speed factor during the burst")->capture_default_str()->group(g);
+  sub->add_option("--burst-start", s.path.burst_start, "burst start as a fraction of the sequence")
+      ->capture_default_str()->group(g);
+  sub->add_option("--noise-coeff", s.degrade.noise_coeff, "depth noise sigma(z) = c z^2 (m)")->capture_default_str()->group(g);
+  sub->add_option("--hole-fraction", s.degrade.hole_fraction, "fraction of pixels in invalid-depth blobs")
+      ->capture_default_str()->group(g);
+  sub->add_option("--hole-radius-min", s.degrade.hole_radius_min, "smallest blob radius (fraction of width)")
+      ->capture_default_str()->group(g);
+  sub->add_option("--hole-radius-max", s.degrade.hole_radius_max, "largest blob radius (fraction of width)")
+      ->capture_default_str()->group(g);
+  sub->add_option("--border", s.degrade.border_px, "invalid border (px), -1 = width/80")->capture_default_str()->group(g);
+  sub->add_option("--dropout", s.degrade.dropout, "random per-pixel depth dropout probability")->capture_default_str()->group(g);
+  sub->add_option("--blur-samples", s.degrade.blur_samples, "colour motion-blur samples in the burst (0/1 = off)")
+      ->capture_default_str()->group(g);
+  sub->add_option("--blur-exposure", s.degrade.blur_exposure, "shutter time as a fraction of the frame interval")
+      ->capture_default_str()->group(g);
+
+  return [opt]() -> int {
+    if (opt->list) {
+      if (opt->json) {
+        nlohmann::ordered_json j = nlohmann::json::array();
+        for (const auto& n : synth::scene_names()) j.push_back({{"name", n}, {"description", synth::scene_description(n)}});
+        std::printf("%s\n", j.dump().c_str());
+      } else {
+        for (const auto& n : synth::scene_names()) std::printf("%-8s %s\n", n.c_str(), synth::scene_description(n).c_str());
+      }
+      return kExitOk;
+    }
+    synth::SequenceOptions seq = opt->seq;
+    if (opt->out.empty()) throw InputError("synth: --out DIR is required");
+    int w = 0, h = 0;
+    char extra = 0;
+    if (std::sscanf(opt->size.c_str(), "%dx%d%c", &w, &h, &extra) != 2)
+      throw InputError("synth: --size '" + opt->size + "': expected WxH, e.g. 640x480");
+    seq.width = w;
+    seq.height = h;
+    if (opt->variant == "clean") {
+      seq.degraded = false;
+    } else if (opt->variant == "degraded") {
+      seq.degraded = true;
+    } else {
+      throw InputError("synth: --variant '" + opt->variant + "': expected clean or degraded");
+    }
+    if (opt->format == "replica") {
+      seq.format = synth::OutputFormat::kReplica;
+    } else if (opt->format == "tum") {
+      seq.format = synth::OutputFormat::kTum;
+    } else {
+      throw InputError("synth: --format '" + opt->format + "': expected replica or tum");
+    }
+    const std::string bad = seq.validate();
+    if (!bad.empty()) throw InputError("synth: " + bad);
+    ProgressBar bar(seq.frames, "synth " + seq.scene);
+    auto summary = synth::write_sequence(seq, opt->out, [&bar]() { bar.tick(); });
+    bar.finish();
+    if (!summary) throw InputError(summary.status());
+    if (opt->json) {
+      nlohmann::ordered_json j;
+      j["out"] = opt->out;
+      j["scene"] = seq.scene;
+      j["variant"] = opt->variant;
+      j["format"] = opt->format;
+      j["frames"] = summary->frames;
+      j["width"] = seq.width;
+      j["height"] = seq.height;
+      j["seed"] = seq.seed;
+      j["triangles"] = summary->triangles;
+      j["burst_begin"] = summary->burst_begin;
+      j["burst_end"] = summary->burst_end;
+      j["min_clearance_m"] = summary->min_clearance_m;
+      std::printf("%s\n", j.dump().c_str());
+    } else {
+      std::printf("wrote %d frames of scene '%s' (%s, %s, %dx%d, %zu triangles) to %s\n", summary->frames,
+                  seq.scene.c_str(), opt->variant.c_str(), opt->format.c_str(), seq.width, seq.height,
+                  summary->triangles, opt->out.c_str());
+    }
+    return kExitOk;
+  };
+}, /*order=*/20});
+
+}  // namespace
+}  // namespace unislam::app

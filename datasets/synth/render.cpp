@@ -1,0 +1,144 @@
+// RGB-D rendering and sensor degradation (see render.h).
+#include "datasets/synth/render.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace unislam::synth {
+
+RgbdImage render_rgbd(const SynthScene& scene, const RayCaster& caster, const PinholeCamera& cam,
+                      const SE3d& world_from_cam) {
+  CameraRenderOptions ro;
+  ro.near_m = 0.01f;
+  ro.far_m = 20.0f;
+  ro.want_prim_id = true;
+  ro.want_barycentrics = true;
+  CameraRender r = caster.render(cam, world_from_cam, ro);
+  RgbdImage out;
+  out.depth_m = std::move(r.depth_m);
+  out.color = ImageF(cam.width, cam.height, 3, 0.0f);
+  const auto& v = scene.mesh.vertices;
+  const auto& f = scene.mesh.faces;
+  const size_t n = out.depth_m.pixel_count();
+  // Embree's fast triangle test is not watertight: very rarely (a few pixels per million) a ray
+  // through a shared edge slips between two triangles of a closed room. Such misses are re-cast
+  // once with the direction nudged by 1e-6 (the hit moves by micrometres); true misses stay 0.
+  std::vector<Ray> retry;
+  std::vector<size_t> retry_pixel;
+  const Eigen::Matrix3f r_wc = world_from_cam.linear().cast<float>();
+  for (size_t i = 0; i < n; ++i) {
+    if (r.prim_id.data[i] >= 0) continue;
+    const int x = static_cast<int>(i % cam.width), y = static_cast<int>(i / cam.width);
+    Ray ray;
+    ray.origin = world_from_cam.translation().cast<float>();
+    const Vec3d d = cam.pixel_center_ray(x, y);
+    ray.direction = r_wc * Vec3f(static_cast<float>(d.x() + 1e-6), static_cast<float>(d.y() + 1e-6), 1.0f);
+    ray.t_near = ro.near_m;
+    ray.t_far = ro.far_m;
+    retry.push_back(ray);
+    retry_pixel.push_back(i);
+  }
+  if (!retry.empty()) {
+    const std::vector<RayHit> hits = caster.cast(retry);
+    for (size_t k = 0; k < hits.size(); ++k) {
+      if (!hits[k].hit()) continue;
+      const size_t i = retry_pixel[k];
+      out.depth_m.data[i] = hits[k].t;  // direction has z = 1: t is z-depth
+      r.prim_id.data[i] = hits[k].prim_id;
+      r.barycentrics.data[2 * i] = hits[k].u;
+      r.barycentrics.data[2 * i + 1] = hits[k].v;
+    }
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const int32_t prim = r.prim_id.data[i];
+    if (prim < 0) continue;
+    // The exact hit point on the triangle (Embree's barycentrics), shaded by the solid texture.
+    const float bu = r.barycentrics.data[2 * i], bv = r.barycentrics.data[2 * i + 1];
+    const auto& tri = f[prim];
+    const Vec3f p = (1.0f - bu - bv) * v[tri[0]] + bu * v[tri[1]] + bv * v[tri[2]];
+    const Vec3f c = scene.color_at(prim, p);
+    out.color.data[3 * i] = c.x();
+    out.color.data[3 * i + 1] = c.y();
+    out.color.data[3 * i + 2] = c.z();
+  }
+  return out;
+}
+
+RgbdImage render_rgbd_blurred(const SynthScene& scene, const RayCaster& caster, const PinholeCamera& cam,
+                              const SE3d& from, const SE3d& to, int samples, double exposure) {
+  RgbdImage out = render_rgbd(scene, caster, cam, to);
+  if (samples <= 1) return out;
+  const Eigen::Matrix<double, 6, 1> twist = se3_log(inverse(from) * to);
+  for (int s = 0; s + 1 < samples; ++s) {
+    // Sub-exposure poses at fractions 1 - exposure * (s+1)/(samples-1) ... < 1 of the step.
+    const double a = 1.0 - exposure * static_cast<double>(s + 1) / (samples - 1);
+    const SE3d pose = from * se3_exp(a * twist);
+    const RgbdImage sub = render_rgbd(scene, caster, cam, pose);
+    for (size_t i = 0; i < out.color.data.size(); ++i) out.color.data[i] += sub.color.data[i];
+  }
+  const float inv = 1.0f / static_cast<float>(samples);
+  for (float& c : out.color.data) c *= inv;
+  return out;
+}
+
+std::string DegradeOptions::validate() const {
+  if (!(noise_coeff >= 0 && noise_coeff <= 0.1)) return "noise_coeff must be in [0, 0.1]";
+  if (!(hole_fraction >= 0 && hole_fraction <= 0.5)) return "hole_fraction must be in [0, 0.5]";
+  if (!(hole_radius_min > 0 && hole_radius_min <= hole_radius_max && hole_radius_max <= 0.5))
+    return "hole radii must satisfy 0 < hole_radius_min <= hole_radius_max <= 0.5";
+  if (border_px < -1 || border_px > 200) return "border_px must be -1 (auto) or in [0, 200]";
+  if (!(dropout >= 0 && dropout <= 0.5)) return "dropout must be in [0, 0.5]";
+  if (blur_samples < 0 || blur_samples > 64) return "blur_samples must be in [0, 64]";
+  if (!(blur_exposure > 0 && blur_exposure <= 1)) return "blur_exposure must be in (0, 1]";
+  return {};
+}
+
+void degrade_depth(DepthImage* depth_m, const DegradeOptions& opt, double depth_scale, Rng* rng) {
+  DepthImage& d = *depth_m;
+  const int w = d.width, h = d.height;
+  // 1. Axial noise growing with the square of depth (Kinect-like), then quantisation.
+  for (float& z : d.data) {
+    if (!(z > 0)) continue;
+    const double sigma = opt.noise_coeff * static_cast<double>(z) * z;
+    double zn = z + sigma * rng->normal();
+    zn = std::round(zn * depth_scale) / depth_scale;
+    z = zn > 0 ? static_cast<float>(zn) : 0.0f;
+  }
+  // 2. Invalid border.
+  const int border = opt.border_px >= 0 ? opt.border_px : static_cast<int>(std::lround(w / 80.0));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (x < border || y < border || x >= w - border || y >= h - border) d.at(x, y) = 0.0f;
+  // 3. Random elliptic blobs until they cover hole_fraction of the interior.
+  const int iw = std::max(0, w - 2 * border), ih = std::max(0, h - 2 * border);
+  const int64_t interior = static_cast<int64_t>(iw) * ih;
+  const int64_t target = static_cast<int64_t>(std::llround(opt.hole_fraction * interior));
+  std::vector<uint8_t> hole(static_cast<size_t>(w) * h, 0);
+  int64_t covered = 0;
+  for (int guard = 0; covered < target && guard < 100000; ++guard) {
+    const double cx = border + rng->uniform() * iw, cy = border + rng->uniform() * ih;
+    const double ra = w * rng->uniform(opt.hole_radius_min, opt.hole_radius_max);
+    const double rb = ra * rng->uniform(0.4, 1.0), ang = rng->uniform(0, 3.14159265358979323846);
+    const double ca = std::cos(ang), sa = std::sin(ang);
+    const int x0 = std::max(border, static_cast<int>(std::floor(cx - ra))), x1 = std::min(w - border - 1, static_cast<int>(std::ceil(cx + ra)));
+    const int y0 = std::max(border, static_cast<int>(std::floor(cy - ra))), y1 = std::min(h - border - 1, static_cast<int>(std::ceil(cy + ra)));
+    for (int y = y0; y <= y1 && covered < target; ++y)
+      for (int x = x0; x <= x1 && covered < target; ++x) {
+        const double dx = x - cx, dy = y - cy;
+        const double u = (ca * dx + sa * dy) / ra, v = (-sa * dx + ca * dy) / rb;
+        uint8_t& m = hole[static_cast<size_t>(y) * w + x];
+        if (u * u + v * v <= 1.0 && !m) {
+          m = 1;
+          ++covered;
+          d.at(x, y) = 0.0f;
+        }
+      }
+  }
+  // 4. Independent dropout of the remaining pixels (one draw per pixel, fixed order).
+  for (size_t i = 0; i < d.data.size(); ++i) {
+    const double u = rng->uniform();
+    if (u < opt.dropout) d.data[i] = 0.0f;
+  }
+}
+
+}  // namespace unislam::synth

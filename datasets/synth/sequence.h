@@ -1,0 +1,72 @@
+// A whole synthetic RGB-D sequence on disk: scene + path + renders (+ degradations), written in the
+// Replica layout (results/frame%06d.jpg, results/depth%06d.png, traj.txt) or the TUM layout
+// (rgb/, depth/, rgb.txt, depth.txt, groundtruth.txt), with cam.json, mesh.ply, bounds.json and
+// synth.json (the options, for provenance). Output bytes depend only on the options.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "core/camera.h"
+#include "core/status.h"
+#include "datasets/synth/path.h"
+#include "datasets/synth/render.h"
+#include "datasets/synth/scene.h"
+
+namespace unislam::synth {
+
+enum class OutputFormat { kReplica, kTum };
+
+struct SequenceOptions {
+  std::string scene = "room";     // scene_names()
+  uint64_t seed = 0;              // scene layout, path and sensor noise
+  int frames = 300;
+  int width = 640, height = 480;
+  bool degraded = false;          // --variant degraded: burst + depth degradations + blur
+  OutputFormat format = OutputFormat::kReplica;
+  double fps = 30.0;              // timestamps (TUM) and nominal motion per frame
+  double depth_scale = 0;         // units per metre; 0 = the format's (6553.5 Replica, 5000 TUM)
+  int jpeg_quality = 95;          // Replica colour JPEGs
+  double max_edge_m = 0.05;       // mesh subdivision
+  PathOptions path;               // frames and seed are taken from above
+  DegradeOptions degrade;
+
+  std::string validate() const;
+  double effective_depth_scale() const;
+};
+
+// Intrinsics for a width x height image: 525 px focal at 640 px wide (Kinect-like, ~62 degree
+// horizontal field of view), scaled with the width; principal point at the image centre in the
+// OpenCV convention, cx = (W - 1) / 2, cy = (H - 1) / 2.
+PinholeCamera default_camera(int width, int height);
+
+// Everything a sequence consists of, in memory (for tests and the writer).
+struct SequencePlan {
+  SequenceOptions options;
+  SynthScene scene;
+  std::shared_ptr<const RayCaster> caster;  // built from scene.mesh
+  SynthPath path;
+  PinholeCamera camera;
+  std::vector<double> timestamps;  // k / fps rounded to microseconds (TUM file names match)
+};
+Result<SequencePlan> plan_sequence(const SequenceOptions& options);
+
+// Renders frame k of a plan (with the degradations when options.degraded), before quantisation
+// of clean depth by the writer.
+RgbdImage render_sequence_frame(const SequencePlan& plan, int k);
+
+struct SequenceSummary {
+  int frames = 0;
+  size_t triangles = 0;
+  int burst_begin = -1, burst_end = -1;
+  double min_clearance_m = 0;
+};
+
+// Writes the sequence into out_dir (created). `on_frame` is called once per written frame
+// (serialised; from worker threads).
+Result<SequenceSummary> write_sequence(const SequenceOptions& options, const std::string& out_dir,
+                                       const std::function<void()>& on_frame = {});
+
+}  // namespace unislam::synth

@@ -1,0 +1,5 @@
+# Synthetic generator tests (fast: small images, few frames).
+unislam_add_test(test_synth_scene SOURCES test_scene.cpp DEPS unislam_synth)
+unislam_add_test(test_synth_path SOURCES test_path.cpp DEPS unislam_synth)
+unislam_add_test(test_synth_render SOURCES test_render.cpp DEPS unislam_synth)
+unislam_add_test(test_synth_sequence SOURCES test_sequence.cpp DEPS unislam_synth nlohmann_json::nlohmann_json)
