@@ -25,14 +25,18 @@ std::string node_to_text(const YAML::Node& n) {
 void flatten(const YAML::Node& node, const std::string& prefix, const std::string& file,
              std::map<std::string, Config::Entry>* out) {
   for (auto it = node.begin(); it != node.end(); ++it) {
-    const std::string key = prefix.empty() ? it->first.as<std::string>() : prefix + "." + it->first.as<std::string>();
+    // Copies, not references: yaml-cpp's iterator -> returns a temporary proxy, so a reference
+    // to it->second dangles after the statement (found by ASan).
+    const YAML::Node key_node = it->first;
+    const YAML::Node v = it->second;
+    const std::string name = key_node.as<std::string>();
+    const std::string key = prefix.empty() ? name : prefix + "." + name;
     if (prefix.empty() && key == "inherit_from") continue;
-    const YAML::Node& v = it->second;
     if (v.IsMap()) {
       flatten(v, key, file, out);
     } else {
       // The key's line: a null value's own mark points past it, at the next token.
-      (*out)[key] = {node_to_text(v), file, it->first.Mark().line + 1};
+      (*out)[key] = {node_to_text(v), file, key_node.Mark().line + 1};
     }
   }
 }

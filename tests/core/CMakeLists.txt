@@ -8,3 +8,4 @@ unislam_add_test(test_core_raycaster SOURCES test_raycaster.cpp DEPS unislam_cor
 unislam_add_test(test_core_config SOURCES test_config.cpp DEPS unislam_core)
 unislam_add_test(test_core_rng_parallel SOURCES test_rng_parallel.cpp DEPS unislam_core)
 unislam_add_test(test_core_image_io SOURCES test_image_io_fileutil.cpp DEPS unislam_core)
+unislam_add_test(test_core_status_log SOURCES test_status_log.cpp DEPS unislam_core)

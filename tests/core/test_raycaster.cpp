@@ -338,6 +338,39 @@ TEST(RayCaster, PixelOffsetShiftsRaysByHalfAPixel) {
   }
 }
 
+TEST(RayCaster, RenderOfATessellatedSurfaceHasNoCracks) {
+  // Rays through shared edges and vertices of a fine, slightly jittered grid must hit one of
+  // the neighbours: a render of a surface that fills the view has no holes.
+  const int n = 60;
+  Rng rng(81);
+  TriangleMesh m;
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j)
+      m.vertices.emplace_back(static_cast<float>(-4 + 8.0 * j / n + 0.01 * rng.uniform()),
+                              static_cast<float>(-4 + 8.0 * i / n), static_cast<float>(2 + 0.1 * std::sin(i * 0.3)));
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const int a = i * (n + 1) + j, b = a + 1, c = a + n + 1, d = c + 1;
+      m.faces.push_back({a, b, d});
+      m.faces.push_back({a, d, c});
+    }
+  const RayCaster rc(m);
+  PinholeCamera cam;
+  cam.width = 160;
+  cam.height = 120;
+  cam.fx = cam.fy = 120;
+  cam.cx = 79.5;
+  cam.cy = 59.5;
+  for (int k = 0; k < 5; ++k) {
+    const SE3d pose = se3_from_quat_trans(Quatd(1, 0.03 * rng.normal(), 0.03 * rng.normal(), 0.03 * rng.normal()),
+                                          Vec3d(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), 0));
+    const CameraRender r = rc.render(cam, pose);
+    int holes = 0;
+    for (float d : r.depth_m.data) holes += d == 0.0f;
+    EXPECT_EQ(holes, 0) << "pose " << k;
+  }
+}
+
 TEST(RayCaster, RenderWithDistortionUsesUndistortedRays) {
   TriangleMesh m;
   m.vertices = {{-10, -10, 2}, {10, -10, 2}, {10, 10, 2}, {-10, 10, 2}};
