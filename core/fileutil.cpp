@@ -68,9 +68,16 @@ Result<std::string> read_file(const std::string& path) {
     if (!fs::exists(path, ec)) return error_at(path, "file not found");
     return error_at(path, "cannot open for reading");
   }
+  // One allocation and one read for regular files (the size is known); chunks otherwise (pipes).
   std::string content;
+  const auto size = fs::is_regular_file(path, ec) ? fs::file_size(path, ec) : static_cast<uintmax_t>(0);
+  if (!ec && size > 0) {
+    content.resize(static_cast<size_t>(size));
+    in.read(content.data(), static_cast<std::streamsize>(size));
+    content.resize(static_cast<size_t>(in.gcount()));
+  }
   std::vector<char> buf(1 << 16);
-  while (in) {
+  while (in) {  // whatever is left (a file that grew, or one of unknown size)
     in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
     content.append(buf.data(), static_cast<size_t>(in.gcount()));
   }

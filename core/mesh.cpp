@@ -135,31 +135,41 @@ struct PlyElement {
 
 enum class PlyFormat { kAscii, kBinaryLE, kBinaryBE };
 
+// Decodes one value of type t stored at p (the caller checked the bounds).
+inline double decode_value(PlyType t, const char* p, bool big_endian) {
+  const int sz = ply_type_size(t);
+  char b[8];
+  std::memcpy(b, p, sz);
+  if (big_endian) std::reverse(b, b + sz);
+  switch (t) {
+    case PlyType::kInt8: { int8_t v; std::memcpy(&v, b, 1); return v; }
+    case PlyType::kUInt8: { uint8_t v; std::memcpy(&v, b, 1); return v; }
+    case PlyType::kInt16: { int16_t v; std::memcpy(&v, b, 2); return v; }
+    case PlyType::kUInt16: { uint16_t v; std::memcpy(&v, b, 2); return v; }
+    case PlyType::kInt32: { int32_t v; std::memcpy(&v, b, 4); return v; }
+    case PlyType::kUInt32: { uint32_t v; std::memcpy(&v, b, 4); return v; }
+    case PlyType::kFloat32: { float v; std::memcpy(&v, b, 4); return v; }
+    case PlyType::kFloat64: { double v; std::memcpy(&v, b, 8); return v; }
+    default: return 0;
+  }
+}
+
 // A cursor over the body that reports truncation instead of reading past the end.
 class BinaryCursor {
  public:
   BinaryCursor(const char* p, size_t n, bool big_endian) : p_(p), end_(p + n), big_(big_endian) {}
   bool read(PlyType t, double* out) {
     const int sz = ply_type_size(t);
-    if (end_ - p_ < sz) return false;
-    char b[8];
-    std::memcpy(b, p_, sz);
-    if (big_) std::reverse(b, b + sz);
+    if (sz == 0 || end_ - p_ < sz) return false;
+    *out = decode_value(t, p_, big_);
     p_ += sz;
-    switch (t) {
-      case PlyType::kInt8: { int8_t v; std::memcpy(&v, b, 1); *out = v; break; }
-      case PlyType::kUInt8: { uint8_t v; std::memcpy(&v, b, 1); *out = v; break; }
-      case PlyType::kInt16: { int16_t v; std::memcpy(&v, b, 2); *out = v; break; }
-      case PlyType::kUInt16: { uint16_t v; std::memcpy(&v, b, 2); *out = v; break; }
-      case PlyType::kInt32: { int32_t v; std::memcpy(&v, b, 4); *out = v; break; }
-      case PlyType::kUInt32: { uint32_t v; std::memcpy(&v, b, 4); *out = v; break; }
-      case PlyType::kFloat32: { float v; std::memcpy(&v, b, 4); *out = v; break; }
-      case PlyType::kFloat64: { double v; std::memcpy(&v, b, 8); *out = v; break; }
-      default: return false;
-    }
     return true;
   }
   size_t remaining() const { return static_cast<size_t>(end_ - p_); }
+  // Direct access for the fixed-layout fast paths, which check remaining() themselves.
+  const char* data() const { return p_; }
+  void skip(size_t n) { p_ += n; }
+  bool big_endian() const { return big_; }
 
  private:
   const char* p_;
@@ -348,11 +358,35 @@ Result<TriangleMesh> read_ply(const std::string& path) {
         if (v >= 255) return uint8_t{255};
         return static_cast<uint8_t>(std::lround(v));
       };
-      for (size_t i = 0; i < e.count; ++i) {
-        Status s = read_record(e, i, &vals, -1, &unused);
-        if (!s) return s;
-        mesh.vertices[i] = Vec3f(static_cast<float>(vals[ix]), static_cast<float>(vals[iy]), static_cast<float>(vals[iz]));
-        if (colored) mesh.colors[i] = {to_u8(ir), to_u8(ig), to_u8(ib)};
+      const bool fixed_size = !ascii && std::none_of(e.props.begin(), e.props.end(),
+                                                     [](const PlyProperty& p) { return p.is_list; });
+      if (fixed_size) {
+        // Binary without lists: every record has the same layout, so read the wanted properties
+        // at their offsets (check_fits has verified that count records fit).
+        std::vector<size_t> offset(e.props.size());
+        size_t record = 0;
+        for (size_t k = 0; k < e.props.size(); ++k) {
+          offset[k] = record;
+          record += ply_type_size(e.props[k].type);
+        }
+        const char* base = bin.data();
+        const bool big = bin.big_endian();
+        const int wanted[6] = {ix, iy, iz, ir, ig, ib};
+        const int n_wanted = colored ? 6 : 3;
+        for (size_t i = 0; i < e.count; ++i) {
+          const char* r = base + i * record;
+          for (int w = 0; w < n_wanted; ++w) vals[wanted[w]] = decode_value(e.props[wanted[w]].type, r + offset[wanted[w]], big);
+          mesh.vertices[i] = Vec3f(static_cast<float>(vals[ix]), static_cast<float>(vals[iy]), static_cast<float>(vals[iz]));
+          if (colored) mesh.colors[i] = {to_u8(ir), to_u8(ig), to_u8(ib)};
+        }
+        bin.skip(e.count * record);
+      } else {
+        for (size_t i = 0; i < e.count; ++i) {
+          Status s = read_record(e, i, &vals, -1, &unused);
+          if (!s) return s;
+          mesh.vertices[i] = Vec3f(static_cast<float>(vals[ix]), static_cast<float>(vals[iy]), static_cast<float>(vals[iz]));
+          if (colored) mesh.colors[i] = {to_u8(ir), to_u8(ig), to_u8(ib)};
+        }
       }
     } else if (e.name == "face") {
       int iv = -1;
@@ -361,17 +395,47 @@ Result<TriangleMesh> read_ply(const std::string& path) {
       if (iv < 0) return error_at(path, "face element lacks a vertex_indices list");
       mesh.faces.reserve(e.count);
       std::vector<double> poly;
-      for (size_t i = 0; i < e.count; ++i) {
-        Status s = read_record(e, i, nullptr, iv, &poly);
-        if (!s) return s;
-        if (poly.size() < 3)
-          return error_at(path, where(), "face " + std::to_string(i) + " has fewer than 3 vertices");
-        for (double v : poly)
-          if (v != std::floor(v) || v < std::numeric_limits<int32_t>::min() || v > std::numeric_limits<int32_t>::max())
-            return error_at(path, where(), "face " + std::to_string(i) + " has a vertex index that is not a 32-bit integer");
+      std::vector<int32_t> idx;
+      auto add_polygon = [&](size_t i) {
+        if (idx.size() < 3) return error_at(path, where(), "face " + std::to_string(i) + " has fewer than 3 vertices");
         // Polygons are fan-triangulated around their first vertex.
-        for (size_t c = 1; c + 1 < poly.size(); ++c)
-          mesh.faces.push_back({static_cast<int32_t>(poly[0]), static_cast<int32_t>(poly[c]), static_cast<int32_t>(poly[c + 1])});
+        for (size_t c = 1; c + 1 < idx.size(); ++c) mesh.faces.push_back({idx[0], idx[c], idx[c + 1]});
+        return Status::Ok();
+      };
+      const PlyProperty& list = e.props[iv];
+      const bool common_layout = !ascii && !bin.big_endian() && e.props.size() == 1 &&
+                                 list.count_type == PlyType::kUInt8 &&
+                                 (list.type == PlyType::kInt32 || list.type == PlyType::kUInt32);
+      if (common_layout) {
+        // What nearly every writer emits (and ours does): a uchar count then 32-bit indices.
+        const bool is_unsigned = list.type == PlyType::kUInt32;
+        for (size_t i = 0; i < e.count; ++i) {
+          if (bin.remaining() < 1) return truncated(e, i);
+          const size_t cnt = static_cast<uint8_t>(*bin.data());
+          if (bin.remaining() < 1 + 4 * cnt) return truncated(e, i);
+          idx.resize(cnt);
+          std::memcpy(idx.data(), bin.data() + 1, 4 * cnt);
+          bin.skip(1 + 4 * cnt);
+          if (is_unsigned)
+            for (int32_t v : idx)
+              if (v < 0)  // a uint32 above INT32_MAX
+                return error_at(path, "face " + std::to_string(i) + " has a vertex index that is not a 32-bit integer");
+          Status s = add_polygon(i);
+          if (!s) return s;
+        }
+      } else {
+        for (size_t i = 0; i < e.count; ++i) {
+          Status s = read_record(e, i, nullptr, iv, &poly);
+          if (!s) return s;
+          idx.clear();
+          for (double v : poly) {
+            if (v != std::floor(v) || v < std::numeric_limits<int32_t>::min() || v > std::numeric_limits<int32_t>::max())
+              return error_at(path, where(), "face " + std::to_string(i) + " has a vertex index that is not a 32-bit integer");
+            idx.push_back(static_cast<int32_t>(v));
+          }
+          s = add_polygon(i);
+          if (!s) return s;
+        }
       }
     } else {
       // Unknown element: skip its data.

@@ -100,6 +100,8 @@ std::vector<RayHit> RayCaster::cast(const std::vector<Ray>& rays) const {
 
 CameraRender RayCaster::render(const PinholeCamera& cam, const SE3d& world_from_cam,
                                const CameraRenderOptions& opt) const {
+  const std::string problem = cam.validate();
+  UNISLAM_CHECK(problem.empty(), "RayCaster::render needs a valid camera: " + problem);
   const int w = cam.width, h = cam.height;
   CameraRender out;
   out.depth_m = DepthImage(w, h, 1, 0.0f);

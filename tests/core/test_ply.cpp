@@ -233,6 +233,40 @@ TEST(Ply, PolygonsAreFanTriangulated) {
   EXPECT_NEAR(r->area(), 1.0 + 0.5 + 1.5, 1e-12);
 }
 
+TEST(Ply, BinaryPolygonsAndUnsignedIndices) {
+  TempDir dir;
+  const std::string path = dir.file("quads.ply");
+  const std::string h =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 5\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 2\nproperty list uchar uint vertex_indices\nend_header\n";
+  auto body = [](uint32_t last_index) {
+    Bytes b;
+    const float v[5][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}, {2, 0}};
+    for (const auto& p : v) b.put<float>(p[0]).put<float>(p[1]).put<float>(0);
+    b.put<uint8_t>(4).put<uint32_t>(0).put<uint32_t>(1).put<uint32_t>(2).put<uint32_t>(3);
+    b.put<uint8_t>(3).put<uint32_t>(1).put<uint32_t>(4).put<uint32_t>(last_index);
+    return b.s;
+  };
+  ASSERT_TRUE(write_file_atomic(path, h + body(2)).ok());
+  auto r = read_ply(path);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const std::vector<std::array<int32_t, 3>> want = {{0, 1, 2}, {0, 2, 3}, {1, 4, 2}};
+  EXPECT_EQ(r->faces, want);
+  // An unsigned index beyond int32 is an error, not a negative index.
+  ASSERT_TRUE(write_file_atomic(path, h + body(3000000000u)).ok());
+  auto bad = read_ply(path);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_TRUE(Contains(bad.status().message(), path));
+  EXPECT_TRUE(Contains(bad.status().message(), "face 1"));
+  // A face with fewer than three indices.
+  std::string two = h + body(2);
+  two[two.size() - 13] = 2;  // the second face's count byte
+  ASSERT_TRUE(write_file_atomic(path, two.substr(0, two.size() - 4)).ok());
+  auto short_face = read_ply(path);
+  ASSERT_FALSE(short_face.ok());
+  EXPECT_TRUE(Contains(short_face.status().message(), "fewer than 3"));
+}
+
 TEST(Ply, AsciiWithExtraPropertiesAndCrlf) {
   TempDir dir;
   const std::string path = dir.file("ascii.ply");

@@ -201,6 +201,13 @@ TEST(RayCaster, InvalidMeshIsAContractError) {
   m.vertices = {{0, 0, 0}};
   m.faces = {{0, 0, 1}};
   EXPECT_THROW(RayCaster{m}, ContractError);
+  // So is rendering with a camera that fails validate().
+  const RayCaster ok{TriangleMesh{}};
+  PinholeCamera cam;
+  cam.width = -4;
+  cam.height = 3;
+  cam.fx = cam.fy = 1;
+  EXPECT_THROW(ok.render(cam, SE3d::Identity()), ContractError);
 }
 
 // A quad at z = 2 m in front of an identity camera: depth is z-depth (2 everywhere), distance
