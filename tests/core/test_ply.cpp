@@ -173,24 +173,28 @@ TEST(Ply, BigEndianWithExtraPropertiesAndElements) {
 
 TEST(Ply, DoubleVerticesAndIntListCounts) {
   TempDir dir;
-  const std::string path = dir.file("double.ply");
-  std::string h =
-      "ply\nformat binary_little_endian 1.0\n"
-      "element vertex 3\nproperty double x\nproperty double y\nproperty double z\n"
-      "element face 1\nproperty list int uint vertex_index\nend_header\n";
-  Bytes b;
-  const double v[3][3] = {{0.1, 0.2, 0.3}, {1.0 / 3.0, 2e-8, -7.25}, {123.456789012345, 0, 1}};
-  for (const auto& p : v) b.put(p[0]).put(p[1]).put(p[2]);
-  b.put<int32_t>(3).put<uint32_t>(2).put<uint32_t>(1).put<uint32_t>(0);
-  ASSERT_TRUE(write_file_atomic(path, h + b.s).ok());
-  auto r = read_ply(path);
-  ASSERT_TRUE(r.ok()) << r.status().message();
-  ASSERT_EQ(r->vertices.size(), 3u);
-  for (int i = 0; i < 3; ++i)
-    for (int k = 0; k < 3; ++k) EXPECT_EQ(r->vertices[i][k], static_cast<float>(v[i][k]));
-  ASSERT_EQ(r->faces.size(), 1u);
-  EXPECT_EQ(r->faces[0], (std::array<int32_t, 3>{2, 1, 0}));
-  EXPECT_FALSE(r->has_colors());
+  for (bool big_endian : {false, true}) {
+    const std::string path = dir.file(big_endian ? "double_be.ply" : "double.ply");
+    std::string h = std::string("ply\nformat ") + (big_endian ? "binary_big_endian" : "binary_little_endian") +
+                    " 1.0\nelement vertex 3\nproperty double x\nproperty double y\nproperty double z\n"
+                    "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty short extra\n"
+                    "element face 1\nproperty list int uint vertex_index\nend_header\n";
+    Bytes b;
+    b.big_endian = big_endian;
+    const double v[3][3] = {{0.1, 0.2, 0.3}, {1.0 / 3.0, 2e-8, -7.25}, {123.456789012345, 0, 1}};
+    for (const auto& p : v) b.put(p[0]).put(p[1]).put(p[2]).put<uint8_t>(1).put<uint8_t>(2).put<uint8_t>(3).put<int16_t>(-9);
+    b.put<int32_t>(3).put<uint32_t>(2).put<uint32_t>(1).put<uint32_t>(0);
+    ASSERT_TRUE(write_file_atomic(path, h + b.s).ok());
+    auto r = read_ply(path);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    ASSERT_EQ(r->vertices.size(), 3u);
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(r->vertices[i][k], static_cast<float>(v[i][k]));
+    ASSERT_EQ(r->faces.size(), 1u);
+    EXPECT_EQ(r->faces[0], (std::array<int32_t, 3>{2, 1, 0}));
+    ASSERT_TRUE(r->has_colors());
+    EXPECT_EQ(r->colors[2], (std::array<uint8_t, 3>{1, 2, 3}));
+  }
 }
 
 TEST(Ply, UshortCountsAndFloatColours) {
