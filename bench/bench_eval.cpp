@@ -8,6 +8,7 @@
 #include "core/rng.h"
 #include "eval/culling.h"
 #include "eval/image_metrics.h"
+#include "eval/knn.h"
 #include "eval/recon_metrics.h"
 #include "eval/surface_sampling.h"
 
@@ -124,6 +125,33 @@ void BM_ReconMetrics(benchmark::State& state) {
   state.counters["points/s"] = benchmark::Counter(static_cast<double>(2 * n) * state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ReconMetrics)->Arg(200000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_KdTreeBuild(benchmark::State& state) {
+  const std::vector<Vec3f> pts = *sample_surface(room(), 200000, 1);
+  for (auto _ : state) {
+    PointKdTree tree(pts);
+    benchmark::DoNotOptimize(tree.size());
+  }
+  state.counters["points/s"] = benchmark::Counter(200000.0 * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_KdTreeBuild)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_NearestQueries(benchmark::State& state) {
+  const PointKdTree tree(*sample_surface(room(), 200000, 1));
+  const std::vector<Vec3f> q = *sample_surface(room(), 200000, 2);
+  for (auto _ : state) benchmark::DoNotOptimize(tree.nearest_distances(q).data());
+  state.counters["queries/s"] = benchmark::Counter(200000.0 * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_NearestQueries)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_PointToMeshMetrics(benchmark::State& state) {
+  const size_t n = static_cast<size_t>(state.range(0));
+  const TriangleMesh& mesh = room();
+  const std::vector<Vec3f> gt = *sample_surface(mesh, n, 1), rec = *sample_surface(mesh, n, 2);
+  for (auto _ : state) benchmark::DoNotOptimize(point_to_mesh_metrics(rec, mesh, gt, mesh, {}).accuracy_m);
+  state.counters["points/s"] = benchmark::Counter(2.0 * n * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PointToMeshMetrics)->Arg(200000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_SurfaceSampling(benchmark::State& state) {
   const TriangleMesh& mesh = room();

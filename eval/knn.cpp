@@ -1,6 +1,7 @@
 // nanoflann 1.4 KD-tree (leaf size 10, exact search, eps 0).
 #include "eval/knn.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <nanoflann.hpp>
@@ -22,15 +23,58 @@ struct Cloud {
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Cloud>, Cloud, 3, uint32_t>;
 }  // namespace
 
+namespace {
+// Spreads the low 21 bits of x to every third bit (Morton / Z-order code).
+uint64_t spread_bits(uint64_t x) {
+  x &= 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffull;
+  x = (x | x << 16) & 0x1f0000ff0000ffull;
+  x = (x | x << 8) & 0x100f00f00f00f00full;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ull;
+  x = (x | x << 2) & 0x1249249249249249ull;
+  return x;
+}
+
+}  // namespace
+
+std::vector<uint32_t> spatial_order(const Vec3f* q, size_t n) {
+  Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::infinity()), hi = -lo;
+  for (size_t i = 0; i < n; ++i) {
+    if (!q[i].allFinite()) continue;
+    lo = lo.cwiseMin(q[i]);
+    hi = hi.cwiseMax(q[i]);
+  }
+  const Vec3f scale = (hi - lo).cwiseMax(Vec3f::Constant(1e-12f)).cwiseInverse() * 2097151.0f;
+  std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
+  for (size_t i = 0; i < n; ++i) {
+    uint64_t code = 0;
+    if (q[i].allFinite()) {
+      const Vec3f c = (q[i] - lo).cwiseProduct(scale);
+      code = spread_bits(static_cast<uint64_t>(c.x())) | spread_bits(static_cast<uint64_t>(c.y())) << 1 |
+             spread_bits(static_cast<uint64_t>(c.z())) << 2;
+    }
+    keyed[i] = {code, static_cast<uint32_t>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<uint32_t> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = keyed[i].second;
+  return order;
+}
+
 struct PointKdTree::Impl {
-  std::vector<Vec3f> points;
+  std::vector<Vec3f> points;         // as given
+  std::vector<Vec3f> sorted;         // in Z-order, what the tree indexes (cache-friendly leaves)
+  std::vector<uint32_t> original;    // sorted index -> index in `points`
   Cloud cloud;
   std::unique_ptr<Tree> tree;
 };
 
 PointKdTree::PointKdTree(std::vector<Vec3f> points) : impl_(std::make_unique<Impl>()) {
   impl_->points = std::move(points);
-  impl_->cloud.pts = &impl_->points;
+  impl_->original = spatial_order(impl_->points.data(), impl_->points.size());
+  impl_->sorted.resize(impl_->points.size());
+  for (size_t k = 0; k < impl_->original.size(); ++k) impl_->sorted[k] = impl_->points[impl_->original[k]];
+  impl_->cloud.pts = &impl_->sorted;
   if (!impl_->points.empty())
     impl_->tree = std::make_unique<Tree>(3, impl_->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
 }
@@ -41,8 +85,11 @@ const std::vector<Vec3f>& PointKdTree::points() const { return impl_->points; }
 
 void PointKdTree::nearest(const Vec3f* queries, size_t n, float* distance_out, int32_t* index_out) const {
   const Tree* tree = impl_->tree.get();
+  const std::vector<uint32_t>& original = impl_->original;
+  const std::vector<uint32_t> order = n > 4096 ? spatial_order(queries, n) : std::vector<uint32_t>{};
   parallel_for(0, static_cast<int64_t>(n), 2048, [&](int64_t lo, int64_t hi, int64_t) {
-    for (int64_t i = lo; i < hi; ++i) {
+    for (int64_t k = lo; k < hi; ++k) {
+      const size_t i = order.empty() ? static_cast<size_t>(k) : order[k];
       uint32_t idx = 0;
       float d2 = std::numeric_limits<float>::infinity();
       if (tree) {
@@ -51,7 +98,7 @@ void PointKdTree::nearest(const Vec3f* queries, size_t n, float* distance_out, i
         tree->findNeighbors(rs, queries[i].data(), nanoflann::SearchParams());
       }
       distance_out[i] = tree ? std::sqrt(d2) : std::numeric_limits<float>::infinity();
-      if (index_out) index_out[i] = tree ? static_cast<int32_t>(idx) : -1;
+      if (index_out) index_out[i] = tree ? static_cast<int32_t>(original[idx]) : -1;
     }
   });
 }

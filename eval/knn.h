@@ -10,6 +10,12 @@
 
 namespace unislam::eval {
 
+// Indices of the points in Z-order (Morton code over their bounding box; non-finite points
+// first). Queries in this order walk nearby tree nodes and stay in cache: random-order queries
+// are several times slower. Callers write results back at the original indices, so outputs do
+// not depend on the order. The tree also stores its points in this order.
+std::vector<uint32_t> spatial_order(const Vec3f* points, size_t n);
+
 class PointKdTree {
  public:
   // Keeps a copy of the points. An empty set answers every query with distance +inf, index -1.

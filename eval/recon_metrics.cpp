@@ -1,6 +1,8 @@
 // Reconstruction metrics from nearest-neighbour distances (NICE-SLAM eval_recon.py definitions).
 #include "eval/recon_metrics.h"
 
+#include <cmath>
+
 #include "core/parallel.h"
 #include "core/raycaster.h"
 #include "eval/knn.h"
@@ -43,11 +45,23 @@ std::vector<float> nearest_point_distances(const std::vector<Vec3f>& queries, co
   return tree.nearest_distances(queries);
 }
 
-std::vector<float> point_to_mesh_distances(const std::vector<Vec3f>& queries, const TriangleMesh& mesh) {
+std::vector<float> point_to_mesh_distances(const std::vector<Vec3f>& queries, const TriangleMesh& mesh,
+                                           const std::vector<float>* upper_bounds_m) {
   RayCaster rc(mesh);
   std::vector<float> d(queries.size());
+  const std::vector<uint32_t> order = spatial_order(queries.data(), queries.size());
   parallel_for(0, static_cast<int64_t>(queries.size()), 4096, [&](int64_t lo, int64_t hi, int64_t) {
-    for (int64_t i = lo; i < hi; ++i) d[i] = rc.closest_point(queries[i]).distance;
+    for (int64_t k = lo; k < hi; ++k) {
+      const size_t i = order[k];
+      ClosestPoint c;
+      if (upper_bounds_m && std::isfinite((*upper_bounds_m)[i])) {
+        // A small slack keeps the true closest point inside the ball despite float round-off.
+        const float bound = (*upper_bounds_m)[i];
+        c = rc.closest_point(queries[i], bound * 1.001f + 1e-6f);
+      }
+      if (c.prim_id < 0) c = rc.closest_point(queries[i]);
+      d[i] = c.distance;
+    }
   });
   return d;
 }
@@ -61,8 +75,13 @@ ReconMetrics sample_to_sample_metrics(const std::vector<Vec3f>& rec_samples,
 ReconMetrics point_to_mesh_metrics(const std::vector<Vec3f>& rec_samples, const TriangleMesh& rec_mesh,
                                    const std::vector<Vec3f>& gt_samples, const TriangleMesh& gt_mesh,
                                    const ReconMetricsOptions& opt) {
-  return recon_metrics_from_distances(point_to_mesh_distances(rec_samples, gt_mesh),
-                                      point_to_mesh_distances(gt_samples, rec_mesh), opt, "point-to-mesh");
+  // The nearest sample of the other mesh lies on its surface, so its distance bounds the
+  // point-to-mesh distance: the closest-point search starts with that radius (much faster than
+  // an unbounded search).
+  const std::vector<float> rec_bound = nearest_point_distances(rec_samples, gt_samples);
+  const std::vector<float> gt_bound = nearest_point_distances(gt_samples, rec_samples);
+  return recon_metrics_from_distances(point_to_mesh_distances(rec_samples, gt_mesh, &rec_bound),
+                                      point_to_mesh_distances(gt_samples, rec_mesh, &gt_bound), opt, "point-to-mesh");
 }
 
 }  // namespace unislam::eval

@@ -38,7 +38,10 @@ ReconMetrics recon_metrics_from_distances(const std::vector<float>& rec_to_gt_m,
 // Distances of `queries` to the nearest of `targets` (exact, KD-tree).
 std::vector<float> nearest_point_distances(const std::vector<Vec3f>& queries, const std::vector<Vec3f>& targets);
 // Distances of `queries` to the surface of `mesh` (core RayCaster::closest_point, exact).
-std::vector<float> point_to_mesh_distances(const std::vector<Vec3f>& queries, const TriangleMesh& mesh);
+// `upper_bounds_m` (optional, one per query): a known upper bound of each distance, e.g. the
+// distance to the nearest sample of that mesh; it only speeds the search up.
+std::vector<float> point_to_mesh_distances(const std::vector<Vec3f>& queries, const TriangleMesh& mesh,
+                                           const std::vector<float>* upper_bounds_m = nullptr);
 
 // Both variants from the two sample sets (and the two meshes for point-to-mesh).
 ReconMetrics sample_to_sample_metrics(const std::vector<Vec3f>& rec_samples,
