@@ -12,13 +12,10 @@ RgbdImage render_rgbd(const SynthScene& scene, const RayCaster& caster, const Pi
   ro.near_m = 0.01f;
   ro.far_m = 20.0f;
   ro.want_prim_id = true;
-  ro.want_barycentrics = true;
   CameraRender r = caster.render(cam, world_from_cam, ro);
   RgbdImage out;
   out.depth_m = std::move(r.depth_m);
   out.color = ImageF(cam.width, cam.height, 3, 0.0f);
-  const auto& v = scene.mesh.vertices;
-  const auto& f = scene.mesh.faces;
   const size_t n = out.depth_m.pixel_count();
   // Embree's fast triangle test is not watertight: very rarely (a few pixels per million) a ray
   // through a shared edge slips between two triangles of a closed room. Such misses are re-cast
@@ -45,21 +42,29 @@ RgbdImage render_rgbd(const SynthScene& scene, const RayCaster& caster, const Pi
       const size_t i = retry_pixel[k];
       out.depth_m.data[i] = hits[k].t;  // direction has z = 1: t is z-depth
       r.prim_id.data[i] = hits[k].prim_id;
-      r.barycentrics.data[2 * i] = hits[k].u;
-      r.barycentrics.data[2 * i + 1] = hits[k].v;
     }
   }
-  for (size_t i = 0; i < n; ++i) {
-    const int32_t prim = r.prim_id.data[i];
-    if (prim < 0) continue;
-    // The exact hit point on the triangle (Embree's barycentrics), shaded by the solid texture.
-    const float bu = r.barycentrics.data[2 * i], bv = r.barycentrics.data[2 * i + 1];
-    const auto& tri = f[prim];
-    const Vec3f p = (1.0f - bu - bv) * v[tri[0]] + bu * v[tri[1]] + bv * v[tri[2]];
-    const Vec3f c = scene.color_at(prim, p);
-    out.color.data[3 * i] = c.x();
-    out.color.data[3 * i + 1] = c.y();
-    out.color.data[3 * i + 2] = c.z();
+  // The exact hit point is o + z R d with d = ((j - cx)/fx, (i - cy)/fy, 1) (z-depth along d):
+  // pure arithmetic, no gather of triangle vertices. Shaded by the face's solid texture.
+  const Vec3f o = world_from_cam.translation().cast<float>();
+  const bool distorted = !cam.distortion.is_zero();
+  const Vec3f col0 = r_wc.col(0), col1 = r_wc.col(1), col2 = r_wc.col(2);
+  std::vector<float> dx(cam.width);
+  for (int x = 0; x < cam.width; ++x) dx[x] = static_cast<float>((x - cam.cx) / cam.fx);
+  for (int y = 0; y < cam.height; ++y) {
+    const Vec3f row_dir = col2 + col1 * static_cast<float>((y - cam.cy) / cam.fy);
+    const size_t row = static_cast<size_t>(y) * cam.width;
+    for (int x = 0; x < cam.width; ++x) {
+      const size_t i = row + x;
+      const int32_t prim = r.prim_id.data[i];
+      if (prim < 0) continue;
+      const Vec3f d_world = distorted ? Vec3f(r_wc * cam.pixel_center_ray(x, y).cast<float>()) : Vec3f(row_dir + col0 * dx[x]);
+      const Vec3f c = scene.color_at(prim, o + out.depth_m.data[i] * d_world);
+      float* dst = &out.color.data[3 * i];
+      dst[0] = c.x();
+      dst[1] = c.y();
+      dst[2] = c.z();
+    }
   }
   return out;
 }

@@ -19,10 +19,6 @@ inline uint32_t fmix32(uint32_t h) {
   return h;
 }
 
-inline float lattice(uint32_t hx, uint32_t hy, uint32_t hz) {
-  return static_cast<float>(fmix32(hx ^ hy ^ hz) >> 8) * (1.0f / 16777216.0f);
-}
-
 inline float smooth(float t) { return t * t * (3.0f - 2.0f * t); }
 
 inline Vec3f mix(const Vec3f& a, const Vec3f& b, float t) { return a + (b - a) * t; }
@@ -38,16 +34,18 @@ float value_noise(const Vec3f& p, uint32_t seed) {
   const uint32_t iz = static_cast<uint32_t>(static_cast<int32_t>(fz));
   const float tx = smooth(p.x() - fx), ty = smooth(p.y() - fy), tz = smooth(p.z() - fz);
   constexpr uint32_t kX = 0x8DA6B343u, kY = 0xD8163841u, kZ = 0xCB1AB31Fu;
-  const uint32_t x0 = ix * kX ^ seed * 0x9E3779B9u, x1 = (ix + 1) * kX ^ seed * 0x9E3779B9u;
-  const uint32_t y0 = iy * kY, y1 = (iy + 1) * kY, z0 = iz * kZ, z1 = (iz + 1) * kZ;
-  const float c000 = lattice(x0, y0, z0), c100 = lattice(x1, y0, z0);
-  const float c010 = lattice(x0, y1, z0), c110 = lattice(x1, y1, z0);
-  const float c001 = lattice(x0, y0, z1), c101 = lattice(x1, y0, z1);
-  const float c011 = lattice(x0, y1, z1), c111 = lattice(x1, y1, z1);
-  const float x00 = c000 + (c100 - c000) * tx, x10 = c010 + (c110 - c010) * tx;
-  const float x01 = c001 + (c101 - c001) * tx, x11 = c011 + (c111 - c011) * tx;
-  const float y0f = x00 + (x10 - x00) * ty, y1f = x01 + (x11 - x01) * ty;
-  return y0f + (y1f - y0f) * tz;
+  // The 8 corner hashes as one fixed-size loop: the compiler turns it into 8-lane SIMD.
+  const uint32_t sx = seed * 0x9E3779B9u;
+  alignas(32) uint32_t h[8];
+  alignas(32) float c[8];
+  for (int k = 0; k < 8; ++k)
+    h[k] = ((ix + (k & 1)) * kX ^ sx) ^ ((iy + ((k >> 1) & 1)) * kY) ^ ((iz + (k >> 2)) * kZ);
+  for (int k = 0; k < 8; ++k) c[k] = static_cast<float>(fmix32(h[k]) >> 8) * (1.0f / 16777216.0f);
+  // c[k]: corner (x + (k & 1), y + (k >> 1 & 1), z + (k >> 2)), blended trilinearly.
+  const float x00 = c[0] + (c[1] - c[0]) * tx, x10 = c[2] + (c[3] - c[2]) * tx;
+  const float x01 = c[4] + (c[5] - c[4]) * tx, x11 = c[6] + (c[7] - c[6]) * tx;
+  const float y0 = x00 + (x10 - x00) * ty, y1 = x01 + (x11 - x01) * ty;
+  return y0 + (y1 - y0) * tz;
 }
 
 Vec3f shade(const Material& m, const Vec3f& p_world) {

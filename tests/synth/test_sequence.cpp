@@ -140,7 +140,9 @@ TEST(SynthSequence, KnownPixelHasTheTextureColour) {
       const Vec3d p_ray = gt.world_from_cam[k].translation() + r.depth_m.at(j, i) * ray;
       EXPECT_LT((p.cast<double>() - p_ray).norm(), 1e-4);
       const Vec3f c = plan.scene.color_at(prim, p) * 255.0f;
-      for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(rgb.at(j, i, ch), c[ch], 0.51) << k << " " << j << "," << i;
+      // Rounded to 8 bits (0.5), plus the colour change over the <= 0.1 mm between the two
+      // constructions of the hit point.
+      for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(rgb.at(j, i, ch), c[ch], 0.6) << k << " " << j << "," << i;
     }
   }
 }
