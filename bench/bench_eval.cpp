@@ -93,7 +93,7 @@ void BM_CullingOcclusion(benchmark::State& state) {
   state.counters["rays_per_camera"] = static_cast<double>(rays) / cams_done;
   state.counters["vertices"] = static_cast<double>(mesh.vertices.size());
 }
-BENCHMARK(BM_CullingOcclusion)->Arg(10)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CullingOcclusion)->Arg(10)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_CullingFrustum(benchmark::State& state) {
   const TriangleMesh& mesh = room();
@@ -110,7 +110,7 @@ void BM_CullingFrustum(benchmark::State& state) {
   state.counters["projections/s"] = benchmark::Counter(static_cast<double>(projections), benchmark::Counter::kIsRate);
   state.counters["cameras/s"] = benchmark::Counter(static_cast<double>(cams_done), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_CullingFrustum)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CullingFrustum)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_ReconMetrics(benchmark::State& state) {
   const size_t n = static_cast<size_t>(state.range(0));
