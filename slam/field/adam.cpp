@@ -1,6 +1,7 @@
 // Dense and sparse Adam (Kingma & Ba) with bias correction; see adam.h for the sparse semantics.
 #include "slam/field/adam.h"
 
+#include <algorithm>
 #include <cmath>
 #include <istream>
 #include <ostream>
@@ -83,14 +84,12 @@ SparseAdam<T>::SparseAdam(int64_t begin, int64_t rows, int row_size, const AdamG
       rows_(rows),
       row_size_(row_size),
       cfg_(cfg),
-      m_(rows * row_size, T(0)),
-      v_(rows * row_size, T(0)),
+      mv_(2 * rows * row_size, T(0)),
       steps_(rows, 0) {}
 
 template <class T>
 void SparseAdam<T>::reset_state() {
-  std::fill(m_.begin(), m_.end(), T(0));
-  std::fill(v_.begin(), v_.end(), T(0));
+  std::fill(mv_.begin(), mv_.end(), T(0));
   std::fill(steps_.begin(), steps_.end(), 0u);
 }
 
@@ -98,27 +97,44 @@ template <class T>
 void SparseAdam<T>::step(T* params, T* grads, TouchedRows* touched) {
   const T b1 = static_cast<T>(cfg_.beta1), b2 = static_cast<T>(cfg_.beta2);
   const T eps = static_cast<T>(cfg_.eps);
-  const double lr = cfg_.lr;
-  const double lb1 = std::log(cfg_.beta1), lb2 = std::log(cfg_.beta2);
   const int rs = row_size_;
   T* p = params + begin_;
   T* g = grads + begin_;
+  // Bias-correction factors by step count, computed once per count (rows share counts).
+  uint32_t max_step = 0;
+  for (const auto& level : touched->rows)
+    for (uint32_t r : level) max_step = std::max(max_step, steps_[r] + 1);
+  if (bias_lr_.size() <= max_step || bias_lr_cfg_lr_ != cfg_.lr || bias_b1_ != cfg_.beta1 ||
+      bias_b2_ != cfg_.beta2) {
+    const size_t from = (bias_lr_cfg_lr_ != cfg_.lr || bias_b1_ != cfg_.beta1 || bias_b2_ != cfg_.beta2) ? 0 : bias_lr_.size();
+    bias_lr_.resize(std::max<size_t>(max_step + 1, 2 * bias_lr_.size()));
+    bias_v_.resize(bias_lr_.size());
+    for (size_t k = std::max<size_t>(from, 1); k < bias_lr_.size(); ++k) {
+      const double bc1 = 1.0 - std::pow(cfg_.beta1, static_cast<double>(k));
+      const double bc2 = 1.0 - std::pow(cfg_.beta2, static_cast<double>(k));
+      bias_lr_[k] = static_cast<T>(cfg_.lr / bc1);
+      bias_v_[k] = static_cast<T>(1.0 / std::sqrt(bc2));
+    }
+    bias_lr_cfg_lr_ = cfg_.lr;
+    bias_b1_ = cfg_.beta1;
+    bias_b2_ = cfg_.beta2;
+  }
   const int64_t levels = static_cast<int64_t>(touched->rows.size());
   parallel_for(0, levels, 1, [&](int64_t l0, int64_t l1, int64_t) {
     for (int64_t l = l0; l < l1; ++l) {
       for (uint32_t r : touched->rows[l]) {
         const uint32_t k = ++steps_[r];
-        // Bias corrections from the row's own step count (beta^k via exp(k log beta)).
-        const double bc1 = 1.0 - std::exp(k * lb1);
-        const double bc2 = 1.0 - std::exp(k * lb2);
-        const T step_size = static_cast<T>(lr / bc1);
-        const T inv_sqrt_bc2 = static_cast<T>(1.0 / std::sqrt(bc2));
+        const T step_size = bias_lr_[k];
+        const T inv_sqrt_bc2 = bias_v_[k];
         const int64_t base = static_cast<int64_t>(r) * rs;
+        T* mv = mv_.data() + 2 * base;  // m and v of a row side by side (one cache line)
         for (int f = 0; f < rs; ++f) {
           const int64_t i = base + f;
-          m_[i] = b1 * m_[i] + (T(1) - b1) * g[i];
-          v_[i] = b2 * v_[i] + (T(1) - b2) * g[i] * g[i];
-          p[i] -= step_size * m_[i] / (std::sqrt(v_[i]) * inv_sqrt_bc2 + eps);
+          T& m = mv[2 * f];
+          T& v = mv[2 * f + 1];
+          m = b1 * m + (T(1) - b1) * g[i];
+          v = b2 * v + (T(1) - b2) * g[i] * g[i];
+          p[i] -= step_size * m / (std::sqrt(v) * inv_sqrt_bc2 + eps);
           g[i] = T(0);
         }
       }
@@ -129,14 +145,13 @@ void SparseAdam<T>::step(T* params, T* grads, TouchedRows* touched) {
 
 template <class T>
 void SparseAdam<T>::write(std::ostream& os) const {
-  write_vec(os, m_);
-  write_vec(os, v_);
+  write_vec(os, mv_);
   write_vec(os, steps_);
 }
 
 template <class T>
 bool SparseAdam<T>::read(std::istream& is) {
-  return read_vec(is, &m_) && read_vec(is, &v_) && read_vec(is, &steps_);
+  return read_vec(is, &mv_) && read_vec(is, &steps_);
 }
 
 template class DenseAdam<float>;

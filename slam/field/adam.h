@@ -64,8 +64,11 @@ class SparseAdam {
   int64_t begin_ = 0, rows_ = 0;
   int row_size_ = 1;
   AdamGroupConfig cfg_;
-  std::vector<T> m_, v_;
+  std::vector<T> mv_;  // per row: m0 v0 m1 v1 ... (interleaved: one miss per row, not two)
   std::vector<uint32_t> steps_;
+  // lr / (1 - beta1^k) and 1 / sqrt(1 - beta2^k) by step count k (cached).
+  std::vector<T> bias_lr_, bias_v_;
+  double bias_lr_cfg_lr_ = -1, bias_b1_ = -1, bias_b2_ = -1;
 };
 
 extern template class DenseAdam<float>;

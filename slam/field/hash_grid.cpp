@@ -30,13 +30,13 @@ int finest_resolution_for(double max_side_m, double voxel_m, int base_resolution
 }
 
 void TouchedRows::reset(int64_t num_rows, int levels) {
-  flags.assign(static_cast<size_t>(num_rows), 0);
+  bits.assign(static_cast<size_t>((num_rows + 63) / 64), 0);
   rows.assign(static_cast<size_t>(levels), {});
 }
 
 void TouchedRows::clear() {
   for (auto& list : rows) {
-    for (uint32_t r : list) flags[r] = 0;
+    for (uint32_t r : list) bits[r >> 6] = 0;
     list.clear();
   }
 }
@@ -72,7 +72,9 @@ HashGrid<T>::HashGrid(const HashGridConfig& cfg) : cfg_(cfg) {
     level_dense_[l] = dense_rows <= table ? 1 : 0;
     level_rows_[l] = std::min(dense_rows, table);
     level_offset_[l] = offset;
-    offset += level_rows_[l];
+    // Levels start on 64-row boundaries so that per-level owners of the touched bitset never
+    // share a word (the padding rows are never indexed).
+    offset += (level_rows_[l] + 63) / 64 * 64;
   }
   total_rows_ = offset;
   UNISLAM_CHECK(total_rows_ < (int64_t{1} << 32), "hash grid: too many rows for 32-bit indices");
@@ -140,43 +142,67 @@ struct CornerIndexer {
   }
 };
 
+// Samples per block: the corner rows of a whole block are computed (and prefetched) before any
+// table value is used, so up to 8 x kBlock independent loads are in flight (the loop is bound
+// by load latency, performance.md).
+constexpr int kBlock = 32;
+
+struct BlockCells {
+  uint32_t rows[kBlock][8];
+};
+
+template <class T>
+inline void block_cells(const CornerIndexer& idx, T scale, int max_cell, const T* px,
+                        const T* py, const T* pz, int64_t i0, int nb, BlockCells* bc, T* fx,
+                        T* fy, T* fz, T* ix, T* iy, T* iz, const T* table, int F, bool write) {
+  for (int b = 0; b < nb; ++b) {
+    uint32_t cx, cy, cz;
+    cell_of(px[i0 + b], scale, max_cell, &cx, &fx[b], &ix[b]);
+    cell_of(py[i0 + b], scale, max_cell, &cy, &fy[b], &iy[b]);
+    cell_of(pz[i0 + b], scale, max_cell, &cz, &fz[b], &iz[b]);
+    idx.rows(cx, cy, cz, bc->rows[b]);
+    for (int c = 0; c < 8; ++c) {
+      const T* addr = table + static_cast<int64_t>(bc->rows[b][c]) * F;
+      if (write)
+        __builtin_prefetch(addr, 1, 3);
+      else
+        __builtin_prefetch(addr, 0, 3);
+    }
+  }
+}
+
 template <class T, int F, bool kJac>
 void forward_level(const T* table, const CornerIndexer& idx, T scale, int max_cell, const T* px,
                    const T* py, const T* pz, int64_t n, T* feats, int64_t ld, T* jx, T* jy, T* jz,
                    int64_t jstride) {
-  for (int64_t i = 0; i < n; ++i) {
-    uint32_t cx, cy, cz;
-    T fx, fy, fz, ix, iy, iz;
-    cell_of(px[i], scale, max_cell, &cx, &fx, &ix);
-    cell_of(py[i], scale, max_cell, &cy, &fy, &iy);
-    cell_of(pz[i], scale, max_cell, &cz, &fz, &iz);
-    uint32_t rows[8];
-    idx.rows(cx, cy, cz, rows);
-    const T wx[2] = {T(1) - fx, fx}, wy[2] = {T(1) - fy, fy}, wz[2] = {T(1) - fz, fz};
-    T acc[F] = {};
-    T gx[F] = {}, gy[F] = {}, gz[F] = {};
-    for (int c = 0; c < 8; ++c) {
-      const int bx = c & 1, by = (c >> 1) & 1, bz = (c >> 2) & 1;
-      const T* e = table + static_cast<int64_t>(rows[c]) * F;
-      const T w = wx[bx] * wy[by] * wz[bz];
-      for (int f = 0; f < F; ++f) acc[f] += w * e[f];
-      if constexpr (kJac) {
-        const T sx = bx ? T(1) : T(-1), sy = by ? T(1) : T(-1), sz = bz ? T(1) : T(-1);
-        const T dwx = sx * wy[by] * wz[bz], dwy = sy * wx[bx] * wz[bz], dwz = sz * wx[bx] * wy[by];
-        for (int f = 0; f < F; ++f) {
-          gx[f] += dwx * e[f];
-          gy[f] += dwy * e[f];
-          gz[f] += dwz * e[f];
-        }
-      }
-    }
-    for (int f = 0; f < F; ++f) feats[f * ld + i] = acc[f];
-    if constexpr (kJac) {
-      const T ax = scale * ix, ay = scale * iy, az = scale * iz;
+  BlockCells bc;
+  T fxs[kBlock], fys[kBlock], fzs[kBlock], ixs[kBlock], iys[kBlock], izs[kBlock];
+  for (int64_t i0 = 0; i0 < n; i0 += kBlock) {
+    const int nb = static_cast<int>(std::min<int64_t>(kBlock, n - i0));
+    block_cells(idx, scale, max_cell, px, py, pz, i0, nb, &bc, fxs, fys, fzs, ixs, iys, izs, table,
+                F, false);
+    for (int b = 0; b < nb; ++b) {
+      const int64_t i = i0 + b;
+      const T fx = fxs[b], fy = fys[b], fz = fzs[b];
+      const uint32_t* rows = bc.rows[b];
+      // Nested lerps (x, then y, then z); the partial derivatives reuse the differences.
       for (int f = 0; f < F; ++f) {
-        jx[f * jstride + i] = gx[f] * ax;
-        jy[f * jstride + i] = gy[f] * ay;
-        jz[f * jstride + i] = gz[f] * az;
+        T e[8];
+        for (int c = 0; c < 8; ++c) e[c] = table[static_cast<int64_t>(rows[c]) * F + f];
+        const T dx00 = e[1] - e[0], dx10 = e[3] - e[2], dx01 = e[5] - e[4], dx11 = e[7] - e[6];
+        const T x00 = e[0] + fx * dx00, x10 = e[2] + fx * dx10;
+        const T x01 = e[4] + fx * dx01, x11 = e[6] + fx * dx11;
+        const T y0 = x00 + fy * (x10 - x00), y1 = x01 + fy * (x11 - x01);
+        feats[f * ld + i] = y0 + fz * (y1 - y0);
+        if constexpr (kJac) {
+          const T gz = y1 - y0;
+          const T gy = (T(1) - fz) * (x10 - x00) + fz * (x11 - x01);
+          const T gx0 = dx00 + fy * (dx10 - dx00), gx1 = dx01 + fy * (dx11 - dx01);
+          const T gx = gx0 + fz * (gx1 - gx0);
+          jx[f * jstride + i] = gx * scale * ixs[b];
+          jy[f * jstride + i] = gy * scale * iys[b];
+          jz[f * jstride + i] = gz * scale * izs[b];
+        }
       }
     }
   }
@@ -185,32 +211,36 @@ void forward_level(const T* table, const CornerIndexer& idx, T scale, int max_ce
 template <class T, int F>
 void backward_level(T* grad, const CornerIndexer& idx, T scale, int max_cell, const T* px,
                     const T* py, const T* pz, int64_t n, const T* d_feats, int64_t ld,
-                    uint8_t* flags, std::vector<uint32_t>* touched, uint32_t row_offset) {
-  for (int64_t i = 0; i < n; ++i) {
-    T g[F];
-    bool any = false;
-    for (int f = 0; f < F; ++f) {
-      g[f] = d_feats[f * ld + i];
-      any |= g[f] != T(0);
-    }
-    if (!any) continue;  // masked samples (zero upstream gradient) touch nothing
-    uint32_t cx, cy, cz;
-    T fx, fy, fz, ix, iy, iz;
-    cell_of(px[i], scale, max_cell, &cx, &fx, &ix);
-    cell_of(py[i], scale, max_cell, &cy, &fy, &iy);
-    cell_of(pz[i], scale, max_cell, &cz, &fz, &iz);
-    uint32_t rows[8];
-    idx.rows(cx, cy, cz, rows);
-    const T wx[2] = {T(1) - fx, fx}, wy[2] = {T(1) - fy, fy}, wz[2] = {T(1) - fz, fz};
-    for (int c = 0; c < 8; ++c) {
-      const T w = wx[c & 1] * wy[(c >> 1) & 1] * wz[(c >> 2) & 1];
-      T* e = grad + static_cast<int64_t>(rows[c]) * F;
-      for (int f = 0; f < F; ++f) e[f] += w * g[f];
-      if (flags) {
-        const uint32_t r = row_offset + rows[c];
-        if (!flags[r]) {
-          flags[r] = 1;
-          touched->push_back(r);
+                    TouchedRows* touched, std::vector<uint32_t>* list, uint32_t row_offset) {
+  BlockCells bc;
+  T fxs[kBlock], fys[kBlock], fzs[kBlock], ixs[kBlock], iys[kBlock], izs[kBlock];
+  for (int64_t i0 = 0; i0 < n; i0 += kBlock) {
+    const int nb = static_cast<int>(std::min<int64_t>(kBlock, n - i0));
+    bool any_block = false;
+    for (int b = 0; b < nb && !any_block; ++b)
+      for (int f = 0; f < F; ++f) any_block |= d_feats[f * ld + i0 + b] != T(0);
+    if (!any_block) continue;  // masked samples (zero upstream gradient) touch nothing
+    block_cells(idx, scale, max_cell, px, py, pz, i0, nb, &bc, fxs, fys, fzs, ixs, iys, izs, grad,
+                F, true);
+    for (int b = 0; b < nb; ++b) {
+      const int64_t i = i0 + b;
+      T g[F];
+      bool any = false;
+      for (int f = 0; f < F; ++f) {
+        g[f] = d_feats[f * ld + i];
+        any |= g[f] != T(0);
+      }
+      if (!any) continue;
+      const T fx = fxs[b], fy = fys[b], fz = fzs[b];
+      const T wx[2] = {T(1) - fx, fx}, wy[2] = {T(1) - fy, fy}, wz[2] = {T(1) - fz, fz};
+      const uint32_t* rows = bc.rows[b];
+      for (int c = 0; c < 8; ++c) {
+        const T w = wx[c & 1] * wy[(c >> 1) & 1] * wz[(c >> 2) & 1];
+        T* e = grad + static_cast<int64_t>(rows[c]) * F;
+        for (int f = 0; f < F; ++f) e[f] += w * g[f];
+        if (touched) {
+          const uint32_t r = row_offset + rows[c];
+          if (touched->mark(r)) list->push_back(r);
         }
       }
     }
@@ -222,10 +252,29 @@ void backward_level(T* grad, const CornerIndexer& idx, T scale, int max_cell, co
 template <class T>
 void HashGrid<T>::forward(const T* params, const T* px, const T* py, const T* pz, int64_t n,
                           T* feats, int64_t ld, T* jac) const {
+  forward_levels(params, px, py, pz, n, feats, ld, jac, 0, cfg_.levels);
+}
+
+template <class T>
+void HashGrid<T>::forward_tiled(const T* params, const T* px, const T* py, const T* pz,
+                                int64_t n, int64_t tile, T* feats, T* jac) const {
+  const int K = feature_dim();
+  for (int l = 0; l < cfg_.levels; ++l) {
+    for (int64_t s0 = 0; s0 < n; s0 += tile) {
+      const int64_t m = std::min(tile, n - s0);
+      forward_levels(params, px + s0, py + s0, pz + s0, m, feats + s0 * K, m,
+                     jac ? jac + s0 * 3 * K : nullptr, l, l + 1);
+    }
+  }
+}
+
+template <class T>
+void HashGrid<T>::forward_levels(const T* params, const T* px, const T* py, const T* pz,
+                                 int64_t n, T* feats, int64_t ld, T* jac, int l0, int l1) const {
   const int F = cfg_.features;
   const int K = feature_dim();
   const uint32_t mask = (uint32_t{1} << cfg_.log2_table_size) - 1u;
-  for (int l = 0; l < cfg_.levels; ++l) {
+  for (int l = l0; l < l1; ++l) {
     const CornerIndexer idx{level_dense_[l] != 0, static_cast<uint32_t>(level_vertices_[l]), mask};
     const T* table = params + level_offset_[l] * F;
     const T scale = static_cast<T>(level_scale_[l]);
@@ -266,15 +315,14 @@ void HashGrid<T>::backward(const T* px, const T* py, const T* pz, int64_t n, con
     const T scale = static_cast<T>(level_scale_[l]);
     const int max_cell = level_vertices_[l] - 2;
     const T* d = d_feats + static_cast<int64_t>(l) * F * ld;
-    uint8_t* flags = touched ? touched->flags.data() : nullptr;
     std::vector<uint32_t>* list = touched ? &touched->rows[l] : nullptr;
     const uint32_t off = static_cast<uint32_t>(level_offset_[l]);
     if (F == 2)
-      backward_level<T, 2>(g, idx, scale, max_cell, px, py, pz, n, d, ld, flags, list, off);
+      backward_level<T, 2>(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, list, off);
     else if (F == 1)
-      backward_level<T, 1>(g, idx, scale, max_cell, px, py, pz, n, d, ld, flags, list, off);
+      backward_level<T, 1>(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, list, off);
     else if (F == 4)
-      backward_level<T, 4>(g, idx, scale, max_cell, px, py, pz, n, d, ld, flags, list, off);
+      backward_level<T, 4>(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, list, off);
     else
       UNISLAM_CHECK(false, "hash grid: features per level must be 1, 2 or 4");
   }

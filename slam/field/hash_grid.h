@@ -25,14 +25,26 @@ struct HashGridConfig {
 int finest_resolution_for(double max_side_m, double voxel_m, int base_resolution = 16);
 
 // Rows touched by a backward pass, per level, for the sparse Adam (performance.md: only ~8% of
-// the table is touched per batch). flags[row] marks membership; rows[l] lists the rows of level l
-// in first-touch order (deterministic: one owner per level).
+// the table is touched per batch). A bitset marks membership (1 bit a row keeps it cache
+// resident during the scatter); rows[l] lists the rows of level l in first-touch order
+// (deterministic: one owner per level).
 struct TouchedRows {
-  std::vector<uint8_t> flags;
+  std::vector<uint64_t> bits;
   std::vector<std::vector<uint32_t>> rows;
   void reset(int64_t num_rows, int levels);
-  void clear();  // empties the lists and their flags (cost: touched rows only)
+  void clear();  // empties the lists and their bits (cost: touched rows only)
   int64_t count() const;
+  bool has(uint32_t row) const { return (bits[row >> 6] >> (row & 63)) & 1u; }
+  // Marks a row; true when it was not marked before. Callers of one level never share a
+  // 64-row word with another level's caller (levels start on multiples of 64 rows, see
+  // HashGrid), so per-level owners do not race.
+  bool mark(uint32_t row) {
+    uint64_t& w = bits[row >> 6];
+    const uint64_t m = uint64_t{1} << (row & 63);
+    if (w & m) return false;
+    w |= m;
+    return true;
+  }
 };
 
 template <class T>
@@ -62,6 +74,15 @@ class HashGrid {
   // zero along an axis where the position was clamped. Evaluated level by level.
   void forward(const T* params, const T* px, const T* py, const T* pz, int64_t n, T* feats,
                int64_t ld, T* jac = nullptr) const;
+  // Levels [l0, l1) only (same layout).
+  void forward_levels(const T* params, const T* px, const T* py, const T* pz, int64_t n, T* feats,
+                      int64_t ld, T* jac, int l0, int l1) const;
+  // A batch stored as consecutive tiles of `tile` samples (the last may be shorter), each tile's
+  // features a feature-major block of its own (block of tile t at t * tile * feature_dim(),
+  // leading dimension = the tile's length; jac likewise with 3 * feature_dim() rows). Levels are
+  // the outer loop, so one level's table stays in cache across the whole batch (performance.md).
+  void forward_tiled(const T* params, const T* px, const T* py, const T* pz, int64_t n,
+                     int64_t tile, T* feats, T* jac = nullptr) const;
   // Scatter-adds d loss / d feats into grad (same layout as params) for levels [l0, l1) and
   // records touched rows. One caller per level at a time (per-level ownership, no atomics).
   void backward(const T* px, const T* py, const T* pz, int64_t n, const T* d_feats, int64_t ld,

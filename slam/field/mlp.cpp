@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include "core/status.h"
@@ -46,35 +47,61 @@ void Mlp<T>::init_params(T* params, Rng& rng) const {
 }
 
 namespace {
-constexpr int kNB = 16;  // samples per register block
+// One 64-byte SIMD vector of T (GCC vector extension): 16 floats or 8 doubles. Unaligned loads
+// and stores go through memcpy, which compiles to single vector moves.
+template <class T>
+struct Simd {
+  typedef T V __attribute__((vector_size(64)));
+  static constexpr int kLanes = 64 / sizeof(T);
+  static V load(const T* p) {
+    V v;
+    std::memcpy(&v, p, sizeof(V));
+    return v;
+  }
+  static void store(T* p, V v) { std::memcpy(p, &v, sizeof(V)); }
+  static V splat(T x) { return V{} + x; }
+  static T sum(V v) {
+    T s = 0;
+    for (int k = 0; k < kLanes; ++k) s += v[k];
+    return s;
+  }
+};
 
+// OB outputs x 2 vectors of samples in registers; the weight is a broadcast per (output, input).
 template <class T, int OB>
 inline void dense_block(const T* w, int64_t w_so, int64_t w_si, const T* b, const T* x, int in,
                         int o0, int64_t n, int64_t s0, T* y) {
-  T acc[OB][kNB];
-  for (int oo = 0; oo < OB; ++oo) {
-    const T bias = b ? b[o0 + oo] : T(0);
-    for (int k = 0; k < kNB; ++k) acc[oo][k] = bias;
-  }
+  using S = Simd<T>;
+  using V = typename S::V;
+  constexpr int VL = S::kLanes;
+  V acc0[OB], acc1[OB];
+  for (int oo = 0; oo < OB; ++oo) acc0[oo] = acc1[oo] = S::splat(b ? b[o0 + oo] : T(0));
   for (int i = 0; i < in; ++i) {
-    const T* xi = x + i * n + s0;
+    const V x0 = S::load(x + i * n + s0), x1 = S::load(x + i * n + s0 + VL);
     for (int oo = 0; oo < OB; ++oo) {
       const T wv = w[(o0 + oo) * w_so + i * w_si];
-      for (int k = 0; k < kNB; ++k) acc[oo][k] += wv * xi[k];
+      acc0[oo] += wv * x0;
+      acc1[oo] += wv * x1;
     }
   }
   for (int oo = 0; oo < OB; ++oo) {
-    T* yo = y + (o0 + oo) * n + s0;
-    for (int k = 0; k < kNB; ++k) yo[k] = acc[oo][k];
+    S::store(y + (o0 + oo) * n + s0, acc0[oo]);
+    S::store(y + (o0 + oo) * n + s0 + VL, acc1[oo]);
   }
+}
+
+template <class T>
+constexpr int block_samples() {
+  return 2 * Simd<T>::kLanes;
 }
 }  // namespace
 
 template <class T>
 void dense_forward(const T* w, int64_t w_so, int64_t w_si, const T* b, const T* x, int in,
                    int out, int64_t n, T* y) {
-  const int64_t full = n - n % kNB;
-  for (int64_t s0 = 0; s0 < full; s0 += kNB) {
+  constexpr int NB = block_samples<T>();
+  const int64_t full = n - n % NB;
+  for (int64_t s0 = 0; s0 < full; s0 += NB) {
     int o0 = 0;
     for (; o0 + 8 <= out; o0 += 8) dense_block<T, 8>(w, w_so, w_si, b, x, in, o0, n, s0, y);
     for (; o0 + 3 <= out; o0 += 3) dense_block<T, 3>(w, w_so, w_si, b, x, in, o0, n, s0, y);
@@ -91,38 +118,67 @@ void dense_forward(const T* w, int64_t w_so, int64_t w_si, const T* b, const T* 
 
 template <class T>
 void dense_weight_grad(const T* dy, const T* x, int in, int out, int64_t n, T* dw, T* db) {
-  const int64_t full = n - n % kNB;
-  for (int o = 0; o < out; ++o) {
-    const T* dyo = dy + o * n;
-    if (db) {
-      T acc[kNB] = {};
-      for (int64_t s0 = 0; s0 < full; s0 += kNB)
-        for (int k = 0; k < kNB; ++k) acc[k] += dyo[s0 + k];
-      T sum = 0;
-      for (int k = 0; k < kNB; ++k) sum += acc[k];
-      for (int64_t s = full; s < n; ++s) sum += dyo[s];
+  using S = Simd<T>;
+  using V = typename S::V;
+  constexpr int VL = S::kLanes;
+  const int64_t full = n - n % VL;
+  if (db) {
+    for (int o = 0; o < out; ++o) {
+      V acc = S::splat(T(0));
+      for (int64_t s0 = 0; s0 < full; s0 += VL) acc += S::load(dy + o * n + s0);
+      T sum = S::sum(acc);
+      for (int64_t s = full; s < n; ++s) sum += dy[o * n + s];
       db[o] += sum;
     }
+  }
+  // 4 outputs x 4 inputs of accumulators: 8 loads per 16 vector FMAs.
+  int o0 = 0;
+  for (; o0 + 4 <= out; o0 += 4) {
     int i0 = 0;
     for (; i0 + 4 <= in; i0 += 4) {
-      T acc[4][kNB] = {};
-      for (int64_t s0 = 0; s0 < full; s0 += kNB) {
-        for (int ii = 0; ii < 4; ++ii) {
-          const T* xi = x + (i0 + ii) * n + s0;
-          for (int k = 0; k < kNB; ++k) acc[ii][k] += dyo[s0 + k] * xi[k];
-        }
+      V acc[4][4];
+      for (int a = 0; a < 4; ++a)
+        for (int c = 0; c < 4; ++c) acc[a][c] = S::splat(T(0));
+      for (int64_t s0 = 0; s0 < full; s0 += VL) {
+        V d[4], xv[4];
+        for (int a = 0; a < 4; ++a) d[a] = S::load(dy + (o0 + a) * n + s0);
+        for (int c = 0; c < 4; ++c) xv[c] = S::load(x + (i0 + c) * n + s0);
+        for (int a = 0; a < 4; ++a)
+          for (int c = 0; c < 4; ++c) acc[a][c] += d[a] * xv[c];
       }
-      for (int ii = 0; ii < 4; ++ii) {
+      for (int a = 0; a < 4; ++a)
+        for (int c = 0; c < 4; ++c) {
+          T sum = S::sum(acc[a][c]);
+          for (int64_t s = full; s < n; ++s) sum += dy[(o0 + a) * n + s] * x[(i0 + c) * n + s];
+          dw[(o0 + a) * in + i0 + c] += sum;
+        }
+    }
+    for (; i0 < in; ++i0)
+      for (int a = 0; a < 4; ++a) {
         T sum = 0;
-        for (int k = 0; k < kNB; ++k) sum += acc[ii][k];
-        for (int64_t s = full; s < n; ++s) sum += dyo[s] * x[(i0 + ii) * n + s];
-        dw[o * in + i0 + ii] += sum;
+        for (int64_t s = 0; s < n; ++s) sum += dy[(o0 + a) * n + s] * x[i0 * n + s];
+        dw[(o0 + a) * in + i0] += sum;
+      }
+  }
+  for (; o0 < out; ++o0) {
+    const T* dyo = dy + o0 * n;
+    int i0 = 0;
+    for (; i0 + 4 <= in; i0 += 4) {
+      V acc[4] = {S::splat(T(0)), S::splat(T(0)), S::splat(T(0)), S::splat(T(0))};
+      for (int64_t s0 = 0; s0 < full; s0 += VL) {
+        const V d = S::load(dyo + s0);
+        for (int c = 0; c < 4; ++c) acc[c] += d * S::load(x + (i0 + c) * n + s0);
+      }
+      for (int c = 0; c < 4; ++c) {
+        T sum = S::sum(acc[c]);
+        for (int64_t s = full; s < n; ++s) sum += dyo[s] * x[(i0 + c) * n + s];
+        dw[o0 * in + i0 + c] += sum;
       }
     }
     for (; i0 < in; ++i0) {
       T sum = 0;
       for (int64_t s = 0; s < n; ++s) sum += dyo[s] * x[i0 * n + s];
-      dw[o * in + i0] += sum;
+      dw[o0 * in + i0] += sum;
     }
   }
 }

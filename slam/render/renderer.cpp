@@ -35,7 +35,7 @@ bool valid_depth(T d) {
 // Per-thread tile scratch (grows once; no allocation per ray or sample afterwards).
 template <class T>
 struct TileScratch {
-  std::vector<T> feats_a, jac_a, work_a, rgb, d_rgb, d_s, d_w, d_feats_g, d_feats_a, mlp;
+  std::vector<T> work_a, rgb, d_rgb, d_s, d_w, d_feats_g, d_feats_a, mlp;
   std::vector<T> dpx, dpy, dpz;
   // Two-pass sampling of invalid-depth rays.
   std::vector<T> t0, px0, py0, pz0, feats0, work0, s0, w0;
@@ -162,7 +162,6 @@ StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_fiel
     TileScratch<T>& ws = tile_scratch<T>();
     for (int64_t tile = tb; tile < te; ++tile) {
       const int64_t r0 = tile * kRaysPerTile, r1 = std::min(R, r0 + kRaysPerTile);
-      const int64_t s0 = r0 * S, m = (r1 - r0) * S;
       // Sampling. Invalid-depth rays: stratified to the box exit, weights, then importance.
       int64_t n_inv = 0;
       for (int64_t r = r0; r < r1; ++r) {
@@ -234,8 +233,24 @@ StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_fiel
           pz_[q] = (oz + t * dz - static_cast<T>(box_lo[2])) * inv_ext[2];
         }
       }
-      geo.forward(p_geo, px_.data() + s0, py_.data() + s0, pz_.data() + s0, m,
-                  feats_g_.data() + s0 * Kg, m, need_jac ? jac_g_.data() + s0 * 3 * Kg : nullptr);
+    }
+  });
+  // Encodings level by level over large contiguous blocks of tiles (one per thread), so each
+  // level's table stays cache resident while the block streams through it; then the decoder
+  // and the weights per tile. Per-sample results do not depend on the blocking.
+  const int64_t tile_len = kRaysPerTile * S;
+  const int64_t block_tiles = std::max<int64_t>(1, (num_tiles + num_threads() - 1) / num_threads());
+  feats_a_.resize(Ka * N);
+  if (need_jac) jac_a_.resize(3 * Ka * N);
+  parallel_for(0, num_tiles, block_tiles, [&](int64_t tb, int64_t te, int64_t) {
+    const int64_t sb = tb * tile_len, se = std::min(N, te * tile_len);
+    geo.forward_tiled(p_geo, px_.data() + sb, py_.data() + sb, pz_.data() + sb, se - sb, tile_len,
+                      feats_g_.data() + sb * Kg, need_jac ? jac_g_.data() + sb * 3 * Kg : nullptr);
+    app.forward_tiled(p_app, px_.data() + sb, py_.data() + sb, pz_.data() + sb, se - sb, tile_len,
+                      feats_a_.data() + sb * Ka, need_jac ? jac_a_.data() + sb * 3 * Ka : nullptr);
+    for (int64_t tile = tb; tile < te; ++tile) {
+      const int64_t r0 = tile * kRaysPerTile, r1 = std::min(R, r0 + kRaysPerTile);
+      const int64_t s0 = r0 * S, m = (r1 - r0) * S;
       gmlp.forward(p_gm, feats_g_.data() + s0 * Kg, m, hidden_g_.data() + s0 * Hg, sdf_.data() + s0);
       for (int64_t r = r0; r < r1; ++r) {
         const int64_t q = r * S;
@@ -321,13 +336,10 @@ StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_fiel
     for (int64_t tile = tb; tile < te; ++tile) {
       const int64_t r0 = tile * kRaysPerTile, r1 = std::min(R, r0 + kRaysPerTile);
       const int64_t s0 = r0 * S, m = (r1 - r0) * S;
-      TileScratch<T>::grow(ws.feats_a, Ka * m);
+      const T* feats_a = feats_a_.data() + s0 * Ka;
       TileScratch<T>::grow(ws.work_a, Ha * m);
       TileScratch<T>::grow(ws.rgb, 3 * m);
-      if (need_jac) TileScratch<T>::grow(ws.jac_a, 3 * Ka * m);
-      app.forward(p_app, px_.data() + s0, py_.data() + s0, pz_.data() + s0, m, ws.feats_a.data(),
-                  m, need_jac ? ws.jac_a.data() : nullptr);
-      amlp.forward(p_am, ws.feats_a.data(), m, ws.work_a.data(), ws.rgb.data());
+      amlp.forward(p_am, feats_a, m, ws.work_a.data(), ws.rgb.data());
       if (backward) {
         TileScratch<T>::grow(ws.d_rgb, 3 * m);
         TileScratch<T>::grow(ws.d_s, m);
@@ -390,7 +402,7 @@ StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_fiel
         dfa = ws.d_feats_a.data();
       }
       TileScratch<T>::grow(ws.mlp, std::max(amlp.scratch_size(m), gmlp.scratch_size(m)));
-      amlp.backward(p_am, ws.feats_a.data(), ws.work_a.data(), ws.rgb.data(), ws.d_rgb.data(), m,
+      amlp.backward(p_am, feats_a, ws.work_a.data(), ws.rgb.data(), ws.d_rgb.data(), m,
                     dfa, cg ? cg + Pgm : nullptr, ws.mlp.data());
       gmlp.backward(p_gm, feats_g_.data() + s0 * Kg, hidden_g_.data() + s0 * Hg, sdf_.data() + s0,
                     ws.d_s.data(), m, dfg, cg, ws.mlp.data());
@@ -401,7 +413,7 @@ StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_fiel
         TileScratch<T>::grow(ws.dpz, m);
         geo.spatial_backward(jac_g_.data() + s0 * 3 * Kg, dfg, m, m, ws.dpx.data(), ws.dpy.data(),
                              ws.dpz.data(), false);
-        app.spatial_backward(ws.jac_a.data(), dfa, m, m, ws.dpx.data(), ws.dpy.data(),
+        app.spatial_backward(jac_a_.data() + s0 * 3 * Ka, dfa, m, m, ws.dpx.data(), ws.dpy.data(),
                              ws.dpz.data(), true);
         // x = o + t d: d x / d o = I, d x / d d = t I; p = (x - lo) / extent per axis.
         for (int64_t r = r0; r < r1; ++r) {

@@ -102,7 +102,7 @@ class Renderer {
 
   SamplingConfig cfg_;
   // Batch buffers reused between steps (tile-blocked, see renderer.cpp).
-  std::vector<T> t_, px_, py_, pz_, feats_g_, hidden_g_, sdf_, jac_g_, w_;
+  std::vector<T> t_, px_, py_, pz_, feats_g_, hidden_g_, sdf_, jac_g_, w_, feats_a_, jac_a_;
   std::vector<T> d_feats_g_, d_feats_a_;
   std::vector<T> ray_p_, ray_depth_, ray_rgb_;
   std::vector<uint8_t> ray_valid_, ray_rgb_in_, ray_depth_in_, ray_sdf_in_;

@@ -50,12 +50,12 @@ TEST(Adam, SparseEqualsDenseOnTouchedRowsAndSkipsOthers) {
   for (int step = 0; step < 15; ++step) {
     for (int r : {0, 1}) {
       for (int f = 0; f < rs; ++f) gs[r * rs + f] = gd[r * rs + f] = rng.normal();
-      touched.flags[r] = 1;
+      touched.mark(r);
       touched.rows[r].push_back(r);  // level r owns row r
     }
     if (step % 3 == 0) {  // row 7 touched every third step
       gs[7 * rs] = 1.0;
-      touched.flags[7] = 1;
+      touched.mark(7);
       touched.rows[0].push_back(7);
     }
     sparse.step(ps.data(), gs.data(), &touched);

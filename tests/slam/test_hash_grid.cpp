@@ -63,7 +63,7 @@ std::vector<double> oracle_features(const HashGridConfig& c, const std::vector<d
           }
       out.push_back(acc);
     }
-    offset += rows;
+    offset += (rows + 63) / 64 * 64;  // levels start on 64-row boundaries
   }
   return out;
 }
@@ -75,13 +75,15 @@ TEST(HashGrid, LayoutHasDenseThenHashedLevels) {
   EXPECT_FALSE(g.level_dense(c.levels - 1));
   EXPECT_NEAR(g.level_scale(0), 4.0, 1e-12);
   EXPECT_NEAR(g.level_scale(c.levels - 1), 64.0, 1e-9);
-  int64_t rows = 0;
+  int64_t end = 0;
   for (int l = 0; l < c.levels; ++l) {
-    EXPECT_EQ(g.level_row_offset(l), rows);
+    EXPECT_EQ(g.level_row_offset(l) % 64, 0);  // word-aligned for the touched bitset
+    EXPECT_GE(g.level_row_offset(l), end);
+    EXPECT_LT(g.level_row_offset(l), end + 64);
     EXPECT_LE(g.level_rows(l), 4096);
-    rows += g.level_rows(l);
+    end = g.level_row_offset(l) + g.level_rows(l);
   }
-  EXPECT_EQ(g.num_rows(), rows);
+  EXPECT_GE(g.num_rows(), end);
   EXPECT_EQ(finest_resolution_for(3.2, 0.01), 320);
   EXPECT_EQ(finest_resolution_for(0.1, 0.01), 16);  // never below the base resolution
 }
@@ -140,7 +142,7 @@ TEST(HashGrid, TableGradientMatchesFiniteDifferences) {
     for (int f = 0; f < c.features; ++f) nz |= grad[r * c.features + f] != 0;
     nonzero_rows += nz;
     if (nz) {
-      EXPECT_TRUE(touched.flags[r]) << r;
+      EXPECT_TRUE(touched.has(static_cast<uint32_t>(r))) << r;
     }
   }
   EXPECT_GE(touched.count(), nonzero_rows);
@@ -168,7 +170,7 @@ TEST(HashGrid, TableGradientMatchesFiniteDifferences) {
   EXPECT_GT(checked, 50);
   touched.clear();
   EXPECT_EQ(touched.count(), 0);
-  for (uint8_t f : touched.flags) ASSERT_EQ(f, 0);
+  for (uint64_t w : touched.bits) ASSERT_EQ(w, 0u);
 }
 
 TEST(HashGrid, SpatialGradientMatchesFiniteDifferences) {

@@ -79,7 +79,7 @@ TEST(SceneField, SaveLoadRoundTripWithOptimizer) {
   // One optimiser step with some gradient so the state is non-trivial.
   f.grads()[f.geometry_mlp_offset() + 3] = 0.5f;
   f.grads()[5] = 1.0f;
-  f.geometry_touched().flags[2] = 1;
+  f.geometry_touched().mark(2);
   f.geometry_touched().rows[0].push_back(2);
   opt.step(&f);
   const std::string path = dir + "/field.bin";
@@ -93,7 +93,7 @@ TEST(SceneField, SaveLoadRoundTripWithOptimizer) {
   f.grads()[7] = 0.25f;
   g.grads()[7] = 0.25f;
   for (auto* fld : {&f, &g}) {
-    fld->geometry_touched().flags[3] = 1;
+    fld->geometry_touched().mark(3);
     fld->geometry_touched().rows[0].push_back(3);
   }
   opt.step(&f);

@@ -1,0 +1,138 @@
+// Hash grid and decoder throughput (performance.md targets: forward >= 10 / 8 M samples/s per
+// core at 2^16 / 2^19, backward >= 6 M/s, MLP forward+backward >= 3 M samples/s per core).
+// Single-threaded kernels: the counters are per core.
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+#include "core/rng.h"
+#include "slam/field/hash_grid.h"
+#include "slam/field/mlp.h"
+
+namespace unislam::field {
+namespace {
+
+// Replica-like grid: 3.2 m box at 1 cm -> finest resolution 320, 16 levels, F = 2.
+HashGridConfig replica_grid(int log2) {
+  HashGridConfig c;
+  c.log2_table_size = log2;
+  c.finest_resolution = finest_resolution_for(3.2, 0.01);
+  return c;
+}
+
+// Positions as a SLAM batch has them: rays of 42 samples (coherent along each ray).
+void make_positions(int64_t n, std::vector<float>* px, std::vector<float>* py, std::vector<float>* pz) {
+  Rng rng(1);
+  px->resize(n), py->resize(n), pz->resize(n);
+  for (int64_t r = 0; r < n / 42; ++r) {
+    const float ox = 0.5f, oy = 0.5f, oz = 0.5f;
+    const float dx = rng.uniformf() - 0.5f, dy = rng.uniformf() - 0.5f, dz = rng.uniformf() - 0.5f;
+    for (int k = 0; k < 42; ++k) {
+      const float t = (k + rng.uniformf()) / 42.0f;
+      (*px)[r * 42 + k] = ox + t * dx;
+      (*py)[r * 42 + k] = oy + t * dy;
+      (*pz)[r * 42 + k] = oz + t * dz;
+    }
+  }
+}
+
+constexpr int64_t kBatch = 672 * 64;  // 43008 samples (1024 rays)
+constexpr int64_t kTile = 672;        // the renderer's tile (16 rays x 42 samples)
+
+void BM_HashGridForward(benchmark::State& state) {
+  HashGrid<float> grid(replica_grid(static_cast<int>(state.range(0))));
+  Rng rng(2);
+  std::vector<float> table(grid.num_params());
+  grid.init_params(table.data(), rng);
+  std::vector<float> px, py, pz;
+  make_positions(kBatch, &px, &py, &pz);
+  std::vector<float> feats(grid.feature_dim() * kBatch);
+  for (auto _ : state) {
+    // Level by level over the batch, tile-blocked output (as the renderer calls it).
+    grid.forward_tiled(table.data(), px.data(), py.data(), pz.data(), kBatch, kTile, feats.data());
+    benchmark::DoNotOptimize(feats.data());
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kBatch) * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_HashGridForward)->Arg(16)->Arg(19)->Unit(benchmark::kMillisecond);
+
+void BM_HashGridForwardWithJacobian(benchmark::State& state) {
+  HashGrid<float> grid(replica_grid(static_cast<int>(state.range(0))));
+  Rng rng(2);
+  std::vector<float> table(grid.num_params());
+  grid.init_params(table.data(), rng);
+  std::vector<float> px, py, pz;
+  make_positions(kBatch, &px, &py, &pz);
+  std::vector<float> feats(grid.feature_dim() * kBatch), jac(3 * grid.feature_dim() * kBatch);
+  for (auto _ : state) {
+    grid.forward_tiled(table.data(), px.data(), py.data(), pz.data(), kBatch, kTile, feats.data(), jac.data());
+    benchmark::DoNotOptimize(jac.data());
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kBatch) * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_HashGridForwardWithJacobian)->Arg(16)->Arg(19)->Unit(benchmark::kMillisecond);
+
+void BM_HashGridBackward(benchmark::State& state) {
+  HashGrid<float> grid(replica_grid(static_cast<int>(state.range(0))));
+  std::vector<float> px, py, pz;
+  make_positions(kBatch, &px, &py, &pz);
+  Rng rng(3);
+  std::vector<float> d_feats(grid.feature_dim() * kBatch);
+  for (auto& v : d_feats) v = rng.uniformf() - 0.5f;
+  std::vector<float> grad(grid.num_params(), 0.0f);
+  TouchedRows touched;
+  touched.reset(grid.num_rows(), grid.num_levels());
+  for (auto _ : state) {
+    // Level by level over the whole batch, as the renderer's per-level tasks do.
+    for (int l = 0; l < grid.num_levels(); ++l)
+      for (int64_t s = 0; s < kBatch; s += kTile)
+        grid.backward(px.data() + s, py.data() + s, pz.data() + s, kTile, d_feats.data() + s * grid.feature_dim(), kTile, l, l + 1, grad.data(), &touched);
+    touched.clear();
+    benchmark::DoNotOptimize(grad.data());
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kBatch) * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_HashGridBackward)->Arg(16)->Arg(19)->Unit(benchmark::kMillisecond);
+
+// The paper's decoder 32 -> 32 -> 32 -> out over a tile: forward, then backward with input and
+// weight gradients (mapping) or input gradients only (tracking, arg 0).
+void BM_MlpForwardBackward(benchmark::State& state) {
+  const bool weight_grads = state.range(0) != 0;
+  MlpConfig cfg;
+  Mlp<float> mlp(cfg);
+  Rng rng(4);
+  std::vector<float> params(mlp.num_params()), d_params(mlp.num_params(), 0.0f);
+  mlp.init_params(params.data(), rng);
+  std::vector<float> x(32 * kTile), work(mlp.workspace_size(kTile)), out(kTile), d_out(kTile),
+      d_x(32 * kTile), scratch(mlp.scratch_size(kTile));
+  for (auto& v : x) v = rng.uniformf() - 0.5f;
+  for (auto& v : d_out) v = rng.uniformf() - 0.5f;
+  for (auto _ : state) {
+    mlp.forward(params.data(), x.data(), kTile, work.data(), out.data());
+    mlp.backward(params.data(), x.data(), work.data(), out.data(), d_out.data(), kTile, d_x.data(),
+                 weight_grads ? d_params.data() : nullptr, scratch.data());
+    benchmark::DoNotOptimize(d_x.data());
+    benchmark::DoNotOptimize(d_params.data());
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kTile) * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_MlpForwardBackward)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
+
+void BM_MlpForward(benchmark::State& state) {
+  MlpConfig cfg;
+  Mlp<float> mlp(cfg);
+  Rng rng(4);
+  std::vector<float> params(mlp.num_params());
+  mlp.init_params(params.data(), rng);
+  std::vector<float> x(32 * kTile), work(mlp.workspace_size(kTile)), out(kTile);
+  for (auto& v : x) v = rng.uniformf() - 0.5f;
+  for (auto _ : state) {
+    mlp.forward(params.data(), x.data(), kTile, work.data(), out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kTile) * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_MlpForward)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace unislam::field
