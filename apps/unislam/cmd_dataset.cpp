@@ -7,6 +7,7 @@
 #include <string>
 
 #include "apps/unislam/commands.h"
+#include "core/progress.h"
 #include "core/status.h"
 #include "datasets/dataset.h"
 
@@ -90,7 +91,12 @@ int run_info(const DatasetInfoOptions& opt) {
     if (!f) frame_errors.push_back(f.status().message());
   };
   if (opt.check_all) {
-    for (size_t i = 0; i < src.size(); ++i) try_read(i);
+    ProgressBar bar(static_cast<int64_t>(src.size()), "reading frames");
+    for (size_t i = 0; i < src.size(); ++i) {
+      try_read(i);
+      bar.tick();
+    }
+    bar.finish();
   } else if (src.size() > 0) {
     try_read(0);
     if (src.size() > 1) try_read(src.size() - 1);

@@ -1,6 +1,10 @@
 // Prefetching source: same frames as direct reads in sequential and random order, bounded.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
+#include <thread>
+
 #include "datasets/dataset.h"
 #include "datasets/prefetch.h"
 #include "tests/datasets/fixtures.h"
@@ -31,6 +35,56 @@ TEST(DatasetsPrefetch, SameFramesAsDirectReads) {
     EXPECT_EQ(a->color.data, b->color.data) << i;
   }
   EXPECT_FALSE((*ahead)->frame(8).ok());
+}
+
+// An in-memory source that records the furthest frame anyone asked it for.
+class CountingSource final : public FrameSource {
+ public:
+  size_t size() const override { return 100; }
+  const PinholeCamera& camera() const override { return camera_; }
+  double depth_scale() const override { return 1000.0; }
+  bool has_ground_truth() const override { return false; }
+  GtPose gt_pose(size_t) const override { return {}; }
+  double timestamp(size_t i) const override { return i / 30.0; }
+  const DatasetSummary& summary() const override { return summary_; }
+  Result<RgbdFrame> frame(size_t i) const override {
+    size_t prev = max_requested.load();
+    while ((prev == kNone || i > prev) && !max_requested.compare_exchange_weak(prev, i)) {
+    }
+    ++reads;
+    RgbdFrame f;
+    f.index = static_cast<int>(i);
+    f.depth_m = DepthImage(4, 3, 1, static_cast<float>(i));
+    return f;
+  }
+  static constexpr size_t kNone = static_cast<size_t>(-1);
+  mutable std::atomic<size_t> max_requested{kNone};
+  mutable std::atomic<int> reads{0};
+
+ private:
+  PinholeCamera camera_;
+  DatasetSummary summary_;
+};
+
+TEST(DatasetsPrefetch, ReadsAheadAtMostDepthFrames) {
+  auto counting = std::make_unique<CountingSource>();
+  const CountingSource* inner = counting.get();
+  const int depth = 4;
+  auto src = make_prefetching_source(std::move(counting), depth);
+  for (size_t k = 0; k < 20; ++k) {
+    auto f = src->frame(k);
+    ASSERT_TRUE(f.ok());
+    EXPECT_EQ(f->index, static_cast<int>(k));
+    EXPECT_EQ(f->depth_m.at(0, 0), static_cast<float>(k));
+    // Safety: whatever the scheduling, nothing beyond k + depth has been read.
+    EXPECT_LE(inner->max_requested.load(), k + depth);
+  }
+  // Liveness: the reader thread gets to frame 19 + depth (generous wait, no timing assertion).
+  for (int spin = 0; spin < 5000 && inner->max_requested.load() != 19 + depth; ++spin)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_EQ(inner->max_requested.load(), 19u + depth);
+  // Each frame read once while the access is sequential (no wasted reads).
+  EXPECT_EQ(inner->reads.load(), 20 + depth);
 }
 
 TEST(DatasetsPrefetch, DestroyWhileReadingAhead) {
