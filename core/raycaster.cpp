@@ -48,6 +48,9 @@ RayCaster::RayCaster(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>())
     rtcReleaseGeometry(geom);
   }
   rtcCommitScene(impl_->scene);
+  // Embree reports failures (e.g. out of memory during the build) only through the device.
+  const RTCError err = rtcGetDeviceError(impl_->device);
+  UNISLAM_CHECK(err == RTC_ERROR_NONE, "Embree failed to build the scene (RTCError " + std::to_string(static_cast<int>(err)) + ")");
 }
 
 RayCaster::~RayCaster() = default;
