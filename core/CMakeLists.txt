@@ -4,5 +4,3 @@ unislam_add_library(unislam_core
           image_io.cpp fileutil.cpp trajectory.cpp mesh.cpp raycaster.cpp config.cpp
   DEPS Eigen3::Eigen Threads::Threads
   PRIVATE_DEPS embree ${OpenCV_LIBS} OpenEXR::OpenEXR yaml-cpp TBB::tbb)
-# yaml-cpp 0.7's headers trip GCC 12's dangling-pointer analysis (a false positive in its impl.h).
-set_source_files_properties(config.cpp PROPERTIES COMPILE_OPTIONS "-Wno-dangling-pointer")
