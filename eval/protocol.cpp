@@ -2,6 +2,8 @@
 #include "eval/protocol.h"
 
 #include <algorithm>
+#include <charconv>
+#include <cstdlib>
 
 namespace unislam::eval {
 
@@ -55,6 +57,12 @@ Result<EvalProtocol> protocol_preset(const std::string& name) {
 
 namespace {
 json vec3(const Vec3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+// The shortest decimal that reads back as the same float (0.01f prints as 0.01, not 0.0099999998).
+double short_double(float f) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof(buf), f);
+  return std::strtod(std::string(buf, r.ptr).c_str(), nullptr);
+}
 }  // namespace
 
 json to_json(const EvalProtocol& p) {
@@ -70,9 +78,9 @@ json to_json(const EvalProtocol& p) {
         {"frustum_min_z_m", c.frustum_min_z_m},
         {"occlusion_eps_m", c.occlusion_eps_m},
         {"sensor_depth_margin_m", c.sensor_depth_margin_m},
-        {"pixel_offset", c.pixel_offset},
-        {"near_m", c.near_m},
-        {"far_m", c.far_m},
+        {"pixel_offset", short_double(c.pixel_offset)},
+        {"near_m", short_double(c.near_m)},
+        {"far_m", short_double(c.far_m)},
         {"subdivide_max_edge_m", c.subdivide_max_edge_m}}},
       {"samples", p.samples},
       {"completion_ratio_thresholds_m", p.metrics.completion_ratio_thresholds_m},
@@ -96,8 +104,8 @@ json to_json(const EvalProtocol& p) {
         {"variant", to_string(d.variant)},
         {"gt_valid_max_m", d.gt_valid_max_m},
         {"gt_valid_min_pixels", d.gt_valid_min_pixels},
-        {"near_m", d.near_m},
-        {"far_m", d.far_m}}},
+        {"near_m", short_double(d.near_m)},
+        {"far_m", short_double(d.far_m)}}},
       {"trajectory",
        {{"association", to_string(t.association.method)},
         {"max_difference_s", t.association.effective_max_difference()},
