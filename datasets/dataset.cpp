@@ -7,6 +7,7 @@
 #include "datasets/tum.h"
 
 namespace unislam {
+using namespace dataset_files;
 
 Result<DatasetType> detect_dataset_type(const std::string& root) {
   if (!is_dir(root)) return error_at(root, "dataset folder not found");

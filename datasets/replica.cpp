@@ -11,6 +11,7 @@
 #include "datasets/sequence_source.h"
 
 namespace unislam {
+using namespace dataset_files;
 
 PinholeCamera replica_default_camera() {
   PinholeCamera cam;

@@ -11,6 +11,7 @@
 #include "datasets/sequence_source.h"
 
 namespace unislam {
+using namespace dataset_files;
 
 Result<Mat4d> read_matrix4(const std::string& path) {
   if (!is_file(path)) return error_at(path, "file not found (expected a 4x4 matrix, 4 lines of 4 numbers)");

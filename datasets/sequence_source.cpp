@@ -16,6 +16,7 @@
 namespace unislam {
 namespace fs = std::filesystem;
 
+namespace dataset_files {
 bool is_dir(const std::string& path) {
   std::error_code ec;
   return fs::is_directory(path, ec);
@@ -29,6 +30,8 @@ bool is_file(const std::string& path) {
 std::string join_path(const std::string& a, const std::string& b) {
   return (fs::path(a) / b).string();
 }
+}  // namespace dataset_files
+using namespace dataset_files;
 
 Result<std::map<long, std::string>> index_numbered_files(const std::string& dir,
                                                          const std::string& prefix,

@@ -45,10 +45,14 @@ Result<std::map<long, std::string>> index_numbered_files(const std::string& dir,
                                                          const std::string& prefix,
                                                          const std::vector<std::string>& extensions);
 
+// Small path helpers for the loaders (own namespace: generic names must not collide with
+// other layers' helpers in one binary).
+namespace dataset_files {
 // True when `path` is an existing folder / regular file.
 bool is_dir(const std::string& path);
 bool is_file(const std::string& path);
 // a / b as a string.
 std::string join_path(const std::string& a, const std::string& b);
+}  // namespace dataset_files
 
 }  // namespace unislam

@@ -17,6 +17,7 @@
 #include "datasets/sequence_source.h"
 
 namespace unislam {
+using namespace dataset_files;
 namespace fs = std::filesystem;
 
 Result<std::vector<TumListEntry>> parse_tum_list(const std::string& text, const std::string& path) {
