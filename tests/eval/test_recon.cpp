@@ -79,7 +79,7 @@ TEST(EvalSampling, RejectsBadMeshes) {
 
 TEST(EvalKdTree, NearestEqualsBruteForce) {
   Rng rng(11);
-  std::vector<Vec3f> pts(3000), queries(700);
+  std::vector<Vec3f> pts(3000), queries(5000);  // > 4096: the Z-ordered query path
   for (auto& p : pts) p = Vec3f(rng.uniformf(), rng.uniformf(), rng.uniformf() * 0.1f);
   for (auto& q : queries) q = Vec3f(rng.uniformf() * 1.2f - 0.1f, rng.uniformf(), rng.uniformf() * 0.3f);
   PointKdTree tree(pts);
