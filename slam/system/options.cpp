@@ -92,6 +92,7 @@ void visit(SlamOptions& o, V& v) {
   v("system.bounds", s.bounds, "scene box [xmin, xmax, ymin, ymax, zmin, zmax] in metres (empty = estimate)");
   v("system.bounds_margin_m", s.bounds_margin_m, "margin added to estimated bounds");
   v("system.max_frames", s.max_frames, "stop after this many frames (0 = all)");
+  v("system.label", s.label, "the run's row name in reports (empty = the preset name)");
 }
 
 struct Reader {

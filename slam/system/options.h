@@ -98,6 +98,7 @@ struct SystemOptions {
   std::vector<double> bounds;      // xmin xmax ymin ymax zmin zmax; empty = from the first frame
   double bounds_margin_m = 0.5;    // margin when bounds are estimated
   int max_frames = 0;              // 0 = all
+  std::string label;               // the run's row name in reports (default: the preset)
 };
 
 struct SlamOptions {

@@ -190,11 +190,14 @@ struct Totals {
 
 Status write_json(const std::string& path, const json& j) { return write_file_atomic(path, j.dump(1) + "\n"); }
 
+// renders/color/frameNNNNNN.png is the rendered colour alone (what `unislam eval render` pairs
+// with the dataset's frames by number); compare/ puts it beside the input for people;
+// uncertainty/ is the pixel uncertainty (1 - p)^2 in [0, 1]; exr/ holds the float maps.
 Status write_renders(const std::string& dir, int frame, const RgbdFrame& input, const render::RenderedImage& img) {
   char name[32];
-  std::snprintf(name, sizeof(name), "%06d", frame);
-  const std::string base = dir + "/" + name;
-  // Rendered colour beside the input, for people; float maps as OpenEXR, for tools.
+  std::snprintf(name, sizeof(name), "frame%06d", frame);
+  Status s = write_rgb8(dir + "/color/" + name + ".png", to_u8_rgb(img.rgb));
+  if (!s) return s;
   ImageF side(img.rgb.width * 2, img.rgb.height, 3);
   for (int y = 0; y < img.rgb.height; ++y)
     for (int x = 0; x < img.rgb.width; ++x)
@@ -202,16 +205,16 @@ Status write_renders(const std::string& dir, int frame, const RgbdFrame& input, 
         side.at(x, y, c) = img.rgb.at(x, y, c);
         side.at(x + img.rgb.width, y, c) = input.color.at(x, y, c);
       }
-  Status s = write_rgb8(base + "_rgb.png", to_u8_rgb(side));
-  if (!s) return s;
+  if (!(s = write_rgb8(dir + "/compare/" + name + ".png", to_u8_rgb(side)))) return s;
   ImageF unc(img.uncertainty.width, img.uncertainty.height, 3);
   for (size_t i = 0; i < img.uncertainty.data.size(); ++i)
     for (int c = 0; c < 3; ++c) unc.data[3 * i + c] = std::clamp(img.uncertainty.data[i], 0.0f, 1.0f);
-  if (!(s = write_rgb8(base + "_uncertainty.png", to_u8_rgb(unc)))) return s;
-  if (!(s = write_exr(base + "_rgb.exr", img.rgb))) return s;
-  if (!(s = write_exr(base + "_depth.exr", img.depth))) return s;
-  if (!(s = write_exr(base + "_uncertainty.exr", img.uncertainty))) return s;
-  return write_exr(base + "_depth_std.exr", img.depth_std);
+  if (!(s = write_rgb8(dir + "/uncertainty/" + name + ".png", to_u8_rgb(unc)))) return s;
+  const std::string exr = dir + "/exr/" + name;
+  if (!(s = write_exr(exr + "_rgb.exr", img.rgb))) return s;
+  if (!(s = write_exr(exr + "_depth.exr", img.depth))) return s;
+  if (!(s = write_exr(exr + "_uncertainty.exr", img.uncertainty))) return s;
+  return write_exr(exr + "_depth_std.exr", img.depth_std);
 }
 
 }  // namespace
@@ -594,6 +597,7 @@ Status run_slam(const SlamOptions& opt_in, const FrameSource& source, const std:
   stats["version"] = UNISLAM_VERSION;
   stats["dataset"] = {{"type", source.type_name()}, {"root", source.summary().root}, {"frames", n_frames},
                       {"width", cam.width}, {"height", cam.height}};
+  stats["label"] = opt.system.label.empty() ? opt.preset : opt.system.label;
   stats["preset"] = opt.preset;
   stats["family"] = opt.family;
   stats["seed"] = opt.system.seed;

@@ -1,1 +1,1 @@
-unislam_add_test(test_reports_table SOURCES test_table.cpp DEPS unislam_reports nlohmann_json::nlohmann_json)
+unislam_add_test(test_reports_table SOURCES test_table.cpp test_run_report.cpp DEPS unislam_reports nlohmann_json::nlohmann_json)

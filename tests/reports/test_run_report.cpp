@@ -1,0 +1,117 @@
+// Report tables from fixture run directories: values land in the right cells, repeated runs
+// aggregate by median (odd and even counts), files in every format, bad inputs named.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/fileutil.h"
+#include "reports/run_report.h"
+
+namespace unislam {
+namespace {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+class RunReport : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = (fs::temp_directory_path() / ("unislam_report_" + std::to_string(::getpid()))).string();
+    fs::remove_all(root_);
+  }
+  void TearDown() override { fs::remove_all(root_); }
+
+  // One run directory with the given metric values (metres / fractions as the tools write).
+  std::string make_run(const std::string& name, const std::string& label, const std::string& scene, double ate_m,
+                       double acc_m, double cr5, double psnr, double fps) {
+    const std::string dir = root_ + "/" + name;
+    json stats = {{"label", label},
+                  {"dataset", {{"root", "/data/" + scene + "/"}}},
+                  {"totals", {{"fps", fps}, {"tracking_ms_per_iteration", 10.0}, {"tracking_iterations_per_frame", 8.0},
+                              {"mapping_ms_per_iteration", 20.0}, {"mapping_iterations_per_frame", 3.25},
+                              {"total_minutes", 1.5}, {"parameter_count", 2.5e6}, {"peak_memory_bytes", 104857600.0}}}};
+    EXPECT_TRUE(write_file_atomic(dir + "/stats.json", stats.dump()).ok());
+    json traj = {{"result", {{"ate_m", {{"rmse", ate_m}}}}}};
+    EXPECT_TRUE(write_file_atomic(dir + "/metrics/traj.json", traj.dump()).ok());
+    json mesh = {{"protocol", {{"name", "co-slam"}, {"culling", {{"mode", "occlusion"}, {"frame_stride", 2}, {"occlusion_eps_m", 0.03}}},
+                               {"samples", 200000}, {"icp", true}, {"completion_ratio_thresholds_m", {0.05}}, {"seed", 0}}},
+                 {"result", {{"sample_to_sample", {{"accuracy_m", acc_m}, {"completion_m", 2 * acc_m},
+                                                   {"completion_ratio", {{{"threshold_m", 0.05}, {"ratio", cr5}}}}}},
+                             {"point_to_mesh", {{"accuracy_m", acc_m / 2}, {"completion_m", acc_m}}}}}};
+    EXPECT_TRUE(write_file_atomic(dir + "/metrics/mesh.json", mesh.dump()).ok());
+    json render = {{"result", {{"psnr_db", psnr}, {"ssim", 0.9}, {"ms_ssim", nullptr}}}};
+    EXPECT_TRUE(write_file_atomic(dir + "/metrics/render.json", render.dump()).ok());
+    return dir;
+  }
+  std::string root_;
+};
+
+const ResultTable* find(const std::vector<ResultTable>& ts, const std::string& id) {
+  for (const auto& t : ts)
+    if (t.id() == id) return &t;
+  return nullptr;
+}
+
+TEST_F(RunReport, TablesAggregateRepeatedRunsByMedian) {
+  std::vector<RunRecord> runs;
+  // "paper" on room: 3 runs (median 1.0 cm), on office: 2 runs (median 2.5 cm).
+  for (auto [n, ate] : std::vector<std::pair<const char*, double>>{{"a1", 0.010}, {"a2", 0.030}, {"a3", 0.005}})
+    runs.push_back(read_run_dir(make_run(n, "paper", "room", ate, 0.01, 0.9, 25, 2)).value());
+  for (auto [n, ate] : std::vector<std::pair<const char*, double>>{{"b1", 0.020}, {"b2", 0.030}})
+    runs.push_back(read_run_dir(make_run(n, "paper", "office", ate, 0.02, 0.8, 24, 3)).value());
+  runs.push_back(read_run_dir(make_run("c1", "fast", "room", 0.04, 0.03, 0.7, 20, 9)).value());
+  EXPECT_EQ(runs[0].scene, "room");
+  EXPECT_EQ(runs[0].label, "paper");
+
+  const auto tables = build_report_tables(runs);
+  const ResultTable* ate = find(tables, "ate");
+  ASSERT_TRUE(ate);
+  ASSERT_EQ(ate->rows().size(), 2u);
+  EXPECT_EQ(ate->rows()[0].label, "paper");
+  EXPECT_DOUBLE_EQ(ate->cell(0, 0)->median, 1.0);  // cm
+  EXPECT_EQ(ate->cell(0, 0)->count, 3);
+  EXPECT_DOUBLE_EQ(ate->cell(0, 1)->median, 2.5);  // even count: mean of the middle two
+  EXPECT_DOUBLE_EQ(ate->cell(0, 2)->median, 1.75); // Avg.
+  EXPECT_DOUBLE_EQ(ate->cell(1, 0)->median, 4.0);
+  EXPECT_FALSE(ate->cell(1, 1));
+  EXPECT_TRUE(ate->is_best(0, 0));
+  EXPECT_NE(find(tables, "accuracy")->caption().find("protocol co-slam"), std::string::npos);
+  const ResultTable* cr = find(tables, "completion_ratio_5cm");
+  ASSERT_TRUE(cr);
+  EXPECT_DOUBLE_EQ(cr->cell(0, 0)->median, 90.0);
+  EXPECT_TRUE(cr->is_best(0, 0));  // higher is better
+  EXPECT_FALSE(find(tables, "ms_ssim"));  // no run had MS-SSIM
+  const ResultTable* rt = find(tables, "runtime");
+  ASSERT_TRUE(rt);
+  EXPECT_DOUBLE_EQ(rt->cell(0, 4)->median, 2.0);  // FPS median of 2,2,2,3,3
+  EXPECT_DOUBLE_EQ(rt->cell(0, 6)->median, 2.5);  // params in millions
+  EXPECT_TRUE(rt->is_best(1, 4));
+  const ResultTable* ab = find(tables, "ablation");
+  ASSERT_TRUE(ab);
+  EXPECT_DOUBLE_EQ(ab->cell(0, 0)->median, 1.75);  // mean over scenes of the medians
+  EXPECT_DOUBLE_EQ(ab->cell(0, 4)->median, 24.5);
+
+  ASSERT_TRUE(write_report_tables(tables, root_ + "/report", {"md", "tex", "csv", "json"}).ok());
+  for (const char* f : {"tables.md", "tables.tex", "tables.csv", "tables.json"}) EXPECT_TRUE(fs::exists(root_ + "/report/" + f));
+  const std::string csv = read_file(root_ + "/report/tables.csv").value();
+  EXPECT_NE(csv.find("\"ate\",\"paper\",0,\"room\",1,0.5,3,3,1"), std::string::npos) << csv;
+  const json parsed = json::parse(read_file(root_ + "/report/tables.json").value());
+  EXPECT_TRUE(parsed.is_array());
+  EXPECT_FALSE(write_report_tables(tables, root_ + "/report", {"docx"}).ok());
+}
+
+TEST_F(RunReport, MissingOrBrokenFilesAreNamed) {
+  auto missing = read_run_dir(root_ + "/nothing");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("stats.json"), std::string::npos);
+  const std::string dir = make_run("x", "paper", "room", 0.01, 0.01, 0.9, 25, 2);
+  ASSERT_TRUE(write_file_atomic(dir + "/metrics/mesh.json", "{not json").ok());
+  auto broken = read_run_dir(dir);
+  ASSERT_FALSE(broken.ok());
+  EXPECT_NE(broken.status().message().find("mesh.json"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace unislam
