@@ -162,6 +162,7 @@ class Assembler {
       }
       if (take(x, y, 0.5 * std::hypot(width, depth))) {
         *pose = floor_pose(x, y, yaw);
+        wall_spans_.push_back({wall, s - width / 2, s + width / 2});
         return true;
       }
     }
@@ -418,6 +419,37 @@ class Assembler {
     }
   }
 
+  // Pictures: thin textured panels (1.5 cm) on free stretches of wall between 0.9 and 2.2 m,
+  // strong high-frequency texture where the walls are otherwise smooth.
+  void pictures(int n) {
+    for (int i = 0; i < n; ++i) {
+      for (int attempt = 0; attempt < 100; ++attempt) {
+        const int wall = static_cast<int>(rng_.uniform_int(4));
+        const double along_len = (wall % 2 == 0) ? lx_ : ly_;
+        const double w = rng_.uniform(0.35, 0.9), hgt = rng_.uniform(0.3, 0.7);
+        if (along_len < w + 0.4) continue;
+        const double s = rng_.uniform(w / 2 + 0.2, along_len - w / 2 - 0.2);
+        bool free = true;
+        for (const auto& sp : wall_spans_)
+          free = free && !(sp.wall == wall && s + w / 2 > sp.lo - 0.05 && s - w / 2 < sp.hi + 0.05);
+        if (!free) continue;
+        const double z = rng_.uniform(0.9 + hgt / 2, std::min(2.2, h_ - 0.2) - hgt / 2);
+        const double t = 0.015, off = t / 2 + 0.002;
+        double x = 0, y = 0, yaw = 0;
+        switch (wall) {
+          case 0: x = s; y = off; yaw = 0; break;
+          case 1: x = lx_ - off; y = s; yaw = kPi / 2; break;
+          case 2: x = lx_ - s; y = ly_ - off; yaw = kPi; break;
+          default: x = off; y = ly_ - s; yaw = -kPi / 2; break;
+        }
+        b_.add_box(floor_pose(x, y, yaw) * translate(0, 0, z), Vec3d(w / 2, t / 2, hgt / 2),
+                   material(rng_.uniform() < 0.5 ? Palette::kPlastic : Palette::kFabric));
+        wall_spans_.push_back({wall, s - w / 2, s + w / 2});
+        break;
+      }
+    }
+  }
+
   // Objects on the floor near walls (boxes, balls, vases).
   void floor_objects(int n) {
     for (int i = 0; i < n; ++i) {
@@ -451,6 +483,10 @@ class Assembler {
     footprints_.emplace_back(x, y, r);
     return true;
   }
+  struct WallSpan {
+    int wall;
+    double lo, hi;  // interval along the wall taken by a piece standing against it
+  };
   struct Top {
     SE3d pose;
     Vec3d half;  // half width, half depth, height
@@ -462,6 +498,7 @@ class Assembler {
   std::vector<Vec3d> footprints_;  // x, y, radius
   std::vector<ThinPart> parts_;
   std::vector<Top> table_tops_;
+  std::vector<WallSpan> wall_spans_;
 };
 
 uint64_t name_hash(const std::string& s) {
@@ -485,6 +522,7 @@ const std::map<std::string, std::pair<std::string, Recipe>>& recipes() {
           a.coffee_table("coffee_table");
           a.dress_tables(3);
           a.floor_objects(3);
+          a.pictures(4);
         }}},
       {"office",
        {"office: two desks with chairs, two shelves, cabinet, coat rack, chairs, boxes and vases",
@@ -502,6 +540,7 @@ const std::map<std::string, std::pair<std::string, Recipe>>& recipes() {
           if (a.place_free(0.35, &p)) a.chair(p, false, "spare_chair");
           a.dress_tables(4);
           a.floor_objects(4);
+          a.pictures(4);
         }}},
       {"thin",
        {"thin structures: spindle-back chairs, bar stools, floor lamps, coat rack, ladder shelf, plant stems",
@@ -518,6 +557,7 @@ const std::map<std::string, std::pair<std::string, Recipe>>& recipes() {
           if (a.place_at_wall(0.9, 0.32, &p)) a.shelf(p, 0.9, 0.32, 1.7, 5);
           a.dress_tables(3);
           a.floor_objects(2);
+          a.pictures(4);
         }}},
   };
   return r;

@@ -48,15 +48,13 @@ PinholeCamera camera_from_json(const std::string& path) {
   return c;
 }
 
-char frame_path_buf[64];
-std::string replica_depth(int k) {
-  std::snprintf(frame_path_buf, sizeof(frame_path_buf), "results/depth%06d.png", k);
-  return frame_path_buf;
+std::string numbered(const char* fmt, int k) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), fmt, k);
+  return buf;
 }
-std::string replica_color(int k) {
-  std::snprintf(frame_path_buf, sizeof(frame_path_buf), "results/frame%06d.jpg", k);
-  return frame_path_buf;
-}
+std::string replica_depth(int k) { return numbered("results/depth%06d.png", k); }
+std::string replica_color(int k) { return numbered("results/frame%06d.jpg", k); }
 
 TEST(SynthSequence, SameOptionsGiveByteIdenticalFilesForAnyThreadCount) {
   for (bool degraded : {false, true}) {
@@ -223,6 +221,7 @@ TEST(SynthSequence, DegradedVariantHasTheStatedInvalidFractionAndNoise) {
   const double border_frac = 1.0 - static_cast<double>((w - 2 * border) * (h - 2 * border)) / (w * h);
   const double expected = border_frac + (1 - border_frac) * (0.05 + 0.95 * 0.01);
   double invalid = 0, z2 = 0, n_valid = 0;
+  int recast_misses = 0;
   for (int k = 0; k < o.frames; ++k) {
     const DepthImage d = read_depth_png(dir / replica_depth(k), 6553.5).value();
     const CameraRender clean = caster.render(cam, traj.world_from_cam[k]);
@@ -232,6 +231,10 @@ TEST(SynthSequence, DegradedVariantHasTheStatedInvalidFractionAndNoise) {
         continue;
       }
       const double z = clean.depth_m.data[i], sigma = 0.0012 * z * z;
+      if (z == 0) {  // the re-cast slipped through a triangle edge (the writer re-casts those)
+        ++recast_misses;
+        continue;
+      }
       z2 += (d.data[i] - z) * (d.data[i] - z) / (sigma * sigma);
       ++n_valid;
     }
@@ -240,6 +243,7 @@ TEST(SynthSequence, DegradedVariantHasTheStatedInvalidFractionAndNoise) {
   EXPECT_NEAR(frac, expected, 0.005) << "expected " << expected;
   // Residuals against the clean depth at the same pose are N(0, sigma(z)) (plus quantisation).
   EXPECT_NEAR(std::sqrt(z2 / n_valid), 1.0, 0.05);
+  EXPECT_LE(recast_misses, 10);
 }
 
 TEST(SynthSequence, BurstFramesAreMotionBlurred) {
