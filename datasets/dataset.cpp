@@ -12,13 +12,14 @@ using namespace dataset_files;
 Result<DatasetType> detect_dataset_type(const std::string& root) {
   if (!is_dir(root)) return error_at(root, "dataset folder not found");
   if (is_file(join_path(root, "rgb.txt"))) return DatasetType::kTum;
-  if (is_dir(join_path(root, "color")) && is_dir(join_path(root, "pose"))) return DatasetType::kScanNet;
+  for (const std::string& data : {root, join_path(root, "frames")})
+    if (is_dir(join_path(data, "color")) && is_dir(join_path(data, "pose"))) return DatasetType::kScanNet;
   const bool results = is_dir(join_path(root, "results"));
   if (results && is_file(join_path(root, "cam.json")) && is_file(join_path(root, "mesh.ply")))
     return DatasetType::kSynthetic;
   if (results && is_file(join_path(root, "traj.txt"))) return DatasetType::kReplica;
-  return error_at(root, "cannot detect the dataset type (expected rgb.txt for tum, color/ + pose/ for "
-                        "scannet, results/ + cam.json + mesh.ply for synthetic, results/ + traj.txt "
+  return error_at(root, "cannot detect the dataset type (expected rgb.txt for tum, color/ + pose/ (or frames/color/ + "
+                        "frames/pose/) for scannet, results/ + cam.json + mesh.ply for synthetic, results/ + traj.txt "
                         "for replica); pass the type explicitly");
 }
 

@@ -9,7 +9,8 @@
 
 namespace unislam {
 
-// Detects the layout: tum (rgb.txt), scannet (color/ + pose/), synthetic (results/ + cam.json +
+// Detects the layout: tum (rgb.txt), scannet (color/ + pose/, or
+// both under frames/ as NICE-SLAM keeps them), synthetic (results/ + cam.json +
 // mesh.ply), replica (results/ + traj.txt), checked in this order. An error naming the folder
 // and what was looked for otherwise.
 Result<DatasetType> detect_dataset_type(const std::string& root);

@@ -46,9 +46,16 @@ Result<Mat4d> read_matrix4(const std::string& path) {
 
 Result<std::unique_ptr<FrameSource>> open_scannet(const std::string& root, const DatasetOptions& options) {
   if (!is_dir(root)) return error_at(root, "dataset folder not found (expected a ScanNet scene)");
-  const std::string color_dir = join_path(root, "color"), depth_dir = join_path(root, "depth");
-  const std::string pose_dir = join_path(root, "pose");
-  const std::string intr_path = join_path(join_path(root, "intrinsic"), "intrinsic_depth.txt");
+  // NICE-SLAM keeps the exported frames one level down, in scene/frames/.
+  const std::string frames_dir = join_path(root, "frames");
+  const std::string data = !is_dir(join_path(root, "color")) && is_dir(join_path(frames_dir, "color"))
+                               ? frames_dir
+                               : root;
+  const std::string color_dir = join_path(data, "color"), depth_dir = join_path(data, "depth");
+  const std::string pose_dir = join_path(data, "pose");
+  std::string intr_path = join_path(join_path(data, "intrinsic"), "intrinsic_depth.txt");
+  if (!is_file(intr_path) && is_file(join_path(join_path(root, "intrinsic"), "intrinsic_depth.txt")))
+    intr_path = join_path(join_path(root, "intrinsic"), "intrinsic_depth.txt");
   for (const auto& [dir, what] : {std::pair<std::string, std::string>{color_dir, "colour images N.jpg"},
                                   {depth_dir, "depth images N.png"}, {pose_dir, "poses N.txt"}})
     if (!is_dir(dir)) return error_at(dir, "folder not found (expected " + what + ")");

@@ -1,5 +1,6 @@
 // ScanNet loader (exported .sens layout as NICE-SLAM reads it): color/N.jpg, depth/N.png (mm),
-// pose/N.txt (4x4 camera-to-world, -inf when tracking was lost), intrinsic/intrinsic_depth.txt.
+// pose/N.txt (4x4 camera-to-world, -inf when tracking was lost), intrinsic/intrinsic_depth.txt;
+// all of them either in the scene folder or in scene/frames/ (NICE-SLAM's copy).
 #pragma once
 
 #include <memory>

@@ -102,6 +102,22 @@ TEST(DatasetsScanNet, EdgeCropShiftsPrincipalPointAndPixels) {
   EXPECT_FLOAT_EQ(f->depth_m.at(25, 17), test::raw_depth_value(28, 20, 1) / 1000.0f);
 }
 
+TEST(DatasetsScanNet, FramesSubfolderAsNiceSlamKeepsIt) {
+  TempDir dir("scene0001_00");
+  write_scannet(dir.file("frames"), 3, 1);
+  auto type = detect_dataset_type(dir.path());
+  ASSERT_TRUE(type.ok()) << type.status().message();
+  EXPECT_EQ(*type, DatasetType::kScanNet);
+  auto src = open_dataset(dir.path(), "auto");
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  EXPECT_EQ((*src)->size(), 3u);
+  EXPECT_EQ((*src)->summary().invalid_pose_count, 1u);
+  EXPECT_EQ((*src)->camera().fx, 28.5);
+  auto f = (*src)->frame(2);
+  ASSERT_TRUE(f.ok()) << f.status().message();
+  EXPECT_TRUE(Contains(f->depth_path, "/frames/depth/2.png"));
+}
+
 TEST(DatasetsScanNet, MatrixReaderErrors) {
   TempDir dir;
   test::write_text(dir.file("a.txt"), "1 0 0 0\n0 1 0 0\n0 0 1 x\n0 0 0 1\n");
