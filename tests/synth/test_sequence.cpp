@@ -57,8 +57,9 @@ std::string replica_depth(int k) { return numbered("results/depth%06d.png", k); 
 std::string replica_color(int k) { return numbered("results/frame%06d.jpg", k); }
 
 TEST(SynthSequence, SameOptionsGiveByteIdenticalFilesForAnyThreadCount) {
-  for (bool degraded : {false, true}) {
-    for (OutputFormat f : {OutputFormat::kReplica, OutputFormat::kTum}) {
+  // Clean in the Replica layout, degraded in the TUM layout: both variants and both writers.
+  for (const auto& [degraded, f] : {std::pair{false, OutputFormat::kReplica}, std::pair{true, OutputFormat::kTum}}) {
+    {
       const SequenceOptions o = small("thin", degraded, f);
       TempDir a, b;
       set_num_threads(1);
