@@ -99,6 +99,37 @@ TEST(DatasetsCli, InfoJsonOnTumCountsDrops) {
   EXPECT_NEAR(j["first_pose"]["t"][0].get<double>(), 0.0, 1e-9);
 }
 
+TEST(DatasetsCli, InfoOnScanNetAndSynthetic) {
+  TempDir scannet("scene0000_00"), synth, scratch;
+  test::write_scannet(scannet.path(), 4, 2);
+  RunResult r = run_unislam("dataset info --json --check-all --path " + scannet.path(), scratch);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["type"], "scannet");
+  EXPECT_EQ(j["frames"], 4);
+  EXPECT_EQ(j["frames_read"], 4);
+  EXPECT_EQ(j["width"], test::kDw);
+  EXPECT_EQ(j["intrinsics"]["fx"], 28.5);
+  EXPECT_EQ(j["depth_scale"], 1000.0);
+  EXPECT_EQ(j["invalid_poses"], 1);
+  EXPECT_EQ(j["last_pose"]["frame"], 3);
+
+  test::write_replica(synth.path(), 2, 32, 24);
+  test::write_text(synth.file("cam.json"), test::cam_json(32, 24, 30, 30, 15.5, 11.5, 5000.0));
+  test::write_text(synth.file("mesh.ply"), "ply\nformat ascii 1.0\nelement vertex 0\nend_header\n");
+  r = run_unislam("dataset info --json --path " + synth.path(), scratch);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["type"], "synthetic");
+  EXPECT_EQ(j["mesh"], synth.file("mesh.ply"));
+  EXPECT_FALSE(j.contains("bounds"));
+  EXPECT_EQ(j["depth_scale"], 5000.0);
+  // --dataset forces the type: the same folder read as plain Replica.
+  r = run_unislam("dataset info --json --dataset replica --path " + synth.path(), scratch);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["type"], "replica");
+}
+
 TEST(DatasetsCli, InfoReportsMissingFilesAndExitsOne) {
   TempDir dir, scratch;
   test::write_replica(dir.path(), 3, 32, 24);

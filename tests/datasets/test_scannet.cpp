@@ -11,42 +11,10 @@ namespace {
 using test::Contains;
 using test::TempDir;
 
-constexpr int kDw = 32, kDh = 24;  // depth size; colour is twice as large
 
-std::string matrix_text(const Mat4d& m) {
-  std::string s;
-  char buf[64];
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) {
-      std::snprintf(buf, sizeof(buf), "%s%.17g", c ? " " : "", m(r, c));
-      s += buf;
-    }
-    s += "\n";
-  }
-  return s;
-}
-
-// Frames 0..n-1 (n > 10 so that "10" must sort after "9"); pose `invalid` is all -inf.
-std::vector<SE3d> write_scannet(const std::string& root, int n, int invalid) {
-  for (const char* d : {"color", "depth", "pose", "intrinsic"}) std::filesystem::create_directories(root + "/" + d);
-  const auto poses = test::make_poses(n, 5);
-  for (int i = 0; i < n; ++i) {
-    const std::string s = std::to_string(i);
-    EXPECT_TRUE(write_rgb8(root + "/color/" + s + ".jpg", test::uniform_rgb(2 * kDw, 2 * kDh, i)).ok());
-    EXPECT_TRUE(write_u16(root + "/depth/" + s + ".png", test::coded_depth(kDw, kDh, i)).ok());
-    Mat4d m = poses[i].matrix();
-    if (i == invalid) m.setConstant(-std::numeric_limits<double>::infinity());
-    // ScanNet writes a lost pose as 16 "-inf" entries.
-    test::write_text(root + "/pose/" + s + ".txt", matrix_text(m));
-  }
-  Mat4d k = Mat4d::Identity();
-  k(0, 0) = 28.5;
-  k(1, 1) = 29.5;
-  k(0, 2) = 15.75;
-  k(1, 2) = 11.25;
-  test::write_text(root + "/intrinsic/intrinsic_depth.txt", matrix_text(k));
-  return poses;
-}
+using test::kDh;
+using test::kDw;
+using test::write_scannet;
 
 TEST(DatasetsScanNet, LoadsWithInvalidPoseFlagged) {
   TempDir dir("scene0000_00");
