@@ -72,27 +72,28 @@ void BM_HashGridForwardWithJacobian(benchmark::State& state) {
 }
 BENCHMARK(BM_HashGridForwardWithJacobian)->Arg(16)->Arg(19)->Unit(benchmark::kMillisecond);
 
+// Arg 0: log2 table size; arg 1: record touched rows (1, as mapping does) or not (0).
 void BM_HashGridBackward(benchmark::State& state) {
   HashGrid<float> grid(replica_grid(static_cast<int>(state.range(0))));
+  const bool record = state.range(1) != 0;
   std::vector<float> px, py, pz;
   make_positions(kBatch, &px, &py, &pz);
   Rng rng(3);
   std::vector<float> d_feats(grid.feature_dim() * kBatch);
   for (auto& v : d_feats) v = rng.uniformf() - 0.5f;
   std::vector<float> grad(grid.num_params(), 0.0f);
-  TouchedRows touched;
-  touched.reset(grid.num_rows(), grid.num_levels());
+  TouchedRows touched = grid.make_touched();
   for (auto _ : state) {
     // Level by level over the whole batch, as the renderer's per-level tasks do.
     for (int l = 0; l < grid.num_levels(); ++l)
       for (int64_t s = 0; s < kBatch; s += kTile)
-        grid.backward(px.data() + s, py.data() + s, pz.data() + s, kTile, d_feats.data() + s * grid.feature_dim(), kTile, l, l + 1, grad.data(), &touched);
+        grid.backward(px.data() + s, py.data() + s, pz.data() + s, kTile, d_feats.data() + s * grid.feature_dim(), kTile, l, l + 1, grad.data(), record ? &touched : nullptr);
     touched.clear();
     benchmark::DoNotOptimize(grad.data());
   }
   state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kBatch) * state.iterations(), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_HashGridBackward)->Arg(16)->Arg(19)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HashGridBackward)->Args({16, 1})->Args({19, 1})->Args({16, 0})->Args({19, 0})->Unit(benchmark::kMillisecond);
 
 // The paper's decoder 32 -> 32 -> 32 -> out over a tile: forward, then backward with input and
 // weight gradients (mapping) or input gradients only (tracking, arg 0).

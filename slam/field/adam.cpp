@@ -101,15 +101,23 @@ void SparseAdam<T>::step(T* params, T* grads, TouchedRows* touched) {
   T* p = params + begin_;
   T* g = grads + begin_;
   // Bias-correction factors by step count, computed once per count (rows share counts).
+  const int levels = touched->num_levels();
+  std::vector<uint32_t> level_max(levels, 0);
+  parallel_for(0, levels, 1, [&](int64_t l0, int64_t l1, int64_t) {
+    for (int64_t l = l0; l < l1; ++l)
+      for (int64_t w = touched->level_word_begin(l); w < touched->level_word_end(l); ++w)
+        for (uint64_t b = touched->bits[w]; b; b &= b - 1)
+          level_max[l] = std::max(level_max[l], steps_[w * 64 + __builtin_ctzll(b)] + 1);
+  });
   uint32_t max_step = 0;
-  for (const auto& level : touched->rows)
-    for (uint32_t r : level) max_step = std::max(max_step, steps_[r] + 1);
-  if (bias_lr_.size() <= max_step || bias_lr_cfg_lr_ != cfg_.lr || bias_b1_ != cfg_.beta1 ||
-      bias_b2_ != cfg_.beta2) {
-    const size_t from = (bias_lr_cfg_lr_ != cfg_.lr || bias_b1_ != cfg_.beta1 || bias_b2_ != cfg_.beta2) ? 0 : bias_lr_.size();
-    bias_lr_.resize(std::max<size_t>(max_step + 1, 2 * bias_lr_.size()));
+  for (uint32_t m : level_max) max_step = std::max(max_step, m);
+  const bool cfg_changed =
+      bias_lr_cfg_lr_ != cfg_.lr || bias_b1_ != cfg_.beta1 || bias_b2_ != cfg_.beta2;
+  if (bias_lr_.size() <= max_step || cfg_changed) {
+    const size_t from = cfg_changed ? 1 : std::max<size_t>(bias_lr_.size(), 1);
+    bias_lr_.resize(std::max<size_t>({max_step + 1, 2 * bias_lr_.size(), 2}));
     bias_v_.resize(bias_lr_.size());
-    for (size_t k = std::max<size_t>(from, 1); k < bias_lr_.size(); ++k) {
+    for (size_t k = from; k < bias_lr_.size(); ++k) {
       const double bc1 = 1.0 - std::pow(cfg_.beta1, static_cast<double>(k));
       const double bc2 = 1.0 - std::pow(cfg_.beta2, static_cast<double>(k));
       bias_lr_[k] = static_cast<T>(cfg_.lr / bc1);
@@ -119,28 +127,31 @@ void SparseAdam<T>::step(T* params, T* grads, TouchedRows* touched) {
     bias_b1_ = cfg_.beta1;
     bias_b2_ = cfg_.beta2;
   }
-  const int64_t levels = static_cast<int64_t>(touched->rows.size());
   parallel_for(0, levels, 1, [&](int64_t l0, int64_t l1, int64_t) {
     for (int64_t l = l0; l < l1; ++l) {
-      for (uint32_t r : touched->rows[l]) {
-        const uint32_t k = ++steps_[r];
-        const T step_size = bias_lr_[k];
-        const T inv_sqrt_bc2 = bias_v_[k];
-        const int64_t base = static_cast<int64_t>(r) * rs;
-        T* mv = mv_.data() + 2 * base;  // m and v of a row side by side (one cache line)
-        for (int f = 0; f < rs; ++f) {
-          const int64_t i = base + f;
-          T& m = mv[2 * f];
-          T& v = mv[2 * f + 1];
-          m = b1 * m + (T(1) - b1) * g[i];
-          v = b2 * v + (T(1) - b2) * g[i] * g[i];
-          p[i] -= step_size * m / (std::sqrt(v) * inv_sqrt_bc2 + eps);
-          g[i] = T(0);
+      for (int64_t w = touched->level_word_begin(l); w < touched->level_word_end(l); ++w) {
+        uint64_t b = touched->bits[w];
+        touched->bits[w] = 0;
+        for (; b; b &= b - 1) {
+          const int64_t r = w * 64 + __builtin_ctzll(b);
+          const uint32_t k = ++steps_[r];
+          const T step_size = bias_lr_[k];
+          const T inv_sqrt_bc2 = bias_v_[k];
+          const int64_t base = r * rs;
+          T* mv = mv_.data() + 2 * base;  // m and v of a row side by side (one cache line)
+          for (int f = 0; f < rs; ++f) {
+            const int64_t i = base + f;
+            T& m = mv[2 * f];
+            T& v = mv[2 * f + 1];
+            m = b1 * m + (T(1) - b1) * g[i];
+            v = b2 * v + (T(1) - b2) * g[i] * g[i];
+            p[i] -= step_size * m / (std::sqrt(v) * inv_sqrt_bc2 + eps);
+            g[i] = T(0);
+          }
         }
       }
     }
   });
-  touched->clear();
 }
 
 template <class T>

@@ -40,7 +40,7 @@ class DenseAdam {
   std::vector<T> m_, v_;
 };
 
-// Sparse ("lazy") Adam over rows of `row_size` parameters: only rows listed in TouchedRows are
+// Sparse ("lazy") Adam over rows of `row_size` parameters: only rows marked in TouchedRows are
 // updated. Each row keeps its own step count, and its bias correction uses that count, so a row
 // updated k times sees exactly the dense Adam trajectory of a parameter with k non-zero
 // gradients (untouched rows' moments are not decayed: the documented difference from dense
@@ -53,7 +53,7 @@ class SparseAdam {
   AdamGroupConfig& config() { return cfg_; }
   const AdamGroupConfig& config() const { return cfg_; }
   // Updates touched rows (row indices relative to begin), zeroes their grads, clears `touched`.
-  // Levels are independent: level lists are processed in parallel, deterministically.
+  // Levels are independent word ranges, processed in parallel (each row's update is local).
   void step(T* params, T* grads, TouchedRows* touched);
   uint32_t row_steps(int64_t row) const { return steps_[row]; }
   void reset_state();

@@ -29,22 +29,32 @@ int finest_resolution_for(double max_side_m, double voxel_m, int base_resolution
   return std::max(base_resolution, static_cast<int>(std::ceil(max_side_m / voxel_m - 1e-9)));
 }
 
-void TouchedRows::reset(int64_t num_rows, int levels) {
+void TouchedRows::reset(int64_t num_rows, std::vector<int64_t> begins) {
   bits.assign(static_cast<size_t>((num_rows + 63) / 64), 0);
-  rows.assign(static_cast<size_t>(levels), {});
+  if (begins.empty()) begins.push_back(0);
+  begins.push_back(num_rows);
+  level_begin = std::move(begins);
 }
 
-void TouchedRows::clear() {
-  for (auto& list : rows) {
-    for (uint32_t r : list) bits[r >> 6] = 0;
-    list.clear();
-  }
-}
+void TouchedRows::clear() { std::fill(bits.begin(), bits.end(), uint64_t{0}); }
 
 int64_t TouchedRows::count() const {
   int64_t c = 0;
-  for (const auto& list : rows) c += static_cast<int64_t>(list.size());
+  for (uint64_t w : bits) c += __builtin_popcountll(w);
   return c;
+}
+
+std::vector<uint32_t> TouchedRows::level_rows(int l) const {
+  std::vector<uint32_t> out;
+  for (int64_t w = level_word_begin(l); w < level_word_end(l); ++w) {
+    uint64_t b = bits[w];
+    while (b) {
+      const int64_t r = w * 64 + __builtin_ctzll(b);
+      b &= b - 1;
+      if (r >= level_begin[l] && r < level_begin[l + 1]) out.push_back(static_cast<uint32_t>(r));
+    }
+  }
+  return out;
 }
 
 template <class T>
@@ -88,6 +98,13 @@ uint32_t HashGrid<T>::vertex_row(int l, uint32_t ix, uint32_t iy, uint32_t iz) c
   }
   const uint32_t mask = (uint32_t{1} << cfg_.log2_table_size) - 1u;
   return (ix ^ (iy * kPrime1) ^ (iz * kPrime2)) & mask;
+}
+
+template <class T>
+TouchedRows HashGrid<T>::make_touched() const {
+  TouchedRows t;
+  t.reset(total_rows_, level_offset_);
+  return t;
 }
 
 template <class T>
@@ -211,7 +228,7 @@ void forward_level(const T* table, const CornerIndexer& idx, T scale, int max_ce
 template <class T, int F>
 void backward_level(T* grad, const CornerIndexer& idx, T scale, int max_cell, const T* px,
                     const T* py, const T* pz, int64_t n, const T* d_feats, int64_t ld,
-                    TouchedRows* touched, std::vector<uint32_t>* list, uint32_t row_offset) {
+                    TouchedRows* touched, uint32_t row_offset) {
   BlockCells bc;
   T fxs[kBlock], fys[kBlock], fzs[kBlock], ixs[kBlock], iys[kBlock], izs[kBlock];
   for (int64_t i0 = 0; i0 < n; i0 += kBlock) {
@@ -238,10 +255,7 @@ void backward_level(T* grad, const CornerIndexer& idx, T scale, int max_cell, co
         const T w = wx[c & 1] * wy[(c >> 1) & 1] * wz[(c >> 2) & 1];
         T* e = grad + static_cast<int64_t>(rows[c]) * F;
         for (int f = 0; f < F; ++f) e[f] += w * g[f];
-        if (touched) {
-          const uint32_t r = row_offset + rows[c];
-          if (touched->mark(r)) list->push_back(r);
-        }
+        if (touched) touched->mark(row_offset + rows[c]);
       }
     }
   }
@@ -315,14 +329,13 @@ void HashGrid<T>::backward(const T* px, const T* py, const T* pz, int64_t n, con
     const T scale = static_cast<T>(level_scale_[l]);
     const int max_cell = level_vertices_[l] - 2;
     const T* d = d_feats + static_cast<int64_t>(l) * F * ld;
-    std::vector<uint32_t>* list = touched ? &touched->rows[l] : nullptr;
     const uint32_t off = static_cast<uint32_t>(level_offset_[l]);
     if (F == 2)
-      backward_level<T, 2>(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, list, off);
+      backward_level<T, 2>(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, off);
     else if (F == 1)
-      backward_level<T, 1>(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, list, off);
+      backward_level<T, 1>(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, off);
     else if (F == 4)
-      backward_level<T, 4>(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, list, off);
+      backward_level<T, 4>(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, off);
     else
       UNISLAM_CHECK(false, "hash grid: features per level must be 1, 2 or 4");
   }

@@ -24,27 +24,25 @@ struct HashGridConfig {
 // R = ceil(max side / voxel), never below the base resolution.
 int finest_resolution_for(double max_side_m, double voxel_m, int base_resolution = 16);
 
-// Rows touched by a backward pass, per level, for the sparse Adam (performance.md: only ~8% of
-// the table is touched per batch). A bitset marks membership (1 bit a row keeps it cache
-// resident during the scatter); rows[l] lists the rows of level l in first-touch order
-// (deterministic: one owner per level).
+// Rows touched by a backward pass, for the sparse Adam (performance.md: only ~8% of the table
+// is touched per batch): one bit a row, set unconditionally by the scatter (no branch, no list;
+// 1 bit a row keeps the set cache resident). Levels are row ranges starting on multiples of 64,
+// so per-level owners never share a word (no atomics), and iterating a level's set bits gives
+// its rows in ascending order (deterministic).
 struct TouchedRows {
   std::vector<uint64_t> bits;
-  std::vector<std::vector<uint32_t>> rows;
-  void reset(int64_t num_rows, int levels);
-  void clear();  // empties the lists and their bits (cost: touched rows only)
+  std::vector<int64_t> level_begin;  // first row of each level, then the end (levels + 1)
+  // One level [0, num_rows) when level_begin is empty (then it is {0, num_rows}).
+  void reset(int64_t num_rows, std::vector<int64_t> level_begin = {});
+  void clear();
   int64_t count() const;
+  int num_levels() const { return static_cast<int>(level_begin.size()) - 1; }
   bool has(uint32_t row) const { return (bits[row >> 6] >> (row & 63)) & 1u; }
-  // Marks a row; true when it was not marked before. Callers of one level never share a
-  // 64-row word with another level's caller (levels start on multiples of 64 rows, see
-  // HashGrid), so per-level owners do not race.
-  bool mark(uint32_t row) {
-    uint64_t& w = bits[row >> 6];
-    const uint64_t m = uint64_t{1} << (row & 63);
-    if (w & m) return false;
-    w |= m;
-    return true;
-  }
+  void mark(uint32_t row) { bits[row >> 6] |= uint64_t{1} << (row & 63); }
+  std::vector<uint32_t> level_rows(int l) const;  // ascending
+  // Word range [w0, w1) of level l.
+  int64_t level_word_begin(int l) const { return level_begin[l] / 64; }
+  int64_t level_word_end(int l) const { return (level_begin[l + 1] + 63) / 64; }
 };
 
 template <class T>
@@ -67,6 +65,8 @@ class HashGrid {
   uint32_t vertex_row(int l, uint32_t ix, uint32_t iy, uint32_t iz) const;
 
   void init_params(T* params, Rng& rng) const;
+  // A touched-row set with this grid's levels.
+  TouchedRows make_touched() const;
 
   // Features of n positions normalised into [0,1] (clamped), struct of arrays px/py/pz.
   // feats is feature-major: feats[(l*F + f) * ld + i]. When jac is given it receives

@@ -73,8 +73,8 @@ SceneField<T>::SceneField(const SceneFieldConfig& cfg, uint64_t seed) : cfg_(cfg
   geo_mlp_.init_params(params_.data() + geometry_mlp_offset(), r_gm);
   app_mlp_.init_params(params_.data() + appearance_mlp_offset(), r_am);
   params_[beta_offset()] = static_cast<T>(cfg.beta_init);
-  geo_touched_.reset(geo_grid_.num_rows(), cfg.levels);
-  app_touched_.reset(app_grid_.num_rows(), cfg.levels);
+  geo_touched_ = geo_grid_.make_touched();
+  app_touched_ = app_grid_.make_touched();
 }
 
 template <class T>

@@ -45,18 +45,16 @@ TEST(Adam, SparseEqualsDenseOnTouchedRowsAndSkipsOthers) {
   SparseAdam<double> sparse(0, rows, rs, cfg);
   DenseAdam<double> dense(0, 2 * rs, cfg);  // rows 0 and 1 only
   TouchedRows touched;
-  touched.reset(rows, 2);
+  touched.reset(rows);
   Rng rng(4);
   for (int step = 0; step < 15; ++step) {
     for (int r : {0, 1}) {
       for (int f = 0; f < rs; ++f) gs[r * rs + f] = gd[r * rs + f] = rng.normal();
       touched.mark(r);
-      touched.rows[r].push_back(r);  // level r owns row r
     }
     if (step % 3 == 0) {  // row 7 touched every third step
       gs[7 * rs] = 1.0;
       touched.mark(7);
-      touched.rows[0].push_back(7);
     }
     sparse.step(ps.data(), gs.data(), &touched);
     dense.step(pd.data(), gd.data());

@@ -132,8 +132,7 @@ TEST(HashGrid, TableGradientMatchesFiniteDifferences) {
     return s;
   };
   std::vector<double> grad(g.num_params(), 0.0);
-  TouchedRows touched;
-  touched.reset(g.num_rows(), c.levels);
+  TouchedRows touched = g.make_touched();
   g.backward(px.data(), py.data(), pz.data(), n, coef.data(), n, 0, c.levels, grad.data(), &touched);
   // Touched rows are exactly the rows with a gradient (plus possibly exact cancellations).
   int64_t nonzero_rows = 0;
@@ -150,8 +149,13 @@ TEST(HashGrid, TableGradientMatchesFiniteDifferences) {
   bool saw_dense = false, saw_hashed = false;
   int checked = 0;
   for (int l = 0; l < c.levels; ++l) {
-    for (size_t j = 0; j < touched.rows[l].size(); j += 7) {
-      const uint32_t row = touched.rows[l][j];
+    const std::vector<uint32_t> level_rows = touched.level_rows(l);
+    for (uint32_t row : level_rows) {
+      ASSERT_GE(row, g.level_row_offset(l));
+      ASSERT_LT(row, g.level_row_offset(l) + g.level_rows(l));
+    }
+    for (size_t j = 0; j < level_rows.size(); j += 7) {
+      const uint32_t row = level_rows[j];
       for (int f = 0; f < c.features; ++f) {
         const int64_t idx = int64_t{row} * c.features + f;
         std::vector<double> tp = table, tm = table;

@@ -112,9 +112,11 @@ TEST_P(LossTermGrad, ParametersMatchFiniteDifferences) {
   idx.push_back(field.beta_offset());
   for (auto* touched : {&field.geometry_touched(), &field.appearance_touched()}) {
     const int64_t off = touched == &field.geometry_touched() ? field.geometry_grid_offset() : field.appearance_grid_offset();
-    for (const auto& level : touched->rows)
+    for (int l = 0; l < touched->num_levels(); ++l) {
+      const std::vector<uint32_t> level = touched->level_rows(l);
       for (size_t j = 0; j < level.size(); j += std::max<size_t>(1, level.size() / 3))
         idx.push_back(off + int64_t{level[j]} * field.config().features);
+    }
   }
   double max_abs = 0;
   for (int64_t k : idx) max_abs = std::max(max_abs, std::abs(grads[k]));

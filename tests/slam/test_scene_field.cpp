@@ -80,7 +80,6 @@ TEST(SceneField, SaveLoadRoundTripWithOptimizer) {
   f.grads()[f.geometry_mlp_offset() + 3] = 0.5f;
   f.grads()[5] = 1.0f;
   f.geometry_touched().mark(2);
-  f.geometry_touched().rows[0].push_back(2);
   opt.step(&f);
   const std::string path = dir + "/field.bin";
   ASSERT_TRUE(save_field_state(path, f, &opt).ok());
@@ -94,7 +93,6 @@ TEST(SceneField, SaveLoadRoundTripWithOptimizer) {
   g.grads()[7] = 0.25f;
   for (auto* fld : {&f, &g}) {
     fld->geometry_touched().mark(3);
-    fld->geometry_touched().rows[0].push_back(3);
   }
   opt.step(&f);
   opt2.step(&g);

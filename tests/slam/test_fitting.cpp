@@ -1,0 +1,309 @@
+// Fitting: the field trained by mapping steps on rays rendered analytically from a known scene
+// (a 2 m box room with a sphere) reproduces the depth and puts its zero level set on the
+// surfaces; pose-only optimisation on the trained field recovers a perturbed camera.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "core/rng.h"
+#include "core/se3.h"
+#include "slam/render/renderer.h"
+
+namespace unislam::render {
+namespace {
+
+using field::FieldOptimizer;
+using field::FieldOptimizerConfig;
+using field::SceneField;
+using field::SceneFieldConfig;
+
+// ---- the analytic scene ---------------------------------------------------------------------
+constexpr double kRoom = 1.0;                      // interior of [-1, 1]^3
+const Vec3d kSphereCentre(0.1, 0.15, 0.1);
+constexpr double kSphereRadius = 0.3;
+
+struct Hit {
+  double t = 0;  // ray parameter (= z-depth for camera directions with z = 1)
+  Vec3d rgb = Vec3d::Zero();
+};
+
+Hit trace(const Vec3d& o, const Vec3d& d) {
+  // Room walls from inside.
+  double t_wall = 1e30;
+  int axis = 0;
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(d[a]) < 1e-12) continue;
+    const double t = ((d[a] > 0 ? kRoom : -kRoom) - o[a]) / d[a];
+    if (t < t_wall) t_wall = t, axis = a;
+  }
+  Hit h;
+  h.t = t_wall;
+  const Vec3d x = o + t_wall * d;
+  const int face = axis * 2 + (d[axis] > 0);
+  const Vec3d base[6] = {{0.8, 0.3, 0.3}, {0.3, 0.8, 0.3}, {0.3, 0.3, 0.8},
+                         {0.8, 0.8, 0.3}, {0.8, 0.3, 0.8}, {0.3, 0.8, 0.8}};
+  const double pattern = 0.15 * std::sin(4 * x[(axis + 1) % 3]) * std::cos(3 * x[(axis + 2) % 3]);
+  h.rgb = base[face] + Vec3d::Constant(pattern);
+  // Sphere.
+  const Vec3d oc = o - kSphereCentre;
+  const double a = d.dot(d), b = 2 * oc.dot(d), c = oc.dot(oc) - kSphereRadius * kSphereRadius;
+  const double disc = b * b - 4 * a * c;
+  if (disc > 0) {
+    const double t = (-b - std::sqrt(disc)) / (2 * a);
+    if (t > 0 && t < h.t) {
+      h.t = t;
+      const Vec3d n = (o + t * d - kSphereCentre) / kSphereRadius;
+      h.rgb = Vec3d::Constant(0.5) + 0.35 * n;
+    }
+  }
+  return h;
+}
+
+// Exact signed distance of the scene (positive in free space).
+double scene_sdf(const Vec3d& x) {
+  const double wall = kRoom - x.cwiseAbs().maxCoeff();
+  return std::min(wall, (x - kSphereCentre).norm() - kSphereRadius);
+}
+
+SE3d look_at(const Vec3d& eye, const Vec3d& target) {
+  const Vec3d z = (target - eye).normalized();
+  const Vec3d x = Vec3d(0, 1, 0).cross(z).normalized();
+  const Vec3d y = z.cross(x);
+  SE3d pose = SE3d::Identity();
+  pose.linear().col(0) = x;
+  pose.linear().col(1) = y;
+  pose.linear().col(2) = z;
+  pose.translation() = eye;
+  return pose;
+}
+
+struct Scene {
+  PinholeCamera cam;
+  std::vector<SE3d> views;
+};
+
+Scene make_scene() {
+  Scene s;
+  s.cam.width = 80;
+  s.cam.height = 60;
+  s.cam.fx = s.cam.fy = 55;
+  s.cam.cx = 39.5;
+  s.cam.cy = 29.5;
+  Rng rng(12);
+  for (int k = 0; k < 12; ++k) {
+    const double a = 2 * M_PI * k / 12;
+    const Vec3d eye = kSphereCentre + Vec3d(0.6 * std::cos(a), 0.25 * std::sin(3 * a), 0.6 * std::sin(a));
+    const Vec3d target = kSphereCentre + Vec3d(rng.uniform(-0.3, 0.3), rng.uniform(-0.2, 0.2), rng.uniform(-0.3, 0.3));
+    s.views.push_back(look_at(eye, target));
+  }
+  return s;
+}
+
+// n random pixels of one view: camera directions (z = 1) and analytic targets.
+struct PixelSet {
+  std::vector<float> dcx, dcy, dcz, r, g, b, depth;
+  void add(const PinholeCamera& cam, const SE3d& pose, double u, double v) {
+    const Vec3d dc((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+    const Hit h = trace(pose.translation(), pose.linear() * dc);
+    dcx.push_back(static_cast<float>(dc.x()));
+    dcy.push_back(static_cast<float>(dc.y()));
+    dcz.push_back(1.0f);
+    r.push_back(static_cast<float>(h.rgb.x()));
+    g.push_back(static_cast<float>(h.rgb.y()));
+    b.push_back(static_cast<float>(h.rgb.z()));
+    depth.push_back(static_cast<float>(h.t));
+  }
+};
+
+void fill_rays(const PoseParams& pose, const PixelSet& px, int64_t offset, RayBatch<float>* rays) {
+  const int64_t n = static_cast<int64_t>(px.dcx.size());
+  rays_from_pose(pose, px.dcx.data(), px.dcy.data(), px.dcz.data(), n, rays, offset);
+  for (int64_t i = 0; i < n; ++i) {
+    rays->r[offset + i] = px.r[i];
+    rays->g[offset + i] = px.g[i];
+    rays->b[offset + i] = px.b[i];
+    rays->depth[offset + i] = px.depth[i];
+  }
+}
+
+SceneFieldConfig field_config() {
+  SceneFieldConfig c;
+  c.bounds_min_m = {-1.1, -1.1, -1.1};
+  c.bounds_max_m = {1.1, 1.1, 1.1};
+  c.voxel_m = 0.02;
+  c.log2_table_geometry = 14;  // small tables keep the test fast; the layout is the same
+  c.log2_table_appearance = 14;
+  return c;
+}
+
+// Trains once for all tests of this file (a shared fixture keeps the suite under a minute).
+class Fitting : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scene_ = new Scene(make_scene());
+    field_ = new SceneField<float>(field_config(), 1);
+    FieldOptimizer<float> opt(*field_, FieldOptimizerConfig());
+    Renderer<float> renderer;
+    Rng rng(2);
+    const int kRays = 1024, kIters = 300;
+    RayBatch<float> rays;
+    rays.resize(kRays);
+    for (int it = 0; it < kIters; ++it) {
+      // Rays from all views (global BA style), 128 per view-draw.
+      for (int chunk = 0; chunk < kRays / 128; ++chunk) {
+        const int v = static_cast<int>(rng.uniform_int(scene_->views.size()));
+        PixelSet px;
+        for (int k = 0; k < 128; ++k)
+          px.add(scene_->cam, scene_->views[v], rng.uniform(0, scene_->cam.width - 1),
+                 rng.uniform(0, scene_->cam.height - 1));
+        fill_rays(PoseParams::from_se3(scene_->views[v]), px, chunk * 128, &rays);
+      }
+      const StepStats st = renderer.mapping_step(field_, rays, LossConfig::mapping(), 1000 + it);
+      opt.step(field_);
+      if (it % 50 == 0 || it == kIters - 1)
+        std::fprintf(stderr, "iter %d loss %.5f depth %.5f rgb %.5f conf %lld beta %.2f\n", it, st.loss,
+                     st.depth, st.rgb, static_cast<long long>(st.confident_rays), field_->beta());
+    }
+  }
+  static void TearDownTestSuite() {
+    delete field_;
+    delete scene_;
+  }
+  static Scene* scene_;
+  static SceneField<float>* field_;
+};
+Scene* Fitting::scene_ = nullptr;
+SceneField<float>* Fitting::field_ = nullptr;
+
+TEST_F(Fitting, RenderedDepthAndSurfaceSdfAreAccurate) {
+  Renderer<float> renderer;
+  Rng rng(77);
+  // Held-out pixels of the training views (never the exact training rays).
+  double depth_err = 0, depth_err_unguided = 0, sdf_err = 0, color_err = 0;
+  std::vector<double> abs_errs;
+  double signed_err = 0;
+  int count = 0;
+  std::vector<float> x, y, z;
+  for (size_t v = 0; v < scene_->views.size(); ++v) {
+    PixelSet px;
+    for (int k = 0; k < 200; ++k)
+      px.add(scene_->cam, scene_->views[v], rng.uniform(2, scene_->cam.width - 3), rng.uniform(2, scene_->cam.height - 3));
+    RayBatch<float> rays;
+    rays.resize(200);
+    fill_rays(PoseParams::from_se3(scene_->views[v]), px, 0, &rays);
+    std::vector<float> true_depth = rays.depth;
+    // Depth-guided sampling (as in training) and, harder, the two-pass path without depth.
+    RayRenders<float> guided, unguided;
+    renderer.render_rays(*field_, rays, &guided);
+    for (auto& d : rays.depth) d = 0;
+    renderer.render_rays(*field_, rays, &unguided);
+    for (int k = 0; k < 200; ++k) {
+      abs_errs.push_back(std::abs(guided.depth[k] - true_depth[k]));
+      signed_err += guided.depth[k] - true_depth[k];
+      depth_err += std::abs(guided.depth[k] - true_depth[k]);
+      depth_err_unguided += std::abs(unguided.depth[k] - true_depth[k]);
+      color_err += std::abs(guided.r[k] - px.r[k]) + std::abs(guided.g[k] - px.g[k]) + std::abs(guided.b[k] - px.b[k]);
+      x.push_back(rays.ox[k] + true_depth[k] * rays.dx[k]);
+      y.push_back(rays.oy[k] + true_depth[k] * rays.dy[k]);
+      z.push_back(rays.oz[k] + true_depth[k] * rays.dz[k]);
+      ++count;
+    }
+  }
+  std::vector<float> sdf(x.size());
+  field_->query_sdf(x.data(), y.data(), z.data(), static_cast<int64_t>(x.size()), sdf.data());
+  for (float s : sdf) sdf_err += std::abs(s);
+  depth_err /= count;
+  depth_err_unguided /= count;
+  sdf_err /= count;
+  color_err /= 3 * count;
+  std::nth_element(abs_errs.begin(), abs_errs.begin() + abs_errs.size() / 2, abs_errs.end());
+  const double depth_median = abs_errs[abs_errs.size() / 2];
+  std::fprintf(stderr,
+               "|depth err| mean %.4f m, median %.4f m, signed mean %.4f m (two-pass without "
+               "depth: mean %.4f m), mean |sdf| at surface %.4f m, mean |rgb err| %.4f\n",
+               depth_err, depth_median, signed_err / count, depth_err_unguided, sdf_err, color_err);
+  // Tolerances: the density sigma = beta Sigmoid(-beta s) with beta ~ 10 starts terminating a
+  // ray ~1-2 cm before the zero crossing and silhouette pixels mix two surfaces, so the mean
+  // rendered depth error is a few cm even when the SDF itself is millimetre accurate.
+  EXPECT_LT(depth_median, 0.025);        // 2.5 cm median over a 2 m room
+  EXPECT_LT(depth_err, 0.04);            // 4 cm mean
+  EXPECT_LT(depth_err_unguided, 0.05);   // 32 + 10 samples over the whole ray
+  EXPECT_LT(sdf_err, 0.006);   // 6 mm mean at the analytic surface points
+  EXPECT_LT(color_err, 0.05);
+  // Off the surface the SDF has the right sign (free space positive) within the truncation.
+  std::vector<float> fx, fy, fz, fs;
+  std::vector<double> truth;
+  for (int k = 0; k < 500; ++k) {
+    const Vec3d p(rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6));
+    const double s = scene_sdf(p);
+    if (s < 0.03 || s > 0.05 || (p - kSphereCentre).norm() > 0.5) continue;  // near the sphere
+    fx.push_back(p.x()), fy.push_back(p.y()), fz.push_back(p.z()), truth.push_back(s);
+  }
+  fs.resize(fx.size());
+  field_->query_sdf(fx.data(), fy.data(), fz.data(), static_cast<int64_t>(fx.size()), fs.data());
+  int positive = 0;
+  for (float s : fs) positive += s > 0;
+  EXPECT_GT(positive, static_cast<int>(0.9 * fs.size()));
+}
+
+TEST_F(Fitting, PoseOnlyOptimisationRecoversPerturbedCamera) {
+  const SE3d truth = scene_->views[3];
+  Rng rng(5);
+  Vec3d axis(rng.normal(), rng.normal(), rng.normal());
+  axis.normalize();
+  Vec3d dir(rng.normal(), rng.normal(), rng.normal());
+  dir.normalize();
+  SE3d start = truth;
+  start.linear() = so3_exp(axis * (2.0 * M_PI / 180.0)) * truth.linear();
+  start.translation() += 0.03 * dir;
+  ASSERT_NEAR(translation_between(truth, start), 0.03, 1e-9);
+  ASSERT_NEAR(rotation_angle_between(truth, start) * 180 / M_PI, 2.0, 1e-6);
+
+  PoseParams pose = PoseParams::from_se3(start);
+  Renderer<float> renderer;
+  const LossConfig lc = LossConfig::tracking();
+  // Adam on (q, t) with separate learning rates (method.md "Tracking").
+  std::array<double, 7> m{}, v{};
+  const double lr_t = 2e-3, lr_q = 1e-3, b1 = 0.9, b2 = 0.99;
+  double best_loss = 1e30;
+  PoseParams best = pose;
+  const int kIters = 150, kRays = 2000;
+  RayBatch<float> rays;
+  rays.resize(kRays);
+  RayGrads<float> rg;
+  for (int it = 0; it < kIters; ++it) {
+    PixelSet px;
+    for (int k = 0; k < kRays; ++k)
+      px.add(scene_->cam, truth, rng.uniform(2, scene_->cam.width - 3), rng.uniform(2, scene_->cam.height - 3));
+    fill_rays(pose, px, 0, &rays);
+    const StepStats st = renderer.tracking_step(*field_, rays, lc, 500 + it, &rg);
+    if (st.loss < best_loss) best_loss = st.loss, best = pose;
+    std::array<double, 4> dq;
+    std::array<double, 3> dt;
+    pose_backward(pose, px.dcx.data(), px.dcy.data(), px.dcz.data(), rg, 0, kRays, &dq, &dt);
+    const double decay = 1.0 - 0.95 * it / kIters;  // linear decay to 5%
+    for (int k = 0; k < 7; ++k) {
+      const double g = k < 4 ? dq[k] : dt[k - 4];
+      m[k] = b1 * m[k] + (1 - b1) * g;
+      v[k] = b2 * v[k] + (1 - b2) * g * g;
+      const double mh = m[k] / (1 - std::pow(b1, it + 1)), vh = v[k] / (1 - std::pow(b2, it + 1));
+      const double step = (k < 4 ? lr_q : lr_t) * decay * mh / (std::sqrt(vh) + 1e-12);
+      if (k < 4)
+        pose.q[k] -= step;
+      else
+        pose.t[k - 4] -= step;
+    }
+  }
+  const SE3d est = best.to_se3();
+  const double t_err = translation_between(truth, est), r_err = rotation_angle_between(truth, est) * 180 / M_PI;
+  std::fprintf(stderr, "pose error after tracking: %.2f mm, %.3f deg (start 30 mm, 2 deg)\n", t_err * 1e3, r_err);
+  EXPECT_LT(t_err, 0.005);
+  EXPECT_LT(r_err, 0.3);
+}
+
+}  // namespace
+}  // namespace unislam::render
