@@ -1,0 +1,248 @@
+// `unislam demo`: the main job on the embedded default. Synthesises small scenes (clean and
+// degraded), runs the SLAM, scores each run with `unislam eval ... --json` under the co-slam
+// protocol (the same binary, so the metrics files are exactly what a user gets), and writes
+// DIR/report.md with the tables and pictures.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+
+#include "apps/unislam/commands.h"
+#include "core/fileutil.h"
+#include "core/image_io.h"
+#include "core/log.h"
+#include "core/parallel.h"
+#include "core/progress.h"
+#include "core/status.h"
+#include "core/trajectory.h"
+#include "datasets/dataset.h"
+#include "datasets/synth/sequence.h"
+#include "reports/figures.h"
+#include "reports/reference.h"
+#include "reports/run_report.h"
+#include "slam/system/options.h"
+#include "slam/system/slam_system.h"
+
+namespace unislam::app {
+namespace {
+namespace fs = std::filesystem;
+
+struct DemoArgs {
+  std::string out = "demo-out";
+  std::string preset = "fast";
+  std::string scene = "room";
+  int frames = 100;
+  std::string size = "320x240";
+  uint64_t seed = 0;
+  int render_every = 10;
+  int depth_views = 200;
+  std::vector<std::string> sets;
+};
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string self_exe() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("unislam") : p.string();
+}
+
+// Runs `unislam ARGS --json` writing stdout to `json_path` atomically; false (and a warning)
+// when the evaluation fails, so the report can say which metric is missing and why.
+bool eval_to_file(const std::string& args, const std::string& json_path, const std::string& log_path) {
+  const std::string tmp = temp_path_for(json_path);
+  const std::string cmd = quote(self_exe()) + " --log-level warning " + args + " --json > " + quote(tmp) + " 2>> " +
+                          quote(log_path);
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    log_warning("evaluation failed (see " + log_path + "): unislam " + args);
+    return false;
+  }
+  return commit_temp(tmp, json_path).ok();
+}
+
+std::string latest_render(const std::string& dir) {
+  std::string best;
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return best;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().string();
+    if (n > best) best = n;
+  }
+  return best;
+}
+
+int demo_command(const DemoArgs& a) {
+  const auto t_start = std::chrono::steady_clock::now();
+  int w = 0, h = 0;
+  if (std::sscanf(a.size.c_str(), "%dx%d", &w, &h) != 2 || w < 32 || h < 32)
+    throw InputError("--size: expected WxH with both >= 32, got '" + a.size + "'");
+  ok_or_throw(ensure_dir(a.out));
+  const std::string log_path = a.out + "/eval.log";
+  struct Variant {
+    std::string name;
+    bool degraded;
+  };
+  const std::vector<Variant> variants = {{a.scene + "-clean", false}, {a.scene + "-degraded", true}};
+  std::vector<RunRecord> records;
+  std::string figures_md;
+  for (const auto& v : variants) {
+    const std::string data = a.out + "/data/" + v.name;
+    const std::string run = a.out + "/runs/" + v.name;
+    // 1. Synthesise.
+    if (!fs::exists(data + "/traj.txt")) {
+      log_info("demo: synthesising " + v.name + " (" + a.size + ", " + std::to_string(a.frames) + " frames)");
+      synth::SequenceOptions so;
+      so.scene = a.scene;
+      so.frames = a.frames;
+      so.width = w;
+      so.height = h;
+      so.seed = a.seed;
+      so.degraded = v.degraded;
+      ProgressBar bar(a.frames, "synth " + v.name);
+      value_or_throw(synth::write_sequence(so, data, [&] { bar.tick(); }));
+    }
+    // 2. Run the SLAM.
+    log_info("demo: running Uni-SLAM (" + a.preset + ") on " + v.name);
+    auto src = value_or_throw(open_dataset(data, "auto"));
+    SlamOptions opt = value_or_throw(preset_options(a.preset, src->type_name()));
+    Config cfg;
+    cfg.set("system.render_every", std::to_string(a.render_every), "demo");
+    cfg.set("system.seed", std::to_string(a.seed), "demo");
+    cfg.set("system.label", a.preset, "demo");
+    for (const auto& s : a.sets) ok_or_throw(cfg.set_from_string(s, "--set"));
+    ok_or_throw(apply_config(cfg, &opt));
+    ProgressBar bar(static_cast<int64_t>(src->size()), "slam " + v.name);
+    RunControl control;
+    control.on_frame = [&](const FrameReport& r) {
+      char buf[128];
+      std::snprintf(buf, sizeof(buf), "%.2f fps  unc %.1e  %s", r.fps, r.uncertainty, r.events.c_str());
+      bar.tick(1, buf);
+      if (!bar.enabled() && (r.frame % 25 == 0 || r.frame + 1 == r.frames_total))
+        log_info("demo: " + v.name + " frame " + std::to_string(r.frame) + "/" + std::to_string(r.frames_total) +
+                 " " + buf);
+    };
+    ok_or_throw(run_slam(opt, *src, run, control));
+    bar.finish();
+    // 3. Evaluate with the public subcommands.
+    log_info("demo: evaluating " + v.name + " (protocol co-slam)");
+    ok_or_throw(ensure_dir(run + "/metrics"));
+    eval_to_file("eval traj --gt " + quote(data + "/traj.txt") + " --gt-format replica --est " + quote(run + "/traj.txt") +
+                     " --est-format replica",
+                 run + "/metrics/traj.json", log_path);
+    if (fs::exists(run + "/mesh.ply")) {
+      eval_to_file("eval mesh --gt " + quote(data + "/mesh.ply") + " --rec " + quote(run + "/mesh.ply") +
+                       " --protocol co-slam --data " + quote(data) + " --seed " + std::to_string(a.seed),
+                   run + "/metrics/mesh.json", log_path);
+      eval_to_file("eval depth-l1 --gt " + quote(data + "/mesh.ply") + " --rec " + quote(run + "/mesh.ply") +
+                       " --protocol co-slam --views " + std::to_string(a.depth_views) + " --seed " +
+                       std::to_string(a.seed),
+                   run + "/metrics/depth_l1.json", log_path);
+    }
+    eval_to_file("eval render --gt-dir " + quote(data + "/results") + " --est-dir " + quote(run + "/renders/color"),
+                 run + "/metrics/render.json", log_path);
+    records.push_back(value_or_throw(read_run_dir(run)));
+    records.back().scene = v.name;
+
+    // 4. Pictures: rendered beside ground truth, uncertainty, top-down trajectory.
+    const std::string fig = a.out + "/figures";
+    ok_or_throw(ensure_dir(fig));
+    figures_md += "### " + v.name + "\n\n";
+    const std::string cmp = latest_render(run + "/renders/compare");
+    if (!cmp.empty()) {
+      fs::copy_file(cmp, fig + "/" + v.name + "_render.png", fs::copy_options::overwrite_existing);
+      figures_md += "Rendered colour (left) beside the input frame (right), " + fs::path(cmp).stem().string() +
+                    ":\n\n![render](figures/" + v.name + "_render.png)\n\n";
+    }
+    const std::string unc = latest_render(run + "/renders/exr");
+    std::string unc_exr;
+    for (const auto& e : fs::directory_iterator(run + "/renders/exr"))
+      if (e.path().string().find("_uncertainty.exr") != std::string::npos && e.path().string() > unc_exr)
+        unc_exr = e.path().string();
+    if (!unc_exr.empty()) {
+      auto m = read_exr(unc_exr);
+      if (m) {
+        ok_or_throw(write_rgb8(fig + "/" + v.name + "_uncertainty.png", colorize(*m, 0.0f, 1.0f)));
+        figures_md += "Pixel uncertainty (1 - p)^2 at the same frame (blue 0, red 1):\n\n![uncertainty](figures/" +
+                      v.name + "_uncertainty.png)\n\n";
+      }
+    }
+    (void)unc;
+    auto gt = read_trajectory(data + "/traj.txt", TrajectoryFormat::kReplica);
+    auto est = read_trajectory(run + "/traj.txt", TrajectoryFormat::kReplica);
+    if (gt && est) {
+      std::vector<Vec3d> gp, ep;
+      for (const auto& p : gt->world_from_cam) gp.push_back(p.translation());
+      for (const auto& p : est->world_from_cam) ep.push_back(p.translation());
+      ok_or_throw(write_rgb8(fig + "/" + v.name + "_trajectory.png", plot_trajectories_topdown(gp, ep, 480, 480)));
+      figures_md += "Camera path seen from above (ground truth green, estimate red, before alignment):\n\n"
+                    "![trajectory](figures/" + v.name + "_trajectory.png)\n\n";
+    }
+  }
+
+  // 5. Tables and the report.
+  std::vector<ResultTable> tables = build_report_tables(records);
+  ok_or_throw(write_report_tables(tables, a.out, {"md", "tex", "csv", "json"}));
+  const double minutes =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() / 60.0;
+  std::time_t now = std::time(nullptr);
+  char when[64];
+  std::strftime(when, sizeof(when), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  std::string md = "# unislam demo report\n\n";
+  md += "Generated " + std::string(when) + " by `unislam demo --preset " + a.preset + "` (unislam " + UNISLAM_VERSION +
+        ", " + std::to_string(num_threads()) + " threads, " + std::to_string(minutes).substr(0, 4) + " minutes).\n\n";
+  md += "Data: the synthetic scene `" + a.scene + "` rendered by `unislam synth` at " + a.size + ", " +
+        std::to_string(a.frames) + " frames, seed " + std::to_string(a.seed) +
+        "; `-degraded` adds a fast-motion burst, motion blur, depth noise 0.0012 z^2, holes, an invalid border "
+        "and dropout. Trajectories are scored after SE(3) alignment; meshes under the co-slam protocol with "
+        "ground-truth poses for culling; rendering on every " + std::to_string(a.render_every) +
+        "th frame from the model alone. Raw metrics: `runs/*/metrics/*.json`; the same tables as LaTeX, CSV and "
+        "JSON: `tables.tex`, `tables.csv`, `tables.json`.\n\n";
+  md += "## Tables\n\n";
+  for (const auto& t : tables) md += t.to_markdown() + "\n";
+  md += "## Pictures\n\n" + figures_md;
+  auto ref = reference_tables("replica");
+  if (ref) {
+    md += "## For reference: the paper's Replica numbers\n\nReported by the Uni-SLAM paper on the real Replica "
+          "scenes with an RTX 4090: different data, protocol and hardware, not comparable cell by cell with the "
+          "synthetic runs above.\n\n";
+    for (const auto& t : *ref)
+      if (t.id() == "ref_replica_ate" || t.id() == "ref_replica_runtime") md += t.to_markdown() + "\n";
+  }
+  ok_or_throw(write_file_atomic(a.out + "/report.md", md));
+  std::printf("%s\n", (a.out + "/report.md").c_str());
+  return kExitOk;
+}
+
+CommandRegistrar reg({"demo",
+                      [](CLI::App& app) -> std::function<int()> {
+                        auto* sub = app.add_subcommand(
+                            "demo", "the main job: synthesise, run, evaluate (co-slam protocol) and write report.md");
+                        auto a = std::make_shared<DemoArgs>();
+                        sub->add_option("--out", a->out, "output folder")->capture_default_str();
+                        sub->add_option("--preset", a->preset, "fast|paper")->capture_default_str();
+                        sub->add_option("--scene", a->scene, "synthetic scene (unislam synth --list)")->capture_default_str();
+                        sub->add_option("--frames", a->frames, "frames per sequence")->capture_default_str();
+                        sub->add_option("--size", a->size, "image size WxH")->capture_default_str();
+                        sub->add_option("--seed", a->seed, "seed for data, SLAM and evaluation")->capture_default_str();
+                        sub->add_option("--render-every", a->render_every, "render every k-th frame for PSNR/SSIM")
+                            ->capture_default_str();
+                        sub->add_option("--depth-views", a->depth_views, "virtual views for Depth L1")->capture_default_str();
+                        sub->add_option("--set", a->sets, "override a SLAM config key (key=value)")->take_all();
+                        return [a]() { return demo_command(*a); };
+                      },
+                      10});
+
+}  // namespace
+}  // namespace unislam::app
