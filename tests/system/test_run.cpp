@@ -1,0 +1,81 @@
+// End-to-end runs of the SLAM system on a tiny synthetic sequence: the run directory holds its
+// outputs, and a run interrupted after its first checkpoint and resumed ends with exactly the
+// trajectory of an uninterrupted run (deterministic mode). Accuracy is checked by the
+// regression tests in tests/integration.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/fileutil.h"
+#include "core/trajectory.h"
+#include "datasets/dataset.h"
+#include "datasets/synth/sequence.h"
+#include "slam/system/slam_system.h"
+
+namespace unislam {
+namespace {
+namespace fs = std::filesystem;
+
+class SlamRun : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = (fs::temp_directory_path() / ("unislam_run_" + std::to_string(::getpid()))).string();
+    synth::SequenceOptions so;
+    so.scene = "room";
+    so.frames = 14;
+    so.width = 96;
+    so.height = 72;
+    ASSERT_TRUE(synth::write_sequence(so, root_ + "/data").ok());
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+
+  static SlamOptions small_options() {
+    SlamOptions o = preset_options("fast", "synthetic").value();
+    o.field.log2_table_geometry = 14;
+    o.field.log2_table_appearance = 14;
+    o.tracking.rays = 256;
+    o.tracking.iterations = 4;
+    o.mapping.rays = 512;
+    o.mapping.iterations = 4;
+    o.mapping.first_frame_iterations = 30;
+    o.mapping.every = 3;
+    o.mesh.voxel_m = 0.08;
+    o.system.checkpoint_every = 5;
+    o.system.threads = 2;
+    return o;
+  }
+  static std::string root_;
+};
+std::string SlamRun::root_;
+
+TEST_F(SlamRun, ResumedRunEndsWithTheUninterruptedTrajectory) {
+  auto src = open_dataset(root_ + "/data", "auto");
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  const SlamOptions o = small_options();
+
+  const std::string full = root_ + "/full";
+  ASSERT_TRUE(run_slam(o, **src, full, RunControl{}).ok());
+  for (const char* f : {"config.resolved.yaml", "traj.txt", "traj_tum.txt", "stats.json", "checkpoint/state.json"})
+    EXPECT_TRUE(fs::exists(full + "/" + f)) << f;
+
+  const std::string part = root_ + "/part";
+  RunControl stop;
+  stop.stop_after_frames = 7;  // after the checkpoint at frame 5, mid-way to the next
+  EXPECT_FALSE(run_slam(o, **src, part, stop).ok());
+  EXPECT_TRUE(fs::exists(part + "/checkpoint/state.json"));
+  EXPECT_FALSE(fs::exists(part + "/traj.txt"));  // no half-written final output
+  RunControl resume;
+  resume.resume = true;
+  ASSERT_TRUE(run_slam(o, **src, part, resume).ok());
+
+  auto a = read_trajectory(full + "/traj.txt", TrajectoryFormat::kReplica);
+  auto b = read_trajectory(part + "/traj.txt", TrajectoryFormat::kReplica);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->size(), 14u);
+  ASSERT_EQ(b->size(), 14u);
+  for (size_t i = 0; i < a->size(); ++i)
+    EXPECT_EQ(a->world_from_cam[i].matrix(), b->world_from_cam[i].matrix()) << "frame " << i;
+}
+
+}  // namespace
+}  // namespace unislam
