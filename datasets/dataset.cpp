@@ -11,16 +11,18 @@ using namespace dataset_files;
 
 Result<DatasetType> detect_dataset_type(const std::string& root) {
   if (!is_dir(root)) return error_at(root, "dataset folder not found");
-  if (is_file(join_path(root, "rgb.txt"))) return DatasetType::kTum;
+  const bool results = is_dir(join_path(root, "results"));
+  const bool rgb_txt = is_file(join_path(root, "rgb.txt"));
+  // Our generator's output (Replica or TUM layout) carries its camera and mesh.
+  if ((results || rgb_txt) && is_file(join_path(root, "cam.json")) && is_file(join_path(root, "mesh.ply")))
+    return DatasetType::kSynthetic;
+  if (rgb_txt) return DatasetType::kTum;
   for (const std::string& data : {root, join_path(root, "frames")})
     if (is_dir(join_path(data, "color")) && is_dir(join_path(data, "pose"))) return DatasetType::kScanNet;
-  const bool results = is_dir(join_path(root, "results"));
-  if (results && is_file(join_path(root, "cam.json")) && is_file(join_path(root, "mesh.ply")))
-    return DatasetType::kSynthetic;
   if (results && is_file(join_path(root, "traj.txt"))) return DatasetType::kReplica;
-  return error_at(root, "cannot detect the dataset type (expected rgb.txt for tum, color/ + pose/ (or frames/color/ + "
-                        "frames/pose/) for scannet, results/ + cam.json + mesh.ply for synthetic, results/ + traj.txt "
-                        "for replica); pass the type explicitly");
+  return error_at(root, "cannot detect the dataset type (expected results/ or rgb.txt with cam.json + mesh.ply "
+                        "for synthetic, rgb.txt for tum, color/ + pose/ (or frames/color/ + frames/pose/) "
+                        "for scannet, results/ + traj.txt for replica); pass the type explicitly");
 }
 
 Result<std::unique_ptr<FrameSource>> open_dataset(const std::string& root, DatasetType type,
@@ -29,7 +31,10 @@ Result<std::unique_ptr<FrameSource>> open_dataset(const std::string& root, Datas
   if (!s) return s;
   switch (type) {
     case DatasetType::kReplica: return open_replica(root, options, /*synthetic=*/false);
-    case DatasetType::kSynthetic: return open_replica(root, options, /*synthetic=*/true);
+    case DatasetType::kSynthetic:
+      // The generator writes either layout; rgb.txt marks the TUM one.
+      if (is_file(join_path(root, "rgb.txt"))) return open_tum(root, options, /*synthetic=*/true);
+      return open_replica(root, options, /*synthetic=*/true);
     case DatasetType::kTum: return open_tum(root, options);
     case DatasetType::kScanNet: return open_scannet(root, options);
   }

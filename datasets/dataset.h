@@ -9,9 +9,9 @@
 
 namespace unislam {
 
-// Detects the layout: tum (rgb.txt), scannet (color/ + pose/, or
-// both under frames/ as NICE-SLAM keeps them), synthetic (results/ + cam.json +
-// mesh.ply), replica (results/ + traj.txt), checked in this order. An error naming the folder
+// Detects the layout, checked in this order: synthetic (results/ or rgb.txt, with cam.json and
+// mesh.ply: our generator's output), tum (rgb.txt), scannet (color/ + pose/, or both under
+// frames/ as NICE-SLAM keeps them), replica (results/ + traj.txt). An error naming the folder
 // and what was looked for otherwise.
 Result<DatasetType> detect_dataset_type(const std::string& root);
 

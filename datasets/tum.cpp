@@ -14,6 +14,7 @@
 #include "core/fileutil.h"
 #include "core/log.h"
 #include "core/trajectory.h"
+#include "datasets/replica.h"
 #include "datasets/sequence_source.h"
 
 namespace unislam {
@@ -120,7 +121,8 @@ void sort_times(const std::vector<double>& times, std::vector<size_t>* order, st
 }
 }  // namespace
 
-Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const DatasetOptions& options) {
+Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const DatasetOptions& options,
+                                              bool synthetic) {
   if (!is_dir(root)) return error_at(root, "dataset folder not found (expected a TUM RGB-D sequence)");
   const std::string rgb_txt = join_path(root, "rgb.txt"), depth_txt = join_path(root, "depth.txt");
   const std::string gt_txt = join_path(root, "groundtruth.txt");
@@ -132,7 +134,7 @@ Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const Dat
   if (depth->empty()) return error_at(depth_txt, "no frames listed (expected 'timestamp depth/NAME.png' lines)");
 
   SequenceSpec spec;
-  spec.summary.type = "tum";
+  spec.summary.type = synthetic ? "synthetic" : "tum";
   spec.summary.root = root;
   spec.summary.listed_frames = rgb->size();
 
@@ -189,7 +191,7 @@ Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const Dat
 
   // NICE-SLAM / Co-SLAM express TUM ground truth relative to the first frame (their scene
   // bounds are in that frame).
-  if (spec.has_ground_truth && options.tum_first_pose_identity) {
+  if (spec.has_ground_truth && options.tum_first_pose_identity && !synthetic) {
     const FrameRecord* first = nullptr;
     for (const auto& f : spec.frames)
       if (f.gt.valid) {
@@ -203,11 +205,35 @@ Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const Dat
     }
   }
 
+  // Intrinsics: the option, then cam.json, then the calibration named by the folder.
   int sequence = 1;
   bool known = false;
   spec.native_camera = tum_camera_for_folder(root, &sequence, &known);
   spec.intrinsics_source = "the built-in TUM fr" + std::to_string(sequence) + " calibration";
-  if (!known && !options.intrinsics) {
+  spec.depth_scale = kTumDepthScale;
+  const std::string cam_path = join_path(root, "cam.json");
+  const bool has_cam_json = is_file(cam_path);
+  if (has_cam_json) {
+    auto cam = read_cam_json(cam_path);
+    if (!cam) return cam.status();
+    spec.native_camera = cam->camera;
+    spec.intrinsics_source = cam_path;
+    if (cam->depth_scale) spec.depth_scale = *cam->depth_scale;
+    for (const auto& k : cam->unknown_keys) {
+      const std::string w = cam_path + ": unknown key '" + k + "' ignored";
+      spec.summary.warnings.push_back(w);
+      log_warning(w);
+    }
+  } else if (synthetic) {
+    return error_at(cam_path, "file not found (a synthetic dataset needs its cam.json: width, height, "
+                              "fx, fy, cx, cy, depth_scale)");
+  }
+  if (synthetic) {
+    const std::string mesh = join_path(root, "mesh.ply"), bounds = join_path(root, "bounds.json");
+    if (is_file(mesh)) spec.summary.mesh_path = mesh;
+    if (is_file(bounds)) spec.summary.bounds_path = bounds;
+  }
+  if (!known && !options.intrinsics && !has_cam_json) {
     const std::string w = root + ": no freiburg1/2/3 in the folder name, assuming fr1 intrinsics";
     spec.summary.warnings.push_back(w);
     log_warning(w);
@@ -216,7 +242,7 @@ Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const Dat
     spec.native_camera = *options.intrinsics;
     spec.intrinsics_source = "the intrinsics option";
   }
-  spec.depth_scale = options.depth_scale ? *options.depth_scale : kTumDepthScale;
+  if (options.depth_scale) spec.depth_scale = *options.depth_scale;
   return make_sequence_source(std::move(spec), options);
 }
 

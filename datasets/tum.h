@@ -33,6 +33,11 @@ PinholeCamera tum_camera(int freiburg);  // 1, 2 or 3
 std::vector<long> associate_nearest(const std::vector<double>& query_times,
                                     const std::vector<double>& sorted_times, double max_dt);
 
-Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const DatasetOptions& options);
+// A cam.json beside rgb.txt (see replica.h) overrides the built-in calibration and depth scale.
+// `synthetic`: our generator's TUM-layout output; cam.json is required, mesh.ply / bounds.json
+// are recorded, and ground truth stays in the world frame of the mesh (never re-expressed
+// relative to the first frame).
+Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const DatasetOptions& options,
+                                              bool synthetic = false);
 
 }  // namespace unislam

@@ -181,6 +181,48 @@ TEST(DatasetsTum, MissingGroundTruthStillLoads) {
   EXPECT_FALSE(f->has_gt_pose);
 }
 
+TEST(DatasetsTum, CamJsonOverridesTheBuiltInCalibration) {
+  TempDir dir("rgbd_dataset_freiburg2_cam");
+  write_tum(dir.path(), true);
+  test::write_text(dir.file("cam.json"), test::cam_json(kW, kH, 21, 22, 15.5, 11.5, 1000.0));
+  auto src = open_dataset(dir.path(), "auto");
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  EXPECT_EQ((*src)->type_name(), "tum");  // no mesh.ply: a TUM sequence with its own camera
+  EXPECT_EQ((*src)->camera().fy, 22.0);
+  EXPECT_TRUE((*src)->camera().distortion.is_zero());
+  EXPECT_EQ((*src)->depth_scale(), 1000.0);
+  auto f = (*src)->frame(0);
+  ASSERT_TRUE(f.ok()) << f.status().message();
+  EXPECT_FLOAT_EQ(f->depth_m.at(1, 1), test::raw_depth_value(1, 1, 0) / 1000.0f);
+}
+
+TEST(DatasetsSynthetic, TumLayoutKeepsTheMeshWorldFrame) {
+  TempDir dir("synthetic_room");
+  const TumFixture fx = write_tum(dir.path(), true);
+  test::write_text(dir.file("cam.json"), test::cam_json(kW, kH, 20, 20, 15.5, 11.5, 5000.0));
+  test::write_text(dir.file("mesh.ply"), "ply\nformat ascii 1.0\nelement vertex 0\nend_header\n");
+  auto type = detect_dataset_type(dir.path());
+  ASSERT_TRUE(type.ok());
+  EXPECT_EQ(*type, DatasetType::kSynthetic);
+  auto src = open_dataset(dir.path(), "auto");
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  EXPECT_EQ((*src)->type_name(), "synthetic");
+  EXPECT_EQ((*src)->summary().mesh_path, dir.file("mesh.ply"));
+  EXPECT_TRUE((*src)->summary().warnings.empty());
+  EXPECT_EQ((*src)->camera().fx, 20.0);
+  ASSERT_EQ((*src)->size(), 6u);
+  // Poses as written (the mesh's world frame), even with tum_first_pose_identity on.
+  for (size_t i = 0; i < (*src)->size(); ++i) {
+    const long k = nearest(fx.gt_t, (*src)->timestamp(i), 0.08);
+    ASSERT_GE(k, 0);
+    expect_pose_near((*src)->gt_pose(i).world_from_cam, fx.gt_poses[k], 1e-6);
+  }
+  std::filesystem::remove(dir.file("cam.json"));
+  auto missing = open_dataset(dir.path(), "synthetic");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_TRUE(Contains(missing.status().message(), dir.file("cam.json")));
+}
+
 TEST(DatasetsTum, CalibrationFromFolderName) {
   int seq = 0;
   bool known = false;
