@@ -3,8 +3,10 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "apps/unislam/commands.h"
+#include "core/log.h"
 #include "core/progress.h"
 #include "core/status.h"
 #include "datasets/synth/sequence.h"
@@ -67,7 +69,14 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
   sub->add_option("--blur-exposure", s.degrade.blur_exposure, "shutter time as a fraction of the frame interval")
       ->capture_default_str()->group(g);
 
-  return [opt]() -> int {
+  // Degradation options only act on the degraded variant: say so when given with a clean one.
+  std::vector<CLI::Option*> degrade_opts;
+  for (const char* name : {"--burst-frames", "--burst-speed", "--burst-start", "--noise-coeff", "--hole-fraction",
+                           "--hole-radius-min", "--hole-radius-max", "--border", "--dropout", "--blur-samples",
+                           "--blur-exposure"})
+    degrade_opts.push_back(sub->get_option(name));
+
+  return [opt, degrade_opts]() -> int {
     if (opt->list) {
       if (opt->json) {
         nlohmann::ordered_json j = nlohmann::json::array();
@@ -88,6 +97,8 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
     seq.height = h;
     if (opt->variant == "clean") {
       seq.degraded = false;
+      for (const CLI::Option* o : degrade_opts)
+        if (o->count() > 0) log_warning("synth: " + o->get_name() + " has no effect on the clean variant");
     } else if (opt->variant == "degraded") {
       seq.degraded = true;
     } else {
