@@ -69,6 +69,8 @@ struct RenderedImage {
   ImageF depth_std;    // sqrt(sum w (d - t)^2)
 };
 
+// Holds the batch buffers of one step, so one Renderer serves one caller at a time (the tracker
+// and the mapper each own one); steps parallelise internally.
 template <class T>
 class Renderer {
  public:
