@@ -1,6 +1,7 @@
 // Plain interleaved images (no OpenCV in public headers): row-major, `channels` values a pixel.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
