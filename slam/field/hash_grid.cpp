@@ -4,6 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 #include "core/status.h"
 
@@ -225,6 +230,94 @@ void forward_level(const T* table, const CornerIndexer& idx, T scale, int max_ce
   }
 }
 
+#if defined(__AVX512F__)
+// float, F = 2: 16 samples at once; each corner is two 8-wide 64-bit gathers (both features of
+// a row at once), de-interleaved into one vector per feature. Same arithmetic as the scalar
+// nested lerps (the oracle and the float-vs-double tests cover both paths).
+template <bool kJac>
+void forward_level_avx512(const float* table, const CornerIndexer& idx, float scale, int max_cell,
+                          const float* px, const float* py, const float* pz, int64_t n,
+                          float* feats, int64_t ld, float* jx, float* jy, float* jz,
+                          int64_t jstride) {
+  const __m512 vscale = _mm512_set1_ps(scale), zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.f);
+  const __m512i vmax = _mm512_set1_epi32(max_cell), onei = _mm512_set1_epi32(1);
+  const __m512i vV = _mm512_set1_epi32(static_cast<int>(idx.verts));
+  const __m512i vVV = _mm512_set1_epi32(static_cast<int>(idx.verts * idx.verts));
+  const __m512i vp1 = _mm512_set1_epi32(static_cast<int>(kPrime1));
+  const __m512i vp2 = _mm512_set1_epi32(static_cast<int>(kPrime2));
+  const __m512i vmask = _mm512_set1_epi32(static_cast<int>(idx.mask));
+  const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+  const __m512i odd = _mm512_setr_epi32(1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31);
+  auto axis = [&](const float* p, __m512i* c, __m512* f, __m512* inside) {
+    __m512 v = _mm512_loadu_ps(p);
+    const __mmask16 in = _mm512_cmp_ps_mask(v, zero, _CMP_GE_OQ) & _mm512_cmp_ps_mask(v, one, _CMP_LE_OQ);
+    *inside = _mm512_mask_blend_ps(in, zero, one);
+    v = _mm512_min_ps(_mm512_max_ps(v, zero), one);
+    const __m512 x = _mm512_mul_ps(v, vscale);
+    *c = _mm512_min_epi32(_mm512_cvttps_epi32(x), vmax);
+    *f = _mm512_sub_ps(x, _mm512_cvtepi32_ps(*c));
+  };
+  const int64_t full = n - n % 16;
+  for (int64_t i = 0; i < full; i += 16) {
+    __m512i cx, cy, cz;
+    __m512 fx, fy, fz, ix, iy, iz;
+    axis(px + i, &cx, &fx, &ix);
+    axis(py + i, &cy, &fy, &iy);
+    axis(pz + i, &cz, &fz, &iz);
+    __m512i rows[8];
+    if (idx.dense) {
+      const __m512i base = _mm512_add_epi32(cx, _mm512_mullo_epi32(vV, _mm512_add_epi32(cy, _mm512_mullo_epi32(vV, cz))));
+      rows[0] = base;
+      rows[1] = _mm512_add_epi32(base, onei);
+      rows[2] = _mm512_add_epi32(base, vV);
+      rows[3] = _mm512_add_epi32(rows[2], onei);
+      rows[4] = _mm512_add_epi32(base, vVV);
+      rows[5] = _mm512_add_epi32(rows[4], onei);
+      rows[6] = _mm512_add_epi32(rows[4], vV);
+      rows[7] = _mm512_add_epi32(rows[6], onei);
+    } else {
+      const __m512i hx0 = cx, hx1 = _mm512_add_epi32(cx, onei);
+      const __m512i hy0 = _mm512_mullo_epi32(cy, vp1), hy1 = _mm512_mullo_epi32(_mm512_add_epi32(cy, onei), vp1);
+      const __m512i hz0 = _mm512_mullo_epi32(cz, vp2), hz1 = _mm512_mullo_epi32(_mm512_add_epi32(cz, onei), vp2);
+      const __m512i hx[2] = {hx0, hx1}, hy[2] = {hy0, hy1}, hz[2] = {hz0, hz1};
+      for (int c = 0; c < 8; ++c)
+        rows[c] = _mm512_and_si512(_mm512_xor_si512(_mm512_xor_si512(hx[c & 1], hy[(c >> 1) & 1]), hz[(c >> 2) & 1]), vmask);
+    }
+    __m512 e[2][8];
+    for (int c = 0; c < 8; ++c) {
+      const __m512 lo = _mm512_castsi512_ps(_mm512_i32gather_epi64(_mm512_castsi512_si256(rows[c]), table, 8));
+      const __m512 hi = _mm512_castsi512_ps(_mm512_i32gather_epi64(_mm512_extracti64x4_epi64(rows[c], 1), table, 8));
+      e[0][c] = _mm512_permutex2var_ps(lo, even, hi);
+      e[1][c] = _mm512_permutex2var_ps(lo, odd, hi);
+    }
+    for (int f = 0; f < 2; ++f) {
+      const __m512* v = e[f];
+      const __m512 dx00 = _mm512_sub_ps(v[1], v[0]), dx10 = _mm512_sub_ps(v[3], v[2]);
+      const __m512 dx01 = _mm512_sub_ps(v[5], v[4]), dx11 = _mm512_sub_ps(v[7], v[6]);
+      const __m512 x00 = _mm512_fmadd_ps(fx, dx00, v[0]), x10 = _mm512_fmadd_ps(fx, dx10, v[2]);
+      const __m512 x01 = _mm512_fmadd_ps(fx, dx01, v[4]), x11 = _mm512_fmadd_ps(fx, dx11, v[6]);
+      const __m512 y0 = _mm512_fmadd_ps(fy, _mm512_sub_ps(x10, x00), x00);
+      const __m512 y1 = _mm512_fmadd_ps(fy, _mm512_sub_ps(x11, x01), x01);
+      _mm512_storeu_ps(feats + f * ld + i, _mm512_fmadd_ps(fz, _mm512_sub_ps(y1, y0), y0));
+      if constexpr (kJac) {
+        const __m512 gz = _mm512_sub_ps(y1, y0);
+        const __m512 gy = _mm512_fmadd_ps(fz, _mm512_sub_ps(_mm512_sub_ps(x11, x01), _mm512_sub_ps(x10, x00)), _mm512_sub_ps(x10, x00));
+        const __m512 gx0 = _mm512_fmadd_ps(fy, _mm512_sub_ps(dx10, dx00), dx00);
+        const __m512 gx1 = _mm512_fmadd_ps(fy, _mm512_sub_ps(dx11, dx01), dx01);
+        const __m512 gx = _mm512_fmadd_ps(fz, _mm512_sub_ps(gx1, gx0), gx0);
+        _mm512_storeu_ps(jx + f * jstride + i, _mm512_mul_ps(_mm512_mul_ps(gx, vscale), ix));
+        _mm512_storeu_ps(jy + f * jstride + i, _mm512_mul_ps(_mm512_mul_ps(gy, vscale), iy));
+        _mm512_storeu_ps(jz + f * jstride + i, _mm512_mul_ps(_mm512_mul_ps(gz, vscale), iz));
+      }
+    }
+  }
+  if (full < n)
+    forward_level<float, 2, kJac>(table, idx, scale, max_cell, px + full, py + full, pz + full,
+                                  n - full, feats + full, ld, kJac ? jx + full : nullptr,
+                                  kJac ? jy + full : nullptr, kJac ? jz + full : nullptr, jstride);
+}
+#endif
+
 template <class T, int F>
 void backward_level(T* grad, const CornerIndexer& idx, T scale, int max_cell, const T* px,
                     const T* py, const T* pz, int64_t n, const T* d_feats, int64_t ld,
@@ -298,6 +391,15 @@ void HashGrid<T>::forward_levels(const T* params, const T* px, const T* py, cons
     T* jy = jac ? jac + (1 * K + l * F) * ld : nullptr;
     T* jz = jac ? jac + (2 * K + l * F) * ld : nullptr;
     if (F == 2) {
+#if defined(__AVX512F__)
+      if constexpr (std::is_same_v<T, float>) {
+        if (jac)
+          forward_level_avx512<true>(table, idx, scale, max_cell, px, py, pz, n, out, ld, jx, jy, jz, ld);
+        else
+          forward_level_avx512<false>(table, idx, scale, max_cell, px, py, pz, n, out, ld, jx, jy, jz, ld);
+        continue;
+      }
+#endif
       if (jac)
         forward_level<T, 2, true>(table, idx, scale, max_cell, px, py, pz, n, out, ld, jx, jy, jz, ld);
       else

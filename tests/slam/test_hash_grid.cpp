@@ -216,6 +216,34 @@ TEST(HashGrid, SpatialGradientMatchesFiniteDifferences) {
   }
 }
 
+// The float path (AVX-512 gathers where available) against the double path, features and
+// Jacobian, on dense and hashed levels, with a batch size that leaves a scalar tail.
+TEST(HashGrid, FloatPathMatchesDoublePath) {
+  const HashGridConfig c = small_config();
+  HashGrid<float> gf(c);
+  HashGrid<double> gd(c);
+  Rng rng(13);
+  std::vector<float> tf(gf.num_params());
+  gf.init_params(tf.data(), rng);
+  std::vector<double> td(tf.begin(), tf.end());
+  const int n = 203, K = gf.feature_dim();
+  std::vector<float> px(n), py(n), pz(n);
+  std::vector<double> qx(n), qy(n), qz(n);
+  for (int i = 0; i < n; ++i) {
+    px[i] = static_cast<float>(rng.uniform(-0.1, 1.1));
+    py[i] = static_cast<float>(rng.uniform());
+    pz[i] = static_cast<float>(rng.uniform());
+    qx[i] = px[i], qy[i] = py[i], qz[i] = pz[i];
+  }
+  std::vector<float> ff(K * n), jf(3 * K * n);
+  std::vector<double> fd(K * n), jd(3 * K * n);
+  gf.forward(tf.data(), px.data(), py.data(), pz.data(), n, ff.data(), n, jf.data());
+  gd.forward(td.data(), qx.data(), qy.data(), qz.data(), n, fd.data(), n, jd.data());
+  for (int k = 0; k < K * n; ++k) ASSERT_NEAR(ff[k], fd[k], 1e-5) << k;
+  // Jacobian entries scale with the level resolution (up to 64 here).
+  for (int k = 0; k < 3 * K * n; ++k) ASSERT_NEAR(jf[k], jd[k], 1e-3 * (1 + std::abs(jd[k]))) << k;
+}
+
 TEST(HashGrid, ClampedAxisHasZeroSpatialGradient) {
   HashGrid<double> g(small_config());
   Rng rng(9);
