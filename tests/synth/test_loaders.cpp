@@ -65,15 +65,12 @@ TEST(SynthLoaders, TumLayoutReadsBackWithTheWrittenIntrinsicsAndPoses) {
   TempDir dir;
   ASSERT_TRUE(write_sequence(o, dir.path()).ok());
   const SequencePlan plan = plan_sequence(o).value();
-  // The TUM loader takes intrinsics from the folder name (fr1/2/3) or the options, not from
-  // cam.json, so pass the written ones; keep groundtruth.txt's world frame.
-  DatasetOptions opt;
-  opt.intrinsics = plan.camera;
-  opt.tum_first_pose_identity = false;
-  auto src = open_dataset(dir.path(), "auto", opt);
+  // Detected as synthetic (rgb.txt + cam.json + mesh.ply): camera and depth scale from cam.json,
+  // poses in the mesh's world frame.
+  auto src = open_dataset(dir.path(), "auto");
   ASSERT_TRUE(src.ok()) << src.status().message();
   const FrameSource& s = **src;
-  EXPECT_EQ(s.type_name(), "tum");
+  EXPECT_EQ(s.type_name(), "synthetic");
   ASSERT_EQ(s.size(), static_cast<size_t>(o.frames));
   EXPECT_EQ(s.summary().dropped_frames, 0u);
   expect_same_camera(s.camera(), plan.camera);
@@ -94,16 +91,24 @@ TEST(SynthLoaders, TumLayoutReadsBackWithTheWrittenIntrinsicsAndPoses) {
     max_err = std::max(max_err, static_cast<double>(std::abs(f.color.data[i] - exact.color.data[i])));
   EXPECT_LE(max_err, 0.5 / 255 + 1e-6);
 
-  // With the loader's default (NICE-SLAM convention) the poses are relative to the first frame.
-  DatasetOptions defaults;
-  defaults.intrinsics = plan.camera;
-  auto rel = open_dataset(dir.path(), "tum", defaults);
-  ASSERT_TRUE(rel.ok()) << rel.status().message();
+  // Read as plain TUM: the written intrinsics still come from cam.json, and with the loader's
+  // default (NICE-SLAM convention) the poses are relative to the first frame.
+  auto tum = open_dataset(dir.path(), "tum");
+  ASSERT_TRUE(tum.ok()) << tum.status().message();
+  EXPECT_EQ((*tum)->type_name(), "tum");
+  ASSERT_EQ((*tum)->size(), static_cast<size_t>(o.frames));
+  expect_same_camera((*tum)->camera(), plan.camera);
   const SE3d first_inv = inverse(plan.path.world_from_cam[0]);
   for (int k : {0, 11}) {
     const SE3d expect = first_inv * plan.path.world_from_cam[k];
-    EXPECT_LT(((*rel)->gt_pose(k).world_from_cam.matrix() - expect.matrix()).norm(), 1e-9);
+    EXPECT_LT(((*tum)->gt_pose(k).world_from_cam.matrix() - expect.matrix()).norm(), 1e-9);
   }
+  // ... and with tum_first_pose_identity off, in groundtruth.txt's (the mesh's) frame.
+  DatasetOptions keep;
+  keep.tum_first_pose_identity = false;
+  auto tum_world = open_dataset(dir.path(), "tum", keep);
+  ASSERT_TRUE(tum_world.ok()) << tum_world.status().message();
+  EXPECT_LT(((*tum_world)->gt_pose(11).world_from_cam.matrix() - plan.path.world_from_cam[11].matrix()).norm(), 1e-9);
 }
 
 }  // namespace
