@@ -117,6 +117,7 @@ Result<RunRecord> read_run_dir(const std::string& dir) {
     auto j = read_json(m + "depth_l1.json");
     if (!j) return j.status();
     r.depth_l1_m = num(*j, {"result", "depth_l1_m"});
+    if ((*j).contains("protocol")) r.depth_l1_text = protocol_text((*j)["protocol"]);
   }
   if (fs::exists(m + "render.json")) {
     auto j = read_json(m + "render.json");
@@ -159,7 +160,10 @@ std::vector<ResultTable> build_report_tables(const std::vector<RunRecord>& runs)
   };
   const std::string median_note = " (median over runs; [min, max] n=runs where repeated)";
   per_scene("ate", "Tracking: ATE RMSE [cm]" + median_note, true, 2, 100.0, [](const RunRecord& r) { return r.ate_rmse_m; });
-  per_scene("depth_l1", "Reconstruction: Depth L1 [cm]" + median_note + proto_caption, true, 2, 100.0,
+  std::string depth_proto;
+  for (const auto& r : runs)
+    if (!r.depth_l1_text.empty()) depth_proto = "; " + r.depth_l1_text;
+  per_scene("depth_l1", "Reconstruction: Depth L1 [cm]" + median_note + depth_proto, true, 2, 100.0,
             [](const RunRecord& r) { return r.depth_l1_m; });
   per_scene("accuracy", "Reconstruction: accuracy [cm], sample-to-sample" + median_note + proto_caption, true, 2, 100.0,
             [](const RunRecord& r) { return r.accuracy_m; });

@@ -29,6 +29,7 @@ struct RunRecord {
       total_minutes, parameter_count, peak_memory_bytes;
   std::string protocol;       // protocol name of the mesh metrics
   std::string protocol_text;  // its parameters, for captions
+  std::string depth_l1_text;  // the Depth L1 file's protocol parameters
 };
 
 // Errors when stats.json is missing or malformed (naming the file); metrics files are optional,

@@ -101,6 +101,18 @@ std::string ResultTable::format(double v, int decimals) const {
   return buf;
 }
 
+namespace {
+// Markdown control characters in labels (e.g. "iMAP*") are escaped.
+std::string md_escape(const std::string& s) {
+  std::string o;
+  for (char ch : s) {
+    if (ch == '*' || ch == '_' || ch == '|' || ch == '`') o += '\\';
+    o += ch;
+  }
+  return o;
+}
+}  // namespace
+
 std::string ResultTable::to_markdown() const {
   const auto cols = columns();
   std::string out = "**" + caption_ + "**\n\n| |";
@@ -109,7 +121,7 @@ std::string ResultTable::to_markdown() const {
   for (size_t c = 0; c < cols.size(); ++c) out += "---:|";
   out += "\n";
   for (size_t r = 0; r < rows_.size(); ++r) {
-    out += "| " + (rows_[r].reference ? "*" + rows_[r].label + "* (paper)" : rows_[r].label) + " |";
+    out += "| " + (rows_[r].reference ? "*" + md_escape(rows_[r].label) + "* (paper)" : md_escape(rows_[r].label)) + " |";
     for (size_t c = 0; c < cols.size(); ++c) {
       const auto s = cell(r, c);
       if (!s) {

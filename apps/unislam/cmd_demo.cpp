@@ -4,7 +4,9 @@
 // DIR/report.md with the tables and pictures.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -142,13 +144,17 @@ int demo_command(const DemoArgs& a) {
                      " --est-format replica",
                  run + "/metrics/traj.json", log_path);
     if (fs::exists(run + "/mesh.ply")) {
-      eval_to_file("eval mesh --gt " + quote(data + "/mesh.ply") + " --rec " + quote(run + "/mesh.ply") +
-                       " --protocol co-slam --data " + quote(data) + " --seed " + std::to_string(a.seed),
-                   run + "/metrics/mesh.json", log_path);
-      eval_to_file("eval depth-l1 --gt " + quote(data + "/mesh.ply") + " --rec " + quote(run + "/mesh.ply") +
-                       " --protocol co-slam --views " + std::to_string(a.depth_views) + " --seed " +
-                       std::to_string(a.seed),
-                   run + "/metrics/depth_l1.json", log_path);
+      // Depth L1 renders the culled meshes (as the reference scripts do): the raw marching-cubes
+      // mesh also holds surfaces the cameras never saw.
+      const std::string culled = run + "/metrics/culled";
+      if (eval_to_file("eval mesh --gt " + quote(data + "/mesh.ply") + " --rec " + quote(run + "/mesh.ply") +
+                           " --protocol co-slam --data " + quote(data) + " --seed " + std::to_string(a.seed) +
+                           " --save-culled " + quote(culled),
+                       run + "/metrics/mesh.json", log_path))
+        eval_to_file("eval depth-l1 --gt " + quote(culled + "/gt_culled.ply") + " --rec " +
+                         quote(culled + "/rec_culled.ply") + " --protocol co-slam --views " +
+                         std::to_string(a.depth_views) + " --seed " + std::to_string(a.seed),
+                     run + "/metrics/depth_l1.json", log_path);
     }
     eval_to_file("eval render --gt-dir " + quote(data + "/results") + " --est-dir " + quote(run + "/renders/color"),
                  run + "/metrics/render.json", log_path);
@@ -173,8 +179,12 @@ int demo_command(const DemoArgs& a) {
     if (!unc_exr.empty()) {
       auto m = read_exr(unc_exr);
       if (m) {
-        ok_or_throw(write_rgb8(fig + "/" + v.name + "_uncertainty.png", colorize(*m, 0.0f, 1.0f)));
-        figures_md += "Pixel uncertainty (1 - p)^2 at the same frame (blue 0, red 1):\n\n![uncertainty](figures/" +
+        // Log scale: a converged map has (1 - p)^2 far below the 1e-2 confidence threshold.
+        ImageF lg = *m;
+        for (float& x : lg.data) x = std::log10(std::max(x, 1e-8f));
+        ok_or_throw(write_rgb8(fig + "/" + v.name + "_uncertainty.png", colorize(lg, -8.0f, 0.0f)));
+        figures_md += "Pixel uncertainty (1 - p)^2 at the same frame, log scale (blue 1e-8, red 1; the confidence "
+                      "mask drops pixels above 1e-2):\n\n![uncertainty](figures/" +
                       v.name + "_uncertainty.png)\n\n";
       }
     }

@@ -1,0 +1,84 @@
+// CI regression: the whole pipeline (unislam synth -> run -> eval) on tiny synthetic sequences,
+// asserting ATE, accuracy and completion ratio against thresholds set from measured values with
+// a documented margin (docs/regression.md). A second case breaks the pipeline on purpose
+// (tracking disabled) and asserts that the same thresholds catch it.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "core/fileutil.h"
+
+namespace unislam {
+namespace {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+// Measured on the reference configuration below (docs/regression.md); thresholds add margin.
+constexpr double kMaxAteRmseM = 0.015;    // measured 0.75 cm: 2x margin
+constexpr double kMaxAccuracyM = 0.010;   // measured 0.53 cm: ~2x margin
+constexpr double kMinCompletionRatio5cm = 0.97;  // measured 99.9 %
+
+std::string root() {
+  static const std::string r = (fs::temp_directory_path() / ("unislam_regr_" + std::to_string(::getpid()))).string();
+  return r;
+}
+
+int sh(const std::string& args) {
+  const std::string cmd = std::string(UNISLAM_BIN) + " --log-level warning " + args;
+  return std::system(cmd.c_str());
+}
+
+json read_json(const std::string& path) { return json::parse(read_file(path).value()); }
+
+struct Scores {
+  double ate_m = 0, acc_m = 0, cr5 = 0;
+};
+
+// Runs the SLAM with extra --set options on the shared sequence and scores it.
+Scores run_and_score(const std::string& name, const std::string& sets) {
+  const std::string data = root() + "/data", run = root() + "/" + name;
+  EXPECT_EQ(sh("run --data " + data + " --preset fast --out " + run + " --seed 0 --threads 2 " +
+               "--set mesh.voxel_m=0.02 " + sets),
+            0);
+  EXPECT_EQ(sh("eval traj --gt " + data + "/traj.txt --est " + run + "/traj.txt --json > " + run + "/traj.json"), 0);
+  EXPECT_EQ(sh("eval mesh --gt " + data + "/mesh.ply --rec " + run + "/mesh.ply --protocol co-slam --data " + data +
+               " --json > " + run + "/mesh.json"),
+            0);
+  Scores s;
+  const json t = read_json(run + "/traj.json"), m = read_json(run + "/mesh.json");
+  s.ate_m = t["result"]["ate_m"]["rmse"].get<double>();
+  s.acc_m = m["result"]["sample_to_sample"]["accuracy_m"].get<double>();
+  for (const auto& c : m["result"]["sample_to_sample"]["completion_ratio"])
+    if (std::abs(c["threshold_m"].get<double>() - 0.05) < 1e-9) s.cr5 = c["ratio"].get<double>();
+  std::printf("[regression] %s: ATE %.2f cm, accuracy %.2f cm, completion ratio < 5 cm %.1f %%\n", name.c_str(),
+              100 * s.ate_m, 100 * s.acc_m, 100 * s.cr5);
+  return s;
+}
+
+class Regression : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    fs::remove_all(root());
+    ASSERT_EQ(sh("synth --scene room --out " + root() + "/data --frames 80 --size 320x240 --seed 0"), 0);
+  }
+  static void TearDownTestSuite() { fs::remove_all(root()); }
+};
+
+TEST_F(Regression, FastPresetOnTheCleanRoomMeetsItsThresholds) {
+  const Scores s = run_and_score("fast", "");
+  EXPECT_LT(s.ate_m, kMaxAteRmseM);
+  EXPECT_LT(s.acc_m, kMaxAccuracyM);
+  EXPECT_GT(s.cr5, kMinCompletionRatio5cm);
+}
+
+TEST_F(Regression, BrokenPipelineIsCaught) {
+  // Tracking off: poses stay at the constant-velocity prediction from the first frame.
+  const Scores s = run_and_score("no-tracking", "--set tracking.enabled=false");
+  EXPECT_TRUE(s.ate_m > kMaxAteRmseM || s.acc_m > kMaxAccuracyM || s.cr5 < kMinCompletionRatio5cm);
+}
+
+}  // namespace
+}  // namespace unislam
