@@ -33,6 +33,9 @@ RayCaster::RayCaster(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>())
   UNISLAM_CHECK(impl_->device != nullptr, "rtcNewDevice failed");
   impl_->scene = rtcNewScene(impl_->device);
   rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
+  // Robust (watertight) triangle tests: a ray through a shared edge hits one of the two
+  // triangles in both the packet and the single-ray paths, so they agree.
+  rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
   if (!mesh.faces.empty()) {
     RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
     // Embree-allocated buffers are padded and aligned as it requires.
