@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
-# The README's demo command: installs dependencies, builds the unislam tool and runs the main job.
+# The README's demo command: installs dependencies, builds the unislam tool (no tests or
+# benchmarks, in build-demo/) and runs the main job, `unislam demo`, then prints the report path.
+# Extra arguments go to `unislam demo` (e.g. --preset paper, --out DIR).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/ci/install-deps.sh"
-export BUILD_DIR=${BUILD_DIR:-$root/build}
-"$root/ci/build.sh"
+export BUILD_DIR=${BUILD_DIR:-$root/build-demo}
+"$root/ci/build.sh" -DUNISLAM_BUILD_TESTS=OFF -DUNISLAM_BUILD_BENCHMARKS=OFF
 bin="$BUILD_DIR/apps/unislam/unislam"
-if "$bin" demo --help >/dev/null 2>&1; then
-  out=${1:-$root/demo-out}
-  "$bin" demo --out "$out"
-  echo "demo report: $out/report.md"
-else
-  # The main job lands with the SLAM system; until then show what the tool can do.
-  "$bin" --help
-fi
+out="$root/demo-out"
+args=("$@")
+for ((i = 0; i < ${#args[@]}; ++i)); do
+  if [ "${args[$i]}" = "--out" ] && [ $((i + 1)) -lt ${#args[@]} ]; then out=${args[$((i + 1))]}; fi
+done
+report=$("$bin" demo --out "$out" "$@" | tail -n 1)
+echo "demo report: $report"

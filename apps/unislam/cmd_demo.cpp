@@ -171,24 +171,51 @@ int demo_command(const DemoArgs& a) {
       figures_md += "Rendered colour (left) beside the input frame (right), " + fs::path(cmp).stem().string() +
                     ":\n\n![render](figures/" + v.name + "_render.png)\n\n";
     }
-    const std::string unc = latest_render(run + "/renders/exr");
-    std::string unc_exr;
-    for (const auto& e : fs::directory_iterator(run + "/renders/exr"))
-      if (e.path().string().find("_uncertainty.exr") != std::string::npos && e.path().string() > unc_exr)
-        unc_exr = e.path().string();
+    std::string unc_exr, std_exr;
+    for (const auto& e : fs::directory_iterator(run + "/renders/exr")) {
+      const std::string n = e.path().string();
+      if (n.find("_uncertainty.exr") != std::string::npos && n > unc_exr) unc_exr = n;
+      if (n.find("_depth_std.exr") != std::string::npos && n > std_exr) std_exr = n;
+    }
     if (!unc_exr.empty()) {
       auto m = read_exr(unc_exr);
       if (m) {
         // Log scale: a converged map has (1 - p)^2 far below the 1e-2 confidence threshold.
         ImageF lg = *m;
-        for (float& x : lg.data) x = std::log10(std::max(x, 1e-8f));
+        float peak = 0;
+        for (float& x : lg.data) {
+          peak = std::max(peak, x);
+          x = std::log10(std::max(x, 1e-8f));
+        }
         ok_or_throw(write_rgb8(fig + "/" + v.name + "_uncertainty.png", colorize(lg, -8.0f, 0.0f)));
-        figures_md += "Pixel uncertainty (1 - p)^2 at the same frame, log scale (blue 1e-8, red 1; the confidence "
-                      "mask drops pixels above 1e-2):\n\n![uncertainty](figures/" +
-                      v.name + "_uncertainty.png)\n\n";
+        char note[96];
+        std::snprintf(note, sizeof(note), " (largest value here %.1e)", peak);
+        figures_md += "Pixel uncertainty (1 - p)^2 at the same frame, log scale from 1e-8 (blue) to 1 (red); the "
+                      "confidence mask drops pixels above 1e-2" + std::string(note) +
+                      ":\n\n![uncertainty](figures/" + v.name + "_uncertainty.png)\n\n";
       }
     }
-    (void)unc;
+    if (!std_exr.empty()) {
+      auto m = read_exr(std_exr);
+      if (m) {
+        // Colour range from the map itself (5th to 95th percentile), printed in the caption.
+        std::vector<float> v2;
+        for (float x : m->data)
+          if (std::isfinite(x)) v2.push_back(x);
+        float lo = 0, hi = 1;
+        if (!v2.empty()) {
+          std::sort(v2.begin(), v2.end());
+          lo = v2[v2.size() / 20];
+          hi = std::max(v2[v2.size() * 19 / 20], lo + 1e-4f);
+        }
+        ok_or_throw(write_rgb8(fig + "/" + v.name + "_depth_uncertainty.png", colorize(*m, lo, hi)));
+        char range[96];
+        std::snprintf(range, sizeof(range), "%.1f cm (blue) to %.1f cm (red)", 100 * lo, 100 * hi);
+        figures_md += "Depth uncertainty sqrt(sum w (d - t)^2) (supp. eq.) rendered from the model alone, " +
+                      std::string(range) + ":\n\n![depth uncertainty](figures/" + v.name +
+                      "_depth_uncertainty.png)\n\n";
+      }
+    }
     auto gt = read_trajectory(data + "/traj.txt", TrajectoryFormat::kReplica);
     auto est = read_trajectory(run + "/traj.txt", TrajectoryFormat::kReplica);
     if (gt && est) {
