@@ -8,10 +8,9 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 export BUILD_DIR=${BUILD_DIR:-$root/build-demo}
 "$root/ci/build.sh" -DUNISLAM_BUILD_TESTS=OFF -DUNISLAM_BUILD_BENCHMARKS=OFF
 bin="$BUILD_DIR/apps/unislam/unislam"
-out="$root/demo-out"
 args=("$@")
-for ((i = 0; i < ${#args[@]}; ++i)); do
-  if [ "${args[$i]}" = "--out" ] && [ $((i + 1)) -lt ${#args[@]} ]; then out=${args[$((i + 1))]}; fi
-done
-report=$("$bin" demo --out "$out" "$@" | tail -n 1)
+has_out=0
+for a in "${args[@]}"; do [ "$a" = "--out" ] && has_out=1; done
+if [ $has_out -eq 0 ]; then args=(--out "$root/demo-out" "${args[@]}"); fi
+report=$("$bin" demo "${args[@]}" | tail -n 1)
 echo "demo report: $report"
