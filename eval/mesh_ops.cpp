@@ -36,9 +36,9 @@ TriangleMesh subdivide_to_size(const TriangleMesh& mesh, double max_edge_m, int 
   out.vertices = mesh.vertices;
   out.colors = mesh.has_colors() ? mesh.colors : std::vector<std::array<uint8_t, 3>>{};
   const bool colors = !out.colors.empty();
-  std::vector<std::array<int32_t, 3>> todo = mesh.faces;
+  std::vector<std::array<int32_t, 3>> pending = mesh.faces;
   const float max_sq = static_cast<float>(max_edge_m * max_edge_m);
-  for (int it = 0; it <= max_iterations && !todo.empty(); ++it) {
+  for (int it = 0; it <= max_iterations && !pending.empty(); ++it) {
     std::vector<std::array<int32_t, 3>> next;
     std::map<std::pair<int32_t, int32_t>, int32_t> midpoint;
     auto mid = [&](int32_t a, int32_t b) {
@@ -56,7 +56,7 @@ TriangleMesh subdivide_to_size(const TriangleMesh& mesh, double max_edge_m, int 
       midpoint.emplace(key, id);
       return id;
     };
-    for (const auto& f : todo) {
+    for (const auto& f : pending) {
       const Vec3f &a = out.vertices[f[0]], &b = out.vertices[f[1]], &c = out.vertices[f[2]];
       const bool too_long = (a - b).squaredNorm() > max_sq || (b - c).squaredNorm() > max_sq ||
                             (c - a).squaredNorm() > max_sq;
@@ -70,9 +70,9 @@ TriangleMesh subdivide_to_size(const TriangleMesh& mesh, double max_edge_m, int 
       next.push_back({ca, bc, f[2]});
       next.push_back({ab, bc, ca});
     }
-    todo = std::move(next);
+    pending = std::move(next);
   }
-  for (const auto& f : todo) out.faces.push_back(f);
+  for (const auto& f : pending) out.faces.push_back(f);
   return out;
 }
 
