@@ -5,6 +5,8 @@
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 
+#include <xmmintrin.h>
+
 #include <algorithm>
 #include <memory>
 #include <mutex>
@@ -30,18 +32,27 @@ int num_threads() {
   return std::max(1, tbb::info::default_concurrency());
 }
 
+void set_deterministic_fp_mode() {
+  // Flush-to-zero and denormals-are-zero (MXCSR bits 15 and 6). Libraries may leave either set
+  // on pool threads (Embree recommends both), so a fixed mode on every chunk keeps results
+  // independent of what ran earlier in the process.
+  _mm_setcsr(_mm_getcsr() | 0x8040u);
+}
+
 void parallel_for(int64_t begin, int64_t end, int64_t grain,
                   const std::function<void(int64_t, int64_t, int64_t)>& fn) {
   if (end <= begin) return;
   if (grain < 1) grain = 1;
   const int64_t chunks = parallel_chunk_count(begin, end, grain);
   if (chunks == 1 || num_threads() == 1) {
+    set_deterministic_fp_mode();
     for (int64_t c = 0; c < chunks; ++c) fn(begin + c * grain, std::min(end, begin + (c + 1) * grain), c);
     return;
   }
   tbb::parallel_for(
       tbb::blocked_range<int64_t>(0, chunks, 1),
       [&](const tbb::blocked_range<int64_t>& r) {
+        set_deterministic_fp_mode();
         for (int64_t c = r.begin(); c < r.end(); ++c)
           fn(begin + c * grain, std::min(end, begin + (c + 1) * grain), c);
       },

@@ -16,6 +16,10 @@ int num_threads();
 void parallel_for(int64_t begin, int64_t end, int64_t grain,
                   const std::function<void(int64_t, int64_t, int64_t)>& fn);
 
+// Sets flush-to-zero / denormals-are-zero on the calling thread; parallel_for does this on every
+// chunk, so floating-point results do not depend on the thread's history.
+void set_deterministic_fp_mode();
+
 // Number of chunks parallel_for will use for the range, for sizing per-chunk outputs.
 inline int64_t parallel_chunk_count(int64_t begin, int64_t end, int64_t grain) {
   if (end <= begin) return 0;

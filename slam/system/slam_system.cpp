@@ -229,6 +229,7 @@ Status run_slam(const SlamOptions& opt_in, const FrameSource& source, const std:
                          " is not available in this version; use sync (deterministic)");
   if (source.size() == 0) return Status::Error(source.summary().root + ": the dataset has no frames");
   if (opt.system.threads > 0) set_num_threads(opt.system.threads);
+  set_deterministic_fp_mode();
   const PinholeCamera cam = source.camera();
   const size_t n_frames =
       opt.system.max_frames > 0 ? std::min<size_t>(source.size(), opt.system.max_frames) : source.size();
