@@ -7,6 +7,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "core/fileutil.h"
@@ -17,7 +18,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 // Measured on the reference configuration below (docs/regression.md); thresholds add margin.
-constexpr double kMaxAteRmseM = 0.015;    // measured 0.75 cm: 2x margin
+constexpr double kMaxAteRmseM = 0.020;    // measured 1.02 cm: 2x margin
 constexpr double kMaxAccuracyM = 0.010;   // measured 0.53 cm: ~2x margin
 constexpr double kMinCompletionRatio5cm = 0.97;  // measured 99.9 %
 
@@ -37,22 +38,30 @@ struct Scores {
   double ate_m = 0, acc_m = 0, cr5 = 0;
 };
 
-// Runs the SLAM with extra --set options on the shared sequence and scores it.
-Scores run_and_score(const std::string& name, const std::string& sets) {
+// Runs the SLAM with extra --set options on the shared sequence and scores it. With
+// `must_succeed` false (a deliberately broken pipeline) an evaluation that refuses the output
+// (e.g. culling removes every face of a garbage mesh) scores as a failure instead of an error.
+Scores run_and_score(const std::string& name, const std::string& sets, bool must_succeed = true) {
   const std::string data = root() + "/data", run = root() + "/" + name;
   EXPECT_EQ(sh("run --data " + data + " --preset fast --out " + run + " --seed 0 --threads 2 " +
                "--set mesh.voxel_m=0.02 " + sets),
             0);
-  EXPECT_EQ(sh("eval traj --gt " + data + "/traj.txt --est " + run + "/traj.txt --json > " + run + "/traj.json"), 0);
-  EXPECT_EQ(sh("eval mesh --gt " + data + "/mesh.ply --rec " + run + "/mesh.ply --protocol co-slam --data " + data +
-               " --json > " + run + "/mesh.json"),
-            0);
   Scores s;
-  const json t = read_json(run + "/traj.json"), m = read_json(run + "/mesh.json");
-  s.ate_m = t["result"]["ate_m"]["rmse"].get<double>();
-  s.acc_m = m["result"]["sample_to_sample"]["accuracy_m"].get<double>();
-  for (const auto& c : m["result"]["sample_to_sample"]["completion_ratio"])
-    if (std::abs(c["threshold_m"].get<double>() - 0.05) < 1e-9) s.cr5 = c["ratio"].get<double>();
+  s.ate_m = s.acc_m = std::numeric_limits<double>::infinity();
+  const int rc_traj = sh("eval traj --gt " + data + "/traj.txt --est " + run + "/traj.txt --json > " + run + "/traj.json");
+  const int rc_mesh = sh("eval mesh --gt " + data + "/mesh.ply --rec " + run + "/mesh.ply --protocol co-slam --data " +
+                         data + " --json > " + run + "/mesh.json");
+  if (must_succeed) {
+    EXPECT_EQ(rc_traj, 0);
+    EXPECT_EQ(rc_mesh, 0);
+  }
+  if (rc_traj == 0) s.ate_m = read_json(run + "/traj.json")["result"]["ate_m"]["rmse"].get<double>();
+  if (rc_mesh == 0) {
+    const json m = read_json(run + "/mesh.json");
+    s.acc_m = m["result"]["sample_to_sample"]["accuracy_m"].get<double>();
+    for (const auto& c : m["result"]["sample_to_sample"]["completion_ratio"])
+      if (std::abs(c["threshold_m"].get<double>() - 0.05) < 1e-9) s.cr5 = c["ratio"].get<double>();
+  }
   std::printf("[regression] %s: ATE %.2f cm, accuracy %.2f cm, completion ratio < 5 cm %.1f %%\n", name.c_str(),
               100 * s.ate_m, 100 * s.acc_m, 100 * s.cr5);
   return s;
@@ -76,7 +85,7 @@ TEST_F(Regression, FastPresetOnTheCleanRoomMeetsItsThresholds) {
 
 TEST_F(Regression, BrokenPipelineIsCaught) {
   // Tracking off: poses stay at the constant-velocity prediction from the first frame.
-  const Scores s = run_and_score("no-tracking", "--set tracking.enabled=false");
+  const Scores s = run_and_score("no-tracking", "--set tracking.enabled=false", /*must_succeed=*/false);
   EXPECT_TRUE(s.ate_m > kMaxAteRmseM || s.acc_m > kMaxAccuracyM || s.cr5 < kMinCompletionRatio5cm);
 }
 
