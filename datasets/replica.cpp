@@ -81,6 +81,26 @@ Result<CamJson> read_cam_json(const std::string& path) {
   return out;
 }
 
+Status apply_cam_json(const std::string& root, bool synthetic, SequenceSpec* spec) {
+  const std::string cam_path = join_path(root, "cam.json");
+  if (is_file(cam_path)) {
+    auto cam = read_cam_json(cam_path);
+    if (!cam) return cam.status();
+    spec->native_camera = cam->camera;
+    spec->intrinsics_source = cam_path;
+    if (cam->depth_scale) spec->depth_scale = *cam->depth_scale;
+    for (const auto& k : cam->unknown_keys) {
+      const std::string w = cam_path + ": unknown key '" + k + "' ignored";
+      spec->summary.warnings.push_back(w);
+      log_warning(w);
+    }
+  } else if (synthetic) {
+    return error_at(cam_path, "file not found (a synthetic dataset needs its cam.json: width, height, "
+                              "fx, fy, cx, cy, depth_scale)");
+  }
+  return Status::Ok();
+}
+
 Result<std::unique_ptr<FrameSource>> open_replica(const std::string& root, const DatasetOptions& options,
                                                   bool synthetic) {
   const std::string type = synthetic ? "synthetic" : "replica";
@@ -116,22 +136,7 @@ Result<std::unique_ptr<FrameSource>> open_replica(const std::string& root, const
   spec.native_camera = replica_default_camera();
   spec.intrinsics_source = "the built-in Replica intrinsics";
   spec.depth_scale = kReplicaDepthScale;
-  const std::string cam_path = join_path(root, "cam.json");
-  if (is_file(cam_path)) {
-    auto cam = read_cam_json(cam_path);
-    if (!cam) return cam.status();
-    spec.native_camera = cam->camera;
-    spec.intrinsics_source = cam_path;
-    if (cam->depth_scale) spec.depth_scale = *cam->depth_scale;
-    for (const auto& k : cam->unknown_keys) {
-      const std::string w = cam_path + ": unknown key '" + k + "' ignored";
-      spec.summary.warnings.push_back(w);
-      log_warning(w);
-    }
-  } else if (synthetic) {
-    return error_at(cam_path, "file not found (a synthetic dataset needs its cam.json: width, height, "
-                              "fx, fy, cx, cy, depth_scale)");
-  }
+  if (Status st = apply_cam_json(root, synthetic, &spec); !st) return st;
   if (options.intrinsics) {
     spec.native_camera = *options.intrinsics;
     spec.intrinsics_source = "the intrinsics option";

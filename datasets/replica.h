@@ -25,6 +25,11 @@ struct CamJson {
 };
 Result<CamJson> read_cam_json(const std::string& path);
 
+// Applies ROOT/cam.json to a loader's spec (camera, depth scale, warnings for unknown keys);
+// required when `synthetic`, optional otherwise.
+struct SequenceSpec;
+Status apply_cam_json(const std::string& root, bool synthetic, SequenceSpec* spec);
+
 // `synthetic` requires cam.json and records mesh.ply / bounds.json when present.
 Result<std::unique_ptr<FrameSource>> open_replica(const std::string& root, const DatasetOptions& options,
                                                   bool synthetic = false);

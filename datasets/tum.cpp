@@ -211,23 +211,8 @@ Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const Dat
   spec.native_camera = tum_camera_for_folder(root, &sequence, &known);
   spec.intrinsics_source = "the built-in TUM fr" + std::to_string(sequence) + " calibration";
   spec.depth_scale = kTumDepthScale;
-  const std::string cam_path = join_path(root, "cam.json");
-  const bool has_cam_json = is_file(cam_path);
-  if (has_cam_json) {
-    auto cam = read_cam_json(cam_path);
-    if (!cam) return cam.status();
-    spec.native_camera = cam->camera;
-    spec.intrinsics_source = cam_path;
-    if (cam->depth_scale) spec.depth_scale = *cam->depth_scale;
-    for (const auto& k : cam->unknown_keys) {
-      const std::string w = cam_path + ": unknown key '" + k + "' ignored";
-      spec.summary.warnings.push_back(w);
-      log_warning(w);
-    }
-  } else if (synthetic) {
-    return error_at(cam_path, "file not found (a synthetic dataset needs its cam.json: width, height, "
-                              "fx, fy, cx, cy, depth_scale)");
-  }
+  const bool has_cam_json = is_file(join_path(root, "cam.json"));
+  if (Status st = apply_cam_json(root, synthetic, &spec); !st) return st;
   if (synthetic) {
     const std::string mesh = join_path(root, "mesh.ply"), bounds = join_path(root, "bounds.json");
     if (is_file(mesh)) spec.summary.mesh_path = mesh;

@@ -20,6 +20,7 @@
 #include "core/status.h"
 #include "core/trajectory.h"
 #include "datasets/dataset.h"
+#include "datasets/replica.h"
 #include "eval/culling.h"
 #include "eval/depth_l1.h"
 #include "eval/icp.h"
@@ -168,33 +169,11 @@ struct MeshOptions {
   bool no_icp = false, json = false;
 };
 
+// The datasets' cam.json reader (the same file the loaders and `unislam synth` use).
 PinholeCamera read_cam_json_file(const std::string& path, double* depth_scale) {
-  const std::string text = value_or_throw(read_file(path));
-  json j = json::parse(text, nullptr, false);
-  if (j.is_discarded() || !j.is_object())
-    throw InputError(format_error(path, 0, "expected a JSON object {width, height, fx, fy, cx, cy[, depth_scale]}"));
-  PinholeCamera k;
-  auto get = [&](const char* key, bool required, double* out) {
-    if (!j.contains(key)) {
-      if (required) throw InputError(format_error(path, 0, std::string("missing key '") + key + "'"));
-      return;
-    }
-    if (!j[key].is_number()) throw InputError(format_error(path, 0, std::string("'") + key + "' must be a number"));
-    *out = j[key].get<double>();
-  };
-  double w = 0, h = 0;
-  get("width", true, &w);
-  get("height", true, &h);
-  get("fx", true, &k.fx);
-  get("fy", true, &k.fy);
-  get("cx", true, &k.cx);
-  get("cy", true, &k.cy);
-  if (depth_scale) get("depth_scale", false, depth_scale);
-  k.width = static_cast<int>(w);
-  k.height = static_cast<int>(h);
-  const std::string problem = k.validate();
-  if (!problem.empty()) throw InputError(format_error(path, 0, problem));
-  return k;
+  CamJson c = value_or_throw(read_cam_json(path));
+  if (depth_scale && c.depth_scale) *depth_scale = *c.depth_scale;
+  return c.camera;
 }
 
 std::vector<SE3d> read_pose_list(const std::string& path) {
