@@ -16,7 +16,7 @@ namespace unislam::app {
 namespace {
 
 struct RunArgs {
-  std::string data, dataset = "auto", config, preset = "paper", out = "run-out";
+  std::string data, dataset = "auto", config, preset, out = "run-out";
   int frames = 0;
   int64_t seed = -1;
   int threads = 0;
@@ -34,11 +34,14 @@ int run_command(const RunArgs& a) {
   DatasetOptions dopt;
   dopt.prefetch_frames = 0;
   auto src = value_or_throw(open_dataset(a.data, a.dataset, dopt));
-  const std::string family = src->type_name();
-  SlamOptions opt = value_or_throw(preset_options(a.preset, family));
   Config cfg;
   if (!a.config.empty()) cfg = value_or_throw(Config::load(a.config));
   for (const auto& s : a.sets) ok_or_throw(cfg.set_from_string(s, "--set"));
+  // The preset: --preset, else the config's `preset`, else paper. The family whose paper values
+  // apply: the config's `dataset`, else the dataset's loader type.
+  const std::string preset = !a.preset.empty() ? a.preset : value_or_throw(cfg.get_string("preset", "paper"));
+  const std::string family = value_or_throw(cfg.get_string("dataset", src->type_name()));
+  SlamOptions opt = value_or_throw(preset_options(preset, family));
   if (a.frames > 0) cfg.set("system.max_frames", std::to_string(a.frames), "--frames");
   if (a.seed >= 0) cfg.set("system.seed", std::to_string(a.seed), "--seed");
   if (a.threads > 0) cfg.set("system.threads", std::to_string(a.threads), "--threads");
@@ -69,7 +72,7 @@ CommandRegistrar reg({"run",
                         sub->add_option("--data", a->data, "dataset folder");
                         sub->add_option("--dataset", a->dataset, "auto|replica|tum|scannet|synthetic")->capture_default_str();
                         sub->add_option("--config", a->config, "YAML config (inherit_from supported)");
-                        sub->add_option("--preset", a->preset, "paper|fast")->capture_default_str();
+                        sub->add_option("--preset", a->preset, "paper|fast (default: the config's preset, else paper)");
                         sub->add_option("--out", a->out, "run directory")->capture_default_str();
                         sub->add_option("--frames", a->frames, "process at most N frames (0 = all)");
                         sub->add_option("--seed", a->seed, "random seed (default: system.seed)");

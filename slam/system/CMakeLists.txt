@@ -2,7 +2,7 @@
 unislam_add_library(unislam_system SOURCES options.cpp DEPS unislam_core PRIVATE_DEPS yaml-cpp)
 set_source_files_properties(options.cpp PROPERTIES COMPILE_OPTIONS "-Wno-dangling-pointer")
 if(TARGET unislam_tracking AND TARGET unislam_mapping AND TARGET unislam_mesh AND TARGET unislam_datasets)
-  target_sources(unislam_system PRIVATE slam_system.cpp)
+  target_sources(unislam_system PRIVATE slam_system.cpp run_state.cpp)
   target_link_libraries(unislam_system PUBLIC unislam_tracking unislam_mapping unislam_mesh unislam_datasets
                         PRIVATE nlohmann_json::nlohmann_json)
 endif()

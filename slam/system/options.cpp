@@ -85,6 +85,7 @@ void visit(SlamOptions& o, V& v) {
   v("mesh.write", o.mesh.write, "write mesh.ply at the end of the run");
   auto& s = o.system;
   v("system.mode", s.mode, "sync (deterministic) | threaded (tracking and mapping concurrently)");
+  v("system.max_lead", s.max_lead, "threaded mode: frames tracking may run ahead of mapping");
   v("system.seed", s.seed, "random seed");
   v("system.threads", s.threads, "worker threads (0 = all cores)");
   v("system.checkpoint_every", s.checkpoint_every, "frames between checkpoints (0 = only at the end)");
@@ -293,6 +294,7 @@ std::string SlamOptions::validate() const {
       positive("mapping.covisibility_points", mapping.covisibility_points),
       non_negative("mapping.loop_min_gap_frames", mapping.loop_min_gap_frames),
       positive("mesh.voxel_m", mesh.voxel_m), non_negative("system.threads", system.threads),
+      positive("system.max_lead", system.max_lead),
       non_negative("system.checkpoint_every", system.checkpoint_every),
       non_negative("system.render_every", system.render_every),
       non_negative("system.bounds_margin_m", system.bounds_margin_m),

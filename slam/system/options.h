@@ -91,6 +91,7 @@ struct MeshOptions {
 
 struct SystemOptions {
   std::string mode = "sync";       // sync (deterministic) | threaded (tracking and mapping concurrently)
+  int max_lead = 5;                // threaded: frames tracking may run ahead of mapping
   uint64_t seed = 0;
   int threads = 0;                 // 0 = all cores
   int checkpoint_every = 50;       // frames between checkpoints (0 = only at the end)

@@ -1,0 +1,45 @@
+# Uni-SLAM on ScanNet: the paper's values (docs/slam.md, method.md; paper supp. A.1).
+# Use: unislam run --data DIR --config configs/scannet.yaml
+# Every key here equals the `paper` preset for the scannet family; they are spelled out so that
+# a reader sees the hyperparameters and can copy this file to change them. `unislam run
+# --list-keys` lists every other key. Scene bounds come from the dataset (bounds.json) or
+# system.bounds; without either they are estimated from the first frame (with a warning).
+preset: paper
+dataset: scannet
+field:
+  voxel_m: 0.02                # finest grid cell
+  levels: 16
+  features_per_level: 2
+  base_resolution: 16
+  log2_table_geometry: 16
+  log2_table_appearance: 16
+  hidden_width: 32
+  hidden_layers: 2
+render:
+  n_stratified: 32
+  n_surface: 10
+  truncation_m: 0.06
+  beta_init: 10.0
+  learn_beta: true
+  pixel_uncertainty_threshold: 0.01   # CF = 1 when (1 - p)^2 <= this
+tracking:
+  iterations: 20
+  rays: 2000
+  edge_margin_px: 75
+  lr_translation: 0.0005
+  lr_rotation: 0.003
+mapping:
+  every: 5                     # constant mapping with global BA every n frames
+  rays: 4000
+  iterations: 20
+  first_frame_iterations: 200
+  lr_grid: 0.05
+  lr_decoder: 0.005
+  lr_pose: 0.001
+  ba: global+local+llco
+  uncertainty_threshold: 0.001 # image-level beta that activates local BA
+  local_window: 20
+  loop_threshold: 0.95
+  loop_min_gap_frames: 100
+mesh:
+  voxel_m: 0.01

@@ -1,0 +1,45 @@
+# Uni-SLAM on sequences made by `unislam synth`: the Replica values (the generator imitates
+# Replica: 640x480, depth in metres, exact poses). Use: unislam run --data DIR --config configs/synthetic.yaml
+# Every key here equals the `paper` preset for the synthetic family; they are spelled out so that
+# a reader sees the hyperparameters and can copy this file to change them. `unislam run
+# --list-keys` lists every other key. Scene bounds come from the dataset (bounds.json) or
+# system.bounds; without either they are estimated from the first frame (with a warning).
+preset: paper
+dataset: synthetic
+field:
+  voxel_m: 0.01                # finest grid cell
+  levels: 16
+  features_per_level: 2
+  base_resolution: 16
+  log2_table_geometry: 16
+  log2_table_appearance: 19
+  hidden_width: 32
+  hidden_layers: 2
+render:
+  n_stratified: 32
+  n_surface: 10
+  truncation_m: 0.06
+  beta_init: 10.0
+  learn_beta: true
+  pixel_uncertainty_threshold: 0.01   # CF = 1 when (1 - p)^2 <= this
+tracking:
+  iterations: 8
+  rays: 2000
+  edge_margin_px: 0
+  lr_translation: 0.002
+  lr_rotation: 0.001
+mapping:
+  every: 4                     # constant mapping with global BA every n frames
+  rays: 4000
+  iterations: 13
+  first_frame_iterations: 200
+  lr_grid: 0.05
+  lr_decoder: 0.005
+  lr_pose: 0.001
+  ba: global+local+llco
+  uncertainty_threshold: 0.001 # image-level beta that activates local BA
+  local_window: 20
+  loop_threshold: 0.95
+  loop_min_gap_frames: 100
+mesh:
+  voxel_m: 0.01

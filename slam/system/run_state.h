@@ -1,0 +1,137 @@
+// The state of one SLAM run and its two stages, shared by the synchronous loop and the
+// two-thread loop (slam_system.cpp): the tracking stage (constant-velocity prediction, pose
+// optimisation against a field) and the mapping stage (co-visibility, the BA decision of the
+// algorithm box, mapping calls, keyframe insertion, pose write-back), plus checkpoints and the
+// final outputs. Internal to unislam_system.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/rng.h"
+#include "core/se3.h"
+#include "datasets/frame_source.h"
+#include "slam/field/scene_field.h"
+#include "slam/mapping/covisibility.h"
+#include "slam/mapping/keyframe_database.h"
+#include "slam/mapping/mapper.h"
+#include "slam/render/renderer.h"
+#include "slam/system/options.h"
+#include "slam/tracking/tracker.h"
+
+namespace unislam::detail {
+
+using json = nlohmann::json;
+
+double now_s();
+
+// Run totals. In the threaded loop the tracking thread writes only the tracking and frame-count
+// members and the mapping thread only the mapping and BA members (distinct objects, no race).
+struct Totals {
+  double tracking_s = 0, mapping_s = 0;
+  int64_t tracking_iters = 0, mapping_iters = 0;
+  int local_ba = 0, llco = 0, global_ba = 0, failed_frames = 0, no_depth_frames = 0;
+  double elapsed_s = 0;  // accumulated over resumed segments
+  json to_json() const;
+  void from_json(const json& j);
+};
+
+// What tracking found for a frame, handed to the mapping stage.
+struct TrackOutcome {
+  SE3d pose = SE3d::Identity();
+  bool tracked = false;
+  double uncertainty = 0;
+  size_t valid_depth = 0;
+};
+
+class RunState {
+ public:
+  RunState(const SlamOptions& opt, const FrameSource& source, std::string out_dir);
+
+  // Loads the last complete checkpoint when there is one (resume); else a fresh start.
+  Status load_checkpoint();
+  // Writes config.resolved.yaml (again once bounds are known).
+  Status write_config() const;
+
+  // The first readable frame i: ground-truth (or identity) pose, bounds, field creation and the
+  // first mapping.
+  Status initialise(size_t i, const RgbdFrame& frame, json* fst);
+
+  // Constant-velocity prediction from the two previous poses (thread-safe).
+  SE3d predict(size_t i) const;
+  // Optimises the pose of frame i against `field` (the live field, or the tracking thread's
+  // snapshot) with `renderer` and `rng`; fills the tracking part of `fst`.
+  TrackOutcome track(size_t i, const RgbdFrame& frame, const field::SceneField<float>& field,
+                     render::Renderer<float>& renderer, Rng& rng, json* fst);
+  // The mapping part of the algorithm box for frame i: co-visibility with every keyframe, then
+  // local BA (uncertain frame) or LLCO (old co-visible keyframe), then constant mapping every n
+  // frames; refined poses are written back; a mapped frame becomes a keyframe. Fills `fst` and
+  // returns the events run. `reassess`: the frame was tracked against an older snapshot of the
+  // map (threaded loop), so its image-level uncertainty is measured again against the live map
+  // before the local-BA decision, which thus sees the map the synchronous loop would.
+  json map(size_t i, const RgbdFrame& frame, const TrackOutcome& tracked, Rng& rng, json* fst, bool reassess = false);
+  // A frame that cannot be read: constant-velocity pose, reported.
+  void record_failed_frame(size_t i, const std::string& why, json* fst);
+  // renders/ every k frames (warnings only).
+  void maybe_render(size_t i, const RgbdFrame& frame);
+
+  Status checkpoint(size_t next_frame);
+  // Trajectories, mesh, stats.json and the final checkpoint.
+  Status finish();
+
+  void set_pose(size_t i, const SE3d& p);
+  SE3d pose(size_t i) const;
+
+  const SlamOptions& options() const { return opt_; }
+  size_t n_frames() const { return n_frames_; }
+  size_t start() const { return start_; }
+  const PinholeCamera& camera() const { return cam_; }
+  bool has_field() const { return field_ != nullptr; }
+  const field::SceneField<float>& field() const { return *field_; }
+  Rng& rng() { return rng_; }
+  Rng& mapper_rng() { return mapper_rng_; }
+  json& frame_stats() { return frame_stats_; }
+  Totals& totals() { return totals_; }
+  render::Renderer<float>& renderer() { return renderer_; }  // the mapping stage's
+  // A renderer with the run's sampling settings (each thread needs its own scratch buffers).
+  render::Renderer<float> make_renderer() const;
+  double elapsed_s() const { return totals_.elapsed_s + (now_s() - segment_start_); }
+  // Called after every mapping call with the updated field (the threaded loop publishes it to
+  // the tracking thread); empty in the synchronous loop.
+  std::function<void(const field::SceneField<float>&)> on_field_updated;
+
+ private:
+  SlamOptions opt_;
+  const FrameSource& source_;
+  PinholeCamera cam_;
+  std::string out_dir_, ckpt_dir_;
+  size_t n_frames_ = 0, start_ = 0;
+
+  KeyframeDatabase kfs_;
+  mutable std::mutex poses_mu_;
+  std::vector<SE3d> poses_;
+  Rng rng_, mapper_rng_;
+  json frame_stats_ = json::array();
+  Totals totals_;
+  std::unique_ptr<field::SceneField<float>> field_;
+  std::unique_ptr<field::FieldOptimizer<float>> optimizer_;
+  field::FieldOptimizerConfig oc_;
+
+  render::Renderer<float> renderer_;
+  Tracker tracker_;
+  Tracker reassess_tracker_;  // the mapping thread's, for re-assessing uncertainty
+  Mapper mapper_, map_only_;
+  CovisibilityOptions co_;
+  bool use_global_ = false, use_local_ = false, use_llco_ = false;
+  double segment_start_ = 0;
+  double last_uncertainty_ = 0;  // the tracking stage's, for frames it cannot track
+
+  field::SceneFieldConfig field_config(const std::vector<double>& b) const;
+};
+
+}  // namespace unislam::detail
