@@ -25,6 +25,7 @@ double now_s() {
 
 json Totals::to_json() const {
   return {{"tracking_s", tracking_s}, {"mapping_s", mapping_s}, {"tracking_iterations", tracking_iters},
+          {"retracking_s", retracking_s}, {"retracking_iterations", retracking_iters},
           {"mapping_iterations", mapping_iters}, {"local_ba", local_ba}, {"llco", llco}, {"global_ba", global_ba},
           {"failed_frames", failed_frames}, {"no_depth_frames", no_depth_frames}, {"elapsed_s", elapsed_s}};
 }
@@ -40,6 +41,8 @@ void Totals::from_json(const json& j) {
   failed_frames = j.at("failed_frames");
   no_depth_frames = j.at("no_depth_frames");
   elapsed_s = j.at("elapsed_s");
+  retracking_s = j.value("retracking_s", 0.0);
+  retracking_iters = j.value("retracking_iterations", int64_t{0});
 }
 
 namespace {
@@ -250,7 +253,7 @@ RunState::RunState(const SlamOptions& opt, const FrameSource& source, std::strin
       mapper_rng_(opt.system.seed ^ kMapperStreamSalt),
       renderer_(sampling_config(opt.render)),
       tracker_(tracker_config(opt)),
-      reassess_tracker_(tracker_config(opt)),
+      retracker_(tracker_config(opt)),
       mapper_(mapper_config(opt, opt.mapping.optimize_keyframe_poses && opt.mapping.ba != "none")),
       map_only_(mapper_config(opt, false)) {
   n_frames_ = opt_.system.max_frames > 0 ? std::min<size_t>(source.size(), opt_.system.max_frames) : source.size();
@@ -340,6 +343,11 @@ SE3d RunState::pose(size_t i) const {
   return poses_[i];
 }
 
+std::vector<SE3d> RunState::poses_before(size_t n) const {
+  std::lock_guard<std::mutex> lock(poses_mu_);
+  return std::vector<SE3d>(poses_.begin(), poses_.begin() + std::min(n, poses_.size()));
+}
+
 SE3d RunState::predict(size_t i) const {
   std::lock_guard<std::mutex> lock(poses_mu_);
   if (i == 0) return SE3d::Identity();
@@ -388,9 +396,9 @@ Status RunState::initialise(size_t i, const RgbdFrame& frame, json* fst) {
 }
 
 TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::SceneField<float>& field,
-                             render::Renderer<float>& renderer, Rng& rng, json* fst) {
+                             render::Renderer<float>& renderer, Rng& rng, json* fst, const SE3d* predicted_in) {
   TrackOutcome out;
-  const SE3d predicted = predict(i);
+  const SE3d predicted = predicted_in ? *predicted_in : predict(i);
   out.pose = predicted;
   out.uncertainty = last_uncertainty_;
   out.valid_depth = frame.valid_depth_count();
@@ -428,15 +436,26 @@ void RunState::record_failed_frame(size_t i, const std::string& why, json* fst) 
 }
 
 json RunState::map(size_t i, const RgbdFrame& frame, const TrackOutcome& tracked_in, Rng& rng, json* fst,
-                   bool reassess) {
+                   bool retrack) {
   json events = json::array();
   TrackOutcome tracked = tracked_in;
-  SE3d pose = tracked.pose;
-  if (reassess && use_local_ && tracked.tracked) {
-    tracked.uncertainty = reassess_tracker_.image_uncertainty(*field_, renderer_, frame, cam_, pose, rng);
+  if (retrack && tracked.tracked) {
+    const double t0 = now_s();
+    const TrackResult tr = retracker_.track(*field_, renderer_, frame, cam_, tracked.pose, rng);
+    const double dt = now_s() - t0;
+    totals_.retracking_s += dt;
+    totals_.retracking_iters += tr.iterations;
+    if (tr.tracked) {
+      tracked.pose = tr.world_from_cam;
+      tracked.uncertainty = tr.image_uncertainty;
+      set_pose(i, tracked.pose);
+    }
+    (*fst)["retracking"] = {{"iterations", tr.iterations}, {"first_loss", tr.first_loss}, {"best_loss", tr.best_loss},
+                            {"ms", dt * 1e3}};
     (*fst)["uncertainty_at_tracking"] = tracked_in.uncertainty;
     (*fst)["uncertainty"] = tracked.uncertainty;
   }
+  SE3d pose = tracked.pose;
   // Co-visibility with every keyframe, after tracking (supp. A.3).
   std::vector<double> scores(kfs_.size(), 0.0);
   if (tracked.valid_depth > 0) {
@@ -463,7 +482,6 @@ json RunState::map(size_t i, const RgbdFrame& frame, const TrackOutcome& tracked
     // BA refined keyframe poses: write them back to the trajectory.
     for (int k : window) set_pose(kfs_[k].frame_index, kfs_[k].world_from_cam);
     mapped = true;
-    if (on_field_updated) on_field_updated(*field_);
   };
   const int local_iters = opt_.mapping.iterations * opt_.mapping.local_iteration_factor;
   if (use_local_ && tracked.tracked && tracked.uncertainty > opt_.mapping.uncertainty_threshold) {

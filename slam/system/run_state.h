@@ -37,6 +37,8 @@ struct Totals {
   int64_t tracking_iters = 0, mapping_iters = 0;
   int local_ba = 0, llco = 0, global_ba = 0, failed_frames = 0, no_depth_frames = 0;
   double elapsed_s = 0;  // accumulated over resumed segments
+  double retracking_s = 0;     // threaded loop: frames tracked again against the live map
+  int64_t retracking_iters = 0;
   json to_json() const;
   void from_json(const json& j);
 };
@@ -66,15 +68,19 @@ class RunState {
   SE3d predict(size_t i) const;
   // Optimises the pose of frame i against `field` (the live field, or the tracking thread's
   // snapshot) with `renderer` and `rng`; fills the tracking part of `fst`.
+  // `predicted`: the initial pose (default: predict(i) from the shared trajectory).
   TrackOutcome track(size_t i, const RgbdFrame& frame, const field::SceneField<float>& field,
-                     render::Renderer<float>& renderer, Rng& rng, json* fst);
+                     render::Renderer<float>& renderer, Rng& rng, json* fst, const SE3d* predicted = nullptr);
   // The mapping part of the algorithm box for frame i: co-visibility with every keyframe, then
   // local BA (uncertain frame) or LLCO (old co-visible keyframe), then constant mapping every n
   // frames; refined poses are written back; a mapped frame becomes a keyframe. Fills `fst` and
-  // returns the events run. `reassess`: the frame was tracked against an older snapshot of the
-  // map (threaded loop), so its image-level uncertainty is measured again against the live map
-  // before the local-BA decision, which thus sees the map the synchronous loop would.
-  json map(size_t i, const RgbdFrame& frame, const TrackOutcome& tracked, Rng& rng, json* fst, bool reassess = false);
+  // returns the events run. `retrack`: the frame was tracked against an older snapshot of the
+  // map (threaded loop), so it is first tracked again against the live map from that pose; the
+  // mapping and the local-BA decision then see a pose and an uncertainty consistent with the map
+  // they change, as in the synchronous loop.
+  json map(size_t i, const RgbdFrame& frame, const TrackOutcome& tracked, Rng& rng, json* fst, bool retrack = false);
+  // The live field (the mapping stage's; the threaded loop copies it for the tracking thread).
+  const field::SceneField<float>& live_field() const { return *field_; }
   // A frame that cannot be read: constant-velocity pose, reported.
   void record_failed_frame(size_t i, const std::string& why, json* fst);
   // renders/ every k frames (warnings only).
@@ -101,9 +107,8 @@ class RunState {
   // A renderer with the run's sampling settings (each thread needs its own scratch buffers).
   render::Renderer<float> make_renderer() const;
   double elapsed_s() const { return totals_.elapsed_s + (now_s() - segment_start_); }
-  // Called after every mapping call with the updated field (the threaded loop publishes it to
-  // the tracking thread); empty in the synchronous loop.
-  std::function<void(const field::SceneField<float>&)> on_field_updated;
+  // Frames [0, n) of the shared trajectory (a consistent copy).
+  std::vector<SE3d> poses_before(size_t n) const;
 
  private:
   SlamOptions opt_;
@@ -124,7 +129,7 @@ class RunState {
 
   render::Renderer<float> renderer_;
   Tracker tracker_;
-  Tracker reassess_tracker_;  // the mapping thread's, for re-assessing uncertainty
+  Tracker retracker_;  // the mapping thread's, for re-tracking against the live map
   Mapper mapper_, map_only_;
   CovisibilityOptions co_;
   bool use_global_ = false, use_local_ = false, use_llco_ = false;

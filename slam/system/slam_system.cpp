@@ -10,6 +10,7 @@
 
 #include "core/fileutil.h"
 #include "core/parallel.h"
+#include "core/se3.h"
 #include "slam/system/run_state.h"
 
 namespace unislam {
@@ -105,12 +106,14 @@ Status sync_frame(RunState& st, const FrameSource& source, size_t i, const RunCo
   return stop_requested(control, i);
 }
 
-// The two-thread loop: this thread tracks every frame against the latest field the mapping
+// The two-thread loop: this thread tracks every frame against the latest map the mapping
 // thread has published; the mapping thread takes the tracked frames in order and runs the
-// mapping part of the algorithm box on the live field, publishing it after every mapping call.
-// The tracker may lead the mapper by at most system.max_lead frames. Checkpoints wait until the
-// mapper has caught up, so they are as complete as in the synchronous loop; the trajectory
-// depends on thread timing, so this mode is not deterministic.
+// mapping part of the algorithm box on the live field. After each frame it has mapped it
+// publishes the field together with the trajectory as that field has it, so the tracker's
+// constant-velocity prediction and its map are in the same gauge (BA moves both). The tracker
+// may lead the mapper by at most system.max_lead frames. Checkpoints wait until the mapper has
+// caught up, so they are as complete as in the synchronous loop; the trajectory depends on
+// thread timing, so this mode is not deterministic.
 Status threaded_loop(RunState& st, const FrameSource& source, size_t first, const RunControl& control) {
   struct Request {
     size_t i = 0;
@@ -118,6 +121,7 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
     TrackOutcome tracked;
     json fst;
     double t_start = 0;
+    uint64_t map_version = 0;  // the published map it was tracked against
   };
   std::mutex mu;
   std::condition_variable cv_request, cv_done;
@@ -126,18 +130,20 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
   bool closing = false;
   std::string last_events;
 
-  // The tracking thread's copy of the field; the mapper stages parameters, the tracker swaps
-  // them in at the start of a frame (the buffers trade places, so no allocation per publish).
-  field::SceneField<float> track_field = st.field();
-  render::Renderer<float> track_renderer = st.make_renderer();
-  std::mutex field_mu;
-  std::vector<float> staged;
-  uint64_t published = 0, taken = 0;
-  st.on_field_updated = [&](const field::SceneField<float>& f) {
-    std::lock_guard<std::mutex> lock(field_mu);
-    staged = f.params();
-    ++published;
+  // What the mapper publishes: parameters and the trajectory up to the frame it mapped. The
+  // tracker swaps the parameter buffer into its own field copy (the buffers trade places).
+  struct Published {
+    std::vector<float> params;
+    std::vector<SE3d> poses;
+    uint64_t version = 0;
   };
+  std::mutex pub_mu;
+  Published pub;
+  field::SceneField<float> track_field = st.live_field();
+  render::Renderer<float> track_renderer = st.make_renderer();
+  uint64_t taken = 0;         // the version the tracker holds (tracking thread)
+  uint64_t live_version = 0;  // the version of the live field (mapping thread)
+  std::vector<SE3d> history = st.poses_before(st.n_frames());  // the tracker's trajectory
 
   std::thread mapper([&] {
     set_deterministic_fp_mode();  // per thread (MXCSR)
@@ -152,7 +158,15 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
       }
       std::string names;
       if (r.frame) {
-        names = event_names(st.map(r.i, *r.frame, r.tracked, st.mapper_rng(), &r.fst, /*reassess=*/true));
+        const json events =
+            st.map(r.i, *r.frame, r.tracked, st.mapper_rng(), &r.fst, /*retrack=*/r.map_version != live_version);
+        names = event_names(events);
+        if (!events.empty()) {
+          std::lock_guard<std::mutex> lock(pub_mu);
+          pub.params = st.live_field().params();
+          pub.poses = st.poses_before(r.i + 1);
+          live_version = ++pub.version;
+        }
         st.maybe_render(r.i, *r.frame);
       }
       r.fst["ms"] = (now_s() - r.t_start) * 1e3;  // from reading the frame to mapping it
@@ -172,7 +186,6 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
     }
     cv_request.notify_all();
     if (mapper.joinable()) mapper.join();
-    st.on_field_updated = nullptr;
   };
   auto wait_until_mapped = [&](size_t until) {
     std::unique_lock<std::mutex> lock(mu);
@@ -180,26 +193,33 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
   };
 
   const size_t lead = static_cast<size_t>(st.options().system.max_lead);
+  const bool use_cv = st.options().tracking.constant_velocity;
   Status result = Status::Ok();
   for (size_t i = first; i < st.n_frames(); ++i) {
     wait_until_mapped(i > lead ? i - lead : 0);
     {
-      std::lock_guard<std::mutex> lock(field_mu);
-      if (taken != published) {
-        std::swap(track_field.params(), staged);
-        taken = published;
+      std::lock_guard<std::mutex> lock(pub_mu);
+      if (taken != pub.version) {
+        std::swap(track_field.params(), pub.params);
+        std::copy(pub.poses.begin(), pub.poses.end(), history.begin());
+        taken = pub.version;
       }
     }
+    const SE3d predicted = i >= 2 && use_cv ? constant_velocity(history[i - 2], history[i - 1])
+                                                       : history[i - 1];
     Request r;
     r.i = i;
+    r.map_version = taken;
     r.t_start = now_s();
     r.fst["frame"] = i;
     r.fst["timestamp"] = source.timestamp(i);
     auto fr = source.frame(i);
     if (!fr) {
       st.record_failed_frame(i, fr.status().message(), &r.fst);
+      history[i] = predicted;
     } else {
-      r.tracked = st.track(i, *fr, track_field, track_renderer, st.rng(), &r.fst);
+      r.tracked = st.track(i, *fr, track_field, track_renderer, st.rng(), &r.fst, &predicted);
+      history[i] = r.tracked.pose;
       size_t mapped;
       {
         std::lock_guard<std::mutex> lock(mu);

@@ -83,6 +83,15 @@ TEST_F(Regression, FastPresetOnTheCleanRoomMeetsItsThresholds) {
   EXPECT_GT(s.cr5, kMinCompletionRatio5cm);
 }
 
+// The two-thread loop is not deterministic; it must still meet the same thresholds (measured
+// 1.1 cm ATE on 100 frames against 0.9 cm for the synchronous loop, docs/slam.md).
+TEST_F(Regression, ThreadedModeMeetsTheSameThresholds) {
+  const Scores s = run_and_score("threaded", "--set system.mode=threaded");
+  EXPECT_LT(s.ate_m, kMaxAteRmseM);
+  EXPECT_LT(s.acc_m, kMaxAccuracyM);
+  EXPECT_GT(s.cr5, kMinCompletionRatio5cm);
+}
+
 TEST_F(Regression, BrokenPipelineIsCaught) {
   // Tracking off: poses stay at the constant-velocity prediction from the first frame.
   const Scores s = run_and_score("no-tracking", "--set tracking.enabled=false", /*must_succeed=*/false);

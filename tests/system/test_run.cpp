@@ -75,6 +75,49 @@ TEST_F(SlamRun, ResumedRunEndsWithTheUninterruptedTrajectory) {
   ASSERT_EQ(b->size(), 14u);
   for (size_t i = 0; i < a->size(); ++i)
     EXPECT_EQ(a->world_from_cam[i].matrix(), b->world_from_cam[i].matrix()) << "frame " << i;
+  auto gt = read_trajectory(root_ + "/data/traj.txt", TrajectoryFormat::kReplica);
+  double worst = 0;
+  for (size_t i = 0; i < a->size(); ++i)
+    worst = std::max(worst, (a->world_from_cam[i].translation() - gt->world_from_cam[i].translation()).norm());
+  std::printf("sync: worst position error %.4f m\n", worst);
+}
+
+// The two-thread loop is not deterministic, so it is checked for completeness and sanity: every
+// frame gets a finite pose near the ground truth of this easy sequence, and an interrupted
+// threaded run resumes from its checkpoint to the end.
+TEST_F(SlamRun, ThreadedRunTracksEveryFrameAndResumes) {
+  auto src = open_dataset(root_ + "/data", "auto");
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  SlamOptions o = small_options();
+  o.system.mode = "threaded";
+  o.system.max_lead = 3;
+  o.tracking.iterations = 12;
+  o.tracking.rays = 512;
+  const std::string dir = root_ + "/threaded";
+  RunControl stop;
+  stop.stop_after_frames = 7;
+  EXPECT_FALSE(run_slam(o, **src, dir, stop).ok());
+  EXPECT_TRUE(fs::exists(dir + "/checkpoint/state.json"));
+  RunControl resume;
+  resume.resume = true;
+  ASSERT_TRUE(run_slam(o, **src, dir, resume).ok());
+  auto est = read_trajectory(dir + "/traj.txt", TrajectoryFormat::kReplica);
+  auto gt = read_trajectory(root_ + "/data/traj.txt", TrajectoryFormat::kReplica);
+  ASSERT_TRUE(est.ok() && gt.ok());
+  ASSERT_EQ(est->size(), 14u);
+  double worst = 0;
+  for (size_t i = 0; i < est->size(); ++i) {
+    worst = std::max(worst, (est->world_from_cam[i].translation() - gt->world_from_cam[i].translation()).norm());
+    EXPECT_TRUE(est->world_from_cam[i].matrix().allFinite()) << "frame " << i;
+    // 14 frames of 1.5 cm steps: a tracked pose stays within 10 cm of the truth, where a broken
+    // loop (no tracking, wrong map) drifts by the path length.
+    EXPECT_LT((est->world_from_cam[i].translation() - gt->world_from_cam[i].translation()).norm(), 0.10)
+        << "frame " << i;
+  }
+  std::printf("threaded: worst position error %.4f m\n", worst);
+  auto stats = read_file(dir + "/stats.json");
+  ASSERT_TRUE(stats.ok());
+  EXPECT_NE(stats->find("\"mode\": \"threaded\""), std::string::npos);
 }
 
 }  // namespace
