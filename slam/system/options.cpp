@@ -294,7 +294,6 @@ std::string SlamOptions::validate() const {
       positive("mapping.covisibility_points", mapping.covisibility_points),
       non_negative("mapping.loop_min_gap_frames", mapping.loop_min_gap_frames),
       positive("mesh.voxel_m", mesh.voxel_m), non_negative("system.threads", system.threads),
-      positive("system.max_lead", system.max_lead),
       non_negative("system.checkpoint_every", system.checkpoint_every),
       non_negative("system.render_every", system.render_every),
       non_negative("system.bounds_margin_m", system.bounds_margin_m),
@@ -316,6 +315,9 @@ std::string SlamOptions::validate() const {
   if (std::find(kBa.begin(), kBa.end(), mapping.ba) == kBa.end())
     return "option 'mapping.ba' must be one of none, global, local, global+local, global+local+llco; got '" +
            mapping.ba + "'";
+  // max_lead = 1 keeps the tracker exactly one mapping behind on every frame; measured, that
+  // diverged (ATE > 1 m on the clean room, docs/slam.md), where 2 and 5 track like sync mode.
+  if (system.max_lead < 2) return "option 'system.max_lead' must be >= 2, got " + std::to_string(system.max_lead);
   if (system.mode != "sync" && system.mode != "threaded")
     return "option 'system.mode' must be sync or threaded, got '" + system.mode + "'";
   if (!system.bounds.empty()) {

@@ -563,6 +563,7 @@ Status RunState::checkpoint(size_t next_frame) {
 
 Status RunState::finish() {
   Status s;
+  const double loop_elapsed = elapsed_s();  // tracking and mapping of every frame (the paper's FPS)
   // Trajectories (Replica and TUM formats).
   Trajectory traj;
   for (size_t i = 0; i < n_frames_; ++i) traj.push_back(source_.timestamp(i), pose(i));
@@ -619,8 +620,10 @@ Status RunState::finish() {
   stats["frames"] = frame_stats_;
   json tot = totals_.to_json();
   tot["elapsed_s"] = elapsed;
+  tot["loop_s"] = loop_elapsed;
   tot["frames"] = n_frames_;
-  tot["fps"] = elapsed > 0 ? n_frames_ / elapsed : 0.0;
+  tot["fps"] = loop_elapsed > 0 ? n_frames_ / loop_elapsed : 0.0;
+  tot["fps_with_outputs"] = elapsed > 0 ? n_frames_ / elapsed : 0.0;  // + mesh, trajectories
   tot["total_minutes"] = elapsed / 60.0;
   tot["tracking_ms_per_iteration"] = totals_.tracking_iters ? 1e3 * totals_.tracking_s / totals_.tracking_iters : 0.0;
   tot["mapping_ms_per_iteration"] = totals_.mapping_iters ? 1e3 * totals_.mapping_s / totals_.mapping_iters : 0.0;
