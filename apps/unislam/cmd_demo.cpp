@@ -244,7 +244,9 @@ int demo_command(const DemoArgs& a) {
         "; `-degraded` adds a fast-motion burst, motion blur, depth noise 0.0012 z^2, holes, an invalid border "
         "and dropout. Trajectories are scored after SE(3) alignment; meshes under the co-slam protocol with "
         "ground-truth poses for culling; rendering on every " + std::to_string(a.render_every) +
-        "th frame from the model alone. Raw metrics: `runs/*/metrics/*.json`; the same tables as LaTeX, CSV and "
+        "th frame from the model alone. Depth L1 renders the culled meshes from random virtual views, "
+        "so on a short sequence it mostly measures where the two meshes' unobserved holes differ, not the "
+        "surface error (docs/evaluation.md). Raw metrics: `runs/*/metrics/*.json`; the same tables as LaTeX, CSV and "
         "JSON: `tables.tex`, `tables.csv`, `tables.json`.\n\n";
   md += "## Tables\n\n";
   for (const auto& t : tables) md += t.to_markdown() + "\n";
