@@ -201,4 +201,21 @@ Result<ImageF> read_exr(const std::string& path) {
   }
 }
 
+ImageU8 colorize(const ImageF& map, float lo, float hi) {
+  cv::Mat gray(map.height, map.width, CV_8UC1);
+  const float range = hi > lo ? hi - lo : 1.0f;
+  for (int y = 0; y < map.height; ++y)
+    for (int x = 0; x < map.width; ++x) {
+      const float v = map.at(x, y, 0);
+      const float t = std::isfinite(v) ? std::clamp((v - lo) / range, 0.0f, 1.0f) : 0.0f;
+      gray.at<uint8_t>(y, x) = static_cast<uint8_t>(std::lround(t * 255));
+    }
+  cv::Mat bgr, rgb;
+  cv::applyColorMap(gray, bgr, cv::COLORMAP_JET);
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  ImageU8 out(rgb.cols, rgb.rows, 3);
+  for (int y = 0; y < rgb.rows; ++y) std::memcpy(out.row(y), rgb.ptr(y), static_cast<size_t>(rgb.cols) * 3);
+  return out;
+}
+
 }  // namespace unislam

@@ -26,4 +26,8 @@ Status write_depth_png(const std::string& path, const DepthImage& depth_m, doubl
 Status write_exr(const std::string& path, const ImageF& img);
 Result<ImageF> read_exr(const std::string& path);
 
+// A float map (uncertainty, depth) as an 8-bit RGB image with the jet colour map, scaled to
+// [lo, hi]; non-finite values map to the low end.
+ImageU8 colorize(const ImageF& map, float lo, float hi);
+
 }  // namespace unislam

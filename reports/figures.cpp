@@ -104,18 +104,5 @@ ImageU8 side_by_side(const std::vector<ImageU8>& images, int gap_px) {
   return from_mat(out);
 }
 
-ImageU8 colorize(const ImageF& map, float lo, float hi) {
-  cv::Mat gray(map.height, map.width, CV_8UC1);
-  const float range = hi > lo ? hi - lo : 1.0f;
-  for (int y = 0; y < map.height; ++y)
-    for (int x = 0; x < map.width; ++x) {
-      const float v = map.at(x, y, 0);
-      const float t = std::isfinite(v) ? std::clamp((v - lo) / range, 0.0f, 1.0f) : 0.0f;
-      gray.at<uint8_t>(y, x) = static_cast<uint8_t>(std::lround(t * 255));
-    }
-  cv::Mat color;
-  cv::applyColorMap(gray, color, cv::COLORMAP_JET);
-  return from_mat(color);
-}
 
 }  // namespace unislam

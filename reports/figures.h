@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "core/image_io.h"
 #include "core/se3.h"
 
 namespace unislam {
@@ -18,8 +19,6 @@ ImageU8 plot_trajectories_topdown(const std::vector<Vec3d>& gt_positions, const 
 // Image files side by side (same height after scaling), for "rendered beside ground truth".
 ImageU8 side_by_side(const std::vector<ImageU8>& images, int gap_px = 4);
 
-// A float map (uncertainty, depth) as an 8-bit colour image with the turbo-like jet colour map,
-// scaled to [lo, hi].
-ImageU8 colorize(const ImageF& map, float lo, float hi);
+// colorize() (a float map as a jet-coloured image) lives in core/image_io.h.
 
 }  // namespace unislam

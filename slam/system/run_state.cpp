@@ -210,7 +210,8 @@ int64_t peak_rss_bytes() {
 Status write_json(const std::string& path, const json& j) { return write_file_atomic(path, j.dump(1) + "\n"); }
 
 // renders/color/frameNNNNNN.png is the rendered colour alone (what `unislam eval render` pairs
-// with the dataset's frames by number); compare/ puts it beside the input for people;
+// with the dataset's frames by number); compare/ puts it beside the input for people, depth/
+// the rendered depth beside the input depth (jet, 0 to the input's largest depth);
 // uncertainty/ is the pixel uncertainty (1 - p)^2 in [0, 1]; exr/ holds the float maps.
 Status write_renders(const std::string& dir, int frame, const RgbdFrame& input, const render::RenderedImage& img) {
   char name[32];
@@ -225,6 +226,18 @@ Status write_renders(const std::string& dir, int frame, const RgbdFrame& input, 
         side.at(x + img.rgb.width, y, c) = input.color.at(x, y, c);
       }
   if (!(s = write_rgb8(dir + "/compare/" + name + ".png", to_u8_rgb(side)))) return s;
+  // Rendered depth beside the input depth, one colour scale [0, the input's largest depth].
+  float max_depth = 0;
+  for (float d : input.depth_m.data)
+    if (std::isfinite(d)) max_depth = std::max(max_depth, d);
+  ImageF depths(img.depth.width * 2, img.depth.height, 1);
+  for (int y = 0; y < img.depth.height; ++y)
+    for (int x = 0; x < img.depth.width; ++x) {
+      depths.at(x, y) = img.depth.at(x, y);
+      depths.at(x + img.depth.width, y) = input.depth_m.at(x, y);
+    }
+  if (!(s = write_rgb8(dir + "/depth/" + name + ".png", colorize(depths, 0.0f, max_depth > 0 ? max_depth : 1.0f))))
+    return s;
   ImageF unc(img.uncertainty.width, img.uncertainty.height, 3);
   for (size_t i = 0; i < img.uncertainty.data.size(); ++i)
     for (int c = 0; c < 3; ++c) unc.data[3 * i + c] = std::clamp(img.uncertainty.data[i], 0.0f, 1.0f);
