@@ -83,6 +83,7 @@ void visit(SlamOptions& o, V& v) {
   v("mapping.covisibility_points", m.covisibility_points, "points per pixel ray for co-visibility");
   v("mesh.voxel_m", o.mesh.voxel_m, "marching cubes cell in metres");
   v("mesh.write", o.mesh.write, "write mesh.ply at the end of the run");
+  v("mesh.bounds", o.mesh.bounds, "marching-cubes box [xmin, xmax, ymin, ymax, zmin, zmax] (empty = system.bounds)");
   auto& s = o.system;
   v("system.mode", s.mode, "sync (deterministic) | threaded (tracking and mapping concurrently)");
   v("system.max_lead", s.max_lead, "threaded mode: frames tracking may run ahead of mapping");
@@ -320,10 +321,14 @@ std::string SlamOptions::validate() const {
   if (system.max_lead < 2) return "option 'system.max_lead' must be >= 2, got " + std::to_string(system.max_lead);
   if (system.mode != "sync" && system.mode != "threaded")
     return "option 'system.mode' must be sync or threaded, got '" + system.mode + "'";
-  if (!system.bounds.empty()) {
-    if (system.bounds.size() != 6) return "option 'system.bounds' needs 6 numbers [xmin, xmax, ymin, ymax, zmin, zmax]";
+  for (const auto& [key, b] : {std::pair<const char*, const std::vector<double>*>{"system.bounds", &system.bounds},
+                                {"mesh.bounds", &mesh.bounds}}) {
+    if (b->empty()) continue;
+    if (b->size() != 6)
+      return std::string("option '") + key + "' needs 6 numbers [xmin, xmax, ymin, ymax, zmin, zmax]";
     for (int a = 0; a < 3; ++a)
-      if (!(system.bounds[2 * a] < system.bounds[2 * a + 1])) return "option 'system.bounds': each min must be < max";
+      if (!((*b)[2 * a] < (*b)[2 * a + 1]) || !std::isfinite((*b)[2 * a]) || !std::isfinite((*b)[2 * a + 1]))
+        return std::string("option '") + key + "': each min must be finite and < max";
   }
   return "";
 }

@@ -87,6 +87,7 @@ struct MappingOptions {
 struct MeshOptions {
   double voxel_m = 0.01;           // marching cubes cell
   bool write = true;               // write mesh.ply at the end of the run
+  std::vector<double> bounds;      // marching-cubes box (same layout as system.bounds); empty = system.bounds
 };
 
 struct SystemOptions {

@@ -612,7 +612,7 @@ Status RunState::finish() {
       for (size_t k = 0; k < n; ++k)
         for (int c = 0; c < 3; ++c) rgb[3 * k + c] = rgb_planar[c * n + k];
     };
-    const auto& b = opt_.system.bounds;
+    const auto& b = opt_.mesh.bounds.empty() ? opt_.system.bounds : opt_.mesh.bounds;
     MarchingCubesStats ms;
     const TriangleMesh mesh = marching_cubes(Vec3d(b[0], b[2], b[4]), Vec3d(b[1], b[3], b[5]), sdf, &color, mo, &ms);
     if (mesh.faces.empty()) log_warning("the reconstructed mesh is empty");

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 
 #include "core/config.h"
@@ -46,6 +47,32 @@ INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfig,
                                            Shipped{"tum.yaml", "paper", "tum", "scannet"},
                                            Shipped{"synthetic.yaml", "paper", "synthetic", "tum"},
                                            Shipped{"synthetic-fast.yaml", "fast", "synthetic", "scannet"}));
+
+// configs/replica/<scene>.yaml: the Replica paper values plus the scene's boxes; the mesh box
+// lies inside the field box (marching cubes outside the field would only mesh noise).
+TEST(SceneConfigs, ReplicaScenesAddOnlyTheirBoxes) {
+  const std::string dir = config_path("replica");
+  int scenes = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (e.path().extension() != ".yaml") continue;
+    ++scenes;
+    auto cfg = Config::load(e.path().string());
+    ASSERT_TRUE(cfg.ok()) << cfg.status().message();
+    SlamOptions got = preset_options("paper", "replica").value();
+    ASSERT_TRUE(apply_config(*cfg, &got).ok()) << e.path();
+    ASSERT_EQ(got.system.bounds.size(), 6u) << e.path();
+    ASSERT_EQ(got.mesh.bounds.size(), 6u) << e.path();
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_LE(got.system.bounds[2 * a], got.mesh.bounds[2 * a]) << e.path();
+      EXPECT_GE(got.system.bounds[2 * a + 1], got.mesh.bounds[2 * a + 1]) << e.path();
+    }
+    SlamOptions want = preset_options("paper", "replica").value();
+    want.system.bounds = got.system.bounds;
+    want.mesh.bounds = got.mesh.bounds;
+    EXPECT_EQ(options_to_yaml(got), options_to_yaml(want)) << e.path();
+  }
+  EXPECT_EQ(scenes, 8);  // room0-2, office0-4
+}
 
 }  // namespace
 }  // namespace unislam
