@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The paper's two ablations on a degraded synthetic sequence (docs/ablation.md): reweighting
-# (confidence mask off / tracking only / mapping only / both) and BA strategy (none, global,
+# (confidence mask off / tracking only / mapping only / both / all terms) and BA strategy (none, global,
 # local, global+local, global+local+llco). Builds the tool if needed, synthesises the data,
 # runs every variant for every seed (synchronous mode: each run is a pure function of its seed),
 # scores each with `unislam eval` (co-slam protocol) and writes the tables with `unislam report`.
@@ -52,6 +52,7 @@ for seed in $SEEDS; do
   run rw-none "$seed" "${t_off[@]}" "${m_off[@]}"
   run rw-mapping-only "$seed" "${t_off[@]}"
   run rw-tracking-only "$seed" "${m_off[@]}"
+  run rw-all-terms "$seed" --set mapping.reweight.rgb=true  # the paper's row e): colour masked in mapping too
   run ba-none "$seed" --set mapping.ba=none
   run ba-global "$seed" --set mapping.ba=global
   run ba-local "$seed" --set mapping.ba=local
