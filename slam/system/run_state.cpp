@@ -384,8 +384,10 @@ Status RunState::initialise(size_t i, const RgbdFrame& frame, json* fst) {
       opt_.system.bounds = *b;
     } else {
       opt_.system.bounds = estimate_bounds(frame, cam_, pose0, opt_.system.bounds_margin_m);
-      log_warning("no scene bounds in the config (system.bounds): estimated from the first frame with a " +
-                  std::to_string(opt_.system.bounds_margin_m) + " m margin");
+      char margin[32];
+      std::snprintf(margin, sizeof(margin), "%.2f", opt_.system.bounds_margin_m);
+      log_warning(std::string("no scene bounds in the config (system.bounds) or the dataset (bounds.json): "
+                              "estimated from the first frame with a ") + margin + " m margin");
     }
     Status s = write_config();
     if (!s) return s;

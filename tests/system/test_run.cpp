@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "core/fileutil.h"
+#include "core/image_io.h"
 #include "core/trajectory.h"
 #include "datasets/dataset.h"
 #include "datasets/synth/sequence.h"
@@ -118,6 +119,38 @@ TEST_F(SlamRun, ThreadedRunTracksEveryFrameAndResumes) {
   auto stats = read_file(dir + "/stats.json");
   ASSERT_TRUE(stats.ok());
   EXPECT_NE(stats->find("\"mode\": \"threaded\""), std::string::npos);
+}
+
+// Bad frames do not end a run: an unreadable depth file is skipped with the constant-velocity
+// pose and a frame without valid depth is not tracked; stats.json says which and how. Without
+// bounds.json the bounds are estimated from the first frame.
+TEST_F(SlamRun, BadFramesAreRecordedAndHandled) {
+  const std::string data = root_ + "/bad-data";
+  fs::copy(root_ + "/data", data, fs::copy_options::recursive);
+  ASSERT_TRUE(write_file_atomic(data + "/results/depth000004.png", "not a PNG").ok());
+  // Frame 8: every depth pixel 0 (no valid depth), a valid 16-bit PNG.
+  ASSERT_TRUE(write_depth_png(data + "/results/depth000008.png", DepthImage(96, 72, 1), 6553.5).ok());
+  fs::remove(data + "/bounds.json");
+  auto src = open_dataset(data, "auto");
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  const std::string dir = root_ + "/bad-run";
+  ASSERT_TRUE(run_slam(small_options(), **src, dir, RunControl{}).ok());
+
+  auto traj = read_trajectory(dir + "/traj.txt", TrajectoryFormat::kReplica);
+  ASSERT_TRUE(traj.ok());
+  ASSERT_EQ(traj->size(), 14u);
+  for (size_t i = 0; i < traj->size(); ++i) EXPECT_TRUE(traj->world_from_cam[i].matrix().allFinite()) << i;
+  auto stats_text = read_file(dir + "/stats.json");
+  ASSERT_TRUE(stats_text.ok());
+  const std::string& st = *stats_text;
+  EXPECT_NE(st.find("skipped with the constant-velocity pose"), std::string::npos);
+  EXPECT_NE(st.find("depth000004.png"), std::string::npos);  // the error names the file
+  EXPECT_NE(st.find("no valid depth: constant-velocity pose"), std::string::npos);
+  EXPECT_NE(st.find("\"failed_frames\": 1"), std::string::npos);
+  EXPECT_NE(st.find("\"no_depth_frames\": 1"), std::string::npos);
+  auto cfg = read_file(dir + "/config.resolved.yaml");
+  ASSERT_TRUE(cfg.ok());
+  EXPECT_EQ(cfg->find("bounds: []"), std::string::npos);  // estimated bounds were written back
 }
 
 }  // namespace
