@@ -45,6 +45,18 @@ class SlamRun : public ::testing::Test {
     o.system.threads = 2;
     return o;
   }
+  // Runs until just after frame 7 (past the checkpoint at frame 5) as if killed there, checks
+  // that the last checkpoint survives and no final output was written, then resumes to the end.
+  static void interrupt_and_resume(const SlamOptions& o, const FrameSource& src, const std::string& dir) {
+    RunControl stop;
+    stop.stop_after_frames = 7;
+    EXPECT_FALSE(run_slam(o, src, dir, stop).ok());
+    EXPECT_TRUE(fs::exists(dir + "/checkpoint/state.json"));
+    EXPECT_FALSE(fs::exists(dir + "/traj.txt"));  // no half-written final output
+    RunControl resume;
+    resume.resume = true;
+    ASSERT_TRUE(run_slam(o, src, dir, resume).ok());
+  }
   static std::string root_;
 };
 std::string SlamRun::root_;
@@ -60,14 +72,7 @@ TEST_F(SlamRun, ResumedRunEndsWithTheUninterruptedTrajectory) {
     EXPECT_TRUE(fs::exists(full + "/" + f)) << f;
 
   const std::string part = root_ + "/part";
-  RunControl stop;
-  stop.stop_after_frames = 7;  // after the checkpoint at frame 5, mid-way to the next
-  EXPECT_FALSE(run_slam(o, **src, part, stop).ok());
-  EXPECT_TRUE(fs::exists(part + "/checkpoint/state.json"));
-  EXPECT_FALSE(fs::exists(part + "/traj.txt"));  // no half-written final output
-  RunControl resume;
-  resume.resume = true;
-  ASSERT_TRUE(run_slam(o, **src, part, resume).ok());
+  interrupt_and_resume(o, **src, part);
 
   auto a = read_trajectory(full + "/traj.txt", TrajectoryFormat::kReplica);
   auto b = read_trajectory(part + "/traj.txt", TrajectoryFormat::kReplica);
@@ -76,11 +81,6 @@ TEST_F(SlamRun, ResumedRunEndsWithTheUninterruptedTrajectory) {
   ASSERT_EQ(b->size(), 14u);
   for (size_t i = 0; i < a->size(); ++i)
     EXPECT_EQ(a->world_from_cam[i].matrix(), b->world_from_cam[i].matrix()) << "frame " << i;
-  auto gt = read_trajectory(root_ + "/data/traj.txt", TrajectoryFormat::kReplica);
-  double worst = 0;
-  for (size_t i = 0; i < a->size(); ++i)
-    worst = std::max(worst, (a->world_from_cam[i].translation() - gt->world_from_cam[i].translation()).norm());
-  std::printf("sync: worst position error %.4f m\n", worst);
 }
 
 // The two-thread loop is not deterministic, so it is checked for completeness and sanity: every
@@ -95,13 +95,7 @@ TEST_F(SlamRun, ThreadedRunTracksEveryFrameAndResumes) {
   o.tracking.iterations = 12;
   o.tracking.rays = 512;
   const std::string dir = root_ + "/threaded";
-  RunControl stop;
-  stop.stop_after_frames = 7;
-  EXPECT_FALSE(run_slam(o, **src, dir, stop).ok());
-  EXPECT_TRUE(fs::exists(dir + "/checkpoint/state.json"));
-  RunControl resume;
-  resume.resume = true;
-  ASSERT_TRUE(run_slam(o, **src, dir, resume).ok());
+  interrupt_and_resume(o, **src, dir);
   auto est = read_trajectory(dir + "/traj.txt", TrajectoryFormat::kReplica);
   auto gt = read_trajectory(root_ + "/data/traj.txt", TrajectoryFormat::kReplica);
   ASSERT_TRUE(est.ok() && gt.ok());
