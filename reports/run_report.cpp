@@ -43,23 +43,29 @@ std::string fmt(double v) {
   return s.str();
 }
 
-std::string protocol_text(const json& p) {
+// The protocol settings that bear on one metric file: mesh metrics (culling, samples, ICP, CR
+// thresholds) or Depth L1 (ICP, variant, views); both record the whole protocol, but a caption
+// should name only what produced its numbers.
+enum class ProtocolPart { kMesh, kDepthL1 };
+
+std::string protocol_text(const json& p, ProtocolPart part) {
   std::string t = "protocol " + p.value("name", std::string("?"));
-  if (p.contains("culling")) {
+  const bool mesh = part == ProtocolPart::kMesh;
+  if (mesh && p.contains("culling")) {
     const auto& c = p["culling"];
     t += ": culling " + c.value("mode", std::string("?"));
     if (c.value("mode", std::string()) == "occlusion" || c.value("mode", std::string()) == "virtual-cams")
       t += " (every " + fmt(c.value("frame_stride", 1.0)) + " poses, eps " + fmt(100 * c.value("occlusion_eps_m", 0.0)) + " cm)";
   }
-  if (p.contains("samples")) t += ", " + fmt(p["samples"].get<double>()) + " samples";
-  if (p.contains("icp")) t += std::string(", ICP ") + (p["icp"].get<bool>() ? "on" : "off");
-  if (p.contains("completion_ratio_thresholds_m")) {
+  if (mesh && p.contains("samples")) t += ", " + fmt(p["samples"].get<double>()) + " samples";
+  if (p.contains("icp")) t += std::string(mesh ? ", ICP " : ": ICP ") + (p["icp"].get<bool>() ? "on" : "off");
+  if (mesh && p.contains("completion_ratio_thresholds_m")) {
     t += ", CR thresholds";
     for (const auto& x : p["completion_ratio_thresholds_m"]) t += " " + fmt(100 * x.get<double>()) + " cm";
   }
-  if (p.contains("depth_l1")) {
+  if (!mesh && p.contains("depth_l1")) {
     const auto& d = p["depth_l1"];
-    t += ", Depth L1 " + d.value("variant", std::string("?")) + " over " + fmt(d.value("views", 0.0)) + " views";
+    t += ", " + d.value("variant", std::string("?")) + " pixels over " + fmt(d.value("views", 0.0)) + " views";
   }
   if (p.contains("seed")) t += ", seed " + fmt(p["seed"].get<double>());
   return t;
@@ -110,14 +116,14 @@ Result<RunRecord> read_run_dir(const std::string& dir) {
           r.completion_ratio[e["threshold_m"].get<double>()] = e["ratio"].get<double>();
     if ((*j).contains("protocol")) {
       r.protocol = (*j)["protocol"].value("name", std::string());
-      r.protocol_text = protocol_text((*j)["protocol"]);
+      r.protocol_text = protocol_text((*j)["protocol"], ProtocolPart::kMesh);
     }
   }
   if (fs::exists(m + "depth_l1.json")) {
     auto j = read_json(m + "depth_l1.json");
     if (!j) return j.status();
     r.depth_l1_m = num(*j, {"result", "depth_l1_m"});
-    if ((*j).contains("protocol")) r.depth_l1_text = protocol_text((*j)["protocol"]);
+    if ((*j).contains("protocol")) r.depth_l1_text = protocol_text((*j)["protocol"], ProtocolPart::kDepthL1);
   }
   if (fs::exists(m + "render.json")) {
     auto j = read_json(m + "render.json");
