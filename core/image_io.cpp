@@ -71,6 +71,15 @@ Result<cv::Mat> decode_image(const std::string& path, int flags, const std::stri
   if (m.empty()) return error_at(path, "unreadable or truncated image (expected " + expected + ")");
   return m;
 }
+// An 8-bit 3-channel OpenCV image (BGR) as an RGB ImageU8.
+ImageU8 rgb_from_bgr_mat(const cv::Mat& bgr) {
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  ImageU8 out(rgb.cols, rgb.rows, 3);
+  for (int y = 0; y < rgb.rows; ++y) std::memcpy(out.row(y), rgb.ptr(y), static_cast<size_t>(rgb.cols) * 3);
+  return out;
+}
+
 }  // namespace
 
 Result<ImageU8> read_rgb8(const std::string& path) {
@@ -79,10 +88,7 @@ Result<ImageU8> read_rgb8(const std::string& path) {
   cv::Mat m = std::move(decoded).value();
   if (m.type() != CV_8UC3)
     return error_at(path, "expected an 8-bit colour image, got OpenCV type " + std::to_string(m.type()));
-  cv::cvtColor(m, m, cv::COLOR_BGR2RGB);
-  ImageU8 out(m.cols, m.rows, 3);
-  for (int y = 0; y < m.rows; ++y) std::memcpy(out.row(y), m.ptr(y), static_cast<size_t>(m.cols) * 3);
-  return out;
+  return rgb_from_bgr_mat(m);
 }
 
 Result<ImageU16> read_u16(const std::string& path) {
@@ -210,12 +216,9 @@ ImageU8 colorize(const ImageF& map, float lo, float hi) {
       const float t = std::isfinite(v) ? std::clamp((v - lo) / range, 0.0f, 1.0f) : 0.0f;
       gray.at<uint8_t>(y, x) = static_cast<uint8_t>(std::lround(t * 255));
     }
-  cv::Mat bgr, rgb;
+  cv::Mat bgr;
   cv::applyColorMap(gray, bgr, cv::COLORMAP_JET);
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  ImageU8 out(rgb.cols, rgb.rows, 3);
-  for (int y = 0; y < rgb.rows; ++y) std::memcpy(out.row(y), rgb.ptr(y), static_cast<size_t>(rgb.cols) * 3);
-  return out;
+  return rgb_from_bgr_mat(bgr);
 }
 
 }  // namespace unislam

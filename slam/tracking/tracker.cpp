@@ -100,14 +100,4 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
   return res;
 }
 
-double Tracker::image_uncertainty(const field::SceneField<float>& field, render::Renderer<float>& renderer,
-                                  const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& world_from_cam,
-                                  Rng& rng) {
-  const std::vector<uint32_t> pool = tracking_pixel_pool(frame, cfg_.edge_margin_px);
-  if (pool.empty()) return 0.0;
-  draw_frame_rays(frame, cam, pool, cfg_.rays, render::PoseParams::from_se3(world_from_cam), rng, &rays_, &dcx_,
-                  &dcy_, &dcz_);
-  return renderer.evaluate_loss(field, rays_, cfg_.loss, rng.next_u64(), /*tracking=*/true).mean_pixel_uncertainty;
-}
-
 }  // namespace unislam

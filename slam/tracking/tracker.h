@@ -53,11 +53,6 @@ class Tracker {
   TrackResult track(const field::SceneField<float>& field, render::Renderer<float>& renderer,
                     const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& init_world_from_cam,
                     Rng& rng);
-  // The image-level uncertainty of `frame` at a fixed pose against `field`: the mean pixel
-  // uncertainty over one batch of tracking rays, forward only (the threaded loop re-assesses
-  // frames tracked against an older map snapshot with it). 0 when the frame has no valid depth.
-  double image_uncertainty(const field::SceneField<float>& field, render::Renderer<float>& renderer,
-                           const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& world_from_cam, Rng& rng);
 
  private:
   TrackerConfig cfg_;
