@@ -1,5 +1,5 @@
 # Tests mirror the module folders; a folder is added when the library it tests is built.
-set(_test_dirs core:unislam_core datasets:unislam_datasets synth:unislam_synth slam:unislam_field mesh:unislam_mesh mapping:unislam_mapping system:unislam_system
+set(_test_dirs core:unislam_core datasets:unislam_datasets synth:unislam_synth slam:unislam_field tracking:unislam_tracking mesh:unislam_mesh mapping:unislam_mapping system:unislam_system
     eval:unislam_eval reports:unislam_reports integration:unislam_system apps:unislam)
 foreach(pair ${_test_dirs})
   string(REPLACE ":" ";" pair "${pair}")

@@ -18,7 +18,7 @@ namespace {
 struct Source {
   int keyframe = -1;           // -1: the current frame
   int64_t pool_begin = 0, pool_size = 0;
-  render::PoseParams pose;
+  PoseParams pose;
   bool optimise = false;
   field::DenseAdam<double> adam;
   int64_t ray_begin = 0, ray_end = 0;
@@ -40,7 +40,7 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
     s.keyframe = k;
     s.pool_begin = pool;
     s.pool_size = static_cast<int64_t>(kf.pixels.size());
-    s.pose = render::PoseParams::from_se3(kf.world_from_cam);
+    s.pose = PoseParams::from_se3(kf.world_from_cam);
     s.optimise = cfg_.optimize_poses && k != 0;
     s.adam = field::DenseAdam<double>(0, 7, pose_adam);
     pool += s.pool_size;
@@ -51,7 +51,7 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
     s.keyframe = -1;
     s.pool_begin = pool;
     s.pool_size = static_cast<int64_t>(current->depth_m.pixel_count());
-    s.pose = render::PoseParams::from_se3(*current_pose);
+    s.pose = PoseParams::from_se3(*current_pose);
     s.optimise = cfg_.optimize_poses && !current_is_first;
     s.adam = field::DenseAdam<double>(0, 7, pose_adam);
     pool += s.pool_size;
@@ -103,12 +103,15 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
     }
     for (auto& s : sources)
       if (s.ray_end > s.ray_begin)
-        render::rays_from_pose(s.pose, dcx_.data() + s.ray_begin, dcy_.data() + s.ray_begin, dcz_.data() + s.ray_begin,
+        rays_from_pose(s.pose, dcx_.data() + s.ray_begin, dcy_.data() + s.ray_begin, dcz_.data() + s.ray_begin,
                                s.ray_end - s.ray_begin, &rays_, s.ray_begin);
     const bool any_pose = res.poses_optimized > 0;
-    grads_.resize(n);
-    const render::StepStats st =
-        renderer.mapping_step(field, rays_, cfg_.loss, rng.next_u64(), any_pose ? &grads_ : nullptr);
+    // Spatial gradients only for rays whose pose moves (none for the fixed first keyframe).
+    pose_rays_.assign(n, 0);
+    for (const auto& s : sources)
+      if (s.optimise) std::fill(pose_rays_.begin() + s.ray_begin, pose_rays_.begin() + s.ray_end, 1);
+    const render::StepStats st = renderer.mapping_step(field, rays_, cfg_.loss, rng.next_u64(),
+                                                       any_pose ? &grads_ : nullptr, pose_rays_.data());
     if (it == 0) res.first_loss = st.loss;
     res.last_loss = st.loss;
     res.iterations = it + 1;
@@ -119,7 +122,7 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
         if (!s.optimise || s.ray_end <= s.ray_begin) continue;
         std::array<double, 4> d_q{};
         std::array<double, 3> d_t{};
-        render::pose_backward(s.pose, dcx_.data() + s.ray_begin, dcy_.data() + s.ray_begin, dcz_.data() + s.ray_begin,
+        pose_backward(s.pose, dcx_.data() + s.ray_begin, dcy_.data() + s.ray_begin, dcz_.data() + s.ray_begin,
                               grads_, s.ray_begin, s.ray_end, &d_q, &d_t);
         double params[7], g[7];
         bool finite = true;

@@ -14,6 +14,7 @@
 #include "slam/field/scene_field.h"
 #include "slam/mapping/keyframe_database.h"
 #include "slam/render/renderer.h"
+#include "slam/tracking/pose.h"
 
 namespace unislam {
 
@@ -49,6 +50,7 @@ class Mapper {
   render::RayBatch<float> rays_;
   render::RayGrads<float> grads_;
   std::vector<float> dcx_, dcy_, dcz_;
+  std::vector<uint8_t> pose_rays_;
 };
 
 }  // namespace unislam

@@ -93,6 +93,44 @@ void composite_outputs_backward(const T* w, const T* t, const T* rgb, int64_t rg
   }
 }
 
+// C = p A / W. d C / d c_i = (p / W) w_i (evaluated i). d C / d w_i = (p / W)(c_i - A / W) +
+// A / W for evaluated i (A and W both contain w_i, and p = sum of every w), = A / W for skipped.
+template <class T>
+ColorCompletion<T> complete_color(const T* w, const uint8_t* evaluated, int n, RayOutputs<T>* out) {
+  ColorCompletion<T> cc;
+  T W = 0;
+  for (int i = 0; i < n; ++i)
+    if (evaluated[i]) W += w[i];
+  if (!(W > T(0))) {
+    cc.scale = 0;
+    for (int c = 0; c < 3; ++c) out->rgb[c] = 0;
+    return cc;
+  }
+  cc.scale = out->p / W;
+  for (int c = 0; c < 3; ++c) {
+    cc.mean[c] = out->rgb[c] / W;
+    out->rgb[c] *= cc.scale;
+  }
+  return cc;
+}
+
+template <class T>
+void complete_color_backward(const ColorCompletion<T>& cc, const uint8_t* evaluated, int n,
+                             const T g_rgb[3], T* d_w) {
+  if (cc.scale == T(0)) return;
+  const T g_mean = g_rgb[0] * cc.mean[0] + g_rgb[1] * cc.mean[1] + g_rgb[2] * cc.mean[2];
+  const T g_eval = (T(1) - cc.scale) * g_mean;
+  for (int i = 0; i < n; ++i) d_w[i] += evaluated[i] ? g_eval : g_mean;
+}
+
+template ColorCompletion<float> complete_color<float>(const float*, const uint8_t*, int,
+                                                      RayOutputs<float>*);
+template ColorCompletion<double> complete_color<double>(const double*, const uint8_t*, int,
+                                                        RayOutputs<double>*);
+template void complete_color_backward<float>(const ColorCompletion<float>&, const uint8_t*, int,
+                                             const float[3], float*);
+template void complete_color_backward<double>(const ColorCompletion<double>&, const uint8_t*, int,
+                                              const double[3], double*);
 template float composite_weights<float>(const float*, int, float, float*);
 template double composite_weights<double>(const double*, int, double, double*);
 template void composite_weights_backward<float>(const float*, const float*, int, float,

@@ -38,4 +38,26 @@ void composite_outputs_backward(const T* w, const T* t, const T* rgb, int64_t rg
                                 const RayOutputs<T>& out, const RayOutputs<T>& d_out, T* d_w,
                                 T* d_rgb);
 
+// Colour completion for a ray whose colour was evaluated only at some samples (the others hold
+// rgb = 0 in the composite): the skipped samples take the weighted mean colour of the evaluated
+// ones, so C = p A / W with A = sum_eval w_i c_i and W = sum_eval w_i (docs/field.md "Samples
+// that are skipped"). With every sample evaluated W = p and C = A.
+template <class T>
+struct ColorCompletion {
+  T scale = 1;              // p / W (0 when no sample was evaluated)
+  T mean[3] = {0, 0, 0};    // A / W
+};
+
+// Rescales out->rgb (= A on entry) to the completed colour; evaluated[i] != 0 marks the samples
+// whose colour was evaluated.
+template <class T>
+ColorCompletion<T> complete_color(const T* w, const uint8_t* evaluated, int n, RayOutputs<T>* out);
+
+// With G = d loss / d C: the caller runs composite_outputs_backward with d_out.rgb = scale * G
+// (which gives the evaluated samples' d_rgb and the first d_w term), then this adds the rest of
+// d loss / d w: (1 - scale) G.mean for evaluated samples and G.mean for skipped ones.
+template <class T>
+void complete_color_backward(const ColorCompletion<T>& cc, const uint8_t* evaluated, int n,
+                             const T g_rgb[3], T* d_w);
+
 }  // namespace unislam::render

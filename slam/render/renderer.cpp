@@ -1,16 +1,21 @@
 // The fused render -> loss -> backward pipeline over tiles of rays (performance.md levers:
-// level-by-level encoding per tile, spatial gradient in the forward pass for tracking, no table
-// scatter or weight products when the map is frozen, per-level ownership of table gradients).
+// level-by-level encoding, no table scatter or weight products when the map is frozen,
+// per-level ownership of table gradients, and no work on samples that cannot change a loss or a
+// gradient). One pass (Renderer::run) is a fixed sequence of phases; the RenderMode decides
+// what each computes. R rays of S samples, tiles of kRaysPerTile rays, chunks of tiles:
 //
-// Phases of one step (R rays, S samples each, tiles of kRaysPerTile rays, chunks of tiles):
-//  A  per tile: sample (two-pass for invalid depth), encode geometry, SDF decoder, weights.
-//  -  serial:   confidence masks CF, outlier drop, set sizes (normalisers of every mean).
-//  B  per tile: encode appearance, colour decoder, composite, losses, backward through
-//               compositing and both decoders; weight gradients into per-chunk buffers,
-//               feature gradients into batch buffers (mapping) or through the spatial Jacobian
-//               into per-ray origin/direction gradients (pose).
-//  C  per (grid, level): scatter the feature gradients into the table gradient, tiles in order.
-//  -  reduce per-chunk buffers in chunk order (deterministic for any thread count).
+//  sample      per tile: ray parameters t (two-pass for invalid depth), normalised positions.
+//  geometry    per thread block: geometry grid level by level, SDF decoder, weights w, p, depth.
+//  classify    serial: outlier drop, confidence masks CF, each sample's SDF set, set sizes.
+//  select      per tile: the samples whose colour is needed and those that need a backward,
+//              as compact lists (docs/field.md "Samples that are skipped").
+//  appearance  per thread block: appearance grid level by level on the colour list only.
+//  losses      per tile: colour decoder, compositing, losses; in steps the backward through
+//              compositing and both decoders on the compact lists (weight gradients per chunk).
+//  tables      per (grid, level): scatter the feature gradients into the table gradient.
+//  rays        per thread block: d loss / d position recomputed from the tables (no stored
+//              Jacobian), summed into d loss / d origin and direction of rays whose pose moves.
+//  Per-chunk buffers are reduced in chunk order: deterministic for any thread count.
 #include "slam/render/renderer.h"
 
 #include <algorithm>
@@ -26,17 +31,32 @@ using field::SceneField;
 namespace {
 constexpr int64_t kRaysPerTile = 16;
 constexpr int64_t kTilesPerChunk = 4;
+constexpr int kLossTerms = 5;
+constexpr uint8_t kUseColor = 1, kUseBackward = 2;
 
 template <class T>
 bool valid_depth(T d) {
   return d > T(0) && std::isfinite(d);
 }
 
+// The SDF loss set of a sample at signed distance b = depth - t from the measured surface
+// (paper eq. 12-14): centre |b| <= centre_frac tau, tail up to tau, free space in front, and
+// behind (no SDF loss). kNoSdf: the ray takes no SDF loss (invalid depth or masked).
+enum SampleSet : uint8_t { kNoSdf = 0, kCentre, kTail, kFreeSpace, kBehind };
+
+template <class T>
+SampleSet sample_set(T b, T tr_c, T tau) {
+  if (std::abs(b) <= tr_c) return kCentre;
+  if (std::abs(b) <= tau) return kTail;
+  if (b > tau) return kFreeSpace;
+  return kBehind;
+}
+
 // Per-thread tile scratch (grows once; no allocation per ray or sample afterwards).
 template <class T>
 struct TileScratch {
-  std::vector<T> work_a, rgb, d_rgb, d_s, d_w, d_feats_g, d_feats_a, mlp;
-  std::vector<T> dpx, dpy, dpz;
+  std::vector<T> work_a, rgb, d_rgb, d_s, d_w, mlp;
+  std::vector<T> rgb_c, d_rgb_c, feats_c, hidden_c, sdf_c, d_s_c;  // compact-list gathers
   // Two-pass sampling of invalid-depth rays.
   std::vector<T> t0, px0, py0, pz0, feats0, work0, s0, w0;
   static void grow(std::vector<T>& v, int64_t n) {
@@ -49,7 +69,41 @@ TileScratch<T>& tile_scratch() {
   static thread_local TileScratch<T> s;
   return s;
 }
+
+double inv_count(int64_t n) { return n > 0 ? 1.0 / static_cast<double>(n) : 0.0; }
 }  // namespace
+
+// Constants of one pass.
+template <class T>
+struct Renderer<T>::Plan {
+  RenderMode mode = RenderMode::kRender;
+  bool tracking = false;  // tracking losses: rays without valid depth take no loss
+  bool backward = false;  // a step: gradients flow
+  bool params = false;    // d loss / d parameters (mapping)
+  bool pose = false;      // d loss / d rays for some rays
+  bool jitter = false;    // jittered samples
+  bool render = false;    // every ray's colour is an output
+  const SceneField<T>* field = nullptr;
+  SceneField<T>* grads_field = nullptr;
+  const RayBatch<T>* rays = nullptr;
+  const LossConfig* loss = nullptr;
+  uint64_t seed = 0;
+  RayGrads<T>* ray_grads = nullptr;
+  const uint8_t* pose_rays = nullptr;
+  int64_t R = 0, N = 0, num_tiles = 0, num_chunks = 0, block_tiles = 1, tile_len = 0;
+  int S = 0, Kg = 0, Ka = 0;
+  int64_t Hg = 0, Ha = 0;
+  double box_lo[3] = {0, 0, 0}, box_hi[3] = {0, 0, 0};
+  std::array<T, 3> inv_ext{};
+  T beta = 0, tau = 0, tr_c = 0;
+  double threshold = 0;
+  // Scale of each mean's gradient (set by classify): 2 w_term / |set| (rgb also / 3).
+  T k_rgb = 0, k_dep = 0, k_c = 0, k_t = 0, k_fs = 0;
+  const T* p_geo() const { return field->params().data() + field->geometry_grid_offset(); }
+  const T* p_app() const { return field->params().data() + field->appearance_grid_offset(); }
+  const T* p_gm() const { return field->params().data() + field->geometry_mlp_offset(); }
+  const T* p_am() const { return field->params().data() + field->appearance_mlp_offset(); }
+};
 
 LossConfig LossConfig::tracking() {
   LossConfig c;
@@ -102,48 +156,61 @@ Renderer<T>::Renderer(const SamplingConfig& cfg) : cfg_(cfg) {
 }
 
 template <class T>
-StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_field,
+StepStats Renderer<T>::run(RenderMode mode, const SceneField<T>& field, SceneField<T>* grads_field,
                            const RayBatch<T>& rays, const LossConfig& loss, uint64_t seed,
-                           bool tracking, bool want_param_grads, RayGrads<T>* ray_grads,
-                           bool jitter, bool backward) {
+                           RayGrads<T>* ray_grads, const uint8_t* pose_rays) {
   const Status ls = loss.validate();
   UNISLAM_CHECK(ls.ok(), "LossConfig: " + ls.message());
-  const int64_t R = rays.size();
-  const int S = cfg_.samples_per_ray();
-  const int64_t N = R * S;
-  const auto& geo = field.geometry_grid();
-  const auto& app = field.appearance_grid();
-  const auto& gmlp = field.geometry_mlp();
-  const auto& amlp = field.appearance_mlp();
-  const int Kg = geo.feature_dim(), Ka = app.feature_dim();
-  const int64_t Hg = gmlp.workspace_size(1), Ha = amlp.workspace_size(1);
-  const bool need_jac = backward && ray_grads != nullptr;
-  want_param_grads = want_param_grads && backward && grads_field != nullptr;
-  const T* params = field.params().data();
-  const T* p_geo = params + field.geometry_grid_offset();
-  const T* p_app = params + field.appearance_grid_offset();
-  const T* p_gm = params + field.geometry_mlp_offset();
-  const T* p_am = params + field.appearance_mlp_offset();
-  const T beta = field.beta();
-  const T tau = field.tau();
+  Plan p;
+  p.mode = mode;
+  p.tracking = mode == RenderMode::kTrackingLoss || mode == RenderMode::kTrackingStep;
+  p.backward = mode == RenderMode::kTrackingStep || mode == RenderMode::kMappingStep;
+  p.params = mode == RenderMode::kMappingStep && grads_field != nullptr;
+  p.pose = p.backward && ray_grads != nullptr;
+  p.jitter = mode != RenderMode::kRender;
+  p.render = mode == RenderMode::kRender || mode == RenderMode::kRenderJittered;
+  p.field = &field;
+  p.grads_field = grads_field;
+  p.rays = &rays;
+  p.loss = &loss;
+  p.seed = seed;
+  p.ray_grads = ray_grads;
+  p.pose_rays = pose_rays;
+  p.R = rays.size();
+  p.S = cfg_.samples_per_ray();
+  p.N = p.R * p.S;
+  p.num_tiles = (p.R + kRaysPerTile - 1) / kRaysPerTile;
+  p.num_chunks = parallel_chunk_count(0, p.num_tiles, kTilesPerChunk);
+  // Large contiguous blocks of tiles (one per thread) for the level-by-level encodings, so each
+  // level's table stays cache resident while the block streams through it.
+  p.block_tiles = std::max<int64_t>(1, (p.num_tiles + num_threads() - 1) / num_threads());
+  p.tile_len = kRaysPerTile * p.S;
+  p.Kg = field.geometry_grid().feature_dim();
+  p.Ka = field.appearance_grid().feature_dim();
+  p.Hg = field.geometry_mlp().workspace_size(1);
+  p.Ha = field.appearance_mlp().workspace_size(1);
   const auto& fc = field.config();
-  const double box_lo[3] = {fc.bounds_min_m[0], fc.bounds_min_m[1], fc.bounds_min_m[2]};
-  const double box_hi[3] = {fc.bounds_max_m[0], fc.bounds_max_m[1], fc.bounds_max_m[2]};
-  const std::array<T, 3> inv_ext = field.inv_extent();
+  for (int a = 0; a < 3; ++a) {
+    p.box_lo[a] = fc.bounds_min_m[a];
+    p.box_hi[a] = fc.bounds_max_m[a];
+  }
+  p.inv_ext = field.inv_extent();
+  p.beta = field.beta();
+  p.tau = field.tau();
+  p.tr_c = static_cast<T>(loss.center_frac) * p.tau;
+  p.threshold = cfg_.weight_threshold;
 
+  const int64_t R = p.R, N = p.N;
   t_.resize(N);
   px_.resize(N);
   py_.resize(N);
   pz_.resize(N);
-  feats_g_.resize(Kg * N);
-  hidden_g_.resize(Hg * N);
+  feats_g_.resize(p.Kg * N);
+  hidden_g_.resize(p.Hg * N);
   sdf_.resize(N);
   w_.resize(N);
-  if (need_jac) jac_g_.resize(3 * Kg * N);
-  if (want_param_grads) {
-    d_feats_g_.resize(Kg * N);
-    d_feats_a_.resize(Ka * N);
-  }
+  set_.resize(N);
+  use_.resize(N);
   ray_p_.resize(R);
   ray_depth_.resize(R);
   ray_rgb_.resize(3 * R);
@@ -151,18 +218,34 @@ StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_fiel
   ray_rgb_in_.resize(R);
   ray_depth_in_.resize(R);
   ray_sdf_in_.resize(R);
+  ray_pose_.resize(R);
   if (ray_grads) ray_grads->resize(R);
 
-  const int64_t num_tiles = (R + kRaysPerTile - 1) / kRaysPerTile;
-  const int64_t num_chunks = parallel_chunk_count(0, num_tiles, kTilesPerChunk);
-  const Rng base(seed);
+  StepStats st;
+  sample(p);
+  geometry(p);
+  classify(&p, &st);
+  select(p, &st);
+  appearance(p);
+  losses_and_backward(p, &st);
+  if (p.params) table_backward(p);
+  if (p.pose) ray_backward(p);
+  return st;
+}
 
-  // ---- Phase A: sampling, geometry, weights ---------------------------------------------------
-  parallel_for(0, num_tiles, kTilesPerChunk, [&](int64_t tb, int64_t te, int64_t) {
+// ---- sample: ray parameters and positions -------------------------------------------------------
+template <class T>
+void Renderer<T>::sample(const Plan& p) {
+  const RayBatch<T>& rays = *p.rays;
+  const auto& geo = p.field->geometry_grid();
+  const auto& gmlp = p.field->geometry_mlp();
+  const int S = p.S;
+  const Rng base(p.seed);
+  parallel_for(0, p.num_tiles, kTilesPerChunk, [&](int64_t tb, int64_t te, int64_t) {
     TileScratch<T>& ws = tile_scratch<T>();
     for (int64_t tile = tb; tile < te; ++tile) {
-      const int64_t r0 = tile * kRaysPerTile, r1 = std::min(R, r0 + kRaysPerTile);
-      // Sampling. Invalid-depth rays: stratified to the box exit, weights, then importance.
+      const int64_t r0 = tile * kRaysPerTile, r1 = std::min(p.R, r0 + kRaysPerTile);
+      // Invalid-depth rays: stratified to the box exit, weights, then importance samples.
       int64_t n_inv = 0;
       for (int64_t r = r0; r < r1; ++r) {
         ray_valid_[r] = valid_depth(rays.depth[r]) ? 1 : 0;
@@ -175,8 +258,8 @@ StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_fiel
         TileScratch<T>::grow(ws.px0, mi);
         TileScratch<T>::grow(ws.py0, mi);
         TileScratch<T>::grow(ws.pz0, mi);
-        TileScratch<T>::grow(ws.feats0, Kg * mi);
-        TileScratch<T>::grow(ws.work0, Hg * mi);
+        TileScratch<T>::grow(ws.feats0, p.Kg * mi);
+        TileScratch<T>::grow(ws.work0, p.Hg * mi);
         TileScratch<T>::grow(ws.s0, mi);
         TileScratch<T>::grow(ws.w0, mi);
         int64_t j = 0;
@@ -186,40 +269,40 @@ StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_fiel
           const T o[3] = {rays.ox[r], rays.oy[r], rays.oz[r]};
           const T d[3] = {rays.dx[r], rays.dy[r], rays.dz[r]};
           const T near = static_cast<T>(cfg_.near_m);
-          const T far = std::max(ray_box_exit(o, d, box_lo, box_hi), near + T(1e-3));
+          const T far = std::max(ray_box_exit(o, d, p.box_lo, p.box_hi), near + T(1e-3));
           T* tj = ws.t0.data() + j * ns;
-          sample_stratified(ns, near, far, jitter ? &rng : nullptr, tj);
+          sample_stratified(ns, near, far, p.jitter ? &rng : nullptr, tj);
           for (int k = 0; k < ns; ++k) {
             const int64_t q = j * ns + k;
-            ws.px0[q] = (o[0] + tj[k] * d[0] - static_cast<T>(box_lo[0])) * inv_ext[0];
-            ws.py0[q] = (o[1] + tj[k] * d[1] - static_cast<T>(box_lo[1])) * inv_ext[1];
-            ws.pz0[q] = (o[2] + tj[k] * d[2] - static_cast<T>(box_lo[2])) * inv_ext[2];
+            ws.px0[q] = (o[0] + tj[k] * d[0] - static_cast<T>(p.box_lo[0])) * p.inv_ext[0];
+            ws.py0[q] = (o[1] + tj[k] * d[1] - static_cast<T>(p.box_lo[1])) * p.inv_ext[1];
+            ws.pz0[q] = (o[2] + tj[k] * d[2] - static_cast<T>(p.box_lo[2])) * p.inv_ext[2];
           }
           ++j;
         }
-        geo.forward(p_geo, ws.px0.data(), ws.py0.data(), ws.pz0.data(), mi, ws.feats0.data(), mi);
-        gmlp.forward(p_gm, ws.feats0.data(), mi, ws.work0.data(), ws.s0.data());
+        geo.forward(p.p_geo(), ws.px0.data(), ws.py0.data(), ws.pz0.data(), mi, ws.feats0.data(), mi);
+        gmlp.forward(p.p_gm(), ws.feats0.data(), mi, ws.work0.data(), ws.s0.data());
         j = 0;
         for (int64_t r = r0; r < r1; ++r) {
           if (ray_valid_[r]) continue;
           // The jitter stream continues after the stratified draws of this ray.
           Rng rng = base.fork(static_cast<uint64_t>(r));
-          if (jitter)
+          if (p.jitter)
             for (int k = 0; k < ns; ++k) rng.uniform();
           const T o[3] = {rays.ox[r], rays.oy[r], rays.oz[r]};
           const T d[3] = {rays.dx[r], rays.dy[r], rays.dz[r]};
           const T near = static_cast<T>(cfg_.near_m);
-          const T far = std::max(ray_box_exit(o, d, box_lo, box_hi), near + T(1e-3));
-          composite_weights(ws.s0.data() + j * ns, ns, beta, ws.w0.data() + j * ns);
+          const T far = std::max(ray_box_exit(o, d, p.box_lo, p.box_hi), near + T(1e-3));
+          composite_weights(ws.s0.data() + j * ns, ns, p.beta, ws.w0.data() + j * ns);
           sample_from_weights(cfg_, ws.t0.data() + j * ns, ws.w0.data() + j * ns, near, far,
-                              jitter ? &rng : nullptr, t_.data() + r * S);
+                              p.jitter ? &rng : nullptr, t_.data() + r * S);
           ++j;
         }
       }
       for (int64_t r = r0; r < r1; ++r) {
         if (!ray_valid_[r]) continue;
         Rng rng = base.fork(static_cast<uint64_t>(r));
-        sample_depth_guided(cfg_, rays.depth[r], jitter ? &rng : nullptr, t_.data() + r * S);
+        sample_depth_guided(cfg_, rays.depth[r], p.jitter ? &rng : nullptr, t_.data() + r * S);
       }
       // Sample positions, normalised into the grid's unit cube.
       for (int64_t r = r0; r < r1; ++r) {
@@ -228,43 +311,50 @@ StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_fiel
         for (int k = 0; k < S; ++k) {
           const int64_t q = r * S + k;
           const T t = t_[q];
-          px_[q] = (ox + t * dx - static_cast<T>(box_lo[0])) * inv_ext[0];
-          py_[q] = (oy + t * dy - static_cast<T>(box_lo[1])) * inv_ext[1];
-          pz_[q] = (oz + t * dz - static_cast<T>(box_lo[2])) * inv_ext[2];
+          px_[q] = (ox + t * dx - static_cast<T>(p.box_lo[0])) * p.inv_ext[0];
+          py_[q] = (oy + t * dy - static_cast<T>(p.box_lo[1])) * p.inv_ext[1];
+          pz_[q] = (oz + t * dz - static_cast<T>(p.box_lo[2])) * p.inv_ext[2];
         }
       }
     }
   });
-  // Encodings level by level over large contiguous blocks of tiles (one per thread), so each
-  // level's table stays cache resident while the block streams through it; then the decoder
-  // and the weights per tile. Per-sample results do not depend on the blocking.
-  const int64_t tile_len = kRaysPerTile * S;
-  const int64_t block_tiles = std::max<int64_t>(1, (num_tiles + num_threads() - 1) / num_threads());
-  feats_a_.resize(Ka * N);
-  if (need_jac) jac_a_.resize(3 * Ka * N);
-  parallel_for(0, num_tiles, block_tiles, [&](int64_t tb, int64_t te, int64_t) {
-    const int64_t sb = tb * tile_len, se = std::min(N, te * tile_len);
-    geo.forward_tiled(p_geo, px_.data() + sb, py_.data() + sb, pz_.data() + sb, se - sb, tile_len,
-                      feats_g_.data() + sb * Kg, need_jac ? jac_g_.data() + sb * 3 * Kg : nullptr);
-    app.forward_tiled(p_app, px_.data() + sb, py_.data() + sb, pz_.data() + sb, se - sb, tile_len,
-                      feats_a_.data() + sb * Ka, need_jac ? jac_a_.data() + sb * 3 * Ka : nullptr);
+}
+
+// ---- geometry: encoding, SDF decoder, weights ---------------------------------------------------
+template <class T>
+void Renderer<T>::geometry(const Plan& p) {
+  const auto& geo = p.field->geometry_grid();
+  const auto& gmlp = p.field->geometry_mlp();
+  const int S = p.S;
+  parallel_for(0, p.num_tiles, p.block_tiles, [&](int64_t tb, int64_t te, int64_t) {
+    const int64_t sb = tb * p.tile_len, se = std::min(p.N, te * p.tile_len);
+    geo.forward_tiled(p.p_geo(), px_.data() + sb, py_.data() + sb, pz_.data() + sb, se - sb,
+                      p.tile_len, feats_g_.data() + sb * p.Kg, nullptr);
     for (int64_t tile = tb; tile < te; ++tile) {
-      const int64_t r0 = tile * kRaysPerTile, r1 = std::min(R, r0 + kRaysPerTile);
+      const int64_t r0 = tile * kRaysPerTile, r1 = std::min(p.R, r0 + kRaysPerTile);
       const int64_t s0 = r0 * S, m = (r1 - r0) * S;
-      gmlp.forward(p_gm, feats_g_.data() + s0 * Kg, m, hidden_g_.data() + s0 * Hg, sdf_.data() + s0);
+      gmlp.forward(p.p_gm(), feats_g_.data() + s0 * p.Kg, m, hidden_g_.data() + s0 * p.Hg,
+                   sdf_.data() + s0);
       for (int64_t r = r0; r < r1; ++r) {
         const int64_t q = r * S;
-        ray_p_[r] = composite_weights(sdf_.data() + q, S, beta, w_.data() + q);
+        ray_p_[r] = composite_weights(sdf_.data() + q, S, p.beta, w_.data() + q);
         T d = 0;
         for (int k = 0; k < S; ++k) d += w_[q + k] * t_[q + k];
         ray_depth_[r] = d;
       }
     }
   });
+}
 
-  // ---- Masks and set sizes ----------------------------------------------------------------------
-  StepStats st;
-  st.rays = R;
+// ---- classify: masks, sets, normalisers ---------------------------------------------------------
+template <class T>
+void Renderer<T>::classify(Plan* pp, StepStats* st) {
+  Plan& p = *pp;
+  const RayBatch<T>& rays = *p.rays;
+  const LossConfig& loss = *p.loss;
+  const int64_t R = p.R;
+  const int S = p.S;
+  st->rays = R;
   std::vector<uint8_t> keep(R, 1);
   if (loss.drop_depth_outliers) {
     std::vector<T> res;
@@ -278,11 +368,10 @@ StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_fiel
       for (int64_t r = 0; r < R; ++r)
         if (ray_valid_[r] && std::abs(rays.depth[r] - ray_depth_[r]) > limit) {
           keep[r] = 0;
-          ++st.dropped_rays;
+          ++st->dropped_rays;
         }
     }
   }
-  const T tr_c = static_cast<T>(loss.center_frac) * tau;
   double unc_sum = 0;
   int64_t unc_count = 0;
   for (int64_t r = 0; r < R; ++r) {
@@ -290,65 +379,206 @@ StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_fiel
     const T one_minus_p = T(1) - ray_p_[r];
     const T beta_m = one_minus_p * one_minus_p;
     const bool cf = beta_m <= static_cast<T>(loss.cf_threshold);
-    if (valid) ++st.valid_depth_rays;
-    if (!tracking || valid) {
+    if (valid) ++st->valid_depth_rays;
+    if (!p.tracking || valid) {
       unc_sum += beta_m;
       ++unc_count;
-      if (cf) ++st.confident_rays;
+      if (cf) ++st->confident_rays;
     }
-    const bool base_in = keep[r] && (valid || !tracking);
+    const bool base_in = keep[r] && (valid || !p.tracking);
     ray_rgb_in_[r] = base_in && (!loss.cf_rgb || cf);
     ray_depth_in_[r] = valid && keep[r] && (!loss.cf_depth || cf);
     ray_sdf_in_[r] = valid && keep[r] && (!loss.cf_sdf || cf);
-    st.rgb_rays += ray_rgb_in_[r];
-    st.depth_rays += ray_depth_in_[r];
-    if (ray_sdf_in_[r]) {
-      for (int k = 0; k < S; ++k) {
-        const T b = rays.depth[r] - t_[r * S + k];
-        if (std::abs(b) <= tr_c)
-          ++st.center_samples;
-        else if (std::abs(b) <= tau)
-          ++st.tail_samples;
-        else if (b > tau)
-          ++st.fs_samples;
-      }
+    ray_pose_[r] = p.pose && (!p.pose_rays || p.pose_rays[r]) ? 1 : 0;
+    st->rgb_rays += ray_rgb_in_[r];
+    st->depth_rays += ray_depth_in_[r];
+    for (int k = 0; k < S; ++k) {
+      const int64_t q = r * S + k;
+      const SampleSet set = ray_sdf_in_[r] ? sample_set(rays.depth[r] - t_[q], p.tr_c, p.tau) : kNoSdf;
+      set_[q] = set;
+      st->center_samples += set == kCentre;
+      st->tail_samples += set == kTail;
+      st->fs_samples += set == kFreeSpace;
     }
   }
-  st.mean_pixel_uncertainty = unc_count ? unc_sum / unc_count : 0.0;
+  st->mean_pixel_uncertainty = unc_count ? unc_sum / unc_count : 0.0;
   // Scale factors of each mean (empty sets contribute 0, never NaN).
-  auto inv = [](int64_t n) { return n > 0 ? 1.0 / static_cast<double>(n) : 0.0; };
-  const T k_rgb = static_cast<T>(loss.w_rgb * 2.0 * inv(st.rgb_rays) / 3.0);
-  const T k_dep = static_cast<T>(loss.w_depth * 2.0 * inv(st.depth_rays));
-  const T k_c = static_cast<T>(loss.w_center * 2.0 * inv(st.center_samples));
-  const T k_t = static_cast<T>(loss.w_tail * 2.0 * inv(st.tail_samples));
-  const T k_fs = static_cast<T>(loss.w_fs * 2.0 * inv(st.fs_samples));
+  p.k_rgb = static_cast<T>(loss.w_rgb * 2.0 * inv_count(st->rgb_rays) / 3.0);
+  p.k_dep = static_cast<T>(loss.w_depth * 2.0 * inv_count(st->depth_rays));
+  p.k_c = static_cast<T>(loss.w_center * 2.0 * inv_count(st->center_samples));
+  p.k_t = static_cast<T>(loss.w_tail * 2.0 * inv_count(st->tail_samples));
+  p.k_fs = static_cast<T>(loss.w_fs * 2.0 * inv_count(st->fs_samples));
+}
 
-  // ---- Phase B: appearance, losses, backward ---------------------------------------------------
+// ---- select: the samples that carry colour and the samples that carry gradient ----------------
+// A sample's colour is evaluated when its ray's colour is used (an output, or the colour loss)
+// and w > threshold. A step back-propagates through a sample when its ray takes a loss and the
+// sample has colour, an SDF loss, or transmittance past it above the threshold (only then can
+// its density move the ray's outputs: |d out / d sigma_i| <= T_{i+1} max|d loss / d w|).
+template <class T>
+void Renderer<T>::select(const Plan& p, StepStats* st) {
+  const int S = p.S;
+  const bool all = !(p.threshold > 0);
+  const T thr = static_cast<T>(p.threshold);
+  color_.begin.assign(p.num_tiles + 1, 0);
+  bwd_.begin.assign(p.num_tiles + 1, 0);
+  std::vector<double> chunk_skip(2 * p.num_chunks, 0.0);  // sum, max per chunk
+  std::vector<int64_t> chunk_rays(p.num_chunks, 0);
+  parallel_for(0, p.num_tiles, kTilesPerChunk, [&](int64_t tb, int64_t te, int64_t chunk) {
+    for (int64_t tile = tb; tile < te; ++tile) {
+      const int64_t r0 = tile * kRaysPerTile, r1 = std::min(p.R, r0 + kRaysPerTile);
+      int64_t nc = 0, nb = 0;
+      for (int64_t r = r0; r < r1; ++r) {
+        const bool need_color = p.render || ray_rgb_in_[r];
+        const bool has_loss = ray_rgb_in_[r] || ray_depth_in_[r] || ray_sdf_in_[r];
+        T trans = 1, skipped = 0;
+        for (int k = 0; k < S; ++k) {
+          const int64_t q = r * S + k;
+          const T w = w_[q];
+          trans -= w;  // T_{k+1} = 1 - sum_{i <= k} w_i
+          const bool color = need_color && (all || w > thr);
+          const bool sdf = set_[q] == kCentre || set_[q] == kTail || set_[q] == kFreeSpace;
+          const bool bwd = p.backward && has_loss && (all || color || sdf || trans > thr);
+          if (need_color && !color) skipped += w;
+          use_[q] = (color ? kUseColor : 0) | (bwd ? kUseBackward : 0);
+          nc += color;
+          nb += bwd;
+        }
+        if (need_color) {
+          chunk_skip[2 * chunk] += static_cast<double>(skipped);
+          chunk_skip[2 * chunk + 1] = std::max(chunk_skip[2 * chunk + 1], static_cast<double>(skipped));
+          ++chunk_rays[chunk];
+        }
+      }
+      color_.begin[tile + 1] = nc;
+      bwd_.begin[tile + 1] = nb;
+    }
+  });
+  for (int64_t t = 0; t < p.num_tiles; ++t) {
+    color_.begin[t + 1] += color_.begin[t];
+    bwd_.begin[t + 1] += bwd_.begin[t];
+  }
+  double skip_sum = 0, skip_max = 0;
+  int64_t skip_rays = 0;
+  for (int64_t c = 0; c < p.num_chunks; ++c) {
+    skip_sum += chunk_skip[2 * c];
+    skip_max = std::max(skip_max, chunk_skip[2 * c + 1]);
+    skip_rays += chunk_rays[c];
+  }
+  st->samples = p.N;
+  st->color_samples = color_.size();
+  st->backward_samples = bwd_.size();
+  st->skipped_weight_mean = skip_rays ? skip_sum / static_cast<double>(skip_rays) : 0.0;
+  st->skipped_weight_max = skip_max;
+
+  auto size_list = [&](SampleList& l, int K) {
+    const int64_t n = l.size();
+    l.sample.resize(n);
+    l.px.resize(n);
+    l.py.resize(n);
+    l.pz.resize(n);
+    l.feats.resize(K * n);
+    if (p.backward) l.d_feats.resize(K * n);
+    if (p.pose) {
+      l.dpx.resize(n);
+      l.dpy.resize(n);
+      l.dpz.resize(n);
+    }
+  };
+  size_list(color_, p.Ka);
+  size_list(bwd_, p.Kg);
+  parallel_for(0, p.num_tiles, kTilesPerChunk, [&](int64_t tb, int64_t te, int64_t) {
+    for (int64_t tile = tb; tile < te; ++tile) {
+      const int64_t r0 = tile * kRaysPerTile, r1 = std::min(p.R, r0 + kRaysPerTile);
+      int64_t jc = color_.begin[tile], jb = bwd_.begin[tile];
+      for (int64_t q = r0 * S; q < r1 * S; ++q) {
+        if (use_[q] & kUseColor) {
+          color_.sample[jc] = static_cast<uint32_t>(q);
+          color_.px[jc] = px_[q];
+          color_.py[jc] = py_[q];
+          color_.pz[jc] = pz_[q];
+          ++jc;
+        }
+        if (use_[q] & kUseBackward) {
+          bwd_.sample[jb] = static_cast<uint32_t>(q);
+          bwd_.px[jb] = px_[q];
+          bwd_.py[jb] = py_[q];
+          bwd_.pz[jb] = pz_[q];
+          ++jb;
+        }
+      }
+    }
+  });
+}
+
+// ---- appearance: the colour list's encodings ----------------------------------------------------
+template <class T>
+void Renderer<T>::appearance(const Plan& p) {
+  const auto& app = p.field->appearance_grid();
+  parallel_for(0, p.num_tiles, p.block_tiles, [&](int64_t tb, int64_t te, int64_t) {
+    for (int l = 0; l < app.num_levels(); ++l)
+      for (int64_t tile = tb; tile < te; ++tile) {
+        const int64_t b0 = color_.begin[tile], m = color_.begin[tile + 1] - b0;
+        if (m == 0) continue;
+        app.forward_levels(p.p_app(), color_.px.data() + b0, color_.py.data() + b0,
+                           color_.pz.data() + b0, m, color_.feats.data() + b0 * p.Ka, m, nullptr, l,
+                           l + 1);
+      }
+  });
+}
+
+// ---- losses: colour, compositing, losses, backward through compositing and decoders -----------
+template <class T>
+void Renderer<T>::losses_and_backward(const Plan& p, StepStats* st) {
+  const RayBatch<T>& rays = *p.rays;
+  const auto& gmlp = p.field->geometry_mlp();
+  const auto& amlp = p.field->appearance_mlp();
+  const int S = p.S;
   const int64_t Pgm = gmlp.num_params(), Pam = amlp.num_params();
   const int64_t Pchunk = Pgm + Pam + 1;
-  constexpr int kLossTerms = 5;
-  chunk_losses_.assign(num_chunks * kLossTerms, 0.0);
-  if (want_param_grads) chunk_grads_.assign(num_chunks * Pchunk, T(0));
-  parallel_for(0, num_tiles, kTilesPerChunk, [&](int64_t tb, int64_t te, int64_t chunk) {
+  const bool all = !(p.threshold > 0);
+  UNISLAM_CHECK(S <= 512, "renderer: at most 512 samples per ray");
+  chunk_losses_.assign(p.num_chunks * kLossTerms, 0.0);
+  if (p.params) chunk_grads_.assign(p.num_chunks * Pchunk, T(0));
+  parallel_for(0, p.num_tiles, kTilesPerChunk, [&](int64_t tb, int64_t te, int64_t chunk) {
     TileScratch<T>& ws = tile_scratch<T>();
     double* lsum = chunk_losses_.data() + chunk * kLossTerms;
-    T* cg = want_param_grads ? chunk_grads_.data() + chunk * Pchunk : nullptr;
+    T* cg = p.params ? chunk_grads_.data() + chunk * Pchunk : nullptr;
     for (int64_t tile = tb; tile < te; ++tile) {
-      const int64_t r0 = tile * kRaysPerTile, r1 = std::min(R, r0 + kRaysPerTile);
+      const int64_t r0 = tile * kRaysPerTile, r1 = std::min(p.R, r0 + kRaysPerTile);
       const int64_t s0 = r0 * S, m = (r1 - r0) * S;
-      const T* feats_a = feats_a_.data() + s0 * Ka;
-      TileScratch<T>::grow(ws.work_a, Ha * m);
+      // Colour decoder on the colour list, spread into the tile's per-sample colours (0 where
+      // skipped: those samples add nothing to the composite).
+      const int64_t c0 = color_.begin[tile], mc = color_.begin[tile + 1] - c0;
+      const T* feats_c = color_.feats.data() + c0 * p.Ka;
       TileScratch<T>::grow(ws.rgb, 3 * m);
-      amlp.forward(p_am, feats_a, m, ws.work_a.data(), ws.rgb.data());
-      if (backward) {
+      std::fill(ws.rgb.begin(), ws.rgb.begin() + 3 * m, T(0));
+      TileScratch<T>::grow(ws.work_a, p.Ha * std::max<int64_t>(mc, 1));
+      TileScratch<T>::grow(ws.rgb_c, 3 * std::max<int64_t>(mc, 1));
+      if (mc > 0) {
+        amlp.forward(p.p_am(), feats_c, mc, ws.work_a.data(), ws.rgb_c.data());
+        for (int64_t j = 0; j < mc; ++j) {
+          const int64_t lq = color_.sample[c0 + j] - s0;
+          for (int c = 0; c < 3; ++c) ws.rgb[c * m + lq] = ws.rgb_c[c * mc + j];
+        }
+      }
+      if (p.backward) {
         TileScratch<T>::grow(ws.d_rgb, 3 * m);
         TileScratch<T>::grow(ws.d_s, m);
         TileScratch<T>::grow(ws.d_w, S);
       }
       T d_beta = 0;
+      uint8_t evaluated[512];
       for (int64_t r = r0; r < r1; ++r) {
         const int64_t q = r * S, lq = (r - r0) * S;
-        const RayOutputs<T> out = composite_outputs(w_.data() + q, t_.data() + q, ws.rgb.data() + lq, m, S);
+        RayOutputs<T> out = composite_outputs(w_.data() + q, t_.data() + q, ws.rgb.data() + lq, m, S);
+        // Skipped samples take the mean colour of the evaluated ones (no-op at threshold 0).
+        const bool complete = !all && (p.render || ray_rgb_in_[r]);
+        ColorCompletion<T> cc;
+        if (complete) {
+          for (int k = 0; k < S; ++k) evaluated[k] = use_[q + k] & kUseColor;
+          cc = complete_color(w_.data() + q, evaluated, S, &out);
+        }
         for (int c = 0; c < 3; ++c) ray_rgb_[3 * r + c] = out.rgb[c];
         const T target[3] = {rays.r[r], rays.g[r], rays.b[r]};
         RayOutputs<T> g;
@@ -356,164 +586,214 @@ StepStats Renderer<T>::run(const SceneField<T>& field, SceneField<T>* grads_fiel
           for (int c = 0; c < 3; ++c) {
             const T e = out.rgb[c] - target[c];
             lsum[0] += static_cast<double>(e * e);
-            g.rgb[c] = k_rgb * e;
+            g.rgb[c] = p.k_rgb * e;
           }
         }
         if (ray_depth_in_[r]) {
           const T e = out.depth - rays.depth[r];
           lsum[1] += static_cast<double>(e * e);
-          g.depth = k_dep * e;
+          g.depth = p.k_dep * e;
         }
-        T* d_s = backward ? ws.d_s.data() + lq : nullptr;
-        if (backward) {
-          composite_outputs_backward(w_.data() + q, t_.data() + q, ws.rgb.data() + lq, m, S, out, g,
-                                     ws.d_w.data(), ws.d_rgb.data() + lq);
-          composite_weights_backward(sdf_.data() + q, w_.data() + q, S, beta, ws.d_w.data(), d_s,
+        T* d_s = p.backward ? ws.d_s.data() + lq : nullptr;
+        if (d_s) {
+          RayOutputs<T> g_out = g;
+          for (int c = 0; c < 3; ++c) g_out.rgb[c] = cc.scale * g.rgb[c];
+          composite_outputs_backward(w_.data() + q, t_.data() + q, ws.rgb.data() + lq, m, S, out,
+                                     g_out, ws.d_w.data(), ws.d_rgb.data() + lq);
+          if (complete) complete_color_backward(cc, evaluated, S, g.rgb, ws.d_w.data());
+          composite_weights_backward(sdf_.data() + q, w_.data() + q, S, p.beta, ws.d_w.data(), d_s,
                                      &d_beta);
         }
-        if (ray_sdf_in_[r]) {
-          for (int k = 0; k < S; ++k) {
-            const T b = rays.depth[r] - t_[q + k];
-            const T s = sdf_[q + k];
-            if (std::abs(b) <= tr_c) {
-              const T e = s * tau - b;
+        if (!ray_sdf_in_[r]) continue;
+        for (int k = 0; k < S; ++k) {
+          const T b = rays.depth[r] - t_[q + k];
+          const T s = sdf_[q + k];
+          switch (set_[q + k]) {
+            case kCentre: {
+              const T e = s * p.tau - b;
               lsum[2] += static_cast<double>(e * e);
-              if (d_s) d_s[k] += k_c * e * tau;
-            } else if (std::abs(b) <= tau) {
-              const T e = s * tau - b;
+              if (d_s) d_s[k] += p.k_c * e * p.tau;
+              break;
+            }
+            case kTail: {
+              const T e = s * p.tau - b;
               lsum[3] += static_cast<double>(e * e);
-              if (d_s) d_s[k] += k_t * e * tau;
-            } else if (b > tau) {
+              if (d_s) d_s[k] += p.k_t * e * p.tau;
+              break;
+            }
+            case kFreeSpace: {
               const T e = s - T(1);
               lsum[4] += static_cast<double>(e * e);
-              if (d_s) d_s[k] += k_fs * e;
+              if (d_s) d_s[k] += p.k_fs * e;
+              break;
             }
+            default:
+              break;
           }
         }
       }
-      if (!backward) continue;
-      // Decoders backward: input gradients always (pose or tables), weight gradients in mapping.
-      T* dfg = want_param_grads ? d_feats_g_.data() + s0 * Kg : nullptr;
-      T* dfa = want_param_grads ? d_feats_a_.data() + s0 * Ka : nullptr;
-      if (!dfg) {
-        TileScratch<T>::grow(ws.d_feats_g, Kg * m);
-        TileScratch<T>::grow(ws.d_feats_a, Ka * m);
-        dfg = ws.d_feats_g.data();
-        dfa = ws.d_feats_a.data();
+      if (!p.backward) continue;
+      TileScratch<T>::grow(ws.mlp, std::max(amlp.scratch_size(std::max<int64_t>(mc, 1)),
+                                            gmlp.scratch_size(m)));
+      // Colour decoder backward on the colour list: d loss / d appearance encodings.
+      if (mc > 0) {
+        TileScratch<T>::grow(ws.d_rgb_c, 3 * mc);
+        for (int64_t j = 0; j < mc; ++j) {
+          const int64_t lq = color_.sample[c0 + j] - s0;
+          for (int c = 0; c < 3; ++c) ws.d_rgb_c[c * mc + j] = ws.d_rgb[c * m + lq];
+        }
+        amlp.backward(p.p_am(), feats_c, ws.work_a.data(), ws.rgb_c.data(), ws.d_rgb_c.data(), mc,
+                      color_.d_feats.data() + c0 * p.Ka, cg ? cg + Pgm : nullptr, ws.mlp.data());
       }
-      TileScratch<T>::grow(ws.mlp, std::max(amlp.scratch_size(m), gmlp.scratch_size(m)));
-      amlp.backward(p_am, feats_a, ws.work_a.data(), ws.rgb.data(), ws.d_rgb.data(), m,
-                    dfa, cg ? cg + Pgm : nullptr, ws.mlp.data());
-      gmlp.backward(p_gm, feats_g_.data() + s0 * Kg, hidden_g_.data() + s0 * Hg, sdf_.data() + s0,
-                    ws.d_s.data(), m, dfg, cg, ws.mlp.data());
+      // SDF decoder backward on the backward list: gather its inputs, activations and d_s.
+      const int64_t b0 = bwd_.begin[tile], mb = bwd_.begin[tile + 1] - b0;
+      if (mb > 0) {
+        TileScratch<T>::grow(ws.feats_c, p.Kg * mb);
+        TileScratch<T>::grow(ws.hidden_c, p.Hg * mb);
+        TileScratch<T>::grow(ws.sdf_c, mb);
+        TileScratch<T>::grow(ws.d_s_c, mb);
+        const T* fg = feats_g_.data() + s0 * p.Kg;
+        const T* hg = hidden_g_.data() + s0 * p.Hg;
+        for (int64_t j = 0; j < mb; ++j) {
+          const int64_t lq = bwd_.sample[b0 + j] - s0;
+          for (int k = 0; k < p.Kg; ++k) ws.feats_c[k * mb + j] = fg[k * m + lq];
+          for (int64_t h = 0; h < p.Hg; ++h) ws.hidden_c[h * mb + j] = hg[h * m + lq];
+          ws.sdf_c[j] = sdf_[s0 + lq];
+          ws.d_s_c[j] = ws.d_s[lq];
+        }
+        gmlp.backward(p.p_gm(), ws.feats_c.data(), ws.hidden_c.data(), ws.sdf_c.data(),
+                      ws.d_s_c.data(), mb, bwd_.d_feats.data() + b0 * p.Kg, cg, ws.mlp.data());
+      }
       if (cg) cg[Pgm + Pam] += d_beta;
-      if (need_jac) {
-        TileScratch<T>::grow(ws.dpx, m);
-        TileScratch<T>::grow(ws.dpy, m);
-        TileScratch<T>::grow(ws.dpz, m);
-        geo.spatial_backward(jac_g_.data() + s0 * 3 * Kg, dfg, m, m, ws.dpx.data(), ws.dpy.data(),
-                             ws.dpz.data(), false);
-        app.spatial_backward(jac_a_.data() + s0 * 3 * Ka, dfa, m, m, ws.dpx.data(), ws.dpy.data(),
-                             ws.dpz.data(), true);
-        // x = o + t d: d x / d o = I, d x / d d = t I; p = (x - lo) / extent per axis.
-        for (int64_t r = r0; r < r1; ++r) {
-          T go[3] = {0, 0, 0}, gd[3] = {0, 0, 0};
-          for (int k = 0; k < S; ++k) {
-            const int64_t lq = (r - r0) * S + k;
-            const T t = t_[r * S + k];
-            const T gx = ws.dpx[lq] * inv_ext[0], gy = ws.dpy[lq] * inv_ext[1],
-                    gz = ws.dpz[lq] * inv_ext[2];
-            go[0] += gx;
-            go[1] += gy;
-            go[2] += gz;
-            gd[0] += t * gx;
-            gd[1] += t * gy;
-            gd[2] += t * gz;
-          }
-          ray_grads->d_ox[r] = go[0];
-          ray_grads->d_oy[r] = go[1];
-          ray_grads->d_oz[r] = go[2];
-          ray_grads->d_dx[r] = gd[0];
-          ray_grads->d_dy[r] = gd[1];
-          ray_grads->d_dz[r] = gd[2];
-        }
-      }
     }
   });
 
-  // ---- Phase C: table gradients, one (grid, level) per task -----------------------------------
-  if (want_param_grads) {
-    const int L = geo.num_levels();
-    T* grads = grads_field->grads().data();
-    parallel_for(0, 2 * L, 1, [&](int64_t j0, int64_t j1, int64_t) {
-      for (int64_t j = j0; j < j1; ++j) {
-        const bool is_geo = j < L;
-        const auto& grid = is_geo ? geo : app;
-        const int l = static_cast<int>(is_geo ? j : j - L);
-        const int K = is_geo ? Kg : Ka;
-        const T* dfeat = is_geo ? d_feats_g_.data() : d_feats_a_.data();
-        T* g = grads + (is_geo ? field.geometry_grid_offset() : field.appearance_grid_offset());
-        field::TouchedRows* touched =
-            is_geo ? &grads_field->geometry_touched() : &grads_field->appearance_touched();
-        for (int64_t tile = 0; tile < num_tiles; ++tile) {
-          const int64_t r0 = tile * kRaysPerTile, r1 = std::min(R, r0 + kRaysPerTile);
-          const int64_t s0 = r0 * S, m = (r1 - r0) * S;
-          grid.backward(px_.data() + s0, py_.data() + s0, pz_.data() + s0, m, dfeat + s0 * K, m, l,
-                        l + 1, g, touched);
-        }
-      }
-    });
+  if (p.params) {
     // Decoder and beta gradients: per-chunk partial sums reduced in chunk order.
-    T* g_gm = grads + field.geometry_mlp_offset();
-    T* g_am = grads + field.appearance_mlp_offset();
-    for (int64_t c = 0; c < num_chunks; ++c) {
+    T* grads = p.grads_field->grads().data();
+    T* g_gm = grads + p.field->geometry_mlp_offset();
+    T* g_am = grads + p.field->appearance_mlp_offset();
+    for (int64_t c = 0; c < p.num_chunks; ++c) {
       const T* cg = chunk_grads_.data() + c * Pchunk;
       for (int64_t k = 0; k < Pgm; ++k) g_gm[k] += cg[k];
       for (int64_t k = 0; k < Pam; ++k) g_am[k] += cg[Pgm + k];
-      grads[field.beta_offset()] += cg[Pgm + Pam];
+      grads[p.field->beta_offset()] += cg[Pgm + Pam];
     }
   }
-
   double sums[kLossTerms] = {0, 0, 0, 0, 0};
-  for (int64_t c = 0; c < num_chunks; ++c)
+  for (int64_t c = 0; c < p.num_chunks; ++c)
     for (int k = 0; k < kLossTerms; ++k) sums[k] += chunk_losses_[c * kLossTerms + k];
-  st.rgb = sums[0] * inv(st.rgb_rays) / 3.0;
-  st.depth = sums[1] * inv(st.depth_rays);
-  st.center = sums[2] * inv(st.center_samples);
-  st.tail = sums[3] * inv(st.tail_samples);
-  st.fs = sums[4] * inv(st.fs_samples);
-  st.loss = loss.w_rgb * st.rgb + loss.w_depth * st.depth + loss.w_center * st.center +
-            loss.w_tail * st.tail + loss.w_fs * st.fs;
-  return st;
+  const LossConfig& loss = *p.loss;
+  st->rgb = sums[0] * inv_count(st->rgb_rays) / 3.0;
+  st->depth = sums[1] * inv_count(st->depth_rays);
+  st->center = sums[2] * inv_count(st->center_samples);
+  st->tail = sums[3] * inv_count(st->tail_samples);
+  st->fs = sums[4] * inv_count(st->fs_samples);
+  st->loss = loss.w_rgb * st->rgb + loss.w_depth * st->depth + loss.w_center * st->center +
+             loss.w_tail * st->tail + loss.w_fs * st->fs;
+}
+
+// ---- tables: feature gradients into the table gradients, one (grid, level) per task ------------
+template <class T>
+void Renderer<T>::table_backward(const Plan& p) {
+  const auto& geo = p.field->geometry_grid();
+  const auto& app = p.field->appearance_grid();
+  const int L = geo.num_levels();
+  T* grads = p.grads_field->grads().data();
+  parallel_for(0, 2 * L, 1, [&](int64_t j0, int64_t j1, int64_t) {
+    for (int64_t j = j0; j < j1; ++j) {
+      const bool is_geo = j < L;
+      const auto& grid = is_geo ? geo : app;
+      const SampleList& list = is_geo ? bwd_ : color_;
+      const int l = static_cast<int>(is_geo ? j : j - L);
+      const int K = is_geo ? p.Kg : p.Ka;
+      T* g = grads + (is_geo ? p.field->geometry_grid_offset() : p.field->appearance_grid_offset());
+      field::TouchedRows* touched =
+          is_geo ? &p.grads_field->geometry_touched() : &p.grads_field->appearance_touched();
+      for (int64_t tile = 0; tile < p.num_tiles; ++tile) {
+        const int64_t b0 = list.begin[tile], m = list.begin[tile + 1] - b0;
+        if (m == 0) continue;
+        grid.backward(list.px.data() + b0, list.py.data() + b0, list.pz.data() + b0, m,
+                      list.d_feats.data() + b0 * K, m, l, l + 1, g, touched);
+      }
+    }
+  });
+}
+
+// ---- rays: d loss / d origin and direction of the rays whose pose is optimised -----------------
+template <class T>
+void Renderer<T>::ray_backward(const Plan& p) {
+  const int S = p.S;
+  RayGrads<T>& rg = *p.ray_grads;
+  parallel_for(0, p.num_tiles, p.block_tiles, [&](int64_t tb, int64_t te, int64_t) {
+    std::vector<uint8_t> tile_pose(te - tb, 0);
+    for (int64_t tile = tb; tile < te; ++tile) {
+      const int64_t r0 = tile * kRaysPerTile, r1 = std::min(p.R, r0 + kRaysPerTile);
+      for (int64_t r = r0; r < r1; ++r) tile_pose[tile - tb] |= ray_pose_[r];
+    }
+    for (int g = 0; g < 2; ++g) {
+      const auto& grid = g == 0 ? p.field->geometry_grid() : p.field->appearance_grid();
+      const T* params = g == 0 ? p.p_geo() : p.p_app();
+      SampleList& list = g == 0 ? bwd_ : color_;
+      const int K = g == 0 ? p.Kg : p.Ka;
+      const int64_t lb = list.begin[tb], le = list.begin[te];
+      std::fill(list.dpx.begin() + lb, list.dpx.begin() + le, T(0));
+      std::fill(list.dpy.begin() + lb, list.dpy.begin() + le, T(0));
+      std::fill(list.dpz.begin() + lb, list.dpz.begin() + le, T(0));
+      // Levels outermost over the whole block (one level's table stays in cache).
+      for (int l = 0; l < grid.num_levels(); ++l)
+        for (int64_t tile = tb; tile < te; ++tile) {
+          const int64_t b0 = list.begin[tile], m = list.begin[tile + 1] - b0;
+          if (m == 0 || !tile_pose[tile - tb]) continue;
+          grid.spatial_grad(params, list.px.data() + b0, list.py.data() + b0, list.pz.data() + b0,
+                            m, list.d_feats.data() + b0 * K, m, list.dpx.data() + b0,
+                            list.dpy.data() + b0, list.dpz.data() + b0, l, l + 1);
+        }
+      // x = o + t d: d x / d o = I, d x / d d = t I; p = (x - lo) / extent per axis.
+      for (int64_t j = lb; j < le; ++j) {
+        const int64_t q = list.sample[j];
+        const int64_t r = q / S;
+        if (!ray_pose_[r]) continue;
+        const T t = t_[q];
+        const T gx = list.dpx[j] * p.inv_ext[0], gy = list.dpy[j] * p.inv_ext[1],
+                gz = list.dpz[j] * p.inv_ext[2];
+        rg.d_ox[r] += gx;
+        rg.d_oy[r] += gy;
+        rg.d_oz[r] += gz;
+        rg.d_dx[r] += t * gx;
+        rg.d_dy[r] += t * gy;
+        rg.d_dz[r] += t * gz;
+      }
+    }
+  });
 }
 
 template <class T>
 StepStats Renderer<T>::tracking_step(const SceneField<T>& field, const RayBatch<T>& rays,
                                      const LossConfig& loss, uint64_t seed, RayGrads<T>* ray_grads) {
-  return run(field, nullptr, rays, loss, seed, /*tracking=*/true, /*params=*/false, ray_grads,
-             /*jitter=*/true, /*backward=*/true);
+  return run(RenderMode::kTrackingStep, field, nullptr, rays, loss, seed, ray_grads, nullptr);
 }
 
 template <class T>
 StepStats Renderer<T>::mapping_step(SceneField<T>* field, const RayBatch<T>& rays,
-                                    const LossConfig& loss, uint64_t seed, RayGrads<T>* ray_grads) {
-  return run(*field, field, rays, loss, seed, /*tracking=*/false, /*params=*/true, ray_grads,
-             /*jitter=*/true, /*backward=*/true);
+                                    const LossConfig& loss, uint64_t seed, RayGrads<T>* ray_grads,
+                                    const uint8_t* pose_rays) {
+  return run(RenderMode::kMappingStep, *field, field, rays, loss, seed, ray_grads, pose_rays);
 }
 
 template <class T>
 StepStats Renderer<T>::evaluate_loss(const SceneField<T>& field, const RayBatch<T>& rays,
                                      const LossConfig& loss, uint64_t seed, bool tracking) {
-  return run(field, nullptr, rays, loss, seed, tracking, false, nullptr, /*jitter=*/true,
-             /*backward=*/false);
+  return run(tracking ? RenderMode::kTrackingLoss : RenderMode::kMappingLoss, field, nullptr, rays,
+             loss, seed, nullptr, nullptr);
 }
 
 template <class T>
 void Renderer<T>::render_rays(const SceneField<T>& field, const RayBatch<T>& rays,
                               RayRenders<T>* out, const uint64_t* jitter_seed) {
   LossConfig lc;
-  run(field, nullptr, rays, lc, jitter_seed ? *jitter_seed : 0, false, false, nullptr,
-      /*jitter=*/jitter_seed != nullptr, /*backward=*/false);
+  run(jitter_seed ? RenderMode::kRenderJittered : RenderMode::kRender, field, nullptr, rays, lc,
+      jitter_seed ? *jitter_seed : 0, nullptr, nullptr);
   const int64_t R = rays.size();
   const int S = cfg_.samples_per_ray();
   for (auto* v : {&out->r, &out->g, &out->b, &out->depth, &out->p, &out->beta_m, &out->depth_std})
@@ -581,117 +861,11 @@ RenderedImage Renderer<T>::render_image(const SceneField<T>& field, const Pinhol
   return img;
 }
 
-// ---- pose ---------------------------------------------------------------------------------------
-PoseParams PoseParams::from_se3(const SE3d& world_from_cam) {
-  const Quatd q = quat_of(world_from_cam);
-  PoseParams p;
-  p.q = {q.w(), q.x(), q.y(), q.z()};
-  const Vec3d t = world_from_cam.translation();
-  p.t = {t.x(), t.y(), t.z()};
-  return p;
-}
-
-SE3d PoseParams::to_se3() const {
-  return se3_from_quat_trans(Quatd(q[0], q[1], q[2], q[3]), Vec3d(t[0], t[1], t[2]));
-}
-
-namespace {
-// Rotation of the unit quaternion (w, x, y, z) and its partial derivatives d R / d q_k.
-void quat_rotation(const double q[4], double R[3][3], double dR[4][3][3]) {
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
-  const double m[3][3] = {{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)},
-                          {2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)},
-                          {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}};
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) R[a][b] = m[a][b];
-  if (!dR) return;
-  const double dw[3][3] = {{0, -2 * z, 2 * y}, {2 * z, 0, -2 * x}, {-2 * y, 2 * x, 0}};
-  const double dx[3][3] = {{0, 2 * y, 2 * z}, {2 * y, -4 * x, -2 * w}, {2 * z, 2 * w, -4 * x}};
-  const double dy[3][3] = {{-4 * y, 2 * x, 2 * w}, {2 * x, 0, 2 * z}, {-2 * w, 2 * z, -4 * y}};
-  const double dz[3][3] = {{-4 * z, -2 * w, 2 * x}, {2 * w, -4 * z, 2 * y}, {2 * x, 2 * y, 0}};
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) {
-      dR[0][a][b] = dw[a][b];
-      dR[1][a][b] = dx[a][b];
-      dR[2][a][b] = dy[a][b];
-      dR[3][a][b] = dz[a][b];
-    }
-}
-
-void normalised(const std::array<double, 4>& q, double out[4], double* norm) {
-  const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-  UNISLAM_CHECK(n > 0 && std::isfinite(n), "pose quaternion must be non-zero and finite");
-  for (int k = 0; k < 4; ++k) out[k] = q[k] / n;
-  *norm = n;
-}
-}  // namespace
-
-template <class T>
-void rays_from_pose(const PoseParams& pose, const T* dcx, const T* dcy, const T* dcz, int64_t n,
-                    RayBatch<T>* rays, int64_t offset) {
-  double qn[4], norm;
-  normalised(pose.q, qn, &norm);
-  double R[3][3];
-  quat_rotation(qn, R, nullptr);
-  for (int64_t i = 0; i < n; ++i) {
-    const double d[3] = {static_cast<double>(dcx[i]), static_cast<double>(dcy[i]),
-                         static_cast<double>(dcz[i])};
-    const int64_t k = offset + i;
-    rays->ox[k] = static_cast<T>(pose.t[0]);
-    rays->oy[k] = static_cast<T>(pose.t[1]);
-    rays->oz[k] = static_cast<T>(pose.t[2]);
-    rays->dx[k] = static_cast<T>(R[0][0] * d[0] + R[0][1] * d[1] + R[0][2] * d[2]);
-    rays->dy[k] = static_cast<T>(R[1][0] * d[0] + R[1][1] * d[1] + R[1][2] * d[2]);
-    rays->dz[k] = static_cast<T>(R[2][0] * d[0] + R[2][1] * d[1] + R[2][2] * d[2]);
-  }
-}
-
-template <class T>
-void pose_backward(const PoseParams& pose, const T* dcx, const T* dcy, const T* dcz,
-                   const RayGrads<T>& g, int64_t begin, int64_t end, std::array<double, 4>* d_q,
-                   std::array<double, 3>* d_t) {
-  double qn[4], norm;
-  normalised(pose.q, qn, &norm);
-  double R[3][3], dR[4][3][3];
-  quat_rotation(qn, R, dR);
-  // d L / d R_ab = sum_rays d L / d dir_a * d_cam_b; d L / d t = sum d L / d origin.
-  double M[3][3] = {}, gt[3] = {0, 0, 0};
-  for (int64_t i = begin; i < end; ++i) {
-    const double gd[3] = {static_cast<double>(g.d_dx[i]), static_cast<double>(g.d_dy[i]),
-                          static_cast<double>(g.d_dz[i])};
-    const double dc[3] = {static_cast<double>(dcx[i - begin]), static_cast<double>(dcy[i - begin]),
-                          static_cast<double>(dcz[i - begin])};
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) M[a][b] += gd[a] * dc[b];
-    gt[0] += g.d_ox[i];
-    gt[1] += g.d_oy[i];
-    gt[2] += g.d_oz[i];
-  }
-  double gqn[4] = {0, 0, 0, 0};
-  for (int k = 0; k < 4; ++k)
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) gqn[k] += M[a][b] * dR[k][a][b];
-  // Through the normalisation q_hat = q / |q|: d q_hat / d q = (I - q_hat q_hat^T) / |q|.
-  const double dot = gqn[0] * qn[0] + gqn[1] * qn[1] + gqn[2] * qn[2] + gqn[3] * qn[3];
-  for (int k = 0; k < 4; ++k) (*d_q)[k] = (gqn[k] - qn[k] * dot) / norm;
-  for (int a = 0; a < 3; ++a) (*d_t)[a] = gt[a];
-}
-
 template struct RayBatch<float>;
 template struct RayBatch<double>;
 template struct RayGrads<float>;
 template struct RayGrads<double>;
 template class Renderer<float>;
 template class Renderer<double>;
-template void rays_from_pose<float>(const PoseParams&, const float*, const float*, const float*,
-                                    int64_t, RayBatch<float>*, int64_t);
-template void rays_from_pose<double>(const PoseParams&, const double*, const double*,
-                                     const double*, int64_t, RayBatch<double>*, int64_t);
-template void pose_backward<float>(const PoseParams&, const float*, const float*, const float*,
-                                   const RayGrads<float>&, int64_t, int64_t,
-                                   std::array<double, 4>*, std::array<double, 3>*);
-template void pose_backward<double>(const PoseParams&, const double*, const double*,
-                                    const double*, const RayGrads<double>&, int64_t, int64_t,
-                                    std::array<double, 4>*, std::array<double, 3>*);
 
 }  // namespace unislam::render

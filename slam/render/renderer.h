@@ -2,9 +2,10 @@
 // field parameters, beta and the rays (hence the camera poses), for tracking (map frozen) and
 // mapping (all gradients). Work is split into fixed tiles of rays, so results are identical for
 // a given seed whatever the thread count; table gradients are scattered one level per task.
+// Samples that cannot change a loss or a gradient beyond SamplingConfig::weight_threshold get
+// no colour evaluation and no backward (docs/field.md, "Samples that are skipped").
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -54,6 +55,21 @@ struct StepStats {
   int64_t rays = 0, valid_depth_rays = 0, confident_rays = 0, dropped_rays = 0;
   int64_t rgb_rays = 0, depth_rays = 0, center_samples = 0, tail_samples = 0, fs_samples = 0;
   double mean_pixel_uncertainty = 0;     // image-level beta: mean beta_m over the batch
+  // Work actually done: samples in the batch, samples whose colour was evaluated, samples that
+  // went through the backward; and the compositing weight the colour of a ray left out (sum of
+  // the skipped samples' w over rays whose colour was needed: mean and largest per ray).
+  int64_t samples = 0, color_samples = 0, backward_samples = 0;
+  double skipped_weight_mean = 0, skipped_weight_max = 0;
+};
+
+// What one pass over a batch computes.
+enum class RenderMode {
+  kRender,          // forward only, samples at bin centres (visualisation)
+  kRenderJittered,  // forward only, the steps' jittered samples for a seed
+  kTrackingLoss,    // tracking losses (valid-depth rays only), no gradients
+  kMappingLoss,     // mapping losses, no gradients
+  kTrackingStep,    // tracking losses and d loss / d rays (map frozen)
+  kMappingStep,     // mapping losses, d loss / d parameters and optionally d loss / d rays
 };
 
 // Per-ray forward results of render_rays.
@@ -82,9 +98,12 @@ class Renderer {
   StepStats tracking_step(const field::SceneField<T>& field, const RayBatch<T>& rays,
                           const LossConfig& loss, uint64_t seed, RayGrads<T>* ray_grads);
   // Mapping: adds d loss / d parameters into field->grads() (touched rows recorded for the
-  // sparse Adam) and optionally d loss / d rays for bundle adjustment.
+  // sparse Adam) and optionally d loss / d rays for bundle adjustment. pose_rays (one flag per
+  // ray, nullptr = every ray) names the rays whose pose is optimised; the others get zero ray
+  // gradients and no spatial-gradient work.
   StepStats mapping_step(field::SceneField<T>* field, const RayBatch<T>& rays,
-                         const LossConfig& loss, uint64_t seed, RayGrads<T>* ray_grads = nullptr);
+                         const LossConfig& loss, uint64_t seed, RayGrads<T>* ray_grads = nullptr,
+                         const uint8_t* pose_rays = nullptr);
   // Loss only (no gradients), with the same sampling as the steps for this seed.
   StepStats evaluate_loss(const field::SceneField<T>& field, const RayBatch<T>& rays,
                           const LossConfig& loss, uint64_t seed, bool tracking);
@@ -98,41 +117,42 @@ class Renderer {
 
  private:
   struct Plan;
-  StepStats run(const field::SceneField<T>& field, field::SceneField<T>* grads_field,
-                const RayBatch<T>& rays, const LossConfig& loss, uint64_t seed, bool tracking,
-                bool want_param_grads, RayGrads<T>* ray_grads, bool jitter, bool backward);
+  // A subset of the batch's samples in tile order: tile t owns entries [begin[t], begin[t+1]),
+  // its feature blocks start at begin[t] * K with leading dimension = the tile's count.
+  struct SampleList {
+    std::vector<int64_t> begin;
+    std::vector<uint32_t> sample;       // index r * S + k into the batch
+    std::vector<T> px, py, pz;          // normalised positions
+    std::vector<T> feats, d_feats;      // encodings and d loss / d encodings
+    std::vector<T> dpx, dpy, dpz;       // d loss / d position (pose gradients)
+    int64_t size() const { return begin.empty() ? 0 : begin.back(); }
+  };
+
+  StepStats run(RenderMode mode, const field::SceneField<T>& field,
+                field::SceneField<T>* grads_field, const RayBatch<T>& rays,
+                const LossConfig& loss, uint64_t seed, RayGrads<T>* ray_grads,
+                const uint8_t* pose_rays);
+  // The phases of run, in order.
+  void sample(const Plan& p);
+  void geometry(const Plan& p);
+  void classify(Plan* p, StepStats* st);
+  void select(const Plan& p, StepStats* st);
+  void appearance(const Plan& p);
+  void losses_and_backward(const Plan& p, StepStats* st);
+  void table_backward(const Plan& p);
+  void ray_backward(const Plan& p);
 
   SamplingConfig cfg_;
   // Batch buffers reused between steps (tile-blocked, see renderer.cpp).
-  std::vector<T> t_, px_, py_, pz_, feats_g_, hidden_g_, sdf_, jac_g_, w_, feats_a_, jac_a_;
-  std::vector<T> d_feats_g_, d_feats_a_;
+  std::vector<T> t_, px_, py_, pz_, feats_g_, hidden_g_, sdf_, w_;
+  std::vector<uint8_t> set_;            // SampleSet of each sample
+  std::vector<uint8_t> use_;            // per sample: bit 0 colour evaluated, bit 1 backward
   std::vector<T> ray_p_, ray_depth_, ray_rgb_;
-  std::vector<uint8_t> ray_valid_, ray_rgb_in_, ray_depth_in_, ray_sdf_in_;
+  std::vector<uint8_t> ray_valid_, ray_rgb_in_, ray_depth_in_, ray_sdf_in_, ray_pose_;
+  SampleList color_, bwd_;              // samples whose colour is evaluated / that get a backward
   std::vector<T> chunk_grads_;
   std::vector<double> chunk_losses_;
 };
-
-// Camera-to-world pose as optimised by tracking: quaternion (w, x, y, z), normalised in the
-// forward pass, and translation.
-struct PoseParams {
-  std::array<double, 4> q{1, 0, 0, 0};
-  std::array<double, 3> t{0, 0, 0};
-  static PoseParams from_se3(const SE3d& world_from_cam);
-  SE3d to_se3() const;
-};
-
-// World rays from camera-frame directions (z = 1): origin t, direction R(q/|q|) d_cam. Only the
-// origin and direction fields of `rays` are written.
-template <class T>
-void rays_from_pose(const PoseParams& pose, const T* dcx, const T* dcy, const T* dcz, int64_t n,
-                    RayBatch<T>* rays, int64_t offset = 0);
-// d loss / d q (4, unnormalised quaternion) and d loss / d t from the per-ray gradients of rays
-// [begin, end) built by rays_from_pose; dcx/dcy/dcz hold those rays' camera directions
-// (dcx[0] belongs to ray begin).
-template <class T>
-void pose_backward(const PoseParams& pose, const T* dcx, const T* dcy, const T* dcz,
-                   const RayGrads<T>& g, int64_t begin, int64_t end, std::array<double, 4>* d_q,
-                   std::array<double, 3>* d_t);
 
 extern template class Renderer<float>;
 extern template class Renderer<double>;

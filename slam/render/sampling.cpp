@@ -15,6 +15,8 @@ Status SamplingConfig::validate() const {
   if (!(imp_halfwidth_tau > 0)) return Status::Error("sampling.imp_halfwidth_tau must be > 0");
   if (!(tau_m > 0)) return Status::Error("sampling.tau_m must be > 0");
   if (!(min_weight > 0)) return Status::Error("sampling.min_weight must be > 0");
+  if (!(weight_threshold >= 0 && weight_threshold < 1))
+    return Status::Error("sampling.weight_threshold must be in [0, 1)");
   return Status::Ok();
 }
 

@@ -20,6 +20,10 @@ struct SamplingConfig {
   double imp_halfwidth_tau = 1.5;   // surface samples in [d - 1.5 tau, d + 1.5 tau]
   double tau_m = 0.06;              // truncation distance
   double min_weight = 1e-5;         // added to each bin weight of the invalid-depth pass
+  // Samples whose compositing weight w is <= this get no colour evaluation; samples that also
+  // have no SDF loss and whose transmittance past them is <= this get no backward at all. 0
+  // evaluates every sample (the exact path). docs/field.md bounds what the skipped ones carry.
+  double weight_threshold = 0.0;
   int samples_per_ray() const { return n_strat + n_imp; }
   Status validate() const;
 };

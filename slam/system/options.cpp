@@ -50,6 +50,10 @@ void visit(SlamOptions& o, V& v) {
   v("render.learn_beta", r.learn_beta, "optimise beta in mapping");
   v("render.pixel_uncertainty_threshold", r.pixel_uncertainty_threshold,
     "confidence CF = 1 when (1 - p)^2 <= this");
+  v("render.weight_threshold", r.weight_threshold,
+    "samples with compositing weight <= this get no colour evaluation, and no backward when they "
+    "also have no SDF loss and transmittance <= this behind them (0 = evaluate every sample; "
+    "docs/field.md)");
   auto& t = o.tracking;
   v("tracking.enabled", t.enabled, "optimise poses (false: constant-velocity prediction only)");
   v("tracking.iterations", t.iterations, "pose iterations per frame");
@@ -278,6 +282,9 @@ std::string SlamOptions::validate() const {
       positive("render.truncation_m", render.truncation_m), positive("render.surface_band", render.surface_band),
       positive("render.beta_init", render.beta_init),
       positive("render.pixel_uncertainty_threshold", render.pixel_uncertainty_threshold),
+      render.weight_threshold >= 0 && render.weight_threshold < 1
+          ? std::string()
+          : std::string("render.weight_threshold must be in [0, 1)"),
       non_negative("tracking.iterations", tracking.iterations), positive("tracking.rays", tracking.rays),
       non_negative("tracking.edge_margin_px", tracking.edge_margin_px),
       non_negative("tracking.lr_translation", tracking.lr_translation),

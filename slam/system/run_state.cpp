@@ -74,6 +74,7 @@ render::SamplingConfig sampling_config(const RenderOptions& r) {
   sc.far_factor = r.far_factor;
   sc.imp_halfwidth_tau = r.surface_band;
   sc.tau_m = r.truncation_m;
+  sc.weight_threshold = r.weight_threshold;
   return sc;
 }
 

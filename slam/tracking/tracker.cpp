@@ -28,7 +28,7 @@ std::vector<uint32_t> tracking_pixel_pool(const RgbdFrame& frame, int edge_margi
 }
 
 void draw_frame_rays(const RgbdFrame& frame, const PinholeCamera& cam, const std::vector<uint32_t>& pool,
-                     int n, const render::PoseParams& pose, Rng& rng, render::RayBatch<float>* rays,
+                     int n, const PoseParams& pose, Rng& rng, render::RayBatch<float>* rays,
                      std::vector<float>* dcx, std::vector<float>* dcy, std::vector<float>* dcz) {
   rays->resize(n);
   dcx->resize(n);
@@ -47,7 +47,7 @@ void draw_frame_rays(const RgbdFrame& frame, const PinholeCamera& cam, const std
     rays->b[k] = frame.color.at(x, y, 2);
     rays->depth[k] = frame.depth_m.at(x, y);
   }
-  render::rays_from_pose(pose, dcx->data(), dcy->data(), dcz->data(), n, rays);
+  rays_from_pose(pose, dcx->data(), dcy->data(), dcz->data(), n, rays);
 }
 
 TrackResult Tracker::track(const field::SceneField<float>& field, render::Renderer<float>& renderer,
@@ -58,7 +58,7 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
   if (pool.empty() || cfg_.iterations == 0) return res;
 
   // Pose parameters: [qw qx qy qz | tx ty tz], Adam groups with separate learning rates.
-  render::PoseParams pose = render::PoseParams::from_se3(init);
+  PoseParams pose = PoseParams::from_se3(init);
   double params[7], grads[7];
   field::DenseAdam<double> adam_q(0, 4, {cfg_.lr_rotation, 0.9, 0.999, 1e-8});
   field::DenseAdam<double> adam_t(4, 7, {cfg_.lr_translation, 0.9, 0.999, 1e-8});
@@ -79,7 +79,7 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
     }
     std::array<double, 4> d_q{};
     std::array<double, 3> d_t{};
-    render::pose_backward(pose, dcx_.data(), dcy_.data(), dcz_.data(), grads_, 0, cfg_.rays, &d_q, &d_t);
+    pose_backward(pose, dcx_.data(), dcy_.data(), dcz_.data(), grads_, 0, cfg_.rays, &d_q, &d_t);
     for (int k = 0; k < 4; ++k) {
       params[k] = pose.q[k];
       grads[k] = d_q[k];

@@ -14,6 +14,7 @@
 #include "core/se3.h"
 #include "slam/field/scene_field.h"
 #include "slam/render/renderer.h"
+#include "slam/tracking/pose.h"
 
 namespace unislam {
 
@@ -43,7 +44,7 @@ std::vector<uint32_t> tracking_pixel_pool(const RgbdFrame& frame, int edge_margi
 // Fills `rays` with `n` rays drawn uniformly from `pool` at the given pose; camera-frame
 // directions go to dc* (for the pose backward).
 void draw_frame_rays(const RgbdFrame& frame, const PinholeCamera& cam, const std::vector<uint32_t>& pool,
-                     int n, const render::PoseParams& pose, Rng& rng, render::RayBatch<float>* rays,
+                     int n, const PoseParams& pose, Rng& rng, render::RayBatch<float>* rays,
                      std::vector<float>* dcx, std::vector<float>* dcy, std::vector<float>* dcz);
 
 class Tracker {

@@ -88,5 +88,79 @@ TEST(Composite, OutputsAndUncertaintyMatchFiniteDifferences) {
   }
 }
 
+
+// Colour completion (skipped samples take the mean colour of the evaluated ones): the completed
+// colour equals p A / W computed here, the full composite when every sample is evaluated, and
+// its backward (composite_outputs_backward with a scaled colour gradient plus the completion
+// terms) matches central finite differences w.r.t. every weight and evaluated colour.
+TEST(Composite, ColorCompletionMatchesDefinitionAndFiniteDifferences) {
+  Rng rng(4);
+  const int n = 30;
+  std::vector<double> w(n), t(n), rgb(3 * n);
+  std::vector<uint8_t> ev(n);
+  for (int i = 0; i < n; ++i) {
+    w[i] = rng.uniform(0.0, 0.05);
+    t[i] = 0.1 * (i + 1);
+    ev[i] = rng.uniform() < 0.4 ? 1 : 0;
+    for (int c = 0; c < 3; ++c) rgb[c * n + i] = ev[i] ? rng.uniform() : 0.0;  // skipped hold 0
+  }
+  const double gc[3] = {0.7, -1.3, 0.4};
+  auto colour = [&](const std::vector<double>& ww, const std::vector<double>& cc) {
+    RayOutputs<double> o = composite_outputs(ww.data(), t.data(), cc.data(), n, n);
+    complete_color(ww.data(), ev.data(), n, &o);
+    return o;
+  };
+  // Definition.
+  double A[3] = {0, 0, 0}, W = 0, P = 0;
+  for (int i = 0; i < n; ++i) {
+    P += w[i];
+    if (!ev[i]) continue;
+    W += w[i];
+    for (int c = 0; c < 3; ++c) A[c] += w[i] * rgb[c * n + i];
+  }
+  const RayOutputs<double> out = colour(w, rgb);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.rgb[c], P * A[c] / W, 1e-14);
+  // Every sample evaluated: the plain composite.
+  {
+    std::vector<uint8_t> all(n, 1);
+    std::vector<double> full = rgb;
+    for (int i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) full[c * n + i] = 0.3 + 0.02 * i + 0.1 * c;
+    RayOutputs<double> o = composite_outputs(w.data(), t.data(), full.data(), n, n);
+    const RayOutputs<double> plain = o;
+    const ColorCompletion<double> cc = complete_color(w.data(), all.data(), n, &o);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(o.rgb[c], plain.rgb[c], 1e-15);
+    EXPECT_NEAR(cc.scale, 1.0, 1e-15);
+  }
+  // Backward of L = gc . C.
+  RayOutputs<double> base = composite_outputs(w.data(), t.data(), rgb.data(), n, n);
+  const ColorCompletion<double> cc = complete_color(w.data(), ev.data(), n, &base);
+  RayOutputs<double> g;
+  for (int c = 0; c < 3; ++c) g.rgb[c] = cc.scale * gc[c];
+  std::vector<double> d_w(n), d_rgb(3 * n, 0.0);
+  composite_outputs_backward(w.data(), t.data(), rgb.data(), n, n, base, g, d_w.data(), d_rgb.data());
+  complete_color_backward(cc, ev.data(), n, gc, d_w.data());
+  auto loss = [&](const std::vector<double>& ww, const std::vector<double>& cc2) {
+    const RayOutputs<double> o = colour(ww, cc2);
+    return gc[0] * o.rgb[0] + gc[1] * o.rgb[1] + gc[2] * o.rgb[2];
+  };
+  const double h = 1e-7;
+  for (int i = 0; i < n; ++i) {
+    std::vector<double> wp = w, wm = w;
+    wp[i] += h;
+    wm[i] -= h;
+    const double fd = (loss(wp, rgb) - loss(wm, rgb)) / (2 * h);
+    EXPECT_NEAR(d_w[i], fd, 1e-6 * (1 + std::abs(fd))) << "w " << i << (ev[i] ? " evaluated" : " skipped");
+    if (!ev[i]) continue;
+    for (int c = 0; c < 3; ++c) {
+      std::vector<double> cp = rgb, cm = rgb;
+      cp[c * n + i] += h;
+      cm[c * n + i] -= h;
+      const double fdc = (loss(w, cp) - loss(w, cm)) / (2 * h);
+      EXPECT_NEAR(d_rgb[c * n + i], fdc, 1e-6 * (1 + std::abs(fdc))) << "rgb " << c << " " << i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace unislam::render

@@ -12,6 +12,7 @@
 #include "core/rng.h"
 #include "core/se3.h"
 #include "slam/render/renderer.h"
+#include "slam/tracking/pose.h"
 
 namespace unislam::render {
 namespace {
@@ -303,6 +304,116 @@ TEST_F(Fitting, PoseOnlyOptimisationRecoversPerturbedCamera) {
   std::fprintf(stderr, "pose error after tracking: %.2f mm, %.3f deg (start 30 mm, 2 deg)\n", t_err * 1e3, r_err);
   EXPECT_LT(t_err, 0.005);
   EXPECT_LT(r_err, 0.3);
+}
+
+
+// The skipping renderer (SamplingConfig::weight_threshold > 0) against the full evaluation
+// (threshold 0) on the fitted field. Geometry is evaluated at every sample, so depth, p and
+// uncertainty and the depth and SDF loss terms are identical; colour, the colour loss and every
+// gradient (each parameter group and the pose) may differ only by what the skipped samples
+// carry, within the tolerances below (docs/field.md "Samples that are skipped").
+double relative_l2(const float* a, const float* b, int64_t n) {
+  double num = 0, den = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    num += (double(a[i]) - b[i]) * (double(a[i]) - b[i]);
+    den += double(b[i]) * b[i];
+  }
+  return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
+}
+
+TEST_F(Fitting, SkippingSamplesMatchesTheFullEvaluation) {
+  constexpr double kThreshold = 1e-3;
+  constexpr double kColorTol = 0.02;      // per channel, colours in [0, 1]
+  constexpr double kRgbLossTol = 0.05;    // relative
+  constexpr double kGradTol = 0.05;       // relative L2 per parameter group and for the pose
+  // The appearance grid and decoder: free-space samples (w ~ beta Sigmoid(-beta) ~ 5e-4 each)
+  // give the free-space colour entries a gradient in the full path; skipped, they get none (they
+  // are never evaluated, so they change no output of the skipping renderer). That share of the
+  // gradient norm is measured at 10-17 % on this fit.
+  constexpr double kAppearanceGradTol = 0.25;
+  SamplingConfig skip_cfg;
+  skip_cfg.weight_threshold = kThreshold;
+  Renderer<float> full, skip(skip_cfg);
+  Rng rng(31);
+  const int kRays = 512;
+  RayBatch<float> rays;
+  rays.resize(kRays);
+  std::vector<float> dcx, dcy, dcz;
+  const int view = 5;
+  PixelSet px;
+  for (int k = 0; k < kRays; ++k)
+    px.add(scene_->cam, scene_->views[view], rng.uniform(0, scene_->cam.width - 1),
+           rng.uniform(0, scene_->cam.height - 1));
+  const PoseParams pose = PoseParams::from_se3(scene_->views[view]);
+  fill_rays(pose, px, 0, &rays);
+
+  // Forward outputs.
+  RayRenders<float> a, b;
+  const uint64_t jitter = 9;
+  full.render_rays(*field_, rays, &a, &jitter);
+  skip.render_rays(*field_, rays, &b, &jitter);
+  double max_color = 0;
+  for (int k = 0; k < kRays; ++k) {
+    EXPECT_EQ(a.depth[k], b.depth[k]);
+    EXPECT_EQ(a.p[k], b.p[k]);
+    EXPECT_EQ(a.beta_m[k], b.beta_m[k]);
+    EXPECT_EQ(a.depth_std[k], b.depth_std[k]);
+    max_color = std::max({max_color, double(std::abs(a.r[k] - b.r[k])), double(std::abs(a.g[k] - b.g[k])),
+                          double(std::abs(a.b[k] - b.b[k]))});
+  }
+  EXPECT_LE(max_color, kColorTol);
+
+  // Mapping step: loss terms and parameter gradients, group by group.
+  SceneField<float> fa = *field_, fb = *field_;
+  RayGrads<float> ga, gb;
+  const StepStats sa = full.mapping_step(&fa, rays, LossConfig::mapping(), 41, &ga);
+  const StepStats sb = skip.mapping_step(&fb, rays, LossConfig::mapping(), 41, &gb);
+  EXPECT_EQ(sa.color_samples, sa.samples);  // threshold 0: nothing is skipped
+  EXPECT_EQ(sa.backward_samples, sa.samples);
+  EXPECT_LT(sb.color_samples, sa.samples / 4);  // at 1e-3 the free-space samples are skipped
+  EXPECT_LT(sb.backward_samples, sa.samples);
+  EXPECT_EQ(sa.depth, sb.depth);
+  EXPECT_EQ(sa.center, sb.center);
+  EXPECT_EQ(sa.tail, sb.tail);
+  EXPECT_EQ(sa.fs, sb.fs);
+  EXPECT_NEAR(sb.rgb, sa.rgb, kRgbLossTol * sa.rgb);
+  EXPECT_LE(sb.skipped_weight_max, 1.0);
+  const struct { const char* name; int64_t begin, end; double tol; } groups[] = {
+      {"geometry grid", fa.geometry_grid_offset(), fa.appearance_grid_offset(), kGradTol},
+      {"appearance grid", fa.appearance_grid_offset(), fa.geometry_mlp_offset(), kAppearanceGradTol},
+      {"geometry decoder", fa.geometry_mlp_offset(), fa.appearance_mlp_offset(), kGradTol},
+      {"appearance decoder", fa.appearance_mlp_offset(), fa.beta_offset(), kAppearanceGradTol},
+      {"beta", fa.beta_offset(), fa.num_params(), kGradTol}};
+  for (const auto& g : groups) {
+    const double e = relative_l2(fb.grads().data() + g.begin, fa.grads().data() + g.begin, g.end - g.begin);
+    std::fprintf(stderr, "skipping at w > %g: %s gradient relative L2 difference %.2e\n", kThreshold, g.name, e);
+    EXPECT_LE(e, g.tol) << g.name;
+  }
+  std::fprintf(stderr,
+               "colour samples %lld of %lld, backward %lld; max colour difference %.2e; rgb loss %.5f vs "
+               "%.5f; skipped weight per ray mean %.2e max %.2e\n",
+               static_cast<long long>(sb.color_samples), static_cast<long long>(sb.samples),
+               static_cast<long long>(sb.backward_samples), max_color, sb.rgb, sa.rgb,
+               sb.skipped_weight_mean, sb.skipped_weight_max);
+
+  // Pose gradients: tracking step and the BA rays of the mapping step.
+  RayGrads<float> ta, tb;
+  full.tracking_step(*field_, rays, LossConfig::tracking(), 43, &ta);
+  skip.tracking_step(*field_, rays, LossConfig::tracking(), 43, &tb);
+  for (const auto* pair : {&ta, &ga}) {
+    const RayGrads<float>& ref = *pair;
+    const RayGrads<float>& got = pair == &ta ? tb : gb;
+    std::array<double, 4> qa, qb;
+    std::array<double, 3> ta3, tb3;
+    pose_backward(pose, px.dcx.data(), px.dcy.data(), px.dcz.data(), ref, 0, kRays, &qa, &ta3);
+    pose_backward(pose, px.dcx.data(), px.dcy.data(), px.dcz.data(), got, 0, kRays, &qb, &tb3);
+    double num = 0, den = 0;
+    for (int k = 0; k < 4; ++k) num += (qa[k] - qb[k]) * (qa[k] - qb[k]), den += qa[k] * qa[k];
+    for (int k = 0; k < 3; ++k) num += (ta3[k] - tb3[k]) * (ta3[k] - tb3[k]), den += ta3[k] * ta3[k];
+    const double e = std::sqrt(num / den);
+    std::fprintf(stderr, "%s pose gradient relative difference %.2e\n", pair == &ta ? "tracking" : "mapping", e);
+    EXPECT_LE(e, kGradTol);
+  }
 }
 
 }  // namespace

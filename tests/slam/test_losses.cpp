@@ -11,6 +11,7 @@
 #include "core/parallel.h"
 #include "core/rng.h"
 #include "slam/render/renderer.h"
+#include "slam/tracking/pose.h"
 
 namespace unislam::render {
 namespace {

@@ -1,0 +1,1 @@
+unislam_add_test(test_tracking_pose SOURCES test_pose.cpp DEPS unislam_tracking)
