@@ -22,6 +22,7 @@ render:
   beta_init: 10.0
   learn_beta: true
   pixel_uncertainty_threshold: 0.01   # CF = 1 when (1 - p)^2 <= this
+  weight_threshold: 0.001             # no colour / backward below this weight (0 = exact)
 tracking:
   iterations: 8
   rays: 2000

@@ -354,50 +354,6 @@ void backward_level(T* grad, const CornerIndexer& idx, T scale, int max_cell, co
   }
 }
 
-// d loss / d p of one level from the level's d_feats, recomputing the corners (the forward's
-// nested-lerp derivatives, so it equals spatial_backward of the forward's jac).
-template <class T, int F>
-void spatial_level(const T* table, const CornerIndexer& idx, T scale, int max_cell, const T* px,
-                   const T* py, const T* pz, int64_t n, const T* d_feats, int64_t ld, T* d_px,
-                   T* d_py, T* d_pz) {
-  BlockCells bc;
-  T fxs[kBlock], fys[kBlock], fzs[kBlock], ixs[kBlock], iys[kBlock], izs[kBlock];
-  for (int64_t i0 = 0; i0 < n; i0 += kBlock) {
-    const int nb = static_cast<int>(std::min<int64_t>(kBlock, n - i0));
-    bool any_block = false;
-    for (int b = 0; b < nb && !any_block; ++b)
-      for (int f = 0; f < F; ++f) any_block |= d_feats[f * ld + i0 + b] != T(0);
-    if (!any_block) continue;
-    block_cells(idx, scale, max_cell, px, py, pz, i0, nb, &bc, fxs, fys, fzs, ixs, iys, izs, table,
-                F, false);
-    for (int b = 0; b < nb; ++b) {
-      const int64_t i = i0 + b;
-      const T fx = fxs[b], fy = fys[b], fz = fzs[b];
-      const uint32_t* rows = bc.rows[b];
-      T ax = 0, ay = 0, az = 0;
-      for (int f = 0; f < F; ++f) {
-        const T g = d_feats[f * ld + i];
-        T e[8];
-        for (int c = 0; c < 8; ++c) e[c] = table[static_cast<int64_t>(rows[c]) * F + f];
-        const T dx00 = e[1] - e[0], dx10 = e[3] - e[2], dx01 = e[5] - e[4], dx11 = e[7] - e[6];
-        const T x00 = e[0] + fx * dx00, x10 = e[2] + fx * dx10;
-        const T x01 = e[4] + fx * dx01, x11 = e[6] + fx * dx11;
-        const T y0 = x00 + fy * (x10 - x00), y1 = x01 + fy * (x11 - x01);
-        const T gz = y1 - y0;
-        const T gy = (T(1) - fz) * (x10 - x00) + fz * (x11 - x01);
-        const T gx0 = dx00 + fy * (dx10 - dx00), gx1 = dx01 + fy * (dx11 - dx01);
-        const T gx = gx0 + fz * (gx1 - gx0);
-        ax += g * gx;
-        ay += g * gy;
-        az += g * gz;
-      }
-      d_px[i] += ax * scale * ixs[b];
-      d_py[i] += ay * scale * iys[b];
-      d_pz[i] += az * scale * izs[b];
-    }
-  }
-}
-
 }  // namespace
 
 template <class T>
@@ -502,29 +458,6 @@ void HashGrid<T>::spatial_backward(const T* jac, const T* d_feats, int64_t n, in
       const T* dk = d_feats + k * ld;
       for (int64_t i = 0; i < n; ++i) o[i] += jk[i] * dk[i];
     }
-  }
-}
-
-template <class T>
-void HashGrid<T>::spatial_grad(const T* params, const T* px, const T* py, const T* pz, int64_t n,
-                               const T* d_feats, int64_t ld, T* d_px, T* d_py, T* d_pz, int l0,
-                               int l1) const {
-  const int F = cfg_.features;
-  const uint32_t mask = (uint32_t{1} << cfg_.log2_table_size) - 1u;
-  for (int l = l0; l < l1; ++l) {
-    const CornerIndexer idx{level_dense_[l] != 0, static_cast<uint32_t>(level_vertices_[l]), mask};
-    const T* table = params + level_offset_[l] * F;
-    const T scale = static_cast<T>(level_scale_[l]);
-    const int max_cell = level_vertices_[l] - 2;
-    const T* d = d_feats + static_cast<int64_t>(l) * F * ld;
-    if (F == 2)
-      spatial_level<T, 2>(table, idx, scale, max_cell, px, py, pz, n, d, ld, d_px, d_py, d_pz);
-    else if (F == 1)
-      spatial_level<T, 1>(table, idx, scale, max_cell, px, py, pz, n, d, ld, d_px, d_py, d_pz);
-    else if (F == 4)
-      spatial_level<T, 4>(table, idx, scale, max_cell, px, py, pz, n, d, ld, d_px, d_py, d_pz);
-    else
-      UNISLAM_CHECK(false, "hash grid: features per level must be 1, 2 or 4");
   }
 }
 

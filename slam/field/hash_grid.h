@@ -91,14 +91,6 @@ class HashGrid {
   // (or adds when accumulate) into d_px/d_py/d_pz.
   void spatial_backward(const T* jac, const T* d_feats, int64_t n, int64_t ld, T* d_px, T* d_py,
                         T* d_pz, bool accumulate) const;
-  // The same d loss / d p without a stored Jacobian: the trilinear derivatives are recomputed
-  // from the table as the forward would (performance.md: storing 3 x feature_dim() floats per
-  // sample costs more memory traffic than gathering the corners again). Adds into d_px/d_py/d_pz
-  // the contribution of levels [l0, l1); blocks of samples whose d_feats are all zero at a level
-  // are skipped there.
-  void spatial_grad(const T* params, const T* px, const T* py, const T* pz, int64_t n,
-                    const T* d_feats, int64_t ld, T* d_px, T* d_py, T* d_pz, int l0,
-                    int l1) const;
 
  private:
   HashGridConfig cfg_;

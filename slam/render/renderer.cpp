@@ -13,8 +13,9 @@
 //  losses      per tile: colour decoder, compositing, losses; in steps the backward through
 //              compositing and both decoders on the compact lists (weight gradients per chunk).
 //  tables      per (grid, level): scatter the feature gradients into the table gradient.
-//  rays        per thread block: d loss / d position recomputed from the tables (no stored
-//              Jacobian), summed into d loss / d origin and direction of rays whose pose moves.
+//  rays        per tile with a ray whose pose moves: the encodings' spatial Jacobians (geometry
+//              at every sample, appearance on the colour list only) contracted with d loss /
+//              d encodings, summed into d loss / d origin and direction of those rays.
 //  Per-chunk buffers are reduced in chunk order: deterministic for any thread count.
 #include "slam/render/renderer.h"
 
@@ -206,6 +207,7 @@ StepStats Renderer<T>::run(RenderMode mode, const SceneField<T>& field, SceneFie
   py_.resize(N);
   pz_.resize(N);
   feats_g_.resize(p.Kg * N);
+  if (p.pose) jac_g_.resize(3 * p.Kg * N);
   hidden_g_.resize(p.Hg * N);
   sdf_.resize(N);
   w_.resize(N);
@@ -329,7 +331,8 @@ void Renderer<T>::geometry(const Plan& p) {
   parallel_for(0, p.num_tiles, p.block_tiles, [&](int64_t tb, int64_t te, int64_t) {
     const int64_t sb = tb * p.tile_len, se = std::min(p.N, te * p.tile_len);
     geo.forward_tiled(p.p_geo(), px_.data() + sb, py_.data() + sb, pz_.data() + sb, se - sb,
-                      p.tile_len, feats_g_.data() + sb * p.Kg, nullptr);
+                      p.tile_len, feats_g_.data() + sb * p.Kg,
+                      p.pose ? jac_g_.data() + sb * 3 * p.Kg : nullptr);
     for (int64_t tile = tb; tile < te; ++tile) {
       const int64_t r0 = tile * kRaysPerTile, r1 = std::min(p.R, r0 + kRaysPerTile);
       const int64_t s0 = r0 * S, m = (r1 - r0) * S;
@@ -480,6 +483,7 @@ void Renderer<T>::select(const Plan& p, StepStats* st) {
     l.feats.resize(K * n);
     if (p.backward) l.d_feats.resize(K * n);
     if (p.pose) {
+      l.jac.resize(3 * K * n);
       l.dpx.resize(n);
       l.dpy.resize(n);
       l.dpz.resize(n);
@@ -521,8 +525,8 @@ void Renderer<T>::appearance(const Plan& p) {
         const int64_t b0 = color_.begin[tile], m = color_.begin[tile + 1] - b0;
         if (m == 0) continue;
         app.forward_levels(p.p_app(), color_.px.data() + b0, color_.py.data() + b0,
-                           color_.pz.data() + b0, m, color_.feats.data() + b0 * p.Ka, m, nullptr, l,
-                           l + 1);
+                           color_.pz.data() + b0, m, color_.feats.data() + b0 * p.Ka, m,
+                           p.pose ? color_.jac.data() + b0 * 3 * p.Ka : nullptr, l, l + 1);
       }
   });
 }
@@ -721,48 +725,56 @@ void Renderer<T>::table_backward(const Plan& p) {
 }
 
 // ---- rays: d loss / d origin and direction of the rays whose pose is optimised -----------------
+// The encodings' spatial Jacobians (written by the forward passes when a pose moves: geometry
+// for every sample, appearance for the colour list only) contracted with d loss / d encodings.
 template <class T>
 void Renderer<T>::ray_backward(const Plan& p) {
   const int S = p.S;
+  const int Kg = p.Kg, Ka = p.Ka;
   RayGrads<T>& rg = *p.ray_grads;
-  parallel_for(0, p.num_tiles, p.block_tiles, [&](int64_t tb, int64_t te, int64_t) {
-    std::vector<uint8_t> tile_pose(te - tb, 0);
+  parallel_for(0, p.num_tiles, kTilesPerChunk, [&](int64_t tb, int64_t te, int64_t) {
     for (int64_t tile = tb; tile < te; ++tile) {
       const int64_t r0 = tile * kRaysPerTile, r1 = std::min(p.R, r0 + kRaysPerTile);
-      for (int64_t r = r0; r < r1; ++r) tile_pose[tile - tb] |= ray_pose_[r];
-    }
-    for (int g = 0; g < 2; ++g) {
-      const auto& grid = g == 0 ? p.field->geometry_grid() : p.field->appearance_grid();
-      const T* params = g == 0 ? p.p_geo() : p.p_app();
-      SampleList& list = g == 0 ? bwd_ : color_;
-      const int K = g == 0 ? p.Kg : p.Ka;
-      const int64_t lb = list.begin[tb], le = list.begin[te];
-      std::fill(list.dpx.begin() + lb, list.dpx.begin() + le, T(0));
-      std::fill(list.dpy.begin() + lb, list.dpy.begin() + le, T(0));
-      std::fill(list.dpz.begin() + lb, list.dpz.begin() + le, T(0));
-      // Levels outermost over the whole block (one level's table stays in cache).
-      for (int l = 0; l < grid.num_levels(); ++l)
-        for (int64_t tile = tb; tile < te; ++tile) {
-          const int64_t b0 = list.begin[tile], m = list.begin[tile + 1] - b0;
-          if (m == 0 || !tile_pose[tile - tb]) continue;
-          grid.spatial_grad(params, list.px.data() + b0, list.py.data() + b0, list.pz.data() + b0,
-                            m, list.d_feats.data() + b0 * K, m, list.dpx.data() + b0,
-                            list.dpy.data() + b0, list.dpz.data() + b0, l, l + 1);
+      bool any = false;
+      for (int64_t r = r0; r < r1; ++r) any |= ray_pose_[r] != 0;
+      if (!any) continue;
+      const int64_t s0 = r0 * S, m = (r1 - r0) * S;
+      // Geometry: the Jacobian is stored per tile sample, the feature gradients per list entry.
+      const int64_t b0 = bwd_.begin[tile], mb = bwd_.begin[tile + 1] - b0;
+      const T* jac = jac_g_.data() + s0 * 3 * Kg;
+      const T* dfg = bwd_.d_feats.data() + b0 * Kg;
+      T* outs[3] = {bwd_.dpx.data() + b0, bwd_.dpy.data() + b0, bwd_.dpz.data() + b0};
+      for (int a = 0; a < 3; ++a) {
+        T* o = outs[a];
+        std::fill(o, o + mb, T(0));
+        for (int k = 0; k < Kg; ++k) {
+          const T* jk = jac + static_cast<int64_t>(a * Kg + k) * m;
+          const T* dk = dfg + static_cast<int64_t>(k) * mb;
+          for (int64_t j = 0; j < mb; ++j) o[j] += jk[bwd_.sample[b0 + j] - s0] * dk[j];
         }
+      }
+      // Appearance: Jacobian and feature gradients share the colour list's layout.
+      const int64_t c0 = color_.begin[tile], mc = color_.begin[tile + 1] - c0;
+      if (mc > 0)
+        p.field->appearance_grid().spatial_backward(
+            color_.jac.data() + c0 * 3 * Ka, color_.d_feats.data() + c0 * Ka, mc, mc,
+            color_.dpx.data() + c0, color_.dpy.data() + c0, color_.dpz.data() + c0, false);
       // x = o + t d: d x / d o = I, d x / d d = t I; p = (x - lo) / extent per axis.
-      for (int64_t j = lb; j < le; ++j) {
-        const int64_t q = list.sample[j];
-        const int64_t r = q / S;
-        if (!ray_pose_[r]) continue;
-        const T t = t_[q];
-        const T gx = list.dpx[j] * p.inv_ext[0], gy = list.dpy[j] * p.inv_ext[1],
-                gz = list.dpz[j] * p.inv_ext[2];
-        rg.d_ox[r] += gx;
-        rg.d_oy[r] += gy;
-        rg.d_oz[r] += gz;
-        rg.d_dx[r] += t * gx;
-        rg.d_dy[r] += t * gy;
-        rg.d_dz[r] += t * gz;
+      for (const SampleList* list : {&bwd_, &color_}) {
+        for (int64_t j = list->begin[tile]; j < list->begin[tile + 1]; ++j) {
+          const int64_t q = list->sample[j];
+          const int64_t r = q / S;
+          if (!ray_pose_[r]) continue;
+          const T t = t_[q];
+          const T gx = list->dpx[j] * p.inv_ext[0], gy = list->dpy[j] * p.inv_ext[1],
+                  gz = list->dpz[j] * p.inv_ext[2];
+          rg.d_ox[r] += gx;
+          rg.d_oy[r] += gy;
+          rg.d_oz[r] += gz;
+          rg.d_dx[r] += t * gx;
+          rg.d_dy[r] += t * gy;
+          rg.d_dz[r] += t * gz;
+        }
       }
     }
   });

@@ -124,6 +124,7 @@ class Renderer {
     std::vector<uint32_t> sample;       // index r * S + k into the batch
     std::vector<T> px, py, pz;          // normalised positions
     std::vector<T> feats, d_feats;      // encodings and d loss / d encodings
+    std::vector<T> jac;                 // d encodings / d position (pose gradients), [3K] blocks
     std::vector<T> dpx, dpy, dpz;       // d loss / d position (pose gradients)
     int64_t size() const { return begin.empty() ? 0 : begin.back(); }
   };
@@ -144,7 +145,7 @@ class Renderer {
 
   SamplingConfig cfg_;
   // Batch buffers reused between steps (tile-blocked, see renderer.cpp).
-  std::vector<T> t_, px_, py_, pz_, feats_g_, hidden_g_, sdf_, w_;
+  std::vector<T> t_, px_, py_, pz_, feats_g_, jac_g_, hidden_g_, sdf_, w_;
   std::vector<uint8_t> set_;            // SampleSet of each sample
   std::vector<uint8_t> use_;            // per sample: bit 0 colour evaluated, bit 1 backward
   std::vector<T> ray_p_, ray_depth_, ray_rgb_;

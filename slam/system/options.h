@@ -46,7 +46,7 @@ struct RenderOptions {
   double beta_init = 10.0;         // sharpness of SDF -> density (paper eq. 2)
   bool learn_beta = true;          // trained in mapping on Replica/ScanNet, fixed on TUM
   double pixel_uncertainty_threshold = 1e-2;  // CF = 1 when (1 - p)^2 <= this
-  double weight_threshold = 0.0;   // no colour / backward for samples below it (0 = exact)
+  double weight_threshold = 1e-3;  // no colour / backward for samples below it (0 = exact)
 };
 
 struct TrackingOptions {

@@ -196,16 +196,6 @@ TEST(HashGrid, SpatialGradientMatchesFiniteDifferences) {
     std::vector<double> feats(K * n), jac(3 * K * n), dpx(n), dpy(n), dpz(n);
     g.forward(table.data(), px.data(), py.data(), pz.data(), n, feats.data(), n, jac.data());
     g.spatial_backward(jac.data(), coef.data(), n, n, dpx.data(), dpy.data(), dpz.data(), false);
-    // The table path (no stored Jacobian), level by level, adds into its outputs.
-    std::vector<double> tx(n, 1.0), ty(n, 2.0), tz(n, 3.0);
-    for (int l = 0; l < c.levels; ++l)
-      g.spatial_grad(table.data(), px.data(), py.data(), pz.data(), n, coef.data(), n, tx.data(),
-                     ty.data(), tz.data(), l, l + 1);
-    for (int i = 0; i < n; ++i) {
-      EXPECT_NEAR(tx[i] - 1.0, dpx[i], 1e-12 * (1 + std::abs(dpx[i]))) << i;
-      EXPECT_NEAR(ty[i] - 2.0, dpy[i], 1e-12 * (1 + std::abs(dpy[i]))) << i;
-      EXPECT_NEAR(tz[i] - 3.0, dpz[i], 1e-12 * (1 + std::abs(dpz[i]))) << i;
-    }
     auto loss_at = [&](int i, int axis, double delta) {
       double p[3] = {px[i], py[i], pz[i]};
       p[axis] += delta;
@@ -267,12 +257,6 @@ TEST(HashGrid, ClampedAxisHasZeroSpatialGradient) {
     EXPECT_EQ(jac[0 * K + k], 0.0);
     EXPECT_EQ(jac[2 * K + k], 0.0);
   }
-  std::vector<double> ones(K, 1.0);
-  double gx = 0, gy = 0, gz = 0;
-  g.spatial_grad(table.data(), &px, &py, &pz, 1, ones.data(), 1, &gx, &gy, &gz, 0, g.num_levels());
-  EXPECT_EQ(gx, 0.0);
-  EXPECT_EQ(gz, 0.0);
-  EXPECT_NE(gy, 0.0);
 }
 
 }  // namespace
