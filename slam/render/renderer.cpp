@@ -77,7 +77,6 @@ double inv_count(int64_t n) { return n > 0 ? 1.0 / static_cast<double>(n) : 0.0;
 // Constants of one pass.
 template <class T>
 struct Renderer<T>::Plan {
-  RenderMode mode = RenderMode::kRender;
   bool tracking = false;  // tracking losses: rays without valid depth take no loss
   bool backward = false;  // a step: gradients flow
   bool params = false;    // d loss / d parameters (mapping)
@@ -163,7 +162,6 @@ StepStats Renderer<T>::run(RenderMode mode, const SceneField<T>& field, SceneFie
   const Status ls = loss.validate();
   UNISLAM_CHECK(ls.ok(), "LossConfig: " + ls.message());
   Plan p;
-  p.mode = mode;
   p.tracking = mode == RenderMode::kTrackingLoss || mode == RenderMode::kTrackingStep;
   p.backward = mode == RenderMode::kTrackingStep || mode == RenderMode::kMappingStep;
   p.params = mode == RenderMode::kMappingStep && grads_field != nullptr;
@@ -474,42 +472,39 @@ void Renderer<T>::select(const Plan& p, StepStats* st) {
   st->skipped_weight_mean = skip_rays ? skip_sum / static_cast<double>(skip_rays) : 0.0;
   st->skipped_weight_max = skip_max;
 
-  auto size_list = [&](SampleList& l, int K) {
+  // The geometry's encodings and Jacobian stay in the batch arrays (evaluated at every sample);
+  // the colour list holds its own (the appearance grid runs on the list only).
+  auto size_list = [&](SampleList& l, int K, bool own_encodings) {
     const int64_t n = l.size();
     l.sample.resize(n);
     l.px.resize(n);
     l.py.resize(n);
     l.pz.resize(n);
-    l.feats.resize(K * n);
+    if (own_encodings) l.feats.resize(K * n);
     if (p.backward) l.d_feats.resize(K * n);
     if (p.pose) {
-      l.jac.resize(3 * K * n);
+      if (own_encodings) l.jac.resize(3 * K * n);
       l.dpx.resize(n);
       l.dpy.resize(n);
       l.dpz.resize(n);
     }
   };
-  size_list(color_, p.Ka);
-  size_list(bwd_, p.Kg);
+  size_list(color_, p.Ka, true);
+  size_list(bwd_, p.Kg, false);
+  auto append = [&](SampleList& l, int64_t* j, int64_t q) {
+    l.sample[*j] = static_cast<uint32_t>(q);
+    l.px[*j] = px_[q];
+    l.py[*j] = py_[q];
+    l.pz[*j] = pz_[q];
+    ++*j;
+  };
   parallel_for(0, p.num_tiles, kTilesPerChunk, [&](int64_t tb, int64_t te, int64_t) {
     for (int64_t tile = tb; tile < te; ++tile) {
       const int64_t r0 = tile * kRaysPerTile, r1 = std::min(p.R, r0 + kRaysPerTile);
       int64_t jc = color_.begin[tile], jb = bwd_.begin[tile];
       for (int64_t q = r0 * S; q < r1 * S; ++q) {
-        if (use_[q] & kUseColor) {
-          color_.sample[jc] = static_cast<uint32_t>(q);
-          color_.px[jc] = px_[q];
-          color_.py[jc] = py_[q];
-          color_.pz[jc] = pz_[q];
-          ++jc;
-        }
-        if (use_[q] & kUseBackward) {
-          bwd_.sample[jb] = static_cast<uint32_t>(q);
-          bwd_.px[jb] = px_[q];
-          bwd_.py[jb] = py_[q];
-          bwd_.pz[jb] = pz_[q];
-          ++jb;
-        }
+        if (use_[q] & kUseColor) append(color_, &jc, q);
+        if (use_[q] & kUseBackward) append(bwd_, &jb, q);
       }
     }
   });
@@ -556,10 +551,14 @@ void Renderer<T>::losses_and_backward(const Plan& p, StepStats* st) {
       const int64_t c0 = color_.begin[tile], mc = color_.begin[tile + 1] - c0;
       const T* feats_c = color_.feats.data() + c0 * p.Ka;
       TileScratch<T>::grow(ws.rgb, 3 * m);
-      std::fill(ws.rgb.begin(), ws.rgb.begin() + 3 * m, T(0));
+      if (mc < m) std::fill(ws.rgb.begin(), ws.rgb.begin() + 3 * m, T(0));
       TileScratch<T>::grow(ws.work_a, p.Ha * std::max<int64_t>(mc, 1));
       TileScratch<T>::grow(ws.rgb_c, 3 * std::max<int64_t>(mc, 1));
-      if (mc > 0) {
+      // A list that holds every sample of the tile is the tile itself: no gather, no spread.
+      const bool color_whole = mc == m;
+      if (color_whole) {
+        amlp.forward(p.p_am(), feats_c, m, ws.work_a.data(), ws.rgb.data());
+      } else if (mc > 0) {
         amlp.forward(p.p_am(), feats_c, mc, ws.work_a.data(), ws.rgb_c.data());
         for (int64_t j = 0; j < mc; ++j) {
           const int64_t lq = color_.sample[c0 + j] - s0;
@@ -640,7 +639,10 @@ void Renderer<T>::losses_and_backward(const Plan& p, StepStats* st) {
       TileScratch<T>::grow(ws.mlp, std::max(amlp.scratch_size(std::max<int64_t>(mc, 1)),
                                             gmlp.scratch_size(m)));
       // Colour decoder backward on the colour list: d loss / d appearance encodings.
-      if (mc > 0) {
+      if (color_whole) {
+        amlp.backward(p.p_am(), feats_c, ws.work_a.data(), ws.rgb.data(), ws.d_rgb.data(), m,
+                      color_.d_feats.data() + c0 * p.Ka, cg ? cg + Pgm : nullptr, ws.mlp.data());
+      } else if (mc > 0) {
         TileScratch<T>::grow(ws.d_rgb_c, 3 * mc);
         for (int64_t j = 0; j < mc; ++j) {
           const int64_t lq = color_.sample[c0 + j] - s0;
@@ -651,7 +653,11 @@ void Renderer<T>::losses_and_backward(const Plan& p, StepStats* st) {
       }
       // SDF decoder backward on the backward list: gather its inputs, activations and d_s.
       const int64_t b0 = bwd_.begin[tile], mb = bwd_.begin[tile + 1] - b0;
-      if (mb > 0) {
+      if (mb == m) {
+        gmlp.backward(p.p_gm(), feats_g_.data() + s0 * p.Kg, hidden_g_.data() + s0 * p.Hg,
+                      sdf_.data() + s0, ws.d_s.data(), m, bwd_.d_feats.data() + b0 * p.Kg, cg,
+                      ws.mlp.data());
+      } else if (mb > 0) {
         TileScratch<T>::grow(ws.feats_c, p.Kg * mb);
         TileScratch<T>::grow(ws.hidden_c, p.Hg * mb);
         TileScratch<T>::grow(ws.sdf_c, mb);
@@ -744,7 +750,9 @@ void Renderer<T>::ray_backward(const Plan& p) {
       const T* jac = jac_g_.data() + s0 * 3 * Kg;
       const T* dfg = bwd_.d_feats.data() + b0 * Kg;
       T* outs[3] = {bwd_.dpx.data() + b0, bwd_.dpy.data() + b0, bwd_.dpz.data() + b0};
-      for (int a = 0; a < 3; ++a) {
+      if (mb == m)  // the list is the tile: both share one layout
+        p.field->geometry_grid().spatial_backward(jac, dfg, m, m, outs[0], outs[1], outs[2], false);
+      for (int a = 0; a < 3 && mb < m; ++a) {
         T* o = outs[a];
         std::fill(o, o + mb, T(0));
         for (int k = 0; k < Kg; ++k) {

@@ -123,8 +123,8 @@ class Renderer {
     std::vector<int64_t> begin;
     std::vector<uint32_t> sample;       // index r * S + k into the batch
     std::vector<T> px, py, pz;          // normalised positions
-    std::vector<T> feats, d_feats;      // encodings and d loss / d encodings
-    std::vector<T> jac;                 // d encodings / d position (pose gradients), [3K] blocks
+    std::vector<T> feats, d_feats;      // encodings (colour list only) and d loss / d encodings
+    std::vector<T> jac;                 // colour list only: d encodings / d position, [3K] blocks
     std::vector<T> dpx, dpy, dpz;       // d loss / d position (pose gradients)
     int64_t size() const { return begin.empty() ? 0 : begin.back(); }
   };

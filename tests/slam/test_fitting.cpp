@@ -377,7 +377,13 @@ TEST_F(Fitting, SkippingSamplesMatchesTheFullEvaluation) {
   EXPECT_EQ(sa.tail, sb.tail);
   EXPECT_EQ(sa.fs, sb.fs);
   EXPECT_NEAR(sb.rgb, sa.rgb, kRgbLossTol * sa.rgb);
-  EXPECT_LE(sb.skipped_weight_max, 1.0);
+  // What the skipped samples carried: nothing at threshold 0; at 1e-3 the free-space floor
+  // (~30 samples of ~4.5e-4 each, about 1.3 % of a ray), never more than a few per cent.
+  EXPECT_EQ(sa.skipped_weight_mean, 0.0);
+  EXPECT_EQ(sa.skipped_weight_max, 0.0);
+  EXPECT_GT(sb.skipped_weight_mean, 1e-3);
+  EXPECT_LT(sb.skipped_weight_max, 0.05);
+  EXPECT_GE(sb.skipped_weight_max, sb.skipped_weight_mean);
   const struct { const char* name; int64_t begin, end; double tol; } groups[] = {
       {"geometry grid", fa.geometry_grid_offset(), fa.appearance_grid_offset(), kGradTol},
       {"appearance grid", fa.appearance_grid_offset(), fa.geometry_mlp_offset(), kAppearanceGradTol},
@@ -395,6 +401,36 @@ TEST_F(Fitting, SkippingSamplesMatchesTheFullEvaluation) {
                static_cast<long long>(sb.color_samples), static_cast<long long>(sb.samples),
                static_cast<long long>(sb.backward_samples), max_color, sb.rgb, sa.rgb,
                sb.skipped_weight_mean, sb.skipped_weight_max);
+
+  // Measured depth in front of the mapped surface (an object the map has not seen): samples
+  // between d + tau and the mapped surface have no SDF loss and no colour but transmittance
+  // ~1, so their density still moves the rendered depth and they must keep their backward: the
+  // geometry gradients of the depth term agree. (beta's is not compared: with the other terms
+  // off it is a sum of large cancelling contributions.)
+  {
+    RayBatch<float> nearer = rays;
+    for (auto& d : nearer.depth) d *= 0.7f;
+    // The depth term alone (the one that reaches these samples, through compositing), on rays
+    // whose colour is masked: the samples end before the mapped surface, so p is small, the rays
+    // are not confident and no sample is kept for colour.
+    LossConfig depth_only = LossConfig::mapping();
+    depth_only.w_rgb = depth_only.w_center = depth_only.w_tail = depth_only.w_fs = 0;
+    depth_only.w_depth = 1;
+    depth_only.cf_threshold = 0.5;
+    depth_only.cf_rgb = true;
+    depth_only.cf_depth = depth_only.cf_sdf = false;
+    SceneField<float> na = *field_, nb = *field_;
+    full.mapping_step(&na, nearer, depth_only, 47);
+    const StepStats snb = skip.mapping_step(&nb, nearer, depth_only, 47);
+    EXPECT_LT(snb.rgb_rays, snb.rays / 2);  // the case this block is for: colour masked
+    EXPECT_EQ(snb.backward_samples, snb.samples);  // transmittance ~1 everywhere: all kept
+    for (const auto& g : groups) {
+      if (g.tol != kGradTol || g.begin == fa.beta_offset()) continue;  // the geometry groups
+      const double e = relative_l2(nb.grads().data() + g.begin, na.grads().data() + g.begin, g.end - g.begin);
+      std::fprintf(stderr, "depth in front of the map: %s gradient relative L2 difference %.2e\n", g.name, e);
+      EXPECT_LE(e, g.tol) << g.name;
+    }
+  }
 
   // Pose gradients: tracking step and the BA rays of the mapping step.
   RayGrads<float> ta, tb;

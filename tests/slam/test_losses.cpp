@@ -307,6 +307,39 @@ TEST(Losses, PoseChainMatchesFiniteDifferences) {
   for (int64_t i = 0; i < rays.size(); ++i) EXPECT_NEAR(rg_map.d_dx[i], rg.d_dx[i], 1e-12 * (1 + std::abs(rg.d_dx[i])));
 }
 
+// Bundle adjustment with some poses fixed: rays not flagged in pose_rays get zero gradients,
+// flagged rays exactly those of a run that flags every ray, and the parameter gradients do not
+// depend on the flags.
+TEST(Losses, PoseRayFlagsSelectWhichRaysGetGradients) {
+  SceneField<double> field(test_field_config(), 9);
+  Rng rng(8);
+  const Pixels px = make_pixels(80, rng);
+  const RayBatch<double> rays = make_rays(test_pose(), px);
+  LossConfig lc = LossConfig::mapping();
+  lc.cf_threshold = 1.0;
+  std::vector<uint8_t> flags(rays.size(), 0);
+  for (int64_t i = 0; i < rays.size(); ++i) flags[i] = (i / 20) % 2;  // runs of 20: off, on, ...
+  Renderer<double> renderer;
+  SceneField<double> fa = field, fb = field;
+  RayGrads<double> all, some;
+  renderer.mapping_step(&fa, rays, lc, 5, &all);
+  renderer.mapping_step(&fb, rays, lc, 5, &some, flags.data());
+  int nonzero = 0;
+  for (int64_t i = 0; i < rays.size(); ++i) {
+    const double g[6] = {some.d_ox[i], some.d_oy[i], some.d_oz[i], some.d_dx[i], some.d_dy[i], some.d_dz[i]};
+    const double a[6] = {all.d_ox[i], all.d_oy[i], all.d_oz[i], all.d_dx[i], all.d_dy[i], all.d_dz[i]};
+    for (int k = 0; k < 6; ++k) {
+      if (flags[i])
+        EXPECT_EQ(g[k], a[k]) << "ray " << i;
+      else
+        EXPECT_EQ(g[k], 0.0) << "ray " << i;
+      nonzero += a[k] != 0.0;
+    }
+  }
+  EXPECT_GT(nonzero, 0);
+  for (size_t k = 0; k < fa.grads().size(); ++k) ASSERT_EQ(fa.grads()[k], fb.grads()[k]) << k;
+}
+
 TEST(Losses, DeterministicForAnyThreadCount) {
   Rng rng(6);
   const Pixels px = make_pixels(300, rng);

@@ -62,6 +62,13 @@ TEST(Sampling, ConfigValidation) {
   EXPECT_TRUE(c.validate().ok());
   c.far_factor = 0.5;
   EXPECT_FALSE(c.validate().ok());
+  SamplingConfig w;
+  w.weight_threshold = 1.0;
+  EXPECT_FALSE(w.validate().ok());
+  w.weight_threshold = -1e-9;
+  EXPECT_FALSE(w.validate().ok());
+  w.weight_threshold = 0.5;
+  EXPECT_TRUE(w.validate().ok());
 }
 
 }  // namespace

@@ -59,6 +59,19 @@ TEST(SlamOptions, ConfigOverridesAndRejectsUnknownKeys) {
   const Status s3 = apply_config(*out_of_range, &*o);
   ASSERT_FALSE(s3.ok());
   EXPECT_NE(s3.message().find("mapping.ba"), std::string::npos) << s3.message();
+
+  // The sample-skipping threshold is a weight: [0, 1).
+  for (const char* v : {"-0.1", "1.0"}) {
+    auto o2 = preset_options("paper", "replica");
+    auto thr = Config::parse(std::string("render:\n  weight_threshold: ") + v + "\n", "w.yaml");
+    const Status s4 = apply_config(*thr, &*o2);
+    ASSERT_FALSE(s4.ok()) << v;
+    EXPECT_NE(s4.message().find("render.weight_threshold"), std::string::npos) << s4.message();
+  }
+  auto thr_ok = Config::parse("render:\n  weight_threshold: 0\n", "w.yaml");
+  auto o3 = preset_options("paper", "replica");
+  ASSERT_TRUE(apply_config(*thr_ok, &*o3).ok());
+  EXPECT_EQ(o3->render.weight_threshold, 0.0);
 }
 
 TEST(SlamOptions, ResolvedYamlReadsBackToTheSameOptions) {
