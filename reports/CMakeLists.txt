@@ -4,6 +4,6 @@
 file(READ "${CMAKE_CURRENT_SOURCE_DIR}/reference/replica_paper.json" UNISLAM_REFERENCE_REPLICA)
 configure_file(reference_data.h.in "${CMAKE_CURRENT_BINARY_DIR}/gen/reports/reference_data.h" @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS reference/replica_paper.json)
-unislam_add_library(unislam_reports SOURCES table.cpp reference.cpp figures.cpp run_report.cpp DEPS unislam_core
+unislam_add_library(unislam_reports SOURCES table.cpp reference.cpp figures.cpp run_report.cpp pareto.cpp DEPS unislam_core
                     PRIVATE_DEPS nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 target_include_directories(unislam_reports PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/gen")

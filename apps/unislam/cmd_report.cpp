@@ -1,4 +1,5 @@
-// `unislam report`: tables like the paper's from run directories (stats.json + metrics/*.json).
+// `unislam report`: tables like the paper's from run directories (stats.json + metrics/*.json),
+// or with --pareto the accuracy-against-speed study of a preset's configurations (reports/pareto.h).
 #include <cstdio>
 #include <memory>
 #include <sstream>
@@ -6,6 +7,7 @@
 #include "apps/unislam/commands.h"
 #include "core/fileutil.h"
 #include "core/status.h"
+#include "reports/pareto.h"
 #include "reports/reference.h"
 #include "reports/run_report.h"
 
@@ -17,6 +19,7 @@ struct ReportArgs {
   std::string out = "report-out";
   std::string formats = "md,tex,csv,json";
   std::string reference;
+  bool pareto = false;
 };
 
 std::vector<std::string> split_commas(const std::string& s) {
@@ -31,6 +34,13 @@ std::vector<std::string> split_commas(const std::string& s) {
 int report_command(const ReportArgs& a) {
   std::vector<RunRecord> runs;
   for (const auto& d : a.runs) runs.push_back(value_or_throw(read_run_dir(d)));
+  if (a.pareto) {
+    const ParetoStudy study = value_or_throw(build_pareto_study(runs));
+    ok_or_throw(write_pareto(study, a.out));
+    std::printf("%zu runs, %zu configurations, %zu scene(s): pareto.md, pareto.csv, pareto.png written to %s\n",
+                runs.size(), study.rows.size(), study.scenes.size(), a.out.c_str());
+    return kExitOk;
+  }
   std::vector<ResultTable> tables = build_report_tables(runs);
   if (!a.reference.empty()) {
     auto ref = value_or_throw(reference_tables(a.reference));
@@ -44,13 +54,28 @@ int report_command(const ReportArgs& a) {
 CommandRegistrar reg({"report",
                       [](CLI::App& app) -> std::function<int()> {
                         auto* sub = app.add_subcommand(
-                            "report", "tables like the paper's (Markdown, LaTeX, CSV, JSON) from run directories");
+                            "report",
+                            "tables like the paper's (Markdown, LaTeX, CSV, JSON), or the Pareto study (--pareto), "
+                            "from run directories");
+                        sub->footer(
+                            "With --pareto: pareto.md, pareto.csv and pareto.png instead of the tables. One row per\n"
+                            "label: per scene the median over its runs of FPS, ATE, accuracy, completion and\n"
+                            "completion ratio < 5 cm, then the conservative aggregate over scenes (minimum FPS and\n"
+                            "CR, maximum ATE, accuracy and completion) and whether the label is on the ATE/FPS and\n"
+                            "accuracy/FPS fronts (non-dominated). Every run needs stats.json totals.fps and\n"
+                            "metrics/traj.json (exit 1 naming the directory otherwise). ci/pareto.sh runs the sweep.");
                         auto a = std::make_shared<ReportArgs>();
                         sub->add_option("runs", a->runs, "run directories (stats.json, metrics/*.json)")->required();
                         sub->add_option("--out", a->out, "output folder")->capture_default_str();
-                        sub->add_option("--formats", a->formats, "comma list of md, tex, csv, json")->capture_default_str();
-                        sub->add_option("--reference", a->reference,
-                                        "append the paper's published tables for a dataset (replica)");
+                        auto* formats =
+                            sub->add_option("--formats", a->formats, "comma list of md, tex, csv, json")->capture_default_str();
+                        auto* reference = sub->add_option("--reference", a->reference,
+                                                          "append the paper's published tables for a dataset (replica)");
+                        sub->add_flag("--pareto", a->pareto,
+                                      "write the Pareto study of the runs' labels (accuracy and ATE against FPS) "
+                                      "instead of the tables")
+                            ->excludes(formats)
+                            ->excludes(reference);
                         return [a]() { return report_command(*a); };
                       },
                       50});

@@ -231,6 +231,50 @@ void forward_level(const T* table, const CornerIndexer& idx, T scale, int max_ce
 }
 
 #if defined(__AVX512F__)
+// 16 samples of one level at once: clamped cells, fractions, inside flags and the 8 corner rows
+// (the vector twin of cell_of + CornerIndexer, shared by the forward and the backward).
+struct Avx512Cells {
+  __m512 vscale, zero, one;
+  __m512i vmax, onei, vV, vVV, vp1, vp2, vmask;
+  bool dense;
+  Avx512Cells(const CornerIndexer& idx, float scale, int max_cell)
+      : vscale(_mm512_set1_ps(scale)), zero(_mm512_setzero_ps()), one(_mm512_set1_ps(1.f)),
+        vmax(_mm512_set1_epi32(max_cell)), onei(_mm512_set1_epi32(1)),
+        vV(_mm512_set1_epi32(static_cast<int>(idx.verts))),
+        vVV(_mm512_set1_epi32(static_cast<int>(idx.verts * idx.verts))),
+        vp1(_mm512_set1_epi32(static_cast<int>(kPrime1))), vp2(_mm512_set1_epi32(static_cast<int>(kPrime2))),
+        vmask(_mm512_set1_epi32(static_cast<int>(idx.mask))), dense(idx.dense) {}
+  void axis(const float* p, __m512i* c, __m512* f, __m512* inside) const {
+    __m512 v = _mm512_loadu_ps(p);
+    const __mmask16 in = _mm512_cmp_ps_mask(v, zero, _CMP_GE_OQ) & _mm512_cmp_ps_mask(v, one, _CMP_LE_OQ);
+    *inside = _mm512_mask_blend_ps(in, zero, one);
+    v = _mm512_min_ps(_mm512_max_ps(v, zero), one);
+    const __m512 x = _mm512_mul_ps(v, vscale);
+    *c = _mm512_min_epi32(_mm512_cvttps_epi32(x), vmax);
+    *f = _mm512_sub_ps(x, _mm512_cvtepi32_ps(*c));
+  }
+  void rows(__m512i cx, __m512i cy, __m512i cz, __m512i* out) const {
+    if (dense) {
+      const __m512i base = _mm512_add_epi32(cx, _mm512_mullo_epi32(vV, _mm512_add_epi32(cy, _mm512_mullo_epi32(vV, cz))));
+      out[0] = base;
+      out[1] = _mm512_add_epi32(base, onei);
+      out[2] = _mm512_add_epi32(base, vV);
+      out[3] = _mm512_add_epi32(out[2], onei);
+      out[4] = _mm512_add_epi32(base, vVV);
+      out[5] = _mm512_add_epi32(out[4], onei);
+      out[6] = _mm512_add_epi32(out[4], vV);
+      out[7] = _mm512_add_epi32(out[6], onei);
+    } else {
+      const __m512i hx0 = cx, hx1 = _mm512_add_epi32(cx, onei);
+      const __m512i hy0 = _mm512_mullo_epi32(cy, vp1), hy1 = _mm512_mullo_epi32(_mm512_add_epi32(cy, onei), vp1);
+      const __m512i hz0 = _mm512_mullo_epi32(cz, vp2), hz1 = _mm512_mullo_epi32(_mm512_add_epi32(cz, onei), vp2);
+      const __m512i hx[2] = {hx0, hx1}, hy[2] = {hy0, hy1}, hz[2] = {hz0, hz1};
+      for (int c = 0; c < 8; ++c)
+        out[c] = _mm512_and_si512(_mm512_xor_si512(_mm512_xor_si512(hx[c & 1], hy[(c >> 1) & 1]), hz[(c >> 2) & 1]), vmask);
+    }
+  }
+};
+
 // float, F = 2: 16 samples at once; each corner is two 8-wide 64-bit gathers (both features of
 // a row at once), de-interleaved into one vector per feature. Same arithmetic as the scalar
 // nested lerps (the oracle and the float-vs-double tests cover both paths).
@@ -239,51 +283,20 @@ void forward_level_avx512(const float* table, const CornerIndexer& idx, float sc
                           const float* px, const float* py, const float* pz, int64_t n,
                           float* feats, int64_t ld, float* jx, float* jy, float* jz,
                           int64_t jstride) {
-  const __m512 vscale = _mm512_set1_ps(scale), zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.f);
-  const __m512i vmax = _mm512_set1_epi32(max_cell), onei = _mm512_set1_epi32(1);
-  const __m512i vV = _mm512_set1_epi32(static_cast<int>(idx.verts));
-  const __m512i vVV = _mm512_set1_epi32(static_cast<int>(idx.verts * idx.verts));
-  const __m512i vp1 = _mm512_set1_epi32(static_cast<int>(kPrime1));
-  const __m512i vp2 = _mm512_set1_epi32(static_cast<int>(kPrime2));
-  const __m512i vmask = _mm512_set1_epi32(static_cast<int>(idx.mask));
+  const Avx512Cells cells(idx, scale, max_cell);
+  const __m512 vscale = cells.vscale;
   const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
   const __m512i odd = _mm512_setr_epi32(1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31);
-  auto axis = [&](const float* p, __m512i* c, __m512* f, __m512* inside) {
-    __m512 v = _mm512_loadu_ps(p);
-    const __mmask16 in = _mm512_cmp_ps_mask(v, zero, _CMP_GE_OQ) & _mm512_cmp_ps_mask(v, one, _CMP_LE_OQ);
-    *inside = _mm512_mask_blend_ps(in, zero, one);
-    v = _mm512_min_ps(_mm512_max_ps(v, zero), one);
-    const __m512 x = _mm512_mul_ps(v, vscale);
-    *c = _mm512_min_epi32(_mm512_cvttps_epi32(x), vmax);
-    *f = _mm512_sub_ps(x, _mm512_cvtepi32_ps(*c));
-  };
   const int64_t full = n - n % 16;
   for (int64_t i = 0; i < full; i += 16) {
     __m512i cx, cy, cz;
     __m512 fx, fy, fz, ix, iy, iz;
-    axis(px + i, &cx, &fx, &ix);
-    axis(py + i, &cy, &fy, &iy);
-    axis(pz + i, &cz, &fz, &iz);
+    cells.axis(px + i, &cx, &fx, &ix);
+    cells.axis(py + i, &cy, &fy, &iy);
+    cells.axis(pz + i, &cz, &fz, &iz);
     __m512i rows[8];
-    if (idx.dense) {
-      const __m512i base = _mm512_add_epi32(cx, _mm512_mullo_epi32(vV, _mm512_add_epi32(cy, _mm512_mullo_epi32(vV, cz))));
-      rows[0] = base;
-      rows[1] = _mm512_add_epi32(base, onei);
-      rows[2] = _mm512_add_epi32(base, vV);
-      rows[3] = _mm512_add_epi32(rows[2], onei);
-      rows[4] = _mm512_add_epi32(base, vVV);
-      rows[5] = _mm512_add_epi32(rows[4], onei);
-      rows[6] = _mm512_add_epi32(rows[4], vV);
-      rows[7] = _mm512_add_epi32(rows[6], onei);
-    } else {
-      const __m512i hx0 = cx, hx1 = _mm512_add_epi32(cx, onei);
-      const __m512i hy0 = _mm512_mullo_epi32(cy, vp1), hy1 = _mm512_mullo_epi32(_mm512_add_epi32(cy, onei), vp1);
-      const __m512i hz0 = _mm512_mullo_epi32(cz, vp2), hz1 = _mm512_mullo_epi32(_mm512_add_epi32(cz, onei), vp2);
-      const __m512i hx[2] = {hx0, hx1}, hy[2] = {hy0, hy1}, hz[2] = {hz0, hz1};
-      for (int c = 0; c < 8; ++c)
-        rows[c] = _mm512_and_si512(_mm512_xor_si512(_mm512_xor_si512(hx[c & 1], hy[(c >> 1) & 1]), hz[(c >> 2) & 1]), vmask);
-    }
-    __m512 e[2][8];
+    cells.rows(cx, cy, cz, rows);
+  __m512 e[2][8];
     for (int c = 0; c < 8; ++c) {
       const __m512 lo = _mm512_castsi512_ps(_mm512_i32gather_epi64(_mm512_castsi512_si256(rows[c]), table, 8));
       const __m512 hi = _mm512_castsi512_ps(_mm512_i32gather_epi64(_mm512_extracti64x4_epi64(rows[c], 1), table, 8));
@@ -353,6 +366,77 @@ void backward_level(T* grad, const CornerIndexer& idx, T scale, int max_cell, co
     }
   }
 }
+
+#if defined(__AVX512F__)
+// float, F = 2 scatter: the cells, corner rows and weighted gradients of 16 samples are
+// computed in vectors (the weights as (wx wy) wz times the upstream gradient, interleaved into
+// the row's feature pair) and their rows prefetched for writing one block ahead of the scatter,
+// which is one scalar 64-bit read-add-write per corner in sample order (two samples may share a
+// row, so no vector scatter). Zero-gradient samples touch nothing, as in the scalar path.
+struct ScatterBlock {
+  alignas(64) uint32_t rows[8][16];
+  alignas(64) float pairs[8][32];  // (d feature 0, d feature 1) per corner and sample
+  uint32_t live = 0;               // lanes with a nonzero upstream gradient
+};
+
+inline void scatter_prepare(const Avx512Cells& cells, const float* px, const float* py, const float* pz,
+                            const float* d_feats, int64_t ld, int64_t i, const float* grad, ScatterBlock* blk) {
+  static const __m512i lo_pairs = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
+  static const __m512i hi_pairs = _mm512_setr_epi32(8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31);
+  const __m512 g0 = _mm512_loadu_ps(d_feats + i), g1 = _mm512_loadu_ps(d_feats + ld + i);
+  blk->live = _mm512_cmp_ps_mask(g0, cells.zero, _CMP_NEQ_UQ) | _mm512_cmp_ps_mask(g1, cells.zero, _CMP_NEQ_UQ);
+  if (!blk->live) return;
+  __m512i cx, cy, cz, r[8];
+  __m512 fx, fy, fz, inside;
+  cells.axis(px + i, &cx, &fx, &inside);
+  cells.axis(py + i, &cy, &fy, &inside);
+  cells.axis(pz + i, &cz, &fz, &inside);
+  cells.rows(cx, cy, cz, r);
+  const __m512 wx[2] = {_mm512_sub_ps(cells.one, fx), fx}, wy[2] = {_mm512_sub_ps(cells.one, fy), fy};
+  const __m512 wz[2] = {_mm512_sub_ps(cells.one, fz), fz};
+  for (int c = 0; c < 8; ++c) {
+    _mm512_store_si512(blk->rows[c], r[c]);
+    const __m512 w = _mm512_mul_ps(_mm512_mul_ps(wx[c & 1], wy[(c >> 1) & 1]), wz[(c >> 2) & 1]);
+    const __m512 a0 = _mm512_mul_ps(w, g0), a1 = _mm512_mul_ps(w, g1);
+    _mm512_store_ps(blk->pairs[c], _mm512_permutex2var_ps(a0, lo_pairs, a1));
+    _mm512_store_ps(blk->pairs[c] + 16, _mm512_permutex2var_ps(a0, hi_pairs, a1));
+  }
+  for (uint32_t m = blk->live; m; m &= m - 1) {
+    const int b = __builtin_ctz(m);
+    for (int c = 0; c < 8; ++c) __builtin_prefetch(grad + 2 * int64_t{blk->rows[c][b]}, 1, 3);
+  }
+}
+
+inline void scatter_apply(const ScatterBlock& blk, float* grad, TouchedRows* touched, uint32_t row_offset) {
+  for (uint32_t m = blk.live; m; m &= m - 1) {
+    const int b = __builtin_ctz(m);
+    for (int c = 0; c < 8; ++c) {
+      const uint32_t row = blk.rows[c][b];
+      float* e = grad + 2 * int64_t{row};
+      const __m128 sum = _mm_add_ps(_mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(e))),
+                                    _mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(blk.pairs[c] + 2 * b))));
+      _mm_store_sd(reinterpret_cast<double*>(e), _mm_castps_pd(sum));
+      if (touched) touched->mark(row_offset + row);
+    }
+  }
+}
+
+void backward_level_avx512(float* grad, const CornerIndexer& idx, float scale, int max_cell, const float* px,
+                           const float* py, const float* pz, int64_t n, const float* d_feats, int64_t ld,
+                           TouchedRows* touched, uint32_t row_offset) {
+  const Avx512Cells cells(idx, scale, max_cell);
+  const int64_t full = n - n % 16;
+  ScatterBlock blk[2];
+  if (full > 0) scatter_prepare(cells, px, py, pz, d_feats, ld, 0, grad, &blk[0]);
+  for (int64_t i = 0, k = 0; i < full; i += 16, k ^= 1) {
+    if (i + 16 < full) scatter_prepare(cells, px, py, pz, d_feats, ld, i + 16, grad, &blk[k ^ 1]);
+    scatter_apply(blk[k], grad, touched, row_offset);
+  }
+  if (full < n)
+    backward_level<float, 2>(grad, idx, scale, max_cell, px + full, py + full, pz + full, n - full, d_feats + full,
+                             ld, touched, row_offset);
+}
+#endif
 
 }  // namespace
 
@@ -432,9 +516,15 @@ void HashGrid<T>::backward(const T* px, const T* py, const T* pz, int64_t n, con
     const int max_cell = level_vertices_[l] - 2;
     const T* d = d_feats + static_cast<int64_t>(l) * F * ld;
     const uint32_t off = static_cast<uint32_t>(level_offset_[l]);
-    if (F == 2)
+    if (F == 2) {
+#if defined(__AVX512F__)
+      if constexpr (std::is_same_v<T, float>) {
+        backward_level_avx512(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, off);
+        continue;
+      }
+#endif
       backward_level<T, 2>(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, off);
-    else if (F == 1)
+    } else if (F == 1)
       backward_level<T, 1>(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, off);
     else if (F == 4)
       backward_level<T, 4>(g, idx, scale, max_cell, px, py, pz, n, d, ld, touched, off);

@@ -83,6 +83,11 @@ void visit(SlamOptions& o, V& v) {
   v("mapping.local_iteration_factor", m.local_iteration_factor, "local BA / LLCO iterations = this x iterations");
   v("mapping.loop_threshold", m.loop_threshold, "co-visibility tau_cov that triggers LLCO");
   v("mapping.loop_min_gap_frames", m.loop_min_gap_frames, "LLCO needs a keyframe at least this many frames older");
+  v("mapping.replace_periodic", m.replace_periodic,
+    "a local BA or LLCO on a frame due for periodic mapping replaces it (false: both run, the paper)");
+  v("mapping.local_ba_cooldown_frames", m.local_ba_cooldown_frames,
+    "after a local BA, none on the next n frames (0: the paper)");
+  v("mapping.llco_cooldown_frames", m.llco_cooldown_frames, "after an LLCO, none on the next n frames (0: the paper)");
   v("mapping.covisibility_pixels", m.covisibility_pixels, "pixels sampled for co-visibility");
   v("mapping.covisibility_points", m.covisibility_points, "points per pixel ray for co-visibility");
   v("mesh.voxel_m", o.mesh.voxel_m, "marching cubes cell in metres");
@@ -301,6 +306,8 @@ std::string SlamOptions::validate() const {
       positive("mapping.covisibility_pixels", mapping.covisibility_pixels),
       positive("mapping.covisibility_points", mapping.covisibility_points),
       non_negative("mapping.loop_min_gap_frames", mapping.loop_min_gap_frames),
+      non_negative("mapping.local_ba_cooldown_frames", mapping.local_ba_cooldown_frames),
+      non_negative("mapping.llco_cooldown_frames", mapping.llco_cooldown_frames),
       positive("mesh.voxel_m", mesh.voxel_m), non_negative("system.threads", system.threads),
       non_negative("system.checkpoint_every", system.checkpoint_every),
       non_negative("system.render_every", system.render_every),

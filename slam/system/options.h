@@ -81,6 +81,11 @@ struct MappingOptions {
   int local_iteration_factor = 2;  // local BA / LLCO run this many times the iterations
   double loop_threshold = 0.95;    // tau_cov
   int loop_min_gap_frames = 100;
+  // Bounds on the extra mapping of strategic BA (docs/slam.md "Mapping work per frame");
+  // replace_periodic = false with both cooldowns 0 is the paper's schedule.
+  bool replace_periodic = false;     // a local BA / LLCO on a periodic-mapping frame replaces it
+  int local_ba_cooldown_frames = 0;  // frames after a local BA during which none is activated
+  int llco_cooldown_frames = 0;      // frames after an LLCO during which none runs
   int covisibility_pixels = 50;
   int covisibility_points = 8;
 };

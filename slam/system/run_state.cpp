@@ -27,6 +27,8 @@ json Totals::to_json() const {
   return {{"tracking_s", tracking_s}, {"mapping_s", mapping_s}, {"tracking_iterations", tracking_iters},
           {"retracking_s", retracking_s}, {"retracking_iterations", retracking_iters},
           {"mapping_iterations", mapping_iters}, {"local_ba", local_ba}, {"llco", llco}, {"global_ba", global_ba},
+          {"local_ba_triggers", local_ba_triggers}, {"llco_triggers", llco_triggers}, {"cooled_down", cooled_down},
+          {"periodic_replaced", periodic_replaced}, {"max_mapping_iterations_per_frame", max_mapping_iters_frame},
           {"failed_frames", failed_frames}, {"no_depth_frames", no_depth_frames}, {"elapsed_s", elapsed_s}};
 }
 
@@ -43,6 +45,11 @@ void Totals::from_json(const json& j) {
   elapsed_s = j.at("elapsed_s");
   retracking_s = j.value("retracking_s", 0.0);
   retracking_iters = j.value("retracking_iterations", int64_t{0});
+  local_ba_triggers = j.value("local_ba_triggers", 0);
+  llco_triggers = j.value("llco_triggers", 0);
+  cooled_down = j.value("cooled_down", 0);
+  periodic_replaced = j.value("periodic_replaced", 0);
+  max_mapping_iters_frame = j.value("max_mapping_iterations_per_frame", int64_t{0});
 }
 
 namespace {
@@ -279,6 +286,12 @@ RunState::RunState(const SlamOptions& opt, const FrameSource& source, std::strin
   use_global_ = ba == "global" || ba == "global+local" || ba == "global+local+llco";
   use_local_ = ba == "local" || ba == "global+local" || ba == "global+local+llco";
   use_llco_ = ba == "global+local+llco";
+  schedule_.every = opt_.mapping.every;
+  schedule_.use_local_ba = use_local_;
+  schedule_.use_llco = use_llco_;
+  schedule_.replace_periodic = opt_.mapping.replace_periodic;
+  schedule_.local_ba_cooldown_frames = opt_.mapping.local_ba_cooldown_frames;
+  schedule_.llco_cooldown_frames = opt_.mapping.llco_cooldown_frames;
   co_.pixels = opt_.mapping.covisibility_pixels;
   co_.points_per_ray = opt_.mapping.covisibility_points;
   poses_.assign(n_frames_, SE3d::Identity());
@@ -322,6 +335,8 @@ Status RunState::load_checkpoint() {
     }
     if (st.contains("rng_mapper")) rng_from_json(st.at("rng_mapper"), &mapper_rng_);
     last_uncertainty_ = st.value("last_uncertainty", 0.0);
+    schedule_history_.last_local_ba_frame = st.value("last_local_ba_frame", int64_t{-1});
+    schedule_history_.last_llco_frame = st.value("last_llco_frame", int64_t{-1});
     size_t k = 0;
     for (const auto& p : st.at("poses")) {
       if (k >= poses_.size()) break;
@@ -500,18 +515,27 @@ json RunState::map(size_t i, const RgbdFrame& frame, const TrackOutcome& tracked
     mapped = true;
   };
   const int local_iters = opt_.mapping.iterations * opt_.mapping.local_iteration_factor;
-  if (use_local_ && tracked.tracked && tracked.uncertainty > opt_.mapping.uncertainty_threshold) {
+  const bool uncertain = tracked.tracked && tracked.uncertainty > opt_.mapping.uncertainty_threshold;
+  const LoopCandidate loop = use_llco_ ? detect_loop(scores, kfs_, static_cast<int>(i), opt_.mapping.loop_threshold,
+                                                     opt_.mapping.loop_min_gap_frames)
+                                       : LoopCandidate{};
+  const FrameSchedule plan =
+      schedule_frame(schedule_, static_cast<int64_t>(i), uncertain, loop.found, &schedule_history_);
+  totals_.local_ba_triggers += plan.local_ba_triggered;
+  totals_.llco_triggers += plan.llco_triggered;
+  totals_.cooled_down += plan.cooled_down;
+  totals_.periodic_replaced += plan.periodic_replaced;
+  if (plan.cooled_down) (*fst)["cooled_down"] = plan.local_ba_triggered ? "local_ba" : "llco";
+  if (plan.extra == ExtraMapping::kLocalBa) {
     run_map("local_ba", mapper_, select_local_window(scores, opt_.mapping.local_window), local_iters);
     totals_.local_ba++;
-  } else if (use_llco_) {
-    const LoopCandidate loop = detect_loop(scores, kfs_, static_cast<int>(i), opt_.mapping.loop_threshold,
-                                           opt_.mapping.loop_min_gap_frames);
-    if (loop.found) {
-      run_map("llco", mapper_, loop_window(loop, kfs_), local_iters);
-      totals_.llco++;
-    }
+  } else if (plan.extra == ExtraMapping::kLlco) {
+    run_map("llco", mapper_, loop_window(loop, kfs_), local_iters);
+    totals_.llco++;
   }
-  if (i % static_cast<size_t>(opt_.mapping.every) == 0) {
+  if (plan.periodic_replaced) (*fst)["periodic_replaced"] = true;
+
+  if (plan.periodic) {
     const std::string& ba = opt_.mapping.ba;
     std::vector<int> window;
     if (use_global_ || ba == "none") {
@@ -528,6 +552,9 @@ json RunState::map(size_t i, const RgbdFrame& frame, const TrackOutcome& tracked
     set_pose(i, pose);
     kfs_.add(frame, pose, rng);
   }
+  int64_t frame_iters = 0;
+  for (const auto& e : events) frame_iters += e.value("iterations", int64_t{0});
+  totals_.max_mapping_iters_frame = std::max(totals_.max_mapping_iters_frame, frame_iters);
   (*fst)["events"] = events;
   (*fst)["keyframes"] = kfs_.size();
   return events;
@@ -559,6 +586,8 @@ Status RunState::checkpoint(size_t next_frame) {
   j["rng"] = rng_json(rng_);
   j["rng_mapper"] = rng_json(mapper_rng_);
   j["last_uncertainty"] = last_uncertainty_;
+  j["last_local_ba_frame"] = schedule_history_.last_local_ba_frame;
+  j["last_llco_frame"] = schedule_history_.last_llco_frame;
   j["poses"] = json::array();
   for (size_t i = 0; i < next_frame; ++i) j["poses"].push_back(pose_json(pose(i)));
   j["frames"] = frame_stats_;

@@ -20,6 +20,7 @@
 #include "slam/mapping/covisibility.h"
 #include "slam/mapping/keyframe_database.h"
 #include "slam/mapping/mapper.h"
+#include "slam/mapping/schedule.h"
 #include "slam/render/renderer.h"
 #include "slam/system/options.h"
 #include "slam/tracking/tracker.h"
@@ -36,6 +37,10 @@ struct Totals {
   double tracking_s = 0, mapping_s = 0;
   int64_t tracking_iters = 0, mapping_iters = 0;
   int local_ba = 0, llco = 0, global_ba = 0, failed_frames = 0, no_depth_frames = 0;
+  // The schedule's decisions (slam/mapping/schedule.h): frames whose uncertainty test or loop
+  // test fired, extra mappings a cooldown suppressed, periodic mappings an extra one replaced.
+  int local_ba_triggers = 0, llco_triggers = 0, cooled_down = 0, periodic_replaced = 0;
+  int64_t max_mapping_iters_frame = 0;  // the most mapping iterations one frame took (not frame 0)
   double elapsed_s = 0;  // accumulated over resumed segments
   double retracking_s = 0;     // threaded loop: frames tracked again against the live map
   int64_t retracking_iters = 0;
@@ -133,6 +138,8 @@ class RunState {
   Mapper mapper_, map_only_;
   CovisibilityOptions co_;
   bool use_global_ = false, use_local_ = false, use_llco_ = false;
+  MappingScheduleConfig schedule_;
+  MappingScheduleHistory schedule_history_;
   double segment_start_ = 0;
   double last_uncertainty_ = 0;  // the tracking stage's, for frames it cannot track
 

@@ -1,1 +1,7 @@
 unislam_add_test(test_reports_table SOURCES test_table.cpp test_run_report.cpp DEPS unislam_reports nlohmann_json::nlohmann_json)
+unislam_add_test(test_reports_pareto SOURCES test_pareto.cpp DEPS unislam_reports nlohmann_json::nlohmann_json)
+# With the tool built, the same test also runs `unislam report --pareto` (exit codes, files).
+if(TARGET unislam)
+  target_compile_definitions(test_reports_pareto PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
+  add_dependencies(test_reports_pareto unislam)
+endif()

@@ -244,6 +244,47 @@ TEST(HashGrid, FloatPathMatchesDoublePath) {
   for (int k = 0; k < 3 * K * n; ++k) ASSERT_NEAR(jf[k], jd[k], 1e-3 * (1 + std::abs(jd[k]))) << k;
 }
 
+// The float scatter (vectorised where the CPU has AVX-512) against the double path: the same
+// gradient within float rounding and exactly the same touched rows, on a sample count that is
+// not a multiple of the vector block, with positions outside the box and a run of samples whose
+// upstream gradient is zero (they must touch nothing).
+TEST(HashGrid, FloatBackwardMatchesDoubleBackward) {
+  const HashGridConfig c = small_config();
+  HashGrid<float> gf(c);
+  HashGrid<double> gd(c);
+  Rng rng(17);
+  const int n = 203, K = gf.feature_dim();
+  std::vector<float> px(n), py(n), pz(n), cf(K * n);
+  std::vector<double> qx(n), qy(n), qz(n), cd(K * n);
+  for (int i = 0; i < n; ++i) {
+    px[i] = static_cast<float>(rng.uniform(-0.1, 1.1));
+    py[i] = static_cast<float>(rng.uniform());
+    pz[i] = static_cast<float>(rng.uniform(0, 1.05));
+    qx[i] = px[i], qy[i] = py[i], qz[i] = pz[i];
+  }
+  for (int k = 0; k < K; ++k)
+    for (int i = 0; i < n; ++i) {
+      // Samples 40..90 have no gradient at all; sample 7 has one in feature 1 of each level only.
+      const bool zero = (i >= 40 && i < 90) || (i == 7 && k % 2 == 0);
+      cf[k * n + i] = zero ? 0.f : static_cast<float>(rng.normal());
+      cd[k * n + i] = cf[k * n + i];
+    }
+  std::vector<float> grad_f(gf.num_params(), 0.f);
+  std::vector<double> grad_d(gd.num_params(), 0.0);
+  TouchedRows tf = gf.make_touched(), td = gd.make_touched();
+  gf.backward(px.data(), py.data(), pz.data(), n, cf.data(), n, 0, c.levels, grad_f.data(), &tf);
+  gd.backward(qx.data(), qy.data(), qz.data(), n, cd.data(), n, 0, c.levels, grad_d.data(), &td);
+  ASSERT_EQ(tf.bits, td.bits);
+  EXPECT_GT(tf.count(), 1000);
+  for (size_t k = 0; k < grad_d.size(); ++k) ASSERT_NEAR(grad_f[k], grad_d[k], 2e-5 * (1 + std::abs(grad_d[k]))) << k;
+  // Samples without gradient touch nothing: the same call on them alone leaves the set empty.
+  TouchedRows t0 = gf.make_touched();
+  std::vector<float> g0(gf.num_params(), 0.f);
+  gf.backward(px.data() + 40, py.data() + 40, pz.data() + 40, 50, cf.data() + 40, n, 0, c.levels, g0.data(), &t0);
+  EXPECT_EQ(t0.count(), 0);
+  for (float v : g0) ASSERT_EQ(v, 0.f);
+}
+
 TEST(HashGrid, ClampedAxisHasZeroSpatialGradient) {
   HashGrid<double> g(small_config());
   Rng rng(9);

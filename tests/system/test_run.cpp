@@ -4,7 +4,9 @@
 // regression tests in tests/integration.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "core/fileutil.h"
 #include "core/image_io.h"
@@ -79,6 +81,72 @@ TEST_F(SlamRun, ResumedRunEndsWithTheUninterruptedTrajectory) {
   ASSERT_TRUE(a.ok() && b.ok());
   ASSERT_EQ(a->size(), 14u);
   ASSERT_EQ(b->size(), 14u);
+  for (size_t i = 0; i < a->size(); ++i)
+    EXPECT_EQ(a->world_from_cam[i].matrix(), b->world_from_cam[i].matrix()) << "frame " << i;
+}
+
+// The mapping schedule's state crosses a checkpoint: with (almost) every frame activating local
+// BA and a cooldown of 4 frames, local BA runs on frames 1, 6 and 11. The checkpoint falls after
+// frame 4, so a resumed run that forgot the last local BA would run one on frame 5 and end
+// elsewhere. The expected decisions are recomputed from the frames' recorded uncertainty.
+TEST_F(SlamRun, ResumedRunKeepsTheMappingSchedule) {
+  auto src = open_dataset(root_ + "/data", "auto");
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  SlamOptions o = small_options();
+  const double threshold = 1e-12;  // nearly every tracked frame is "uncertain"
+  const int cooldown = 4, every = 3;
+  o.mapping.uncertainty_threshold = threshold;
+  o.mapping.local_ba_cooldown_frames = cooldown;
+  o.mapping.replace_periodic = true;
+  o.mapping.every = every;
+  const std::string full = root_ + "/sched-full", part = root_ + "/sched-part";
+  ASSERT_TRUE(run_slam(o, **src, full, RunControl{}).ok());
+  interrupt_and_resume(o, **src, part);
+  const std::vector<std::string> dirs = {full, part};
+  for (const std::string& dir : dirs) {
+    auto text = read_file(dir + "/stats.json");
+    ASSERT_TRUE(text.ok());
+    const auto st = nlohmann::json::parse(*text);
+    const auto& frames = st.at("frames");
+    ASSERT_EQ(frames.size(), 14u);
+    // Oracle: replay the rule on the recorded uncertainties.
+    int triggers = 0, local = 0, replaced = 0, periodic = 0, last = -1;
+    std::vector<int> local_frames;
+    for (int i = 1; i < 14; ++i) {
+      const bool uncertain = frames.at(i).value("uncertainty", 0.0) > threshold;
+      triggers += uncertain;
+      const bool runs = uncertain && (last < 0 || i - last > cooldown);
+      if (runs) {
+        last = i;
+        ++local;
+        local_frames.push_back(i);
+      }
+      replaced += runs && i % every == 0;
+      periodic += !runs && i % every == 0;
+    }
+    EXPECT_GE(triggers, 10) << dir;  // the threshold makes local BA fire nearly everywhere
+    EXPECT_EQ(local_frames, (std::vector<int>{1, 6, 11})) << dir;
+    const auto& t = st.at("totals");
+    EXPECT_EQ(t.at("local_ba_triggers").get<int>(), triggers) << dir;
+    EXPECT_EQ(t.at("local_ba").get<int>(), local) << dir;
+    EXPECT_EQ(t.at("cooled_down").get<int>(), triggers - local) << dir;
+    EXPECT_EQ(t.at("periodic_replaced").get<int>(), replaced) << dir;
+    EXPECT_EQ(t.at("global_ba").get<int>(), periodic) << dir;
+    for (int i = 1; i < 14; ++i) {
+      bool has_local = false, has_periodic = false;
+      for (const auto& e : frames.at(i).at("events")) {
+        has_local |= e.at("type") == "local_ba";
+        has_periodic |= e.at("type") == "global_ba";
+      }
+      const bool want_local = std::find(local_frames.begin(), local_frames.end(), i) != local_frames.end();
+      EXPECT_EQ(has_local, want_local) << dir << " frame " << i;
+      EXPECT_EQ(has_periodic, i % every == 0 && !want_local) << dir << " frame " << i;
+    }
+  }
+  auto a = read_trajectory(full + "/traj.txt", TrajectoryFormat::kReplica);
+  auto b = read_trajectory(part + "/traj.txt", TrajectoryFormat::kReplica);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->size(), b->size());
   for (size_t i = 0; i < a->size(); ++i)
     EXPECT_EQ(a->world_from_cam[i].matrix(), b->world_from_cam[i].matrix()) << "frame " << i;
 }
