@@ -3,6 +3,8 @@
 // Single-threaded kernels: the counters are per core.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <utility>
 #include <vector>
 
 #include "core/rng.h"
@@ -94,6 +96,68 @@ void BM_HashGridBackward(benchmark::State& state) {
   state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kBatch) * state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_HashGridBackward)->Args({16, 1})->Args({19, 1})->Args({16, 0})->Args({19, 0})->Unit(benchmark::kMillisecond);
+
+// Cache locality by sample order: the batch sorted by a Morton code of its cell at a coarse
+// level (2^bits cells per axis) before the level-by-level gather. Arg 1: 0 = the renderer's
+// order (rays of 42 samples), 1 = pre-sorted positions (an upper bound on what ordering can
+// gain), 2 = sorted inside the timed loop, with the positions gathered into that order and the
+// features scattered back (what the renderer would pay), 3 = pre-sorted at the finest cells
+// (2^9 per axis).
+uint64_t spread_bits(uint32_t v) {  // 21 bits -> every third bit
+  uint64_t x = v & 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+std::vector<uint32_t> morton_order(const std::vector<float>& px, const std::vector<float>& py,
+                                   const std::vector<float>& pz, int bits) {
+  const int64_t n = static_cast<int64_t>(px.size());
+  std::vector<std::pair<uint64_t, uint32_t>> keys(n);
+  const float cells = static_cast<float>(1 << bits);
+  auto cell = [&](float p) { return static_cast<uint32_t>(std::min(std::max(p, 0.f), 0.999999f) * cells); };
+  for (int64_t i = 0; i < n; ++i)
+    keys[i] = {spread_bits(cell(px[i])) | spread_bits(cell(py[i])) << 1 | spread_bits(cell(pz[i])) << 2,
+               static_cast<uint32_t>(i)};
+  std::sort(keys.begin(), keys.end());
+  std::vector<uint32_t> order(n);
+  for (int64_t i = 0; i < n; ++i) order[i] = keys[i].second;
+  return order;
+}
+
+void BM_HashGridForwardMorton(benchmark::State& state) {
+  HashGrid<float> grid(replica_grid(static_cast<int>(state.range(0))));
+  const int mode = static_cast<int>(state.range(1));
+  Rng rng(2);
+  std::vector<float> table(grid.num_params());
+  grid.init_params(table.data(), rng);
+  std::vector<float> px, py, pz;
+  make_positions(kBatch, &px, &py, &pz);
+  if (mode == 1 || mode == 3) {
+    const std::vector<uint32_t> order = morton_order(px, py, pz, mode == 1 ? 6 : 9);
+    std::vector<float> sx(kBatch), sy(kBatch), sz(kBatch);
+    for (int64_t i = 0; i < kBatch; ++i) sx[i] = px[order[i]], sy[i] = py[order[i]], sz[i] = pz[order[i]];
+    px.swap(sx), py.swap(sy), pz.swap(sz);
+  }
+  const int K = grid.feature_dim();
+  std::vector<float> feats(K * kBatch), sorted_feats(K * kBatch), sx(kBatch), sy(kBatch), sz(kBatch);
+  for (auto _ : state) {
+    if (mode == 2) {
+      const std::vector<uint32_t> order = morton_order(px, py, pz, 6);
+      for (int64_t i = 0; i < kBatch; ++i) sx[i] = px[order[i]], sy[i] = py[order[i]], sz[i] = pz[order[i]];
+      grid.forward(table.data(), sx.data(), sy.data(), sz.data(), kBatch, sorted_feats.data(), kBatch);
+      for (int k = 0; k < K; ++k)
+        for (int64_t i = 0; i < kBatch; ++i) feats[k * kBatch + order[i]] = sorted_feats[k * kBatch + i];
+    } else {
+      grid.forward(table.data(), px.data(), py.data(), pz.data(), kBatch, feats.data(), kBatch);
+    }
+    benchmark::DoNotOptimize(feats.data());
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kBatch) * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_HashGridForwardMorton)->ArgsProduct({{16, 19}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond);
 
 // The paper's decoder 32 -> 32 -> 32 -> out over a tile: forward, then backward with input and
 // weight gradients (mapping) or input gradients only (tracking, arg 0).
