@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The Pareto study that chooses the `fast` preset (docs/performance.md, "Pareto study"): one
-# factor at a time around the preset (rays, iterations, samples, table sizes, mapping cadence)
-# plus the `paper` preset, on clean synthetic scenes, every configuration for every seed. Builds
+# factor at a time around the preset (rays, iterations, samples, table sizes, mapping cadence,
+# the bounds on the strategic BA's extra mappings), the previous fast preset and the `paper`
+# preset, on clean synthetic scenes, every configuration for every seed. Builds
 # the tool if needed, synthesises the data, runs each configuration (synchronous mode: a run is a
 # pure function of its seed, but FPS is this machine's), scores it with `unislam eval` (co-slam
 # protocol) and writes accuracy and ATE against FPS with `unislam report --pareto`.
@@ -16,9 +17,11 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 
 # The sweep, one configuration a line: name, preset, then `key=value` overrides (`--set`). Each
 # line changes one factor of the `fast` preset (slam/system/options.cpp, preset_options), so a
-# row of the table reads as the cost or gain of that one factor. Add a line to extend the sweep.
+# row of the table reads as the cost or gain of that one factor; `fast-v1` is the preset before
+# the first study chose the present one. Add a line to extend the sweep.
 sweep=(
   "fast          fast"
+  "fast-v1       fast  render.n_stratified=24 render.n_surface=8 field.log2_table_geometry=16 field.log2_table_appearance=16 mapping.local_ba_cooldown_frames=0"
   "t-rays-256    fast  tracking.rays=256"
   "t-rays-1024   fast  tracking.rays=1024"
   "t-it-4        fast  tracking.iterations=4"
@@ -27,12 +30,16 @@ sweep=(
   "m-rays-2048   fast  mapping.rays=2048"
   "m-it-5        fast  mapping.iterations=5"
   "m-it-15       fast  mapping.iterations=15"
-  "samples-16+4  fast  render.n_stratified=16 render.n_surface=4"
-  "samples-32+12 fast  render.n_stratified=32 render.n_surface=12"
-  "tables-14     fast  field.log2_table_geometry=14 field.log2_table_appearance=14"
-  "tables-18     fast  field.log2_table_geometry=18 field.log2_table_appearance=18"
+  "samples-12+4  fast  render.n_stratified=12 render.n_surface=4"
+  "samples-24+8  fast  render.n_stratified=24 render.n_surface=8"
+  "tables-12     fast  field.log2_table_geometry=12 field.log2_table_appearance=12"
+  "tables-16     fast  field.log2_table_geometry=16 field.log2_table_appearance=16"
   "every-3       fast  mapping.every=3"
   "every-8       fast  mapping.every=8"
+  "cooldown-0    fast  mapping.local_ba_cooldown_frames=0"
+  "cooldown-4    fast  mapping.local_ba_cooldown_frames=4"
+  "replace       fast  mapping.replace_periodic=true"
+  "local-x1      fast  mapping.local_iteration_factor=1"
   "paper         paper"
 )
 all_names=$(for line in "${sweep[@]}"; do read -r n _ <<< "$line"; echo "$n"; done)  # one a line

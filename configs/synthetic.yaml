@@ -42,5 +42,8 @@ mapping:
   local_window: 20
   loop_threshold: 0.95
   loop_min_gap_frames: 100
+  replace_periodic: false             # a local BA / LLCO on a periodic frame adds to it (the paper)
+  local_ba_cooldown_frames: 0         # no cooldown after a local BA (the paper)
+  llco_cooldown_frames: 0             # no cooldown after an LLCO (the paper)
 mesh:
   voxel_m: 0.01

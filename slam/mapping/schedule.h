@@ -15,7 +15,7 @@ struct MappingScheduleConfig {
   int every = 4;                  // periodic mapping on frames i with i % every == 0
   bool use_local_ba = true;       // activated local BA enabled (mapping.ba)
   bool use_llco = true;           // LLCO enabled (mapping.ba)
-  bool replace_periodic = true;   // an extra mapping on a periodic frame is that frame's mapping
+  bool replace_periodic = false;  // an extra mapping on a periodic frame is that frame's mapping
   int local_ba_cooldown_frames = 0;  // after a local BA on frame j, none on frames j+1 .. j+c
   int llco_cooldown_frames = 0;      // after an LLCO on frame j, none on frames j+1 .. j+c
   std::string validate() const;

@@ -219,17 +219,20 @@ Result<SlamOptions> preset_options(const std::string& preset, const std::string&
   }
   if (preset == "paper") {
   } else if (preset == "fast") {
-    // CPU real-time: fewer rays, iterations and samples (method.md "Presets"); the accuracy
-    // cost is measured by the regression tests and reported, not assumed.
+    // CPU real-time: fewer rays, iterations and samples, smaller tables and at most one
+    // activated local BA every other frame, chosen from the measured accuracy/speed front
+    // (docs/performance.md, "Pareto study"); the regression tests hold its accuracy.
     o.tracking.rays = 512;
     o.tracking.iterations = 6;
     o.mapping.rays = 1024;
     o.mapping.iterations = 10;
     o.mapping.every = 5;
     o.mapping.first_frame_iterations = 100;
-    o.render.n_stratified = 24;
-    o.render.n_surface = 8;
-    o.field.log2_table_appearance = std::min(o.field.log2_table_appearance, 16);
+    o.mapping.local_ba_cooldown_frames = 1;
+    o.render.n_stratified = 16;
+    o.render.n_surface = 4;
+    o.field.log2_table_geometry = std::min(o.field.log2_table_geometry, 14);
+    o.field.log2_table_appearance = std::min(o.field.log2_table_appearance, 14);
   } else {
     return Status::Error("unknown preset '" + preset + "' (expected paper or fast)");
   }

@@ -18,9 +18,9 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 // Measured on the reference configuration below (docs/regression.md); thresholds add margin.
-constexpr double kMaxAteRmseM = 0.020;    // measured 1.02 cm: 2x margin
+constexpr double kMaxAteRmseM = 0.020;    // measured 0.70 cm (1.02 cm before the fast preset change)
 constexpr double kMaxAccuracyM = 0.010;   // measured 0.53 cm: ~2x margin
-constexpr double kMinCompletionRatio5cm = 0.97;  // measured 99.9 %
+constexpr double kMinCompletionRatio5cm = 0.97;  // measured 99.8 %
 
 std::string root() {
   static const std::string r = (fs::temp_directory_path() / ("unislam_regr_" + std::to_string(::getpid()))).string();
