@@ -1,6 +1,8 @@
 // Report figures with OpenCV drawing (kept out of the header).
 #include "reports/figures.h"
 
+#include "reports/cv_canvas.h"
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -9,20 +11,25 @@
 
 namespace unislam {
 
-namespace {
-ImageU8 from_mat(const cv::Mat& bgr) {
+namespace detail {
+ImageU8 image_from_bgr(const cv::Mat& bgr) {
   cv::Mat rgb;
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   ImageU8 out(rgb.cols, rgb.rows, 3);
   for (int y = 0; y < rgb.rows; ++y) std::memcpy(out.row(y), rgb.ptr(y), static_cast<size_t>(rgb.cols) * 3);
   return out;
 }
-cv::Mat to_mat(const ImageU8& img) {
+cv::Mat bgr_from_image(const ImageU8& img) {
   cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<uint8_t*>(img.data.data()));
   cv::Mat bgr;
   cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
   return bgr;
 }
+}  // namespace detail
+
+namespace {
+using detail::bgr_from_image;
+using detail::image_from_bgr;
 }  // namespace
 
 ImageU8 plot_trajectories_topdown(const std::vector<Vec3d>& gt, const std::vector<Vec3d>& est, int width,
@@ -39,7 +46,7 @@ ImageU8 plot_trajectories_topdown(const std::vector<Vec3d>& gt, const std::vecto
       mean += p;
       ++n;
     }
-  if (n == 0) return from_mat(canvas);
+  if (n == 0) return image_from_bgr(canvas);
   mean /= n;
   Mat3d cov = Mat3d::Zero();
   for (const auto& p : basis_pts)
@@ -85,7 +92,7 @@ ImageU8 plot_trajectories_topdown(const std::vector<Vec3d>& gt, const std::vecto
               cv::LINE_AA);
   cv::putText(canvas, "estimate", cv::Point(20, 48), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(40, 40, 220), 2,
               cv::LINE_AA);
-  return from_mat(canvas);
+  return image_from_bgr(canvas);
 }
 
 ImageU8 side_by_side(const std::vector<ImageU8>& images, int gap_px) {
@@ -93,7 +100,7 @@ ImageU8 side_by_side(const std::vector<ImageU8>& images, int gap_px) {
   for (const auto& im : images) h = std::max(h, im.height);
   std::vector<cv::Mat> parts;
   for (size_t i = 0; i < images.size(); ++i) {
-    cv::Mat m = to_mat(images[i]);
+    cv::Mat m = bgr_from_image(images[i]);
     if (m.rows != h) cv::resize(m, m, cv::Size(std::max(1, m.cols * h / std::max(1, m.rows)), h));
     parts.push_back(m);
     if (i + 1 < images.size()) parts.push_back(cv::Mat(h, gap_px, CV_8UC3, cv::Scalar(255, 255, 255)));
@@ -101,7 +108,7 @@ ImageU8 side_by_side(const std::vector<ImageU8>& images, int gap_px) {
   cv::Mat out;
   if (parts.empty()) return ImageU8();
   cv::hconcat(parts, out);
-  return from_mat(out);
+  return image_from_bgr(out);
 }
 
 

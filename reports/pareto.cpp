@@ -2,6 +2,8 @@
 // writers (OpenCV drawing kept out of the header, as in figures.cpp).
 #include "reports/pareto.h"
 
+#include "reports/cv_canvas.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -109,14 +111,6 @@ constexpr const char* kFrontNote =
     "FPS >= and ATE (accuracy) <= with one of them strictly better.";
 
 // --- Figure -------------------------------------------------------------------------------
-
-ImageU8 from_mat(const cv::Mat& bgr) {
-  cv::Mat rgb;
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  ImageU8 out(rgb.cols, rgb.rows, 3);
-  for (int y = 0; y < rgb.rows; ++y) std::memcpy(out.row(y), rgb.ptr(y), static_cast<size_t>(rgb.cols) * 3);
-  return out;
-}
 
 // A 1-2-5 step giving about `target` intervals over [lo, hi].
 double nice_step(double lo, double hi, int target) {
@@ -417,7 +411,7 @@ ImageU8 plot_pareto(const ParetoStudy& study, int width_px, int height_px) {
              "ATE [cm] (max over scenes)", points(&ParetoCell::ate_m, &ParetoRow::on_ate_front));
   draw_panel(canvas, cv::Rect(half, title_h, width_px - half, height_px - title_h), "Accuracy [cm] against FPS",
              "accuracy [cm] (max over scenes)", points(&ParetoCell::accuracy_m, &ParetoRow::on_accuracy_front));
-  return from_mat(canvas);
+  return detail::image_from_bgr(canvas);
 }
 
 Status write_pareto(const ParetoStudy& study, const std::string& out_dir, int plot_width_px, int plot_height_px) {
