@@ -108,8 +108,8 @@ const field::SceneField<float>& fitted_field() {
   return *field;
 }
 
-SamplingConfig sampling(double threshold) {
-  SamplingConfig c;
+RenderOptions sampling(double threshold) {
+  RenderOptions c;
   c.weight_threshold = threshold;
   return c;
 }

@@ -10,12 +10,12 @@
 
 namespace unislam::field {
 
-const char* AdamGroupConfig::validate() const {
-  if (!(lr >= 0) || !std::isfinite(lr)) return "lr must be finite and >= 0";
-  if (!(beta1 >= 0 && beta1 < 1)) return "beta1 must be in [0, 1)";
-  if (!(beta2 >= 0 && beta2 < 1)) return "beta2 must be in [0, 1)";
-  if (!(eps > 0)) return "eps must be > 0";
-  return "";
+Status AdamGroupConfig::Check() const {
+  if (!(lr >= 0) || !std::isfinite(lr)) return Status::Error("lr must be finite and >= 0");
+  if (!(beta1 >= 0 && beta1 < 1)) return Status::Error("beta1 must be in [0, 1)");
+  if (!(beta2 >= 0 && beta2 < 1)) return Status::Error("beta2 must be in [0, 1)");
+  if (!(eps > 0)) return Status::Error("eps must be > 0");
+  return Status::Ok();
 }
 
 namespace {

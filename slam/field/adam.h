@@ -16,7 +16,7 @@ struct AdamGroupConfig {
   double beta1 = 0.9;
   double beta2 = 0.99;
   double eps = 1e-15;
-  const char* validate() const;
+  Status Check() const;
 };
 
 // Dense Adam over params[begin, end) with one global step count (standard bias correction).

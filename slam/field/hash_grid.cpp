@@ -19,14 +19,15 @@ constexpr uint32_t kPrime1 = 2654435761u;  // Instant-NGP primes (1, 2654435761,
 constexpr uint32_t kPrime2 = 805459861u;
 }  // namespace
 
-const char* HashGridConfig::validate() const {
-  if (levels < 1 || levels > 32) return "levels must be in [1, 32]";
-  if (features != 1 && features != 2 && features != 4) return "features must be 1, 2 or 4";
-  if (log2_table_size < 4 || log2_table_size > 24) return "log2_table_size must be in [4, 24]";
-  if (base_resolution < 1) return "base_resolution must be >= 1";
-  if (finest_resolution < base_resolution) return "finest_resolution must be >= base_resolution";
-  if (!(init_scale >= 0)) return "init_scale must be >= 0";
-  return "";
+Status HashGridConfig::Check() const {
+  if (levels < 1 || levels > 32) return Status::Error("levels must be in [1, 32]");
+  if (features_per_level != 1 && features_per_level != 2 && features_per_level != 4)
+    return Status::Error("features_per_level must be 1, 2 or 4");
+  if (log2_table_size < 4 || log2_table_size > 24) return Status::Error("log2_table_size must be in [4, 24]");
+  if (base_resolution < 1) return Status::Error("base_resolution must be >= 1");
+  if (finest_resolution < base_resolution) return Status::Error("finest_resolution must be >= base_resolution");
+  if (!(init_range >= 0)) return Status::Error("init_range must be >= 0");
+  return Status::Ok();
 }
 
 int finest_resolution_for(double max_side_m, double voxel_m, int base_resolution) {
@@ -64,8 +65,8 @@ std::vector<uint32_t> TouchedRows::level_rows(int l) const {
 
 template <class T>
 HashGrid<T>::HashGrid(const HashGridConfig& cfg) : cfg_(cfg) {
-  const std::string problem = cfg.validate();
-  UNISLAM_CHECK(problem.empty(), "HashGridConfig: " + problem);
+  const Status s = cfg.Check();
+  UNISLAM_CHECK(s.ok(), "HashGridConfig: " + s.message());
   const int L = cfg.levels;
   const double b = L > 1 ? std::exp((std::log(static_cast<double>(cfg.finest_resolution)) -
                                      std::log(static_cast<double>(cfg.base_resolution))) /
@@ -114,7 +115,7 @@ TouchedRows HashGrid<T>::make_touched() const {
 
 template <class T>
 void HashGrid<T>::init_params(T* params, Rng& rng) const {
-  const double s = cfg_.init_scale;
+  const double s = cfg_.init_range;
   for (int64_t i = 0; i < num_params(); ++i) params[i] = static_cast<T>(rng.uniform(-s, s));
 }
 
@@ -462,7 +463,7 @@ void HashGrid<T>::forward_tiled(const T* params, const T* px, const T* py, const
 template <class T>
 void HashGrid<T>::forward_levels(const T* params, const T* px, const T* py, const T* pz,
                                  int64_t n, T* feats, int64_t ld, T* jac, int l0, int l1) const {
-  const int F = cfg_.features;
+  const int F = cfg_.features_per_level;
   const int K = feature_dim();
   const uint32_t mask = (uint32_t{1} << cfg_.log2_table_size) - 1u;
   for (int l = l0; l < l1; ++l) {
@@ -507,7 +508,7 @@ void HashGrid<T>::forward_levels(const T* params, const T* px, const T* py, cons
 template <class T>
 void HashGrid<T>::backward(const T* px, const T* py, const T* pz, int64_t n, const T* d_feats,
                            int64_t ld, int l0, int l1, T* grad, TouchedRows* touched) const {
-  const int F = cfg_.features;
+  const int F = cfg_.features_per_level;
   const uint32_t mask = (uint32_t{1} << cfg_.log2_table_size) - 1u;
   for (int l = l0; l < l1; ++l) {
     const CornerIndexer idx{level_dense_[l] != 0, static_cast<uint32_t>(level_vertices_[l]), mask};

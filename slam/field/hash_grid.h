@@ -7,18 +7,18 @@
 #include <vector>
 
 #include "core/rng.h"
+#include "core/status.h"
 
 namespace unislam::field {
 
 struct HashGridConfig {
   int levels = 16;             // L
-  int features = 2;            // F per level (1, 2 or 4)
+  int features_per_level = 2;  // F (1, 2 or 4)
   int log2_table_size = 16;    // T = 2^log2 rows per level at most
   int base_resolution = 16;    // coarsest level scale
   int finest_resolution = 512; // R = ceil(max box side / voxel) (see finest_resolution_for)
-  double init_scale = 1e-4;    // parameters uniform in [-init_scale, init_scale]
-  // Empty when valid, else the first problem.
-  const char* validate() const;
+  double init_range = 1e-4;    // parameters uniform in [-init_range, init_range]
+  Status Check() const;  // the first problem, naming the member
 };
 
 // R = ceil(max side / voxel), never below the base resolution.
@@ -53,9 +53,9 @@ class HashGrid {
 
   const HashGridConfig& config() const { return cfg_; }
   int num_levels() const { return cfg_.levels; }
-  int feature_dim() const { return cfg_.levels * cfg_.features; }
+  int feature_dim() const { return cfg_.levels * cfg_.features_per_level; }
   int64_t num_rows() const { return total_rows_; }
-  int64_t num_params() const { return total_rows_ * cfg_.features; }
+  int64_t num_params() const { return total_rows_ * cfg_.features_per_level; }
   int64_t level_row_offset(int l) const { return level_offset_[l]; }
   int64_t level_rows(int l) const { return level_rows_[l]; }
   bool level_dense(int l) const { return level_dense_[l] != 0; }

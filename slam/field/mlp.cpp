@@ -11,16 +11,16 @@
 
 namespace unislam::field {
 
-const char* MlpConfig::validate() const {
-  if (input_dim < 1 || hidden_dim < 1 || output_dim < 1) return "MLP dimensions must be >= 1";
-  if (hidden_layers < 0 || hidden_layers > 8) return "hidden_layers must be in [0, 8]";
-  return "";
+Status MlpConfig::Check() const {
+  if (input_dim < 1 || hidden_width < 1 || output_dim < 1) return Status::Error("MLP dimensions must be >= 1");
+  if (hidden_layers < 0 || hidden_layers > 8) return Status::Error("hidden_layers must be in [0, 8]");
+  return Status::Ok();
 }
 
 template <class T>
 Mlp<T>::Mlp(const MlpConfig& cfg) : cfg_(cfg) {
-  const std::string problem = cfg.validate();
-  UNISLAM_CHECK(problem.empty(), "MlpConfig: " + problem);
+  const Status s = cfg.Check();
+  UNISLAM_CHECK(s.ok(), "MlpConfig: " + s.message());
 }
 
 template <class T>
@@ -32,7 +32,7 @@ int64_t Mlp<T>::weight_offset(int k) const {
 
 template <class T>
 int64_t Mlp<T>::scratch_size(int64_t n) const {
-  const int widest = std::max({cfg_.input_dim, cfg_.hidden_dim, cfg_.output_dim});
+  const int widest = std::max({cfg_.input_dim, cfg_.hidden_width, cfg_.output_dim});
   return 2 * int64_t{widest} * n;
 }
 
@@ -227,7 +227,7 @@ void Mlp<T>::forward(const T* params, const T* x, int64_t n, T* work, T* out) co
   for (int k = 0; k < num_layers(); ++k) {
     const int ni = layer_in(k), no = layer_out(k);
     const bool last = k == cfg_.hidden_layers;
-    T* y = last ? out : work + int64_t{k} * cfg_.hidden_dim * n;
+    T* y = last ? out : work + int64_t{k} * cfg_.hidden_width * n;
     dense_forward(params + weight_offset(k), ni, 1, params + bias_offset(k), in, ni, no, n, y);
     apply_activation(last ? cfg_.output_activation : Activation::kReLU, y, int64_t{no} * n);
     in = y;
@@ -237,13 +237,13 @@ void Mlp<T>::forward(const T* params, const T* x, int64_t n, T* work, T* out) co
 template <class T>
 void Mlp<T>::backward(const T* params, const T* x, const T* work, const T* out, const T* d_out,
                       int64_t n, T* d_x, T* d_params, T* scratch) const {
-  const int widest = std::max({cfg_.input_dim, cfg_.hidden_dim, cfg_.output_dim});
+  const int widest = std::max({cfg_.input_dim, cfg_.hidden_width, cfg_.output_dim});
   T* delta = scratch;                      // d loss / d pre-activation of layer k
   T* other = scratch + int64_t{widest} * n;  // ping-pong buffer
   activation_backward(cfg_.output_activation, out, d_out, delta, int64_t{cfg_.output_dim} * n);
   for (int k = cfg_.hidden_layers; k >= 0; --k) {
     const int ni = layer_in(k), no = layer_out(k);
-    const T* input = k == 0 ? x : work + int64_t{k - 1} * cfg_.hidden_dim * n;
+    const T* input = k == 0 ? x : work + int64_t{k - 1} * cfg_.hidden_width * n;
     if (d_params)
       dense_weight_grad(delta, input, ni, no, n, d_params + weight_offset(k),
                         d_params + bias_offset(k));

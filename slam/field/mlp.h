@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "core/rng.h"
+#include "core/status.h"
 
 namespace unislam::field {
 
@@ -13,11 +14,11 @@ enum class Activation { kNone, kReLU, kTanh, kSigmoid };
 
 struct MlpConfig {
   int input_dim = 32;
-  int hidden_dim = 32;
+  int hidden_width = 32;
   int hidden_layers = 2;
   int output_dim = 1;
   Activation output_activation = Activation::kTanh;
-  const char* validate() const;  // empty when valid
+  Status Check() const;
 };
 
 // Parameter layout per layer k (k = 0 .. hidden_layers): W_k [out][in] row-major, then b_k [out].
@@ -29,8 +30,8 @@ class Mlp {
 
   const MlpConfig& config() const { return cfg_; }
   int num_layers() const { return cfg_.hidden_layers + 1; }
-  int layer_in(int k) const { return k == 0 ? cfg_.input_dim : cfg_.hidden_dim; }
-  int layer_out(int k) const { return k == cfg_.hidden_layers ? cfg_.output_dim : cfg_.hidden_dim; }
+  int layer_in(int k) const { return k == 0 ? cfg_.input_dim : cfg_.hidden_width; }
+  int layer_out(int k) const { return k == cfg_.hidden_layers ? cfg_.output_dim : cfg_.hidden_width; }
   int64_t weight_offset(int k) const;
   int64_t bias_offset(int k) const { return weight_offset(k) + int64_t{layer_out(k)} * layer_in(k); }
   int64_t num_params() const { return weight_offset(num_layers()); }
@@ -39,7 +40,7 @@ class Mlp {
   void init_params(T* params, Rng& rng) const;
 
   // Elements of the forward workspace (post-activation hidden layers) and backward scratch.
-  int64_t workspace_size(int64_t n) const { return int64_t{cfg_.hidden_layers} * cfg_.hidden_dim * n; }
+  int64_t workspace_size(int64_t n) const { return int64_t{cfg_.hidden_layers} * cfg_.hidden_width * n; }
   int64_t scratch_size(int64_t n) const;
 
   // x [input_dim][n] -> out [output_dim][n]; work receives the hidden activations.

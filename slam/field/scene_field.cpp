@@ -11,31 +11,39 @@
 
 namespace unislam::field {
 
-Status SceneFieldConfig::validate() const {
-  for (int a = 0; a < 3; ++a) {
-    if (!std::isfinite(bounds_min_m[a]) || !std::isfinite(bounds_max_m[a]) ||
-        !(bounds_max_m[a] > bounds_min_m[a]))
-      return Status::Error("field.bounds: max must exceed min on every axis (finite values)");
-  }
-  if (!(voxel_m > 0)) return Status::Error("field.voxel_m must be > 0");
-  if (!(tau_m > 0)) return Status::Error("field.tau_m must be > 0");
-  if (!(beta_init > 0)) return Status::Error("field.beta_init must be > 0");
-  if (hidden_dim < 1 || hidden_layers < 0) return Status::Error("field.hidden_dim/hidden_layers invalid");
+Status FieldOptions::Check() const {
+  if (!(voxel_m > 0) || !std::isfinite(voxel_m)) return Status::Error("field.voxel_m must be > 0");
+  if (hidden_width < 1) return Status::Error("field.hidden_width must be >= 1");
+  if (hidden_layers < 0 || hidden_layers > 8) return Status::Error("field.hidden_layers must be in [0, 8]");
+  if (log2_table_geometry < 10 || log2_table_geometry > 24)
+    return Status::Error("field.log2_table_geometry must be in [10, 24]");
+  if (log2_table_appearance < 10 || log2_table_appearance > 24)
+    return Status::Error("field.log2_table_appearance must be in [10, 24]");
   HashGridConfig g;
   g.levels = levels;
-  g.features = features;
+  g.features_per_level = features_per_level;
   g.base_resolution = base_resolution;
   g.log2_table_size = log2_table_geometry;
   g.finest_resolution = base_resolution;
-  if (std::string p = g.validate(); !p.empty()) return Status::Error("field (geometry grid): " + p);
-  g.log2_table_size = log2_table_appearance;
-  if (std::string p = g.validate(); !p.empty()) return Status::Error("field (appearance grid): " + p);
+  g.init_range = init_range;
+  if (Status s = g.Check(); !s.ok()) return Status::Error("field." + s.message());
   return Status::Ok();
+}
+
+Status SceneFieldConfig::Check() const {
+  for (int a = 0; a < 3; ++a) {
+    if (!std::isfinite(bounds_min_m[a]) || !std::isfinite(bounds_max_m[a]) ||
+        !(bounds_max_m[a] > bounds_min_m[a]))
+      return Status::Error("field bounds: max must exceed min on every axis (finite values)");
+  }
+  if (!(truncation_m > 0)) return Status::Error("render.truncation_m must be > 0");
+  if (!(beta_init > 0)) return Status::Error("render.beta_init must be > 0");
+  return FieldOptions::Check();
 }
 
 template <class T>
 SceneField<T>::SceneField(const SceneFieldConfig& cfg, uint64_t seed) : cfg_(cfg) {
-  const Status s = cfg.validate();
+  const Status s = cfg.Check();
   UNISLAM_CHECK(s.ok(), "SceneFieldConfig: " + s.message());
   double max_side = 0;
   for (int a = 0; a < 3; ++a) {
@@ -45,17 +53,17 @@ SceneField<T>::SceneField(const SceneFieldConfig& cfg, uint64_t seed) : cfg_(cfg
   }
   HashGridConfig g;
   g.levels = cfg.levels;
-  g.features = cfg.features;
+  g.features_per_level = cfg.features_per_level;
   g.base_resolution = cfg.base_resolution;
   g.finest_resolution = finest_resolution_for(max_side, cfg.voxel_m, cfg.base_resolution);
-  g.init_scale = cfg.init_scale;
+  g.init_range = cfg.init_range;
   g.log2_table_size = cfg.log2_table_geometry;
   geo_grid_ = HashGrid<T>(g);
   g.log2_table_size = cfg.log2_table_appearance;
   app_grid_ = HashGrid<T>(g);
   MlpConfig m;
   m.input_dim = geo_grid_.feature_dim();
-  m.hidden_dim = cfg.hidden_dim;
+  m.hidden_width = cfg.hidden_width;
   m.hidden_layers = cfg.hidden_layers;
   m.output_dim = 1;
   m.output_activation = Activation::kTanh;  // SDF in truncation units
@@ -157,11 +165,11 @@ void write_config(std::ostream& os, const SceneFieldConfig& c) {
   for (int a = 0; a < 3; ++a) put(os, c.bounds_min_m[a]);
   for (int a = 0; a < 3; ++a) put(os, c.bounds_max_m[a]);
   put(os, c.voxel_m);
-  const int32_t ints[7] = {c.levels, c.features, c.base_resolution, c.log2_table_geometry,
-                           c.log2_table_appearance, c.hidden_dim, c.hidden_layers};
+  const int32_t ints[7] = {c.levels, c.features_per_level, c.base_resolution, c.log2_table_geometry,
+                           c.log2_table_appearance, c.hidden_width, c.hidden_layers};
   for (int32_t v : ints) put(os, v);
-  put(os, c.init_scale);
-  put(os, c.tau_m);
+  put(os, c.init_range);
+  put(os, c.truncation_m);
   put(os, c.beta_init);
 }
 
@@ -173,13 +181,13 @@ bool read_config(std::istream& is, SceneFieldConfig* c) {
   int32_t ints[7] = {};
   for (int32_t& v : ints) ok = ok && get(is, &v);
   c->levels = ints[0];
-  c->features = ints[1];
+  c->features_per_level = ints[1];
   c->base_resolution = ints[2];
   c->log2_table_geometry = ints[3];
   c->log2_table_appearance = ints[4];
-  c->hidden_dim = ints[5];
+  c->hidden_width = ints[5];
   c->hidden_layers = ints[6];
-  ok = ok && get(is, &c->init_scale) && get(is, &c->tau_m) && get(is, &c->beta_init);
+  ok = ok && get(is, &c->init_range) && get(is, &c->truncation_m) && get(is, &c->beta_init);
   return ok;
 }
 }  // namespace
@@ -196,7 +204,7 @@ template <class T>
 Result<SceneField<T>> SceneField<T>::read(std::istream& is, const std::string& name) {
   SceneFieldConfig cfg;
   if (!read_config(is, &cfg)) return error_at(name, "truncated field configuration");
-  if (Status s = cfg.validate(); !s.ok()) return error_at(name, "invalid field configuration: " + s.message());
+  if (Status s = cfg.Check(); !s.ok()) return error_at(name, "invalid field configuration: " + s.message());
   SceneField<T> field(cfg, 0);
   uint64_t n = 0;
   if (!get(is, &n)) return error_at(name, "truncated parameter count");
@@ -281,18 +289,18 @@ Result<SceneField<T>> SceneField<T>::load(const std::string& path) {
 }
 
 // ---- optimiser --------------------------------------------------------------------------------
-Status FieldOptimizerConfig::validate() const {
-  if (std::string p = grids.validate(); !p.empty()) return Status::Error("optimizer.grids: " + p);
-  if (std::string p = decoders.validate(); !p.empty()) return Status::Error("optimizer.decoders: " + p);
-  if (std::string p = beta.validate(); !p.empty()) return Status::Error("optimizer.beta: " + p);
+Status FieldOptimizerConfig::Check() const {
+  if (Status s = grids.Check(); !s.ok()) return Status::Error("optimizer.grids: " + s.message());
+  if (Status s = decoders.Check(); !s.ok()) return Status::Error("optimizer.decoders: " + s.message());
+  if (Status s = beta.Check(); !s.ok()) return Status::Error("optimizer.beta: " + s.message());
   return Status::Ok();
 }
 
 template <class T>
 FieldOptimizer<T>::FieldOptimizer(const SceneField<T>& f, const FieldOptimizerConfig& cfg)
     : cfg_(cfg),
-      geo_grid_(f.geometry_grid_offset(), f.geometry_grid().num_rows(), f.config().features, cfg.grids),
-      app_grid_(f.appearance_grid_offset(), f.appearance_grid().num_rows(), f.config().features, cfg.grids),
+      geo_grid_(f.geometry_grid_offset(), f.geometry_grid().num_rows(), f.config().features_per_level, cfg.grids),
+      app_grid_(f.appearance_grid_offset(), f.appearance_grid().num_rows(), f.config().features_per_level, cfg.grids),
       geo_mlp_(f.geometry_mlp_offset(), f.appearance_mlp_offset(), cfg.decoders),
       app_mlp_(f.appearance_mlp_offset(), f.beta_offset(), cfg.decoders),
       beta_(f.beta_offset(), f.beta_offset() + 1, cfg.beta) {}

@@ -12,26 +12,21 @@
 
 #include "core/status.h"
 #include "slam/field/adam.h"
+#include "slam/field/field_options.h"
 #include "slam/field/hash_grid.h"
 #include "slam/field/mlp.h"
 
 namespace unislam::field {
 
-struct SceneFieldConfig {
-  std::array<double, 3> bounds_min_m{-1, -1, -1};  // scene box (per-scene config)
+
+// What a field is built from: the `field.*` section, the scene box (per scene), and the two
+// `render.*` values the field itself uses.
+struct SceneFieldConfig : FieldOptions {
+  std::array<double, 3> bounds_min_m{-1, -1, -1};  // scene box
   std::array<double, 3> bounds_max_m{1, 1, 1};
-  double voxel_m = 0.01;             // finest grid cell (Replica/TUM 0.01, ScanNet 0.02)
-  int levels = 16;                   // L
-  int features = 2;                  // F
-  int base_resolution = 16;
-  int log2_table_geometry = 16;      // paper supp. A.1
-  int log2_table_appearance = 16;    // 19 on Replica
-  int hidden_dim = 32;               // decoders 32 -> 32 -> 32 -> out
-  int hidden_layers = 2;
-  double init_scale = 1e-4;          // table init U[-1e-4, 1e-4]
-  double tau_m = 0.06;               // truncation: metric SDF = tanh output * tau
-  double beta_init = 10.0;           // sharpness of sigma = beta Sigmoid(-beta s)
-  Status validate() const;           // names the offending key
+  double truncation_m = 0.06;        // render.truncation_m: metric SDF = tanh output * tau
+  double beta_init = 10.0;           // render.beta_init: sharpness of sigma = beta Sigmoid(-beta s)
+  Status Check() const;
 };
 
 template <class T>
@@ -59,7 +54,7 @@ class SceneField {
   int64_t beta_offset() const { return appearance_mlp_offset() + app_mlp_.num_params(); }
   int64_t num_params() const { return beta_offset() + 1; }
   T beta() const { return params_[beta_offset()]; }
-  T tau() const { return static_cast<T>(cfg_.tau_m); }
+  T tau() const { return static_cast<T>(cfg_.truncation_m); }
   // Rows of the grids' gradients written since the last optimiser step.
   TouchedRows& geometry_touched() { return geo_touched_; }
   TouchedRows& appearance_touched() { return app_touched_; }
@@ -94,7 +89,7 @@ struct FieldOptimizerConfig {
   AdamGroupConfig decoders{5e-3, 0.9, 0.99, 1e-15};   // both decoders
   AdamGroupConfig beta{5e-3, 0.9, 0.99, 1e-15};       // "beta with the decoders"
   bool learn_beta = true;                             // fixed on TUM
-  Status validate() const;
+  Status Check() const;
 };
 
 // Sparse Adam on the two grids (touched rows), dense Adam on the decoders and beta.

@@ -7,12 +7,12 @@
 
 namespace unislam {
 
-std::string CovisibilityOptions::validate() const {
-  if (pixels < 1) return "covisibility.pixels must be >= 1";
-  if (points_per_ray < 1) return "covisibility.points_per_ray must be >= 1";
-  if (!(near_factor > 0) || !(far_offset_m >= 0)) return "covisibility range must be positive";
-  if (!(border_px >= 0)) return "covisibility.border_px must be >= 0";
-  return "";
+Status CovisibilityOptions::Check() const {
+  if (pixels < 1) return Status::Error("mapping.covisibility.pixels must be >= 1");
+  if (points_per_ray < 1) return Status::Error("mapping.covisibility.points_per_ray must be >= 1");
+  if (!(near_factor > 0) || !(far_offset_m >= 0)) return Status::Error("covisibility range must be positive");
+  if (!(border_px >= 0)) return Status::Error("covisibility border_px must be >= 0");
+  return Status::Ok();
 }
 
 std::vector<Vec3d> covisibility_points(const RgbdFrame& frame, const PinholeCamera& cam,

@@ -9,18 +9,12 @@
 #include "core/frame.h"
 #include "core/rng.h"
 #include "core/se3.h"
+#include "core/status.h"
 #include "slam/mapping/keyframe_database.h"
+#include "slam/mapping/mapping_options.h"
 
 namespace unislam {
 
-struct CovisibilityOptions {
-  int pixels = 50;              // valid-depth pixels sampled from the current frame
-  int points_per_ray = 8;       // points along each ray ...
-  double near_factor = 0.8;     // ... in [near_factor * d, d + far_offset_m]
-  double far_offset_m = 0.5;
-  double border_px = 20;        // a projection must land this far inside the image
-  std::string validate() const;
-};
 
 // Points (world frame) sampled along rays of the current frame's valid-depth pixels; empty when
 // the frame has no valid depth.

@@ -8,12 +8,6 @@
 
 namespace unislam {
 
-std::string MapperConfig::validate() const {
-  if (rays < 1) return "mapping.rays must be >= 1";
-  if (!(lr_pose >= 0)) return "mapping.lr_pose must be >= 0";
-  return "";
-}
-
 namespace {
 struct Source {
   int keyframe = -1;           // -1: the current frame
@@ -32,7 +26,7 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
   MapResult res;
   std::vector<Source> sources;
   int64_t pool = 0;
-  const field::AdamGroupConfig pose_adam{cfg_.lr_pose, 0.9, 0.999, 1e-8};
+  const field::AdamGroupConfig pose_adam{opt_.lr_pose, 0.9, 0.999, 1e-8};
   for (int k : window) {
     const Keyframe& kf = (*kfs)[k];
     if (kf.pixels.empty()) continue;
@@ -41,7 +35,7 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
     s.pool_begin = pool;
     s.pool_size = static_cast<int64_t>(kf.pixels.size());
     s.pose = PoseParams::from_se3(kf.world_from_cam);
-    s.optimise = cfg_.optimize_poses && k != 0;
+    s.optimise = optimize_poses_ && k != 0;
     s.adam = field::DenseAdam<double>(0, 7, pose_adam);
     pool += s.pool_size;
     sources.push_back(std::move(s));
@@ -52,7 +46,7 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
     s.pool_begin = pool;
     s.pool_size = static_cast<int64_t>(current->depth_m.pixel_count());
     s.pose = PoseParams::from_se3(*current_pose);
-    s.optimise = cfg_.optimize_poses && !current_is_first;
+    s.optimise = optimize_poses_ && !current_is_first;
     s.adam = field::DenseAdam<double>(0, 7, pose_adam);
     pool += s.pool_size;
     sources.push_back(std::move(s));
@@ -60,7 +54,8 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
   if (pool == 0 || iterations <= 0) return res;
   for (const auto& s : sources) res.poses_optimized += s.optimise ? 1 : 0;
 
-  const int n = cfg_.rays;
+  const int n = opt_.rays;
+  const render::LossConfig loss = opt_.loss(renderer.config());
   std::vector<int64_t> picks(n);
   for (int it = 0; it < iterations; ++it) {
     for (auto& p : picks) p = static_cast<int64_t>(rng.uniform_int(static_cast<uint64_t>(pool)));
@@ -110,7 +105,7 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
     pose_rays_.assign(n, 0);
     for (const auto& s : sources)
       if (s.optimise) std::fill(pose_rays_.begin() + s.ray_begin, pose_rays_.begin() + s.ray_end, 1);
-    const render::StepStats st = renderer.mapping_step(field, rays_, cfg_.loss, rng.next_u64(),
+    const render::StepStats st = renderer.mapping_step(field, rays_, loss, rng.next_u64(),
                                                        any_pose ? &grads_ : nullptr, pose_rays_.data());
     if (it == 0) res.first_loss = st.loss;
     res.last_loss = st.loss;

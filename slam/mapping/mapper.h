@@ -13,18 +13,12 @@
 #include "core/se3.h"
 #include "slam/field/scene_field.h"
 #include "slam/mapping/keyframe_database.h"
+#include "slam/mapping/mapping_options.h"
 #include "slam/render/renderer.h"
 #include "slam/tracking/pose.h"
 
 namespace unislam {
 
-struct MapperConfig {
-  int rays = 4000;
-  double lr_pose = 1e-3;
-  bool optimize_poses = true;
-  render::LossConfig loss = render::LossConfig::mapping();
-  std::string validate() const;
-};
 
 struct MapResult {
   int iterations = 0;
@@ -35,8 +29,12 @@ struct MapResult {
 
 class Mapper {
  public:
-  explicit Mapper(const MapperConfig& cfg) : cfg_(cfg) {}
-  const MapperConfig& config() const { return cfg_; }
+  // `optimize_poses`: BA (keyframe and current poses move, never keyframe 0) or mapping with
+  // fixed poses; the system builds one mapper of each kind from the same options.
+  Mapper(const MappingOptions& options, bool optimize_poses)
+      : opt_(options), optimize_poses_(optimize_poses) {}
+  const MappingOptions& options() const { return opt_; }
+  bool optimizes_poses() const { return optimize_poses_; }
   // Optimises the field over `window` (keyframe indices) and, when `current` is given, the
   // current frame with pose *current_pose. Refined poses are written back into `kfs` and
   // *current_pose. `current_is_first` fixes the current pose (the very first frame).
@@ -46,7 +44,8 @@ class Mapper {
                 int iterations, Rng& rng);
 
  private:
-  MapperConfig cfg_;
+  MappingOptions opt_;
+  bool optimize_poses_ = true;
   render::RayBatch<float> rays_;
   render::RayGrads<float> grads_;
   std::vector<float> dcx_, dcy_, dcz_;

@@ -2,24 +2,15 @@
 
 namespace unislam {
 
-std::string MappingScheduleConfig::validate() const {
-  if (every <= 0) return "option 'mapping.every' must be positive, got " + std::to_string(every);
-  if (local_ba_cooldown_frames < 0)
-    return "option 'mapping.local_ba_cooldown_frames' must be >= 0, got " + std::to_string(local_ba_cooldown_frames);
-  if (llco_cooldown_frames < 0)
-    return "option 'mapping.llco_cooldown_frames' must be >= 0, got " + std::to_string(llco_cooldown_frames);
-  return "";
-}
-
 namespace {
 // True while frame is within `cooldown` frames after `last` (never when nothing ran yet).
 bool cooling_down(int64_t frame, int64_t last, int cooldown) { return last >= 0 && frame - last <= cooldown; }
 }  // namespace
 
-FrameSchedule schedule_frame(const MappingScheduleConfig& config, int64_t frame, bool uncertain, bool loop_found,
+FrameSchedule schedule_frame(const MappingOptions& config, int64_t frame, bool uncertain, bool loop_found,
                              MappingScheduleHistory* history) {
   FrameSchedule s;
-  s.local_ba_triggered = config.use_local_ba && uncertain;
+  s.local_ba_triggered = uses_local_ba(config.ba) && uncertain;
   if (s.local_ba_triggered) {
     if (cooling_down(frame, history->last_local_ba_frame, config.local_ba_cooldown_frames)) {
       s.cooled_down = true;
@@ -29,7 +20,7 @@ FrameSchedule schedule_frame(const MappingScheduleConfig& config, int64_t frame,
     }
   }
   // "else co-visibility check -> LLCO": only when no local BA runs on this frame.
-  if (s.extra == ExtraMapping::kNone && config.use_llco && loop_found) {
+  if (s.extra == ExtraMapping::kNone && uses_llco(config.ba) && loop_found) {
     s.llco_triggered = true;
     if (cooling_down(frame, history->last_llco_frame, config.llco_cooldown_frames)) {
       s.cooled_down = true;

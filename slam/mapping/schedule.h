@@ -9,17 +9,10 @@
 #include <cstdint>
 #include <string>
 
+#include "slam/mapping/mapping_options.h"
+
 namespace unislam {
 
-struct MappingScheduleConfig {
-  int every = 4;                  // periodic mapping on frames i with i % every == 0
-  bool use_local_ba = true;       // activated local BA enabled (mapping.ba)
-  bool use_llco = true;           // LLCO enabled (mapping.ba)
-  bool replace_periodic = false;  // an extra mapping on a periodic frame is that frame's mapping
-  int local_ba_cooldown_frames = 0;  // after a local BA on frame j, none on frames j+1 .. j+c
-  int llco_cooldown_frames = 0;      // after an LLCO on frame j, none on frames j+1 .. j+c
-  std::string validate() const;
-};
 
 // The frames of the last extra mappings (-1: none yet); part of a checkpoint so that a resumed
 // run schedules exactly as an uninterrupted one.
@@ -43,7 +36,7 @@ struct FrameSchedule {
 // succeeded and the image-level uncertainty exceeds beta_unc. `loop_found`: the LLCO test
 // (detect_loop) fires; it is consulted only when local BA does not run, as in the paper.
 // Updates `history` with the extra mapping chosen.
-FrameSchedule schedule_frame(const MappingScheduleConfig& config, int64_t frame, bool uncertain, bool loop_found,
+FrameSchedule schedule_frame(const MappingOptions& options, int64_t frame, bool uncertain, bool loop_found,
                              MappingScheduleHistory* history);
 
 }  // namespace unislam

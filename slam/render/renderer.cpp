@@ -107,35 +107,25 @@ struct Renderer<T>::Plan {
 
 LossConfig LossConfig::tracking() {
   LossConfig c;
-  c.w_rgb = 5;
-  c.w_depth = 1;
-  c.w_center = 200;
-  c.w_tail = 50;
-  c.w_fs = 10;
-  c.cf_rgb = c.cf_depth = c.cf_sdf = true;
+  c.weights = LossWeights::tracking();
+  c.reweight = Reweighting::tracking();
   c.drop_depth_outliers = true;
   return c;
 }
 
 LossConfig LossConfig::mapping() {
   LossConfig c;
-  c.w_rgb = 5;
-  c.w_depth = 0.1;
-  c.w_center = 200;
-  c.w_tail = 10;
-  c.w_fs = 5;
-  c.cf_rgb = false;
-  c.cf_depth = c.cf_sdf = true;
-  c.drop_depth_outliers = false;
+  c.weights = LossWeights::mapping();
+  c.reweight = Reweighting::mapping();
   return c;
 }
 
-Status LossConfig::validate() const {
-  for (double w : {w_rgb, w_depth, w_center, w_tail, w_fs})
+Status LossConfig::Check() const {
+  for (double w : {weights.rgb, weights.depth, weights.center, weights.tail, weights.free_space})
     if (!(w >= 0) || !std::isfinite(w)) return Status::Error("loss weights must be finite and >= 0");
-  if (!(center_frac > 0 && center_frac < 1)) return Status::Error("loss.center_frac must be in (0, 1)");
-  if (!(cf_threshold >= 0)) return Status::Error("loss.cf_threshold must be >= 0");
-  if (!(outlier_factor > 0)) return Status::Error("loss.outlier_factor must be > 0");
+  if (!(center_frac > 0 && center_frac < 1)) return Status::Error("loss center_frac must be in (0, 1)");
+  if (!(pixel_uncertainty_threshold >= 0)) return Status::Error("pixel_uncertainty_threshold must be >= 0");
+  if (!(outlier_factor > 0) || !std::isfinite(outlier_factor)) return Status::Error("outlier_factor must be > 0");
   return Status::Ok();
 }
 
@@ -150,16 +140,16 @@ void RayGrads<T>::resize(int64_t n) {
 }
 
 template <class T>
-Renderer<T>::Renderer(const SamplingConfig& cfg) : cfg_(cfg) {
-  const Status s = cfg.validate();
-  UNISLAM_CHECK(s.ok(), "SamplingConfig: " + s.message());
+Renderer<T>::Renderer(const RenderOptions& cfg) : cfg_(cfg) {
+  const Status s = cfg.Check();
+  UNISLAM_CHECK(s.ok(), "RenderOptions: " + s.message());
 }
 
 template <class T>
 StepStats Renderer<T>::run(RenderMode mode, const SceneField<T>& field, SceneField<T>* grads_field,
                            const RayBatch<T>& rays, const LossConfig& loss, uint64_t seed,
                            RayGrads<T>* ray_grads, const uint8_t* pose_rays) {
-  const Status ls = loss.validate();
+  const Status ls = loss.Check();
   UNISLAM_CHECK(ls.ok(), "LossConfig: " + ls.message());
   Plan p;
   p.tracking = mode == RenderMode::kTrackingLoss || mode == RenderMode::kTrackingStep;
@@ -252,7 +242,7 @@ void Renderer<T>::sample(const Plan& p) {
         if (!ray_valid_[r]) ++n_inv;
       }
       if (n_inv > 0) {
-        const int ns = cfg_.n_strat;
+        const int ns = cfg_.n_stratified;
         const int64_t mi = n_inv * ns;
         TileScratch<T>::grow(ws.t0, mi);
         TileScratch<T>::grow(ws.px0, mi);
@@ -379,7 +369,7 @@ void Renderer<T>::classify(Plan* pp, StepStats* st) {
     const bool valid = ray_valid_[r] != 0;
     const T one_minus_p = T(1) - ray_p_[r];
     const T beta_m = one_minus_p * one_minus_p;
-    const bool cf = beta_m <= static_cast<T>(loss.cf_threshold);
+    const bool cf = beta_m <= static_cast<T>(loss.pixel_uncertainty_threshold);
     if (valid) ++st->valid_depth_rays;
     if (!p.tracking || valid) {
       unc_sum += beta_m;
@@ -387,9 +377,9 @@ void Renderer<T>::classify(Plan* pp, StepStats* st) {
       if (cf) ++st->confident_rays;
     }
     const bool base_in = keep[r] && (valid || !p.tracking);
-    ray_rgb_in_[r] = base_in && (!loss.cf_rgb || cf);
-    ray_depth_in_[r] = valid && keep[r] && (!loss.cf_depth || cf);
-    ray_sdf_in_[r] = valid && keep[r] && (!loss.cf_sdf || cf);
+    ray_rgb_in_[r] = base_in && (!loss.reweight.rgb || cf);
+    ray_depth_in_[r] = valid && keep[r] && (!loss.reweight.depth || cf);
+    ray_sdf_in_[r] = valid && keep[r] && (!loss.reweight.sdf || cf);
     ray_pose_[r] = p.pose && (!p.pose_rays || p.pose_rays[r]) ? 1 : 0;
     st->rgb_rays += ray_rgb_in_[r];
     st->depth_rays += ray_depth_in_[r];
@@ -404,11 +394,11 @@ void Renderer<T>::classify(Plan* pp, StepStats* st) {
   }
   st->mean_pixel_uncertainty = unc_count ? unc_sum / unc_count : 0.0;
   // Scale factors of each mean (empty sets contribute 0, never NaN).
-  p.k_rgb = static_cast<T>(loss.w_rgb * 2.0 * inv_count(st->rgb_rays) / 3.0);
-  p.k_dep = static_cast<T>(loss.w_depth * 2.0 * inv_count(st->depth_rays));
-  p.k_c = static_cast<T>(loss.w_center * 2.0 * inv_count(st->center_samples));
-  p.k_t = static_cast<T>(loss.w_tail * 2.0 * inv_count(st->tail_samples));
-  p.k_fs = static_cast<T>(loss.w_fs * 2.0 * inv_count(st->fs_samples));
+  p.k_rgb = static_cast<T>(loss.weights.rgb * 2.0 * inv_count(st->rgb_rays) / 3.0);
+  p.k_dep = static_cast<T>(loss.weights.depth * 2.0 * inv_count(st->depth_rays));
+  p.k_c = static_cast<T>(loss.weights.center * 2.0 * inv_count(st->center_samples));
+  p.k_t = static_cast<T>(loss.weights.tail * 2.0 * inv_count(st->tail_samples));
+  p.k_fs = static_cast<T>(loss.weights.free_space * 2.0 * inv_count(st->fs_samples));
 }
 
 // ---- select: the samples that carry colour and the samples that carry gradient ----------------
@@ -699,8 +689,8 @@ void Renderer<T>::losses_and_backward(const Plan& p, StepStats* st) {
   st->center = sums[2] * inv_count(st->center_samples);
   st->tail = sums[3] * inv_count(st->tail_samples);
   st->fs = sums[4] * inv_count(st->fs_samples);
-  st->loss = loss.w_rgb * st->rgb + loss.w_depth * st->depth + loss.w_center * st->center +
-             loss.w_tail * st->tail + loss.w_fs * st->fs;
+  st->loss = loss.weights.rgb * st->rgb + loss.weights.depth * st->depth + loss.weights.center * st->center +
+             loss.weights.tail * st->tail + loss.weights.free_space * st->fs;
 }
 
 // ---- tables: feature gradients into the table gradients, one (grid, level) per task ------------

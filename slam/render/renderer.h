@@ -2,7 +2,7 @@
 // field parameters, beta and the rays (hence the camera poses), for tracking (map frozen) and
 // mapping (all gradients). Work is split into fixed tiles of rays, so results are identical for
 // a given seed whatever the thread count; table gradients are scattered one level per task.
-// Samples that cannot change a loss or a gradient beyond SamplingConfig::weight_threshold get
+// Samples that cannot change a loss or a gradient beyond RenderOptions::weight_threshold get
 // no colour evaluation and no backward (docs/field.md, "Samples that are skipped").
 #pragma once
 
@@ -14,24 +14,11 @@
 #include "core/se3.h"
 #include "slam/field/scene_field.h"
 #include "slam/render/composite.h"
+#include "slam/render/render_options.h"
 #include "slam/render/sampling.h"
 
 namespace unislam::render {
 
-// Loss weights and reweighting switches (paper eq. 9-16; method.md "Losses").
-struct LossConfig {
-  double w_rgb = 5, w_depth = 0.1, w_center = 200, w_tail = 10, w_fs = 5;
-  double center_frac = 0.4;        // centre set |b| <= 0.4 tau, tail up to tau
-  double cf_threshold = 1e-2;      // beta_unc_m: CF = beta_m <= threshold
-  bool cf_rgb = false;             // confidence mask on L_rgb (tracking yes, mapping no)
-  bool cf_depth = true;            // on L_dep
-  bool cf_sdf = true;              // on L_c, L_t, L_fs
-  bool drop_depth_outliers = false;  // tracking: drop rays with residual > factor x median
-  double outlier_factor = 10;
-  static LossConfig tracking();    // rgb 5, depth 1, centre 200, tail 50, fs 10; YYY
-  static LossConfig mapping();     // rgb 5, depth 0.1, centre 200, tail 10, fs 5; YYN
-  Status validate() const;
-};
 
 // Rays as structure of arrays: world origin, world direction (camera-frame z = 1 so that the ray
 // parameter is z-depth), target colour in [0,1] and target depth in metres (0 = invalid).
@@ -90,8 +77,8 @@ struct RenderedImage {
 template <class T>
 class Renderer {
  public:
-  explicit Renderer(const SamplingConfig& cfg = SamplingConfig());
-  const SamplingConfig& config() const { return cfg_; }
+  explicit Renderer(const RenderOptions& cfg = RenderOptions());
+  const RenderOptions& config() const { return cfg_; }
 
   // Tracking: map frozen; only d loss / d rays flows (grid spatial gradients, no table scatter,
   // no weight-gradient products). Rays without valid depth are skipped (method.md).
@@ -143,7 +130,7 @@ class Renderer {
   void table_backward(const Plan& p);
   void ray_backward(const Plan& p);
 
-  SamplingConfig cfg_;
+  RenderOptions cfg_;
   // Batch buffers reused between steps (tile-blocked, see renderer.cpp).
   std::vector<T> t_, px_, py_, pz_, feats_g_, jac_g_, hidden_g_, sdf_, w_;
   std::vector<uint8_t> set_;            // SampleSet of each sample

@@ -6,17 +6,25 @@
 #include <limits>
 
 namespace unislam::render {
+namespace {
+// Added to each bin weight of the invalid-depth pass, so that a ray whose stratified samples all
+// carry zero weight still draws its surface samples (uniformly over the bins).
+constexpr double kInvalidDepthMinWeightD = 1e-5;
+}  // namespace
 
-Status SamplingConfig::validate() const {
-  if (n_strat < 1) return Status::Error("sampling.n_strat must be >= 1");
-  if (n_imp < 0) return Status::Error("sampling.n_imp must be >= 0");
-  if (!(near_m >= 0)) return Status::Error("sampling.near_m must be >= 0");
-  if (!(far_factor > 1)) return Status::Error("sampling.far_factor must be > 1");
-  if (!(imp_halfwidth_tau > 0)) return Status::Error("sampling.imp_halfwidth_tau must be > 0");
-  if (!(tau_m > 0)) return Status::Error("sampling.tau_m must be > 0");
-  if (!(min_weight > 0)) return Status::Error("sampling.min_weight must be > 0");
+Status RenderOptions::Check() const {
+  auto positive = [](double v) { return v > 0 && std::isfinite(v); };
+  if (n_stratified < 1 || n_stratified > 256) return Status::Error("render.n_stratified must be in [1, 256]");
+  if (n_surface < 0 || n_surface > 256) return Status::Error("render.n_surface must be in [0, 256]");
+  if (!(near_m >= 0) || !std::isfinite(near_m)) return Status::Error("render.near_m must be >= 0");
+  if (!(far_factor > 1) || !std::isfinite(far_factor)) return Status::Error("render.far_factor must be > 1");
+  if (!positive(truncation_m)) return Status::Error("render.truncation_m must be > 0");
+  if (!positive(surface_band)) return Status::Error("render.surface_band must be > 0");
+  if (!positive(beta_init)) return Status::Error("render.beta_init must be > 0");
+  if (!(pixel_uncertainty_threshold >= 0) || !std::isfinite(pixel_uncertainty_threshold))
+    return Status::Error("render.pixel_uncertainty_threshold must be >= 0");
   if (!(weight_threshold >= 0 && weight_threshold < 1))
-    return Status::Error("sampling.weight_threshold must be in [0, 1)");
+    return Status::Error("render.weight_threshold must be in [0, 1)");
   return Status::Ok();
 }
 
@@ -37,38 +45,38 @@ void merge_sorted(const T* a, int na, const T* b, int nb, T* out) {
 }  // namespace
 
 template <class T>
-void sample_depth_guided(const SamplingConfig& cfg, T depth, Rng* rng, T* t) {
+void sample_depth_guided(const RenderOptions& cfg, T depth, Rng* rng, T* t) {
   T strat[256], imp[256];
-  UNISLAM_CHECK(cfg.n_strat <= 256 && cfg.n_imp <= 256, "sampling: at most 256 samples per pass");
+  UNISLAM_CHECK(cfg.n_stratified <= 256 && cfg.n_surface <= 256, "sampling: at most 256 samples per pass");
   const T near = static_cast<T>(cfg.near_m);
   const T far = std::max(static_cast<T>(cfg.far_factor) * depth, near + T(1e-4));
-  sample_stratified(cfg.n_strat, near, far, rng, strat);
-  const T half = static_cast<T>(cfg.imp_halfwidth_tau * cfg.tau_m);
+  sample_stratified(cfg.n_stratified, near, far, rng, strat);
+  const T half = static_cast<T>(cfg.surface_band * cfg.truncation_m);
   const T lo = std::max(depth - half, T(0));
-  sample_stratified(cfg.n_imp, lo, depth + half, rng, imp);
-  merge_sorted(strat, cfg.n_strat, imp, cfg.n_imp, t);
+  sample_stratified(cfg.n_surface, lo, depth + half, rng, imp);
+  merge_sorted(strat, cfg.n_stratified, imp, cfg.n_surface, t);
 }
 
 template <class T>
-void sample_from_weights(const SamplingConfig& cfg, const T* t_strat, const T* w, T lo, T hi,
+void sample_from_weights(const RenderOptions& cfg, const T* t_strat, const T* w, T lo, T hi,
                          Rng* rng, T* t) {
-  const int n = cfg.n_strat;
+  const int n = cfg.n_stratified;
   T cdf[257], imp[256];
-  UNISLAM_CHECK(n <= 256 && cfg.n_imp <= 256, "sampling: at most 256 samples per pass");
+  UNISLAM_CHECK(n <= 256 && cfg.n_surface <= 256, "sampling: at most 256 samples per pass");
   cdf[0] = 0;
-  for (int k = 0; k < n; ++k) cdf[k + 1] = cdf[k] + std::max(w[k], T(0)) + static_cast<T>(cfg.min_weight);
+  for (int k = 0; k < n; ++k) cdf[k + 1] = cdf[k] + std::max(w[k], T(0)) + static_cast<T>(kInvalidDepthMinWeightD);
   const T total = cdf[n];
   const T bin = (hi - lo) / static_cast<T>(n);
   int k = 0;
-  for (int j = 0; j < cfg.n_imp; ++j) {
+  for (int j = 0; j < cfg.n_surface; ++j) {
     // Stratified u in [0,1) (sorted), so the inverse CDF walk is monotone.
     const T u = (static_cast<T>(j) + (rng ? static_cast<T>(rng->uniform()) : T(0.5))) /
-                static_cast<T>(cfg.n_imp) * total;
+                static_cast<T>(cfg.n_surface) * total;
     while (k < n - 1 && cdf[k + 1] < u) ++k;
     const T frac = std::min(std::max((u - cdf[k]) / (cdf[k + 1] - cdf[k]), T(0)), T(1));
     imp[j] = lo + (static_cast<T>(k) + frac) * bin;
   }
-  merge_sorted(t_strat, n, imp, cfg.n_imp, t);
+  merge_sorted(t_strat, n, imp, cfg.n_surface, t);
 }
 
 template <class T>
@@ -91,11 +99,11 @@ T ray_box_exit(const T o[3], const T d[3], const double lo[3], const double hi[3
 
 template void sample_stratified<float>(int, float, float, Rng*, float*);
 template void sample_stratified<double>(int, double, double, Rng*, double*);
-template void sample_depth_guided<float>(const SamplingConfig&, float, Rng*, float*);
-template void sample_depth_guided<double>(const SamplingConfig&, double, Rng*, double*);
-template void sample_from_weights<float>(const SamplingConfig&, const float*, const float*, float,
+template void sample_depth_guided<float>(const RenderOptions&, float, Rng*, float*);
+template void sample_depth_guided<double>(const RenderOptions&, double, Rng*, double*);
+template void sample_from_weights<float>(const RenderOptions&, const float*, const float*, float,
                                          float, Rng*, float*);
-template void sample_from_weights<double>(const SamplingConfig&, const double*, const double*,
+template void sample_from_weights<double>(const RenderOptions&, const double*, const double*,
                                           double, double, Rng*, double*);
 template float ray_box_exit<float>(const float[3], const float[3], const double[3], const double[3]);
 template double ray_box_exit<double>(const double[3], const double[3], const double[3],

@@ -1,8 +1,6 @@
-# slam/system: options and presets, and the run loop once the SLAM layers below are built.
-unislam_add_library(unislam_system SOURCES options.cpp DEPS unislam_core PRIVATE_DEPS yaml-cpp)
+# slam/system: options and presets, and the run loop over the SLAM layers below.
+unislam_add_library(unislam_system
+  SOURCES options.cpp slam_system.cpp run_state.cpp
+  DEPS unislam_tracking unislam_mapping unislam_mesh unislam_datasets unislam_core
+  PRIVATE_DEPS yaml-cpp nlohmann_json::nlohmann_json)
 set_source_files_properties(options.cpp PROPERTIES COMPILE_OPTIONS "-Wno-dangling-pointer")
-if(TARGET unislam_tracking AND TARGET unislam_mapping AND TARGET unislam_mesh AND TARGET unislam_datasets)
-  target_sources(unislam_system PRIVATE slam_system.cpp run_state.cpp)
-  target_link_libraries(unislam_system PUBLIC unislam_tracking unislam_mapping unislam_mesh unislam_datasets
-                        PRIVATE nlohmann_json::nlohmann_json)
-endif()

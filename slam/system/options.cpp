@@ -11,7 +11,7 @@ namespace unislam {
 namespace {
 
 template <class V>
-void visit_weights(const std::string& p, LossWeights& w, V& v) {
+void visit_weights(const std::string& p, render::LossWeights& w, V& v) {
   v(p + ".rgb", w.rgb, "colour loss weight");
   v(p + ".depth", w.depth, "depth loss weight");
   v(p + ".center", w.center, "SDF centre-region loss weight (|b| <= 0.4 tau)");
@@ -20,7 +20,7 @@ void visit_weights(const std::string& p, LossWeights& w, V& v) {
 }
 
 template <class V>
-void visit_reweight(const std::string& p, Reweighting& r, V& v) {
+void visit_reweight(const std::string& p, render::Reweighting& r, V& v) {
   v(p + ".sdf", r.sdf, "apply the confidence mask to the SDF terms");
   v(p + ".depth", r.depth, "apply the confidence mask to the depth term");
   v(p + ".rgb", r.rgb, "apply the confidence mask to the colour term");
@@ -38,7 +38,6 @@ void visit(SlamOptions& o, V& v) {
   v("field.hidden_width", f.hidden_width, "decoder hidden width");
   v("field.hidden_layers", f.hidden_layers, "decoder hidden layers");
   v("field.init_range", f.init_range, "table entries initialised uniformly in [-r, r]");
-  v("field.decoupled", f.decoupled, "separate geometry and appearance grids (false: one shared grid)");
   auto& r = o.render;
   v("render.n_stratified", r.n_stratified, "stratified samples per ray");
   v("render.n_surface", r.n_surface, "near-surface samples per ray");
@@ -88,8 +87,8 @@ void visit(SlamOptions& o, V& v) {
   v("mapping.local_ba_cooldown_frames", m.local_ba_cooldown_frames,
     "after a local BA, none on the next n frames (0: the paper)");
   v("mapping.llco_cooldown_frames", m.llco_cooldown_frames, "after an LLCO, none on the next n frames (0: the paper)");
-  v("mapping.covisibility_pixels", m.covisibility_pixels, "pixels sampled for co-visibility");
-  v("mapping.covisibility_points", m.covisibility_points, "points per pixel ray for co-visibility");
+  v("mapping.covisibility.pixels", m.covisibility.pixels, "valid-depth pixels sampled for co-visibility");
+  v("mapping.covisibility.points_per_ray", m.covisibility.points_per_ray, "points per pixel ray for co-visibility");
   v("mesh.voxel_m", o.mesh.voxel_m, "marching cubes cell in metres");
   v("mesh.write", o.mesh.write, "write mesh.ply at the end of the run");
   v("mesh.bounds", o.mesh.bounds, "marching-cubes box [xmin, xmax, ymin, ymax, zmin, zmax] (empty = system.bounds)");
@@ -144,19 +143,35 @@ struct Reader {
     if (!r) return fail(r.status());
     x = *r;
   }
+  template <class E, class Parse>
+  void read_enum(const std::string& k, E& x, Parse parse) {
+    auto r = cfg.get_string(k, to_string(x));
+    if (!r) return fail(r.status());
+    auto e = parse(*r);
+    if (!e) return fail(e.status());
+    x = *e;
+  }
+  void operator()(const std::string& k, BaStrategy& x, const char*) { read_enum(k, x, parse_ba_strategy); }
+  void operator()(const std::string& k, RunMode& x, const char*) { read_enum(k, x, parse_run_mode); }
 };
+
+// YAML value of an option: enums by name.
+template <class T>
+const T& yaml_value(const T& x) {
+  return x;
+}
+std::string yaml_value(BaStrategy x) { return to_string(x); }
+std::string yaml_value(RunMode x) { return to_string(x); }
 
 struct YamlWriter {
   YAML::Node root{YAML::NodeType::Map};
   template <class T>
   void operator()(const std::string& k, T& x, const char*) {
-    const size_t dot = k.find('.');
     std::vector<std::string> parts;
     std::stringstream ss(k);
     std::string p;
     while (std::getline(ss, p, '.')) parts.push_back(p);
-    (void)dot;
-    set(root, parts, 0, x);
+    set(root, parts, 0, yaml_value(x));
   }
   template <class T>
   void set(YAML::Node node, const std::vector<std::string>& parts, size_t i, const T& x) {
@@ -183,42 +198,85 @@ struct KeyLister {
 
 }  // namespace
 
+namespace {
+template <class E, size_t N>
+const char* enum_name(const std::pair<E, const char*> (&names)[N], E e) {
+  for (const auto& [v, n] : names)
+    if (v == e) return n;
+  return "?";
+}
+template <class E, size_t N>
+Result<E> enum_parse(const std::pair<E, const char*> (&names)[N], const std::string& s, const std::string& what) {
+  std::string expected;
+  for (const auto& [v, n] : names) {
+    if (s == n) return v;
+    expected += (expected.empty() ? "" : ", ") + std::string(n);
+  }
+  return Status::Error("unknown " + what + " '" + s + "' (expected " + expected + ")");
+}
+constexpr std::pair<RunMode, const char*> kModes[] = {{RunMode::kSync, "sync"}, {RunMode::kThreaded, "threaded"}};
+constexpr std::pair<Preset, const char*> kPresets[] = {{Preset::kPaper, "paper"}, {Preset::kFast, "fast"}};
+constexpr std::pair<DatasetFamily, const char*> kFamilies[] = {{DatasetFamily::kReplica, "replica"},
+                                                               {DatasetFamily::kScanNet, "scannet"},
+                                                               {DatasetFamily::kTum, "tum"},
+                                                               {DatasetFamily::kSynthetic, "synthetic"}};
+}  // namespace
+
+const char* to_string(RunMode m) { return enum_name(kModes, m); }
+const char* to_string(Preset p) { return enum_name(kPresets, p); }
+const char* to_string(DatasetFamily f) { return enum_name(kFamilies, f); }
+Result<RunMode> parse_run_mode(const std::string& s) {
+  auto r = enum_parse(kModes, s, "system.mode");
+  if (!r) return Status::Error("option 'system.mode' must be sync or threaded, got '" + s + "'");
+  return r;
+}
+Result<Preset> parse_preset(const std::string& s) { return enum_parse(kPresets, s, "preset"); }
+Result<DatasetFamily> parse_dataset_family(const std::string& s) { return enum_parse(kFamilies, s, "dataset family"); }
+
 const std::vector<std::string>& dataset_families() {
-  static const std::vector<std::string> f = {"replica", "scannet", "tum", "synthetic"};
+  static const std::vector<std::string> f = [] {
+    std::vector<std::string> names;
+    for (const auto& [v, n] : kFamilies) names.push_back(n);
+    return names;
+  }();
   return f;
 }
 
-Result<SlamOptions> preset_options(const std::string& preset, const std::string& family) {
+SlamOptions preset_options(Preset preset, DatasetFamily family) {
   SlamOptions o;
   o.preset = preset;
   o.family = family;
-  // Paper values per family (method.md; supp. A.1). Replica is the struct default.
-  if (family == "replica" || family == "synthetic") {
-  } else if (family == "scannet") {
-    o.field.voxel_m = 0.02;
-    o.field.log2_table_appearance = 16;
-    o.tracking.lr_translation = 5e-4;
-    o.tracking.lr_rotation = 3e-3;
-    o.tracking.iterations = 20;
-    o.tracking.edge_margin_px = 75;
-    o.mapping.every = 5;
-    o.mapping.iterations = 20;
-  } else if (family == "tum") {
-    o.field.log2_table_appearance = 16;
-    o.tracking.lr_translation = 1e-2;
-    o.tracking.lr_rotation = 5e-3;
-    o.tracking.iterations = 20;
-    o.tracking.rays = 4000;
-    o.tracking.edge_margin_px = 20;
-    o.mapping.iterations = 20;
-    o.mapping.lr_grid = 2e-2;
-    o.mapping.uncertainty_threshold = 2e-3;
-    o.render.learn_beta = false;
-  } else {
-    return Status::Error("unknown dataset family '" + family + "' (expected replica, scannet, tum or synthetic)");
+  // Paper values per family (docs/slam.md; supp. A.1). The struct defaults are Replica's, except
+  // the appearance table (2^19 on Replica, 2^16 elsewhere) and the weight threshold (0, the
+  // exact path, for a bare renderer; 1e-3 in every preset, docs/field.md).
+  o.render.weight_threshold = 1e-3;
+  switch (family) {
+    case DatasetFamily::kReplica:
+    case DatasetFamily::kSynthetic:
+      o.field.log2_table_appearance = 19;
+      break;
+    case DatasetFamily::kScanNet:
+      o.field.voxel_m = 0.02;
+      o.tracking.lr_translation = 5e-4;
+      o.tracking.lr_rotation = 3e-3;
+      o.tracking.iterations = 20;
+      o.tracking.edge_margin_px = 75;
+      o.mapping.every = 5;
+      o.mapping.iterations = 20;
+      break;
+    case DatasetFamily::kTum:
+      o.tracking.lr_translation = 1e-2;
+      o.tracking.lr_rotation = 5e-3;
+      o.tracking.iterations = 20;
+      o.tracking.rays = 4000;
+      o.tracking.edge_margin_px = 20;
+      o.mapping.iterations = 20;
+      o.mapping.lr_grid = 2e-2;
+      o.mapping.uncertainty_threshold = 2e-3;
+      o.render.learn_beta = false;
+      break;
   }
-  if (preset == "paper") {
-  } else if (preset == "fast") {
+  if (preset == Preset::kFast) {
     // CPU real-time: fewer rays, iterations and samples, smaller tables and at most one
     // activated local BA every other frame, chosen from the measured accuracy/speed front
     // (docs/performance.md, "Pareto study"); the regression tests hold its accuracy.
@@ -233,13 +291,37 @@ Result<SlamOptions> preset_options(const std::string& preset, const std::string&
     o.render.n_surface = 4;
     o.field.log2_table_geometry = std::min(o.field.log2_table_geometry, 14);
     o.field.log2_table_appearance = std::min(o.field.log2_table_appearance, 14);
-  } else {
-    return Status::Error("unknown preset '" + preset + "' (expected paper or fast)");
   }
   return o;
 }
 
+Result<SlamOptions> preset_options(const std::string& preset, const std::string& family) {
+  auto f = parse_dataset_family(family);
+  if (!f) return f.status();
+  auto p = parse_preset(preset);
+  if (!p) return p.status();
+  return preset_options(*p, *f);
+}
+
+namespace {
+// Keys that were renamed: a config using the old name gets an error saying the new one.
+constexpr std::pair<const char*, const char*> kRenamedKeys[] = {
+    {"mapping.covisibility_pixels", "mapping.covisibility.pixels"},
+    {"mapping.covisibility_points", "mapping.covisibility.points_per_ray"}};
+}  // namespace
+
 Status apply_config(const Config& cfg, SlamOptions* opt) {
+  auto where = [&](const char* key) {
+    const Config::Entry& e = cfg.entries().at(key);
+    return e.file + (e.line > 0 ? ":" + std::to_string(e.line) : std::string());
+  };
+  for (const auto& [old_key, new_key] : kRenamedKeys)
+    if (cfg.has(old_key))
+      return Status::Error(where(old_key) + ": key '" + old_key + "' is now '" + new_key + "'");
+  if (cfg.has("field.decoupled"))
+    return Status::Error(where("field.decoupled") +
+                         ": key 'field.decoupled' was removed (the field always has separate geometry and "
+                         "appearance grids)");
   Reader r{cfg};
   cfg.mark_known("preset");
   cfg.mark_known("dataset");
@@ -247,16 +329,14 @@ Status apply_config(const Config& cfg, SlamOptions* opt) {
   if (!r.status) return r.status;
   Status unknown = cfg.check_no_unknown_keys();
   if (!unknown) return unknown;
-  const std::string problem = opt->validate();
-  if (!problem.empty()) return Status::Error(problem);
-  return Status::Ok();
+  return opt->Check();
 }
 
 std::string options_to_yaml(const SlamOptions& opt) {
   SlamOptions copy = opt;
   YamlWriter w;
-  w.root["preset"] = copy.preset;
-  w.root["dataset"] = copy.family;
+  w.root["preset"] = to_string(copy.preset);
+  w.root["dataset"] = to_string(copy.family);
   visit(copy, w);
   YAML::Emitter e;
   e << w.root;
@@ -279,75 +359,31 @@ std::string non_negative(const std::string& key, double v) {
 }
 }  // namespace
 
-std::string SlamOptions::validate() const {
+Status SlamOptions::Check() const {
+  for (const Status& s : {field.Check(), render.Check(), tracking.Check(), mapping.Check()})
+    if (!s.ok()) return s;
   std::vector<std::string> problems = {
-      positive("field.levels", field.levels), positive("field.features_per_level", field.features_per_level),
-      positive("field.base_resolution", field.base_resolution), positive("field.voxel_m", field.voxel_m),
-      positive("field.hidden_width", field.hidden_width), positive("field.hidden_layers", field.hidden_layers),
-      positive("field.init_range", field.init_range),
-      positive("render.n_stratified", render.n_stratified), non_negative("render.n_surface", render.n_surface),
-      non_negative("render.near_m", render.near_m), positive("render.far_factor", render.far_factor),
-      positive("render.truncation_m", render.truncation_m), positive("render.surface_band", render.surface_band),
-      positive("render.beta_init", render.beta_init),
-      positive("render.pixel_uncertainty_threshold", render.pixel_uncertainty_threshold),
-      render.weight_threshold >= 0 && render.weight_threshold < 1
-          ? std::string()
-          : std::string("render.weight_threshold must be in [0, 1)"),
-      non_negative("tracking.iterations", tracking.iterations), positive("tracking.rays", tracking.rays),
-      non_negative("tracking.edge_margin_px", tracking.edge_margin_px),
-      non_negative("tracking.lr_translation", tracking.lr_translation),
-      non_negative("tracking.lr_rotation", tracking.lr_rotation),
-      positive("tracking.outlier_factor", tracking.outlier_factor),
-      positive("mapping.every", mapping.every), positive("mapping.rays", mapping.rays),
-      non_negative("mapping.iterations", mapping.iterations),
-      non_negative("mapping.first_frame_iterations", mapping.first_frame_iterations),
-      non_negative("mapping.lr_grid", mapping.lr_grid), non_negative("mapping.lr_decoder", mapping.lr_decoder),
-      non_negative("mapping.lr_pose", mapping.lr_pose),
-      positive("mapping.uncertainty_threshold", mapping.uncertainty_threshold),
-      positive("mapping.local_window", mapping.local_window),
-      positive("mapping.local_iteration_factor", mapping.local_iteration_factor),
-      positive("mapping.covisibility_pixels", mapping.covisibility_pixels),
-      positive("mapping.covisibility_points", mapping.covisibility_points),
-      non_negative("mapping.loop_min_gap_frames", mapping.loop_min_gap_frames),
-      non_negative("mapping.local_ba_cooldown_frames", mapping.local_ba_cooldown_frames),
-      non_negative("mapping.llco_cooldown_frames", mapping.llco_cooldown_frames),
       positive("mesh.voxel_m", mesh.voxel_m), non_negative("system.threads", system.threads),
       non_negative("system.checkpoint_every", system.checkpoint_every),
       non_negative("system.render_every", system.render_every),
       non_negative("system.bounds_margin_m", system.bounds_margin_m),
       non_negative("system.max_frames", system.max_frames)};
   for (const auto& p : problems)
-    if (!p.empty()) return p;
-  for (const LossWeights* w : {&tracking.weights, &mapping.weights})
-    for (double x : {w->rgb, w->depth, w->center, w->tail, w->free_space})
-      if (!(x >= 0) || !std::isfinite(x)) return "loss weights must be >= 0";
-  if (field.log2_table_geometry < 10 || field.log2_table_geometry > 24)
-    return "option 'field.log2_table_geometry' must be in [10, 24]";
-  if (field.log2_table_appearance < 10 || field.log2_table_appearance > 24)
-    return "option 'field.log2_table_appearance' must be in [10, 24]";
-  if (!(mapping.keyframe_pixel_fraction > 0 && mapping.keyframe_pixel_fraction <= 1))
-    return "option 'mapping.keyframe_pixel_fraction' must be in (0, 1]";
-  if (!(mapping.loop_threshold > 0 && mapping.loop_threshold <= 1))
-    return "option 'mapping.loop_threshold' must be in (0, 1]";
-  static const std::vector<std::string> kBa = {"none", "global", "local", "global+local", "global+local+llco"};
-  if (std::find(kBa.begin(), kBa.end(), mapping.ba) == kBa.end())
-    return "option 'mapping.ba' must be one of none, global, local, global+local, global+local+llco; got '" +
-           mapping.ba + "'";
+    if (!p.empty()) return Status::Error(p);
   // max_lead = 1 keeps the tracker exactly one mapping behind on every frame; measured, that
   // diverged (ATE > 1 m on the clean room, docs/slam.md), where 2 and 5 track like sync mode.
-  if (system.max_lead < 2) return "option 'system.max_lead' must be >= 2, got " + std::to_string(system.max_lead);
-  if (system.mode != "sync" && system.mode != "threaded")
-    return "option 'system.mode' must be sync or threaded, got '" + system.mode + "'";
+  if (system.max_lead < 2)
+    return Status::Error("option 'system.max_lead' must be >= 2, got " + std::to_string(system.max_lead));
   for (const auto& [key, b] : {std::pair<const char*, const std::vector<double>*>{"system.bounds", &system.bounds},
                                 {"mesh.bounds", &mesh.bounds}}) {
     if (b->empty()) continue;
     if (b->size() != 6)
-      return std::string("option '") + key + "' needs 6 numbers [xmin, xmax, ymin, ymax, zmin, zmax]";
+      return Status::Error(std::string("option '") + key + "' needs 6 numbers [xmin, xmax, ymin, ymax, zmin, zmax]");
     for (int a = 0; a < 3; ++a)
       if (!((*b)[2 * a] < (*b)[2 * a + 1]) || !std::isfinite((*b)[2 * a]) || !std::isfinite((*b)[2 * a + 1]))
-        return std::string("option '") + key + "': each min must be finite and < max";
+        return Status::Error(std::string("option '") + key + "': each min must be finite and < max");
   }
-  return "";
+  return Status::Ok();
 }
 
 }  // namespace unislam

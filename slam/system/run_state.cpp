@@ -54,58 +54,6 @@ void Totals::from_json(const json& j) {
 
 namespace {
 
-render::LossConfig loss_config(const LossWeights& w, const Reweighting& r, double cf_threshold, bool tracking,
-                               double outlier_factor) {
-  render::LossConfig c = tracking ? render::LossConfig::tracking() : render::LossConfig::mapping();
-  c.w_rgb = w.rgb;
-  c.w_depth = w.depth;
-  c.w_center = w.center;
-  c.w_tail = w.tail;
-  c.w_fs = w.free_space;
-  c.cf_sdf = r.sdf;
-  c.cf_depth = r.depth;
-  c.cf_rgb = r.rgb;
-  c.cf_threshold = cf_threshold;
-  if (tracking) {
-    c.drop_depth_outliers = true;
-    c.outlier_factor = outlier_factor;
-  }
-  return c;
-}
-
-render::SamplingConfig sampling_config(const RenderOptions& r) {
-  render::SamplingConfig sc;
-  sc.n_strat = r.n_stratified;
-  sc.n_imp = r.n_surface;
-  sc.near_m = r.near_m;
-  sc.far_factor = r.far_factor;
-  sc.imp_halfwidth_tau = r.surface_band;
-  sc.tau_m = r.truncation_m;
-  sc.weight_threshold = r.weight_threshold;
-  return sc;
-}
-
-TrackerConfig tracker_config(const SlamOptions& o) {
-  TrackerConfig tc;
-  tc.iterations = o.tracking.iterations;
-  tc.rays = o.tracking.rays;
-  tc.edge_margin_px = o.tracking.edge_margin_px;
-  tc.lr_translation = o.tracking.lr_translation;
-  tc.lr_rotation = o.tracking.lr_rotation;
-  tc.loss = loss_config(o.tracking.weights, o.tracking.reweight, o.render.pixel_uncertainty_threshold, true,
-                        o.tracking.outlier_factor);
-  return tc;
-}
-
-MapperConfig mapper_config(const SlamOptions& o, bool optimize_poses) {
-  MapperConfig mc;
-  mc.rays = o.mapping.rays;
-  mc.lr_pose = o.mapping.lr_pose;
-  mc.loss = loss_config(o.mapping.weights, o.mapping.reweight, o.render.pixel_uncertainty_threshold, false, 0);
-  mc.optimize_poses = optimize_poses;
-  return mc;
-}
-
 // Bounds from the first frame's valid depth with a margin (method.md: configs give bounds; this
 // is the fallback, with a warning).
 std::vector<double> estimate_bounds(const RgbdFrame& f, const PinholeCamera& cam, const SE3d& pose, double margin) {
@@ -272,46 +220,26 @@ RunState::RunState(const SlamOptions& opt, const FrameSource& source, std::strin
       kfs_(opt.mapping.keyframe_pixel_fraction),
       rng_(opt.system.seed),
       mapper_rng_(opt.system.seed ^ kMapperStreamSalt),
-      renderer_(sampling_config(opt.render)),
-      tracker_(tracker_config(opt)),
-      retracker_(tracker_config(opt)),
-      mapper_(mapper_config(opt, opt.mapping.optimize_keyframe_poses && opt.mapping.ba != "none")),
-      map_only_(mapper_config(opt, false)) {
+      renderer_(opt.render),
+      tracker_(opt.tracking),
+      retracker_(opt.tracking),
+      mapper_(opt.mapping, opt.mapping.optimize_keyframe_poses && opt.mapping.ba != BaStrategy::kNone),
+      map_only_(opt.mapping, /*optimize_poses=*/false) {
   n_frames_ = opt_.system.max_frames > 0 ? std::min<size_t>(source.size(), opt_.system.max_frames) : source.size();
   oc_.grids.lr = opt_.mapping.lr_grid;
   oc_.decoders.lr = opt_.mapping.lr_decoder;
   oc_.beta.lr = opt_.mapping.lr_decoder;
   oc_.learn_beta = opt_.render.learn_beta;
-  const std::string& ba = opt_.mapping.ba;
-  use_global_ = ba == "global" || ba == "global+local" || ba == "global+local+llco";
-  use_local_ = ba == "local" || ba == "global+local" || ba == "global+local+llco";
-  use_llco_ = ba == "global+local+llco";
-  schedule_.every = opt_.mapping.every;
-  schedule_.use_local_ba = use_local_;
-  schedule_.use_llco = use_llco_;
-  schedule_.replace_periodic = opt_.mapping.replace_periodic;
-  schedule_.local_ba_cooldown_frames = opt_.mapping.local_ba_cooldown_frames;
-  schedule_.llco_cooldown_frames = opt_.mapping.llco_cooldown_frames;
-  co_.pixels = opt_.mapping.covisibility_pixels;
-  co_.points_per_ray = opt_.mapping.covisibility_points;
   poses_.assign(n_frames_, SE3d::Identity());
   segment_start_ = now_s();
 }
 
 field::SceneFieldConfig RunState::field_config(const std::vector<double>& b) const {
   field::SceneFieldConfig fc;
+  static_cast<field::FieldOptions&>(fc) = opt_.field;
   fc.bounds_min_m = {b[0], b[2], b[4]};
   fc.bounds_max_m = {b[1], b[3], b[5]};
-  fc.voxel_m = opt_.field.voxel_m;
-  fc.levels = opt_.field.levels;
-  fc.features = opt_.field.features_per_level;
-  fc.base_resolution = opt_.field.base_resolution;
-  fc.log2_table_geometry = opt_.field.log2_table_geometry;
-  fc.log2_table_appearance = opt_.field.log2_table_appearance;
-  fc.hidden_dim = opt_.field.hidden_width;
-  fc.hidden_layers = opt_.field.hidden_layers;
-  fc.init_scale = opt_.field.init_range;
-  fc.tau_m = opt_.render.truncation_m;
+  fc.truncation_m = opt_.render.truncation_m;
   fc.beta_init = opt_.render.beta_init;
   return fc;
 }
@@ -384,7 +312,7 @@ SE3d RunState::predict(size_t i) const {
   return poses_[i - 1];
 }
 
-render::Renderer<float> RunState::make_renderer() const { return render::Renderer<float>(sampling_config(opt_.render)); }
+render::Renderer<float> RunState::make_renderer() const { return render::Renderer<float>(opt_.render); }
 
 Status RunState::initialise(size_t i, const RgbdFrame& frame, json* fst) {
   // First frame: ground-truth pose when the dataset has one (algorithm box), else identity.
@@ -490,8 +418,8 @@ json RunState::map(size_t i, const RgbdFrame& frame, const TrackOutcome& tracked
   // Co-visibility with every keyframe, after tracking (supp. A.3).
   std::vector<double> scores(kfs_.size(), 0.0);
   if (tracked.valid_depth > 0) {
-    const auto pts = covisibility_points(frame, cam_, pose, co_, rng);
-    scores = covisibility_scores(pts, cam_, kfs_, co_);
+    const auto pts = covisibility_points(frame, cam_, pose, opt_.mapping.covisibility, rng);
+    scores = covisibility_scores(pts, cam_, kfs_, opt_.mapping.covisibility);
   }
   double best_score = 0;
   for (double v : scores) best_score = std::max(best_score, v);
@@ -516,11 +444,11 @@ json RunState::map(size_t i, const RgbdFrame& frame, const TrackOutcome& tracked
   };
   const int local_iters = opt_.mapping.iterations * opt_.mapping.local_iteration_factor;
   const bool uncertain = tracked.tracked && tracked.uncertainty > opt_.mapping.uncertainty_threshold;
-  const LoopCandidate loop = use_llco_ ? detect_loop(scores, kfs_, static_cast<int>(i), opt_.mapping.loop_threshold,
+  const LoopCandidate loop = uses_llco(opt_.mapping.ba) ? detect_loop(scores, kfs_, static_cast<int>(i), opt_.mapping.loop_threshold,
                                                      opt_.mapping.loop_min_gap_frames)
                                        : LoopCandidate{};
   const FrameSchedule plan =
-      schedule_frame(schedule_, static_cast<int64_t>(i), uncertain, loop.found, &schedule_history_);
+      schedule_frame(opt_.mapping, static_cast<int64_t>(i), uncertain, loop.found, &schedule_history_);
   totals_.local_ba_triggers += plan.local_ba_triggered;
   totals_.llco_triggers += plan.llco_triggered;
   totals_.cooled_down += plan.cooled_down;
@@ -536,14 +464,15 @@ json RunState::map(size_t i, const RgbdFrame& frame, const TrackOutcome& tracked
   if (plan.periodic_replaced) (*fst)["periodic_replaced"] = true;
 
   if (plan.periodic) {
-    const std::string& ba = opt_.mapping.ba;
+    const BaStrategy ba = opt_.mapping.ba;
     std::vector<int> window;
-    if (use_global_ || ba == "none") {
+    if (uses_global_ba(ba) || ba == BaStrategy::kNone) {
       for (size_t k = 0; k < kfs_.size(); ++k) window.push_back(static_cast<int>(k));
     } else {
       window = select_local_window(scores, opt_.mapping.local_window);
     }
-    run_map(ba == "none" ? "mapping" : use_global_ ? "global_ba" : "local_mapping", ba == "none" ? map_only_ : mapper_,
+    run_map(ba == BaStrategy::kNone ? "mapping" : uses_global_ba(ba) ? "global_ba" : "local_mapping",
+            ba == BaStrategy::kNone ? map_only_ : mapper_,
             window, opt_.mapping.iterations);
     totals_.global_ba++;
   }
@@ -656,10 +585,10 @@ Status RunState::finish() {
   stats["version"] = UNISLAM_VERSION;
   stats["dataset"] = {{"type", source_.type_name()}, {"root", source_.summary().root}, {"frames", n_frames_},
                       {"width", cam_.width}, {"height", cam_.height}};
-  stats["label"] = opt_.system.label.empty() ? opt_.preset : opt_.system.label;
-  stats["preset"] = opt_.preset;
-  stats["family"] = opt_.family;
-  stats["mode"] = opt_.system.mode;
+  stats["label"] = opt_.system.label.empty() ? std::string(to_string(opt_.preset)) : opt_.system.label;
+  stats["preset"] = to_string(opt_.preset);
+  stats["family"] = to_string(opt_.family);
+  stats["mode"] = to_string(opt_.system.mode);
   stats["seed"] = opt_.system.seed;
   stats["threads"] = num_threads();
   stats["frames"] = frame_stats_;

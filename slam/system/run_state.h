@@ -136,9 +136,6 @@ class RunState {
   Tracker tracker_;
   Tracker retracker_;  // the mapping thread's, for re-tracking against the live map
   Mapper mapper_, map_only_;
-  CovisibilityOptions co_;
-  bool use_global_ = false, use_local_ = false, use_llco_ = false;
-  MappingScheduleConfig schedule_;
   MappingScheduleHistory schedule_history_;
   double segment_start_ = 0;
   double last_uncertainty_ = 0;  // the tracking stage's, for frames it cannot track

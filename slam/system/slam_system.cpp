@@ -257,8 +257,7 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
 
 Status run_slam(const SlamOptions& opt_in, const FrameSource& source, const std::string& out_dir,
                 const RunControl& control) {
-  const std::string problem = opt_in.validate();
-  if (!problem.empty()) return Status::Error(problem);
+  if (Status c = opt_in.Check(); !c.ok()) return c;
   if (source.size() == 0) return Status::Error(source.summary().root + ": the dataset has no frames");
   if (opt_in.system.threads > 0) set_num_threads(opt_in.system.threads);
   set_deterministic_fp_mode();
@@ -269,7 +268,7 @@ Status run_slam(const SlamOptions& opt_in, const FrameSource& source, const std:
   if (!(s = st.write_config())) return s;
 
   size_t i = st.start();
-  if (st.options().system.mode == "threaded") {
+  if (st.options().system.mode == RunMode::kThreaded) {
     // Up to and including the first readable frame (which creates the field), synchronously.
     for (; i < st.n_frames() && !st.has_field(); ++i)
       if (!(s = sync_frame(st, source, i, control))) return s;

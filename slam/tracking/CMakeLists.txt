@@ -1,4 +1,2 @@
 # slam/tracking: per-frame pose optimisation against the frozen field.
-if(TARGET unislam_render)
-  unislam_add_library(unislam_tracking SOURCES pose.cpp tracker.cpp DEPS unislam_render)
-endif()
+unislam_add_library(unislam_tracking SOURCES pose.cpp tracker.cpp DEPS unislam_render)

@@ -8,12 +8,25 @@
 
 namespace unislam {
 
-std::string TrackerConfig::validate() const {
-  if (iterations < 0) return "tracking.iterations must be >= 0";
-  if (rays < 1) return "tracking.rays must be >= 1";
-  if (edge_margin_px < 0) return "tracking.edge_margin_px must be >= 0";
-  if (!(lr_translation >= 0) || !(lr_rotation >= 0)) return "tracking learning rates must be >= 0";
-  return "";
+render::LossConfig TrackingOptions::loss(const render::RenderOptions& render) const {
+  render::LossConfig c = render::LossConfig::tracking();
+  c.pixel_uncertainty_threshold = render.pixel_uncertainty_threshold;
+  c.weights = weights;
+  c.reweight = reweight;
+  c.outlier_factor = outlier_factor;
+  return c;
+}
+
+Status TrackingOptions::Check() const {
+  if (iterations < 0) return Status::Error("option 'tracking.iterations' must be >= 0");
+  if (rays < 1) return Status::Error("option 'tracking.rays' must be >= 1");
+  if (edge_margin_px < 0) return Status::Error("option 'tracking.edge_margin_px' must be >= 0");
+  if (!(lr_translation >= 0) || !std::isfinite(lr_translation))
+    return Status::Error("option 'tracking.lr_translation' must be >= 0");
+  if (!(lr_rotation >= 0) || !std::isfinite(lr_rotation))
+    return Status::Error("option 'tracking.lr_rotation' must be >= 0");
+  if (Status s = loss(render::RenderOptions{}).Check(); !s.ok()) return Status::Error("tracking." + s.message());
+  return Status::Ok();
 }
 
 std::vector<uint32_t> tracking_pixel_pool(const RgbdFrame& frame, int edge_margin_px) {
@@ -56,6 +69,7 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
   res.world_from_cam = init;
   const std::vector<uint32_t> pool = tracking_pixel_pool(frame, cfg_.edge_margin_px);
   if (pool.empty() || cfg_.iterations == 0) return res;
+  const render::LossConfig loss = cfg_.loss(renderer.config());
 
   // Pose parameters: [qw qx qy qz | tx ty tz], Adam groups with separate learning rates.
   PoseParams pose = PoseParams::from_se3(init);
@@ -66,7 +80,7 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
   for (int it = 0; it < cfg_.iterations; ++it) {
     draw_frame_rays(frame, cam, pool, cfg_.rays, pose, rng, &rays_, &dcx_, &dcy_, &dcz_);
     grads_.resize(cfg_.rays);
-    const render::StepStats st = renderer.tracking_step(field, rays_, cfg_.loss, rng.next_u64(), &grads_);
+    const render::StepStats st = renderer.tracking_step(field, rays_, loss, rng.next_u64(), &grads_);
     res.iterations = it + 1;
     res.image_uncertainty = st.mean_pixel_uncertainty;
     res.rays_used = st.rays;

@@ -15,18 +15,11 @@
 #include "slam/field/scene_field.h"
 #include "slam/render/renderer.h"
 #include "slam/tracking/pose.h"
+#include "slam/tracking/tracking_options.h"
 
 namespace unislam {
 
-struct TrackerConfig {
-  int iterations = 8;
-  int rays = 2000;
-  int edge_margin_px = 0;
-  double lr_translation = 2e-3;
-  double lr_rotation = 1e-3;
-  render::LossConfig loss = render::LossConfig::tracking();
-  std::string validate() const;
-};
+
 
 struct TrackResult {
   SE3d world_from_cam = SE3d::Identity();
@@ -49,14 +42,14 @@ void draw_frame_rays(const RgbdFrame& frame, const PinholeCamera& cam, const std
 
 class Tracker {
  public:
-  explicit Tracker(const TrackerConfig& cfg) : cfg_(cfg) {}
-  const TrackerConfig& config() const { return cfg_; }
+  explicit Tracker(const TrackingOptions& cfg) : cfg_(cfg) {}
+  const TrackingOptions& config() const { return cfg_; }
   TrackResult track(const field::SceneField<float>& field, render::Renderer<float>& renderer,
                     const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& init_world_from_cam,
                     Rng& rng);
 
  private:
-  TrackerConfig cfg_;
+  TrackingOptions cfg_;
   render::RayBatch<float> rays_;
   render::RayGrads<float> grads_;
   std::vector<float> dcx_, dcy_, dcz_;

@@ -92,10 +92,9 @@ struct MappedRoom {
       frames.push_back(trace_frame(cam, truth.back(), k));
       kfs.add(frames.back(), truth.back(), rng);
     }
-    MapperConfig mc;
+    MappingOptions mc;
     mc.rays = 1024;
-    mc.optimize_poses = false;
-    Mapper fit(mc);
+    Mapper fit(mc, /*optimize_poses=*/false);
     fit.run(&field, &opt, renderer, &kfs, {0, 1, 2}, nullptr, nullptr, false, cam, 150, rng);
   }
 };
@@ -112,10 +111,10 @@ TEST(Mapper, BundleAdjustmentMovesAPerturbedKeyframeAndNeverTheFirst) {
   const SE3d start = perturbed(s.truth[2]);
   s.kfs[2].world_from_cam = start;
   const SE3d first = s.kfs[0].world_from_cam;
-  MapperConfig mc;
+  MappingOptions mc;
   mc.rays = 1024;
   mc.lr_pose = 1e-3;
-  Mapper ba(mc);
+  Mapper ba(mc, /*optimize_poses=*/true);
   const MapResult r = ba.run(&s.field, &s.opt, s.renderer, &s.kfs, {0, 1, 2}, nullptr, nullptr, false,
                              s.cam, 60, s.rng);
   EXPECT_EQ(r.poses_optimized, 2);  // keyframes 1 and 2; keyframe 0 fixes the gauge
@@ -135,10 +134,9 @@ TEST(Mapper, WithoutPoseOptimisationNoPoseChanges) {
   s.kfs[2].world_from_cam = perturbed(s.truth[2]);
   std::vector<SE3d> before;
   for (size_t k = 0; k < s.kfs.size(); ++k) before.push_back(s.kfs[k].world_from_cam);
-  MapperConfig mc;
+  MappingOptions mc;
   mc.rays = 1024;
-  mc.optimize_poses = false;
-  Mapper m(mc);
+  Mapper m(mc, /*optimize_poses=*/false);
   const MapResult r = m.run(&s.field, &s.opt, s.renderer, &s.kfs, {0, 1, 2}, nullptr, nullptr, false, s.cam, 20, s.rng);
   EXPECT_EQ(r.poses_optimized, 0);
   for (size_t k = 0; k < s.kfs.size(); ++k)

@@ -10,8 +10,8 @@
 namespace unislam {
 namespace {
 
-MappingScheduleConfig paper_schedule(int every) {
-  MappingScheduleConfig c;
+MappingOptions paper_schedule(int every) {
+  MappingOptions c;
   c.every = every;
   c.replace_periodic = false;
   c.local_ba_cooldown_frames = 0;
@@ -20,7 +20,7 @@ MappingScheduleConfig paper_schedule(int every) {
 }
 
 TEST(MappingSchedule, PaperScheduleRunsEveryTriggeredMappingAndEveryPeriodicOne) {
-  const MappingScheduleConfig c = paper_schedule(4);
+  const MappingOptions c = paper_schedule(4);
   MappingScheduleHistory h;
   for (int64_t i = 1; i <= 40; ++i) {
     const bool uncertain = i % 3 == 0, loop = i % 5 == 0;
@@ -36,7 +36,7 @@ TEST(MappingSchedule, PaperScheduleRunsEveryTriggeredMappingAndEveryPeriodicOne)
 }
 
 TEST(MappingSchedule, ExtraMappingReplacesThePeriodicOneOnlyWhenAsked) {
-  MappingScheduleConfig c = paper_schedule(4);
+  MappingOptions c = paper_schedule(4);
   c.replace_periodic = true;
   MappingScheduleHistory h;
   FrameSchedule s = schedule_frame(c, 8, /*uncertain=*/true, false, &h);
@@ -56,7 +56,7 @@ TEST(MappingSchedule, ExtraMappingReplacesThePeriodicOneOnlyWhenAsked) {
 }
 
 TEST(MappingSchedule, CooldownSpacesLocalBaAndLetsLlcoRunInItsPlace) {
-  MappingScheduleConfig c = paper_schedule(4);
+  MappingOptions c = paper_schedule(4);
   c.local_ba_cooldown_frames = 3;
   MappingScheduleHistory h;
   std::vector<int64_t> local;
@@ -78,7 +78,7 @@ TEST(MappingSchedule, CooldownSpacesLocalBaAndLetsLlcoRunInItsPlace) {
 TEST(MappingSchedule, CooldownsBoundTheExtraMappingsOfAnyTriggerSequence) {
   std::mt19937 gen(7);
   for (int trial = 0; trial < 200; ++trial) {
-    MappingScheduleConfig c;
+    MappingOptions c;
     c.every = 1 + static_cast<int>(gen() % 6);
     c.replace_periodic = gen() % 2;
     c.local_ba_cooldown_frames = static_cast<int>(gen() % 6);
@@ -121,17 +121,17 @@ TEST(MappingSchedule, CooldownsBoundTheExtraMappingsOfAnyTriggerSequence) {
   }
 }
 
-TEST(MappingSchedule, ValidateNamesTheKey) {
-  MappingScheduleConfig c;
-  EXPECT_EQ(c.validate(), "");
+TEST(MappingSchedule, CheckNamesTheKey) {
+  MappingOptions c;
+  EXPECT_TRUE(c.Check().ok());
   c.local_ba_cooldown_frames = -1;
-  EXPECT_NE(c.validate().find("mapping.local_ba_cooldown_frames"), std::string::npos);
-  c = MappingScheduleConfig{};
+  EXPECT_NE(c.Check().message().find("mapping.local_ba_cooldown_frames"), std::string::npos);
+  c = MappingOptions{};
   c.llco_cooldown_frames = -2;
-  EXPECT_NE(c.validate().find("mapping.llco_cooldown_frames"), std::string::npos);
-  c = MappingScheduleConfig{};
+  EXPECT_NE(c.Check().message().find("mapping.llco_cooldown_frames"), std::string::npos);
+  c = MappingOptions{};
   c.every = 0;
-  EXPECT_NE(c.validate().find("mapping.every"), std::string::npos);
+  EXPECT_NE(c.Check().message().find("mapping.every"), std::string::npos);
 }
 
 }  // namespace

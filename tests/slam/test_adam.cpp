@@ -73,9 +73,10 @@ TEST(Adam, SparseEqualsDenseOnTouchedRowsAndSkipsOthers) {
 TEST(Adam, ConfigValidation) {
   const AdamGroupConfig bad_lr{-1, 0.9, 0.99, 1e-8}, bad_beta{0.1, 1.0, 0.99, 1e-8},
       good{0.1, 0.9, 0.99, 1e-8};
-  EXPECT_STRNE(bad_lr.validate(), "");
-  EXPECT_STRNE(bad_beta.validate(), "");
-  EXPECT_STREQ(good.validate(), "");
+  EXPECT_NE(bad_lr.Check().message().find("lr"), std::string::npos);
+  EXPECT_NE(bad_beta.Check().message().find("beta1"), std::string::npos);
+  EXPECT_TRUE(good.Check().ok());
+  EXPECT_FALSE(bad_lr.Check().ok());
 }
 
 }  // namespace

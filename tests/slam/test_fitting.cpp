@@ -307,7 +307,7 @@ TEST_F(Fitting, PoseOnlyOptimisationRecoversPerturbedCamera) {
 }
 
 
-// The skipping renderer (SamplingConfig::weight_threshold > 0) against the full evaluation
+// The skipping renderer (RenderOptions::weight_threshold > 0) against the full evaluation
 // (threshold 0) on the fitted field. Geometry is evaluated at every sample, so depth, p and
 // uncertainty and the depth and SDF loss terms are identical; colour, the colour loss and every
 // gradient (each parameter group and the pose) may differ only by what the skipped samples
@@ -331,7 +331,7 @@ TEST_F(Fitting, SkippingSamplesMatchesTheFullEvaluation) {
   // are never evaluated, so they change no output of the skipping renderer). That share of the
   // gradient norm is measured at 10-17 % on this fit.
   constexpr double kAppearanceGradTol = 0.25;
-  SamplingConfig skip_cfg;
+  RenderOptions skip_cfg;
   skip_cfg.weight_threshold = kThreshold;
   Renderer<float> full, skip(skip_cfg);
   Rng rng(31);
@@ -414,11 +414,11 @@ TEST_F(Fitting, SkippingSamplesMatchesTheFullEvaluation) {
     // whose colour is masked: the samples end before the mapped surface, so p is small, the rays
     // are not confident and no sample is kept for colour.
     LossConfig depth_only = LossConfig::mapping();
-    depth_only.w_rgb = depth_only.w_center = depth_only.w_tail = depth_only.w_fs = 0;
-    depth_only.w_depth = 1;
-    depth_only.cf_threshold = 0.5;
-    depth_only.cf_rgb = true;
-    depth_only.cf_depth = depth_only.cf_sdf = false;
+    depth_only.weights.rgb = depth_only.weights.center = depth_only.weights.tail = depth_only.weights.free_space = 0;
+    depth_only.weights.depth = 1;
+    depth_only.pixel_uncertainty_threshold = 0.5;
+    depth_only.reweight.rgb = true;
+    depth_only.reweight.depth = depth_only.reweight.sdf = false;
     SceneField<float> na = *field_, nb = *field_;
     full.mapping_step(&na, nearer, depth_only, 47);
     const StepStats snb = skip.mapping_step(&nb, nearer, depth_only, 47);

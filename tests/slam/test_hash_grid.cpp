@@ -15,11 +15,11 @@ namespace {
 HashGridConfig small_config() {
   HashGridConfig c;
   c.levels = 8;
-  c.features = 2;
+  c.features_per_level = 2;
   c.log2_table_size = 12;  // 4096 rows: levels up to 15^3 dense, the rest hashed
   c.base_resolution = 4;
   c.finest_resolution = 64;
-  c.init_scale = 1.0;
+  c.init_range = 1.0;
   return c;
 }
 
@@ -43,7 +43,7 @@ std::vector<double> oracle_features(const HashGridConfig& c, const std::vector<d
       cell[a] = std::min(static_cast<int>(std::floor(x)), static_cast<int>(v) - 2);
       frac[a] = x - cell[a];
     }
-    for (int f = 0; f < c.features; ++f) {
+    for (int f = 0; f < c.features_per_level; ++f) {
       double acc = 0;
       for (int dz = 0; dz < 2; ++dz)
         for (int dy = 0; dy < 2; ++dy)
@@ -59,7 +59,7 @@ std::vector<double> oracle_features(const HashGridConfig& c, const std::vector<d
             }
             const double w = (dx ? frac[0] : 1 - frac[0]) * (dy ? frac[1] : 1 - frac[1]) *
                              (dz ? frac[2] : 1 - frac[2]);
-            acc += w * table[(offset + row) * c.features + f];
+            acc += w * table[(offset + row) * c.features_per_level + f];
           }
       out.push_back(acc);
     }
@@ -138,7 +138,7 @@ TEST(HashGrid, TableGradientMatchesFiniteDifferences) {
   int64_t nonzero_rows = 0;
   for (int64_t r = 0; r < g.num_rows(); ++r) {
     bool nz = false;
-    for (int f = 0; f < c.features; ++f) nz |= grad[r * c.features + f] != 0;
+    for (int f = 0; f < c.features_per_level; ++f) nz |= grad[r * c.features_per_level + f] != 0;
     nonzero_rows += nz;
     if (nz) {
       EXPECT_TRUE(touched.has(static_cast<uint32_t>(r))) << r;
@@ -156,8 +156,8 @@ TEST(HashGrid, TableGradientMatchesFiniteDifferences) {
     }
     for (size_t j = 0; j < level_rows.size(); j += 7) {
       const uint32_t row = level_rows[j];
-      for (int f = 0; f < c.features; ++f) {
-        const int64_t idx = int64_t{row} * c.features + f;
+      for (int f = 0; f < c.features_per_level; ++f) {
+        const int64_t idx = int64_t{row} * c.features_per_level + f;
         std::vector<double> tp = table, tm = table;
         const double h = 1e-4;
         tp[idx] += h;
@@ -190,8 +190,8 @@ TEST(HashGrid, SpatialGradientMatchesFiniteDifferences) {
       px[i] = rng.uniform(0.02, 0.98), py[i] = rng.uniform(0.02, 0.98), pz[i] = rng.uniform(0.02, 0.98);
     for (int l = 0; l < c.levels; ++l) {
       if (g.level_dense(l) != (level_pick == 0)) continue;
-      for (int f = 0; f < c.features; ++f)
-        for (int i = 0; i < n; ++i) coef[(l * c.features + f) * n + i] = rng.normal();
+      for (int f = 0; f < c.features_per_level; ++f)
+        for (int i = 0; i < n; ++i) coef[(l * c.features_per_level + f) * n + i] = rng.normal();
     }
     std::vector<double> feats(K * n), jac(3 * K * n), dpx(n), dpy(n), dpz(n);
     g.forward(table.data(), px.data(), py.data(), pz.data(), n, feats.data(), n, jac.data());

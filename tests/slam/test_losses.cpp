@@ -27,8 +27,8 @@ SceneFieldConfig test_field_config() {
   c.levels = 8;
   c.log2_table_geometry = 12;
   c.log2_table_appearance = 12;
-  c.hidden_dim = 16;
-  c.init_scale = 0.5;  // large features, so every path carries a visible gradient
+  c.hidden_width = 16;
+  c.init_range = 0.5;  // large features, so every path carries a visible gradient
   c.beta_init = 4.0;
   return c;
 }
@@ -83,12 +83,12 @@ PoseParams test_pose() {
 
 LossConfig only(int term) {
   LossConfig c = LossConfig::mapping();
-  c.w_rgb = term == 0;
-  c.w_depth = term == 1;
-  c.w_center = term == 2;
-  c.w_tail = term == 3;
-  c.w_fs = term == 4;
-  c.cf_threshold = 1.0;  // every ray confident: the mask cannot flip under perturbation
+  c.weights.rgb = term == 0;
+  c.weights.depth = term == 1;
+  c.weights.center = term == 2;
+  c.weights.tail = term == 3;
+  c.weights.free_space = term == 4;
+  c.pixel_uncertainty_threshold = 1.0;  // every ray confident: the mask cannot flip under perturbation
   return c;
 }
 
@@ -116,7 +116,7 @@ TEST_P(LossTermGrad, ParametersMatchFiniteDifferences) {
     for (int l = 0; l < touched->num_levels(); ++l) {
       const std::vector<uint32_t> level = touched->level_rows(l);
       for (size_t j = 0; j < level.size(); j += std::max<size_t>(1, level.size() / 3))
-        idx.push_back(off + int64_t{level[j]} * field.config().features);
+        idx.push_back(off + int64_t{level[j]} * field.config().features_per_level);
     }
   }
   double max_abs = 0;
@@ -146,7 +146,7 @@ TEST(Losses, TotalMatchesWeightedTermsAndSetDefinitions) {
   const RayBatch<double> rays = make_rays(test_pose(), px);
   Renderer<double> renderer;
   LossConfig lc = LossConfig::mapping();
-  lc.cf_threshold = 1.0;
+  lc.pixel_uncertainty_threshold = 1.0;
   const uint64_t seed = 5;
   const StepStats st = renderer.evaluate_loss(field, rays, lc, seed, false);
   EXPECT_NEAR(st.loss, 5 * st.rgb + 0.1 * st.depth + 200 * st.center + 10 * st.tail + 5 * st.fs, 1e-12);
@@ -181,12 +181,12 @@ TEST(Losses, ConfidenceMaskSelectsRaysByUncertainty) {
   std::nth_element(bm.begin(), bm.begin() + 30, bm.end());
   LossConfig lc = LossConfig::tracking();
   lc.drop_depth_outliers = false;
-  lc.cf_threshold = bm[30];
+  lc.pixel_uncertainty_threshold = bm[30];
   const StepStats st = renderer.evaluate_loss(field, rays, lc, seed, true);
   int64_t conf = 0;
   double dep = 0, rgb = 0;
   for (int i = 0; i < 60; ++i) {
-    if (out.beta_m[i] > lc.cf_threshold) continue;
+    if (out.beta_m[i] > lc.pixel_uncertainty_threshold) continue;
     ++conf;
     dep += (out.depth[i] - px.depth[i]) * (out.depth[i] - px.depth[i]);
     rgb += (out.r[i] - px.r[i]) * (out.r[i] - px.r[i]) + (out.g[i] - px.g[i]) * (out.g[i] - px.g[i]) +
@@ -204,7 +204,7 @@ TEST(Losses, ConfidenceMaskSelectsRaysByUncertainty) {
   EXPECT_NEAR(st.mean_pixel_uncertainty, mean_bm / 60, 1e-12);
   // Mapping leaves colour unmasked (YYN).
   LossConfig lm = LossConfig::mapping();
-  lm.cf_threshold = lc.cf_threshold;
+  lm.pixel_uncertainty_threshold = lc.pixel_uncertainty_threshold;
   const StepStats sm = renderer.evaluate_loss(field, rays, lm, seed, false);
   EXPECT_EQ(sm.rgb_rays, 60);
   EXPECT_EQ(sm.depth_rays, conf);
@@ -217,7 +217,7 @@ TEST(Losses, EmptySetsGiveZeroNotNaN) {
   Renderer<double> renderer;
   // Nothing confident: tracking loss is exactly 0 and so are its gradients.
   LossConfig lc = LossConfig::tracking();
-  lc.cf_threshold = 0.0;
+  lc.pixel_uncertainty_threshold = 0.0;
   RayBatch<double> rays = make_rays(test_pose(), px);
   RayGrads<double> rg;
   StepStats st = renderer.tracking_step(field, rays, lc, 1, &rg);
@@ -251,7 +251,7 @@ TEST(Losses, TrackingDropsDepthOutliers) {
   const RayBatch<double> rays = make_rays(test_pose(), px);
   Renderer<double> renderer;
   LossConfig lc = LossConfig::tracking();
-  lc.cf_threshold = 1.0;
+  lc.pixel_uncertainty_threshold = 1.0;
   const StepStats st = renderer.evaluate_loss(field, rays, lc, 2, true);
   EXPECT_EQ(st.dropped_rays, 1);
   EXPECT_EQ(st.depth_rays, 29);
@@ -264,7 +264,7 @@ TEST(Losses, PoseChainMatchesFiniteDifferences) {
   const PoseParams pose = test_pose();
   Renderer<double> renderer;
   LossConfig lc = LossConfig::tracking();
-  lc.cf_threshold = 1.0;
+  lc.pixel_uncertainty_threshold = 1.0;
   const uint64_t seed = 17;
   RayBatch<double> rays = make_rays(pose, px);
   RayGrads<double> rg;
@@ -316,7 +316,7 @@ TEST(Losses, PoseRayFlagsSelectWhichRaysGetGradients) {
   const Pixels px = make_pixels(80, rng);
   const RayBatch<double> rays = make_rays(test_pose(), px);
   LossConfig lc = LossConfig::mapping();
-  lc.cf_threshold = 1.0;
+  lc.pixel_uncertainty_threshold = 1.0;
   std::vector<uint8_t> flags(rays.size(), 0);
   for (int64_t i = 0; i < rays.size(); ++i) flags[i] = (i / 20) % 2;  // runs of 20: off, on, ...
   Renderer<double> renderer;

@@ -23,7 +23,7 @@ TEST_P(MlpGrad, WeightsAndInputsMatchFiniteDifferences) {
   const Case cs = GetParam();
   MlpConfig cfg;
   cfg.input_dim = 12;
-  cfg.hidden_dim = 16;
+  cfg.hidden_width = 16;
   cfg.hidden_layers = 2;
   cfg.output_dim = cs.out;
   cfg.output_activation = cs.act;

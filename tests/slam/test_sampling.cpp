@@ -11,7 +11,7 @@ namespace unislam::render {
 namespace {
 
 TEST(Sampling, DepthGuidedRangesAndOrder) {
-  SamplingConfig cfg;
+  RenderOptions cfg;
   const int S = cfg.samples_per_ray();
   EXPECT_EQ(S, 42);
   const double d = 2.0;
@@ -37,16 +37,16 @@ TEST(Sampling, DepthGuidedRangesAndOrder) {
 }
 
 TEST(Sampling, SecondPassFollowsTheWeights) {
-  SamplingConfig cfg;
-  std::vector<double> ts(cfg.n_strat), w(cfg.n_strat, 0.0), t(cfg.samples_per_ray());
-  sample_stratified(cfg.n_strat, 0.0, 4.0, nullptr, ts.data());
+  RenderOptions cfg;
+  std::vector<double> ts(cfg.n_stratified), w(cfg.n_stratified, 0.0), t(cfg.samples_per_ray());
+  sample_stratified(cfg.n_stratified, 0.0, 4.0, nullptr, ts.data());
   w[20] = 1.0;  // all mass in bin 20 = [2.5, 2.625]
   Rng rng(3);
   sample_from_weights(cfg, ts.data(), w.data(), 0.0, 4.0, &rng, t.data());
   EXPECT_TRUE(std::is_sorted(t.begin(), t.end()));
   int in_bin = 0;
   for (double v : t) in_bin += v >= 2.5 && v <= 2.625;
-  EXPECT_GE(in_bin, cfg.n_imp + 1 - 1);  // the importance samples (+ the stratified one there)
+  EXPECT_GE(in_bin, cfg.n_surface + 1 - 1);  // the importance samples (+ the stratified one there)
 }
 
 TEST(Sampling, RayBoxExit) {
@@ -58,17 +58,17 @@ TEST(Sampling, RayBoxExit) {
 }
 
 TEST(Sampling, ConfigValidation) {
-  SamplingConfig c;
-  EXPECT_TRUE(c.validate().ok());
+  RenderOptions c;
+  EXPECT_TRUE(c.Check().ok());
   c.far_factor = 0.5;
-  EXPECT_FALSE(c.validate().ok());
-  SamplingConfig w;
+  EXPECT_FALSE(c.Check().ok());
+  RenderOptions w;
   w.weight_threshold = 1.0;
-  EXPECT_FALSE(w.validate().ok());
+  EXPECT_FALSE(w.Check().ok());
   w.weight_threshold = -1e-9;
-  EXPECT_FALSE(w.validate().ok());
+  EXPECT_FALSE(w.Check().ok());
   w.weight_threshold = 0.5;
-  EXPECT_TRUE(w.validate().ok());
+  EXPECT_TRUE(w.Check().ok());
 }
 
 }  // namespace

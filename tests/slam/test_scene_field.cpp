@@ -138,14 +138,14 @@ TEST(SceneField, BadFilesGiveErrors) {
 TEST(SceneField, ConfigValidationNamesTheKey) {
   SceneFieldConfig c = small_config();
   c.bounds_max_m[1] = c.bounds_min_m[1];
-  EXPECT_NE(c.validate().message().find("bounds"), std::string::npos);
+  EXPECT_NE(c.Check().message().find("bounds"), std::string::npos);
   c = small_config();
   c.voxel_m = 0;
-  EXPECT_NE(c.validate().message().find("voxel"), std::string::npos);
+  EXPECT_NE(c.Check().message().find("voxel"), std::string::npos);
   c = small_config();
   c.log2_table_geometry = 40;
-  EXPECT_FALSE(c.validate().ok());
-  EXPECT_TRUE(small_config().validate().ok());
+  EXPECT_FALSE(c.Check().ok());
+  EXPECT_TRUE(small_config().Check().ok());
 }
 
 }  // namespace

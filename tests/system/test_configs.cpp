@@ -36,7 +36,7 @@ TEST_P(ShippedConfig, GivesItsPresetWhateverFamilyItStartsFrom) {
 
   SlamOptions got = preset_options(s.preset, s.other_family).value();
   ASSERT_TRUE(apply_config(*cfg, &got).ok());
-  got.family = s.family;
+  got.family = parse_dataset_family(s.family).value();
   const SlamOptions want = preset_options(s.preset, s.family).value();
   EXPECT_EQ(options_to_yaml(got), options_to_yaml(want));
 }

@@ -1,4 +1,4 @@
-// SLAM options: presets carry method.md's values, configs override them, bad keys and values
+// SLAM options: presets carry the paper's values, configs override them, bad keys and values
 // fail with messages naming key and file, and the resolved YAML reads back to the same options.
 #include <gtest/gtest.h>
 
@@ -30,7 +30,7 @@ TEST(SlamOptions, PaperPresetsFollowTheMethodPage) {
   for (const auto& f : dataset_families()) {
     auto o = preset_options("fast", f);
     ASSERT_TRUE(o.ok());
-    EXPECT_EQ(o->validate(), "");
+    EXPECT_TRUE(o->Check().ok()) << o->Check().message();
   }
   EXPECT_FALSE(preset_options("slow", "replica").ok());
   EXPECT_FALSE(preset_options("paper", "kitti").ok());
@@ -42,7 +42,7 @@ TEST(SlamOptions, ConfigOverridesAndRejectsUnknownKeys) {
   ASSERT_TRUE(cfg.ok());
   ASSERT_TRUE(apply_config(*cfg, &*o).ok());
   EXPECT_EQ(o->tracking.iterations, 12);
-  EXPECT_EQ(o->mapping.ba, "global");
+  EXPECT_EQ(o->mapping.ba, BaStrategy::kGlobal);
 
   auto bad = Config::parse("tracking:\n  iterationz: 12\n", "typo.yaml");
   const Status s = apply_config(*bad, &*o);
@@ -87,6 +87,68 @@ TEST(SlamOptions, ResolvedYamlReadsBackToTheSameOptions) {
   back->preset = o->preset;
   back->family = o->family;
   EXPECT_EQ(options_to_yaml(*back), yaml);
+}
+
+// Renamed and removed keys fail with a message saying what happened, naming file and line.
+TEST(SlamOptions, RenamedAndRemovedKeysAreErrors) {
+  auto o = preset_options("paper", "replica");
+  auto renamed = Config::parse("mapping:\n  covisibility_pixels: 40\n", "old.yaml");
+  Status s = apply_config(*renamed, &*o);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("mapping.covisibility.pixels"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("old.yaml:2"), std::string::npos) << s.message();
+  auto removed = Config::parse("field:\n  decoupled: false\n", "d.yaml");
+  s = apply_config(*removed, &*o);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("field.decoupled"), std::string::npos) << s.message();
+  auto now = Config::parse("mapping:\n  covisibility:\n    pixels: 40\n    points_per_ray: 5\n", "new.yaml");
+  ASSERT_TRUE(apply_config(*now, &*o).ok());
+  EXPECT_EQ(o->mapping.covisibility.pixels, 40);
+  EXPECT_EQ(o->mapping.covisibility.points_per_ray, 5);
+}
+
+// Every enum-valued key reads each of its names and writes it back unchanged.
+TEST(SlamOptions, EnumKeysRoundTripByName) {
+  for (const char* ba : {"none", "global", "local", "global+local", "global+local+llco"}) {
+    auto o = preset_options("paper", "replica");
+    auto cfg = Config::parse(std::string("mapping:\n  ba: ") + ba + "\n", "b.yaml");
+    ASSERT_TRUE(apply_config(*cfg, &*o).ok()) << ba;
+    EXPECT_STREQ(to_string(o->mapping.ba), ba);
+    EXPECT_NE(options_to_yaml(*o).find(std::string("ba: ") + ba + "\n"), std::string::npos) << ba;
+  }
+  for (const char* mode : {"sync", "threaded"}) {
+    auto o = preset_options("paper", "replica");
+    auto cfg = Config::parse(std::string("system:\n  mode: ") + mode + "\n", "m.yaml");
+    ASSERT_TRUE(apply_config(*cfg, &*o).ok()) << mode;
+    EXPECT_STREQ(to_string(o->system.mode), mode);
+  }
+  auto o = preset_options("paper", "replica");
+  auto bad = Config::parse("system:\n  mode: async\n", "m.yaml");
+  const Status s = apply_config(*bad, &*o);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("system.mode"), std::string::npos) << s.message();
+  for (const auto& f : dataset_families()) EXPECT_EQ(to_string(parse_dataset_family(f).value()), f);
+  EXPECT_EQ(parse_preset("fast").value(), Preset::kFast);
+  EXPECT_FALSE(parse_preset("slow").ok());
+}
+
+// Each component reads its section directly: the options the system holds are the ones the
+// tracker, mapper, renderer and field are built from (no renaming layer in between).
+TEST(SlamOptions, PresetsSetTheFieldAndRendererSections) {
+  const SlamOptions fast = preset_options(Preset::kFast, DatasetFamily::kReplica);
+  EXPECT_EQ(fast.render.samples_per_ray(), 20);
+  EXPECT_EQ(fast.field.log2_table_appearance, 14);
+  EXPECT_DOUBLE_EQ(fast.render.weight_threshold, 1e-3);
+  const SlamOptions tum = preset_options(Preset::kPaper, DatasetFamily::kTum);
+  EXPECT_EQ(tum.field.log2_table_appearance, 16);
+  const render::LossConfig lt = tum.tracking.loss(tum.render);
+  EXPECT_DOUBLE_EQ(lt.weights.tail, 50);
+  EXPECT_TRUE(lt.drop_depth_outliers);
+  EXPECT_DOUBLE_EQ(lt.pixel_uncertainty_threshold, tum.render.pixel_uncertainty_threshold);
+  const render::LossConfig lm = tum.mapping.loss(tum.render);
+  EXPECT_DOUBLE_EQ(lm.weights.depth, 0.1);
+  EXPECT_FALSE(lm.reweight.rgb);
+  EXPECT_FALSE(lm.drop_depth_outliers);
 }
 
 TEST(SlamOptions, EveryKeyIsDocumented) {

@@ -158,7 +158,7 @@ TEST_F(SlamRun, ThreadedRunTracksEveryFrameAndResumes) {
   auto src = open_dataset(root_ + "/data", "auto");
   ASSERT_TRUE(src.ok()) << src.status().message();
   SlamOptions o = small_options();
-  o.system.mode = "threaded";
+  o.system.mode = RunMode::kThreaded;
   o.system.max_lead = 3;
   o.tracking.iterations = 12;
   o.tracking.rays = 512;

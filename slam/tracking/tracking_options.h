@@ -1,0 +1,27 @@
+// The tracking.* config section (paper 3.3, supp. A.1).
+#pragma once
+
+#include "core/status.h"
+#include "slam/render/render_options.h"
+
+namespace unislam {
+
+// The `tracking.*` config section; each member is its config key. `enabled` and
+// `constant_velocity` are honoured by the run loop (which pose tracking starts from, and whether
+// it runs at all), the rest by the Tracker.
+struct TrackingOptions {
+  bool enabled = true;             // false: constant-velocity poses only (a broken-pipeline check)
+  int iterations = 8;
+  int rays = 2000;
+  int edge_margin_px = 0;          // rays drawn from the image minus this border
+  double lr_translation = 2e-3;
+  double lr_rotation = 1e-3;
+  render::LossWeights weights = render::LossWeights::tracking();
+  render::Reweighting reweight = render::Reweighting::tracking();
+  double outlier_factor = 10.0;    // drop rays whose depth residual exceeds this x median
+  bool constant_velocity = true;   // initialise with T_{k-1} (T_{k-2}^-1 T_{k-1})
+  // The renderer's tracking loss for these options, with the render section's mask threshold.
+  render::LossConfig loss(const render::RenderOptions& render) const;
+  Status Check() const;             // names the offending tracking.* key
+};
+}  // namespace unislam
