@@ -45,7 +45,7 @@ if(UNISLAM_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 
-# Library layers, bottom up (design.md): a folder is one library.
+# Library layers, bottom up (docs/architecture.md): a folder is one library.
 foreach(dir core datasets datasets/synth slam/field slam/render slam/tracking slam/mapping
             slam/mesh slam/system eval reports apps/unislam)
   if(UNISLAM_ONLY AND NOT dir IN_LIST UNISLAM_ONLY AND NOT dir STREQUAL "apps/unislam")

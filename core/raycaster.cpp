@@ -78,7 +78,7 @@ void RayCaster::cast(const Ray* rays, size_t n, RayHit* hits) const {
       rh.ray.dir_z = r.direction.z();
       rh.ray.tnear = r.t_near;
       rh.ray.tfar = r.t_far;
-      rh.ray.mask = 0xFFFFFFFFu;  // Debian's Embree is built with ray masks (design.md pitfalls)
+      rh.ray.mask = 0xFFFFFFFFu;  // Debian's Embree is built with ray masks (docs/architecture.md)
       rh.ray.time = 0.0f;
       rh.ray.flags = 0;
       rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;

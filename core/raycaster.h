@@ -1,7 +1,7 @@
 // Embree-backed ray casting against a triangle mesh (Embree hidden behind a pImpl).
 // Double-sided (Embree triangles have no back-face culling by default), thread-safe queries.
 // Camera rays use direction ((u - cx)/fx, (v - cy)/fy, 1) in the camera frame, so the ray
-// parameter t equals z-depth (eval-protocols.md, geometry shared by all).
+// parameter t equals z-depth (docs/evaluation.md, Conventions).
 #pragma once
 
 #include <cstdint>
@@ -31,7 +31,7 @@ struct RayHit {
 };
 
 struct CameraRenderOptions {
-  float near_m = 0.01f;   // eval-protocols.md: near 0.01 m, far 10 m
+  float near_m = 0.01f;   // docs/evaluation.md: near 0.01 m, far 10 m
   float far_m = 10.0f;
   // 0 = OpenCV pixel centres (pixel j at u = j); 0.5 = pyrender's (pixel j at u = j + 0.5).
   float pixel_offset = 0.0f;

@@ -1,4 +1,4 @@
-// Pairs ground-truth and estimated poses (eval-protocols.md, Trajectory): by frame index
+// Pairs ground-truth and estimated poses (docs/evaluation.md, Trajectory): by frame index
 // (Replica, ScanNet, synthetic), TUM-tools greedy one-to-one by timestamp difference, or evo's
 // nearest timestamp. Frames whose ground truth is non-finite are dropped and counted.
 #pragma once

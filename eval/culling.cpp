@@ -1,4 +1,4 @@
-// Culling rules of eval-protocols.md on the core ray caster; vertex-parallel per camera.
+// Culling rules of docs/evaluation.md on the core ray caster; vertex-parallel per camera.
 #include "eval/culling.h"
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Mesh culling before reconstruction metrics (eval-protocols.md, Culling), applied identically to
+// Mesh culling before reconstruction metrics (docs/evaluation.md, Culling), applied identically to
 // the ground-truth and the reconstructed mesh:
 //   frustum      (NICE-SLAM)  vertex seen if z >= 1e-5, 0 < u < W, 0 < v < H in any camera;
 //                             a face is dropped only if none of its vertices is seen.

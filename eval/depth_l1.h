@@ -1,4 +1,4 @@
-// Depth L1 (eval-protocols.md): z-depth of the ground-truth and reconstructed meshes rendered from
+// Depth L1 (docs/evaluation.md): z-depth of the ground-truth and reconstructed meshes rendered from
 // seeded virtual views inside the ground-truth mesh's oriented bounding box, compared per pixel.
 //   all-pixels  mean |D_gt - D_rec| over every pixel, zeros included (NICE-SLAM, ESLAM, Uni-SLAM)
 //   gt-valid    mean over pixels with 0 < D_gt < 19, views with <= 100 such pixels skipped (Co-SLAM)

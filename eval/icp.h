@@ -1,4 +1,4 @@
-// Point-to-point ICP (eval-protocols.md: reconstruction vertices to ground-truth vertices, max
+// Point-to-point ICP (docs/evaluation.md: reconstruction vertices to ground-truth vertices, max
 // correspondence 0.1 m, identity start, 30 iterations), following Open3D's registration_icp with
 // TransformationEstimationPointToPoint and its default convergence test (relative fitness and
 // inlier RMSE changes < 1e-6), which the reference scripts call.

@@ -1,4 +1,4 @@
-// Rendering metrics (eval-protocols.md): PSNR (peak 1; all pixels, or pixels with valid depth),
+// Rendering metrics (docs/evaluation.md): PSNR (peak 1; all pixels, or pixels with valid depth),
 // SSIM (skimage structural_similarity with gaussian_weights=True, sigma 1.5, 11 taps,
 // use_sample_covariance=False, data_range 1: per-channel mean after cropping 5 px from each
 // side) and MS-SSIM (pytorch_msssim: 5 scales, valid 11-tap Gaussian, 2x2 average pooling with

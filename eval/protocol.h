@@ -1,4 +1,4 @@
-// Named evaluation protocols (eval-protocols.md, Named protocols): one struct with every
+// Named evaluation protocols (docs/evaluation.md, Named protocols): one struct with every
 // parameter of every metric, presets `nice-slam`, `co-slam`, `uni-slam`, and per-field
 // overrides by dotted key (e.g. "culling.occlusion_eps_m=0.05").
 #pragma once

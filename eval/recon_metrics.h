@@ -1,4 +1,4 @@
-// Reconstruction metrics (eval-protocols.md): accuracy, completion, completion ratio (strict <),
+// Reconstruction metrics (docs/evaluation.md): accuracy, completion, completion ratio (strict <),
 // Chamfer-L1, precision / recall / F-score, from two sample sets, in two variants:
 //   sample-to-sample: distance to the nearest sample of the other mesh (the published numbers;
 //                     has a sampling floor even for a perfect mesh),

@@ -1,5 +1,5 @@
 // Result files: every result JSON records the tool version, protocol (all parameters), seed and
-// the input files' sizes and SHA-256 hashes (eval-protocols.md, first paragraph).
+// the input files' sizes and SHA-256 hashes (docs/evaluation.md, first paragraph).
 #pragma once
 
 #include <cstdint>

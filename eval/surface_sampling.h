@@ -1,4 +1,4 @@
-// Seeded area-weighted surface sampling (eval-protocols.md, Reconstruction metrics): a face with
+// Seeded area-weighted surface sampling (docs/evaluation.md, Reconstruction metrics): a face with
 // probability proportional to its area, p = v0 + r1 e1 + r2 e2 with (r1, r2) reflected to
 // (1 - r1, 1 - r2) when r1 + r2 > 1 (trimesh.sample.sample_surface's rule).
 #pragma once

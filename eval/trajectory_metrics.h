@@ -1,4 +1,4 @@
-// ATE and RPE (eval-protocols.md, Trajectory): Horn/Umeyama alignment SE(3) / Sim(3) / none of
+// ATE and RPE (docs/evaluation.md, Trajectory): Horn/Umeyama alignment SE(3) / Sim(3) / none of
 // the associated estimated positions to ground truth, then per-pair errors and their statistics.
 #pragma once
 

@@ -9,7 +9,7 @@
 
 namespace unislam::app {
 
-// Exit codes (design.md): 0 ok, 1 bad input, 2 usage.
+// Exit codes (docs/architecture.md): 0 ok, 1 bad input, 2 usage.
 constexpr int kExitOk = 0;
 constexpr int kExitBadInput = 1;
 constexpr int kExitUsage = 2;

@@ -1,4 +1,4 @@
-// unislam: one binary, git-style subcommands (design.md, "The command line").
+// unislam: one binary, git-style subcommands (docs/architecture.md, "The command line").
 #include <algorithm>
 #include <cstdio>
 #include <exception>

@@ -1,4 +1,4 @@
-// Protocol presets hold the values of eval-protocols.md, overrides are checked by key, the JSON
+// Protocol presets hold the values of docs/evaluation.md, overrides are checked by key, the JSON
 // form round-trips, and result headers record sizes and SHA-256 hashes of the inputs.
 #include <gtest/gtest.h>
 
