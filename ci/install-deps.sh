@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake ninja-build ccache pkg-config git
+  build-essential cmake ninja-build ccache pkg-config git python3
   libeigen3-dev libopencv-dev libcgal-dev libembree-dev libnanoflann-dev
   libbenchmark-dev libopenexr-dev libgtest-dev libgmock-dev googletest
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libtbb-dev

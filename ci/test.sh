@@ -4,6 +4,8 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/ci/install-deps.sh"
+"$root/ci/check-doc-citations.sh" --self-test  # before the build: a bad citation fails fast
+"$root/ci/check-doc-citations.sh"
 export BUILD_DIR=${BUILD_DIR:-$root/build}
 "$root/ci/build.sh" -DUNISLAM_BUILD_TESTS=ON -DUNISLAM_BUILD_BENCHMARKS=ON -DUNISLAM_WERROR=ON
 cd "$BUILD_DIR"
