@@ -26,18 +26,40 @@ void set_num_threads(int n) {
                                                     static_cast<size_t>(g_threads));
 }
 
+ScopedThreadCount::ScopedThreadCount(int n) {
+  if (n <= 0) return;
+  {
+    std::lock_guard<std::mutex> lock(g_mutex);
+    saved_ = g_control ? g_threads : 0;
+  }
+  active_ = true;
+  set_num_threads(n);
+}
+
+ScopedThreadCount::~ScopedThreadCount() {
+  if (!active_) return;
+  if (saved_ > 0) {
+    set_num_threads(saved_);
+    return;
+  }
+  std::lock_guard<std::mutex> lock(g_mutex);
+  g_control.reset();  // back to TBB's default concurrency
+  g_threads = 0;
+}
+
 int num_threads() {
   std::lock_guard<std::mutex> lock(g_mutex);
   if (g_threads > 0) return g_threads;
   return std::max(1, tbb::info::default_concurrency());
 }
 
-void set_deterministic_fp_mode() {
-  // Flush-to-zero and denormals-are-zero (MXCSR bits 15 and 6). Libraries may leave either set
-  // on pool threads (Embree recommends both), so a fixed mode on every chunk keeps results
-  // independent of what ran earlier in the process.
-  _mm_setcsr(_mm_getcsr() | 0x8040u);
-}
+// Flush-to-zero and denormals-are-zero (MXCSR bits 15 and 6). Libraries may leave either set on
+// pool threads (Embree recommends both), so a fixed mode while our code runs keeps results
+// independent of what ran earlier in the process.
+constexpr unsigned kFtzDaz = 0x8040u;
+
+ScopedDeterministicFpMode::ScopedDeterministicFpMode() : saved_csr_(_mm_getcsr()) { _mm_setcsr(saved_csr_ | kFtzDaz); }
+ScopedDeterministicFpMode::~ScopedDeterministicFpMode() { _mm_setcsr(saved_csr_); }
 
 void parallel_for(int64_t begin, int64_t end, int64_t grain,
                   const std::function<void(int64_t, int64_t, int64_t)>& fn) {
@@ -45,14 +67,14 @@ void parallel_for(int64_t begin, int64_t end, int64_t grain,
   if (grain < 1) grain = 1;
   const int64_t chunks = parallel_chunk_count(begin, end, grain);
   if (chunks == 1 || num_threads() == 1) {
-    set_deterministic_fp_mode();
+    ScopedDeterministicFpMode fp_mode;
     for (int64_t c = 0; c < chunks; ++c) fn(begin + c * grain, std::min(end, begin + (c + 1) * grain), c);
     return;
   }
   tbb::parallel_for(
       tbb::blocked_range<int64_t>(0, chunks, 1),
       [&](const tbb::blocked_range<int64_t>& r) {
-        set_deterministic_fp_mode();
+        ScopedDeterministicFpMode fp_mode;
         for (int64_t c = r.begin(); c < r.end(); ++c)
           fn(begin + c * grain, std::min(end, begin + (c + 1) * grain), c);
       },

@@ -146,7 +146,7 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
   std::vector<SE3d> history = st.poses_before(st.n_frames());  // the tracker's trajectory
 
   std::thread mapper([&] {
-    set_deterministic_fp_mode();  // per thread (MXCSR)
+    ScopedDeterministicFpMode fp_mode;  // per thread (MXCSR), for the thread's lifetime
     for (;;) {
       Request r;
       {
@@ -259,8 +259,8 @@ Status run_slam(const SlamOptions& opt_in, const FrameSource& source, const std:
                 const RunControl& control) {
   if (Status c = opt_in.Check(); !c.ok()) return c;
   if (source.size() == 0) return Status::Error(source.summary().root + ": the dataset has no frames");
-  if (opt_in.system.threads > 0) set_num_threads(opt_in.system.threads);
-  set_deterministic_fp_mode();
+  const ScopedThreadCount threads(opt_in.system.threads);  // system.threads, for this run only
+  ScopedDeterministicFpMode fp_mode;  // this thread's, restored when the run returns
   Status s = ensure_dir(out_dir);
   if (!s) return s;
   RunState st(opt_in, source, out_dir);

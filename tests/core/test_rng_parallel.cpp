@@ -8,6 +8,8 @@
 #include <set>
 #include <tuple>
 
+#include <xmmintrin.h>
+
 #include "core/parallel.h"
 #include "core/rng.h"
 
@@ -196,6 +198,57 @@ TEST(Parallel, PerChunkReductionIsIdenticalForAnyThreadCount) {
   const double s1 = reduce(1);
   EXPECT_EQ(reduce(2), s1);
   EXPECT_EQ(reduce(2), s1);
+}
+
+// The flush-to-zero guard sets FTZ and DAZ inside and restores the caller's mode exactly; a
+// parallel_for leaves the calling thread's mode as it found it (on the serial path too), and
+// inside its chunks a denormal product flushes to zero.
+TEST(Parallel, FlushToZeroIsScopedAndRestored) {
+  const unsigned before = _mm_getcsr();
+  _mm_setcsr(before & ~0x8040u);
+  const unsigned plain = _mm_getcsr();
+  {
+    ScopedDeterministicFpMode fp;
+    EXPECT_EQ(_mm_getcsr() & 0x8040u, 0x8040u);
+  }
+  EXPECT_EQ(_mm_getcsr(), plain);
+  volatile float tiny = 1e-30f;
+  for (int threads : {1, 2}) {
+    set_num_threads(threads);
+    std::atomic<int> flushed{0};
+    parallel_for(0, 8, 1, [&](int64_t, int64_t, int64_t) {
+      const float p = tiny * 1e-10f;  // 1e-40: a float denormal, flushed under FTZ
+      if (p == 0.0f) ++flushed;
+    });
+    EXPECT_EQ(flushed.load(), 8) << threads;
+    EXPECT_EQ(_mm_getcsr(), plain) << threads;
+  }
+  const float outside = tiny * 1e-10f;
+  EXPECT_GT(outside, 0.0f);  // denormals survive outside the guard
+  set_num_threads(0);
+  _mm_setcsr(before);
+}
+
+// The scoped thread count applies inside and gives back the previous explicit count or the
+// default; n <= 0 leaves the count alone.
+TEST(Parallel, ScopedThreadCountRestoresThePreviousCount) {
+  set_num_threads(3);
+  {
+    ScopedThreadCount t(2);
+    EXPECT_EQ(num_threads(), 2);
+  }
+  EXPECT_EQ(num_threads(), 3);
+  {
+    ScopedThreadCount t(0);
+    EXPECT_EQ(num_threads(), 3);
+  }
+  set_num_threads(0);
+  const int all = num_threads();
+  {
+    ScopedThreadCount t(1);
+    EXPECT_EQ(num_threads(), 1);
+  }
+  EXPECT_EQ(num_threads(), all);
 }
 
 }  // namespace
