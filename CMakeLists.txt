@@ -14,8 +14,6 @@ option(UNISLAM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(UNISLAM_BUILD_BENCHMARKS "Build the Google Benchmark microbenchmarks" ON)
 option(UNISLAM_WERROR "Treat warnings as errors" OFF)
 option(UNISLAM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-set(UNISLAM_ONLY "" CACHE STRING
-    "Semicolon list of library folders to build (empty = all), e.g. 'core;eval'; for parallel work")
 option(UNISLAM_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
 
 find_program(CCACHE_PROGRAM ccache)
@@ -45,15 +43,11 @@ if(UNISLAM_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 
-# Library layers, bottom up (docs/architecture.md): a folder is one library.
+# Library layers, bottom up (docs/architecture.md): a folder is one library with fixed contents.
+# To build part of the tree, name a target: cmake --build build --target unislam_eval.
 foreach(dir core datasets datasets/synth slam/field slam/render slam/tracking slam/mapping
             slam/mesh slam/system eval reports apps/unislam)
-  if(UNISLAM_ONLY AND NOT dir IN_LIST UNISLAM_ONLY AND NOT dir STREQUAL "apps/unislam")
-    continue()
-  endif()
-  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
-    add_subdirectory(${dir})
-  endif()
+  add_subdirectory(${dir})
 endforeach()
 
 if(UNISLAM_BUILD_TESTS)

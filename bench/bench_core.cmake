@@ -1,4 +1,2 @@
 # core/ hot kernels: Embree camera render, single-ray cast, closest point, binary PLY read.
-if(TARGET unislam_core)
-  unislam_add_benchmark(bench_core SOURCES ${CMAKE_CURRENT_LIST_DIR}/bench_core.cpp DEPS unislam_core)
-endif()
+unislam_add_benchmark(bench_core SOURCES ${CMAKE_CURRENT_LIST_DIR}/bench_core.cpp DEPS unislam_core)

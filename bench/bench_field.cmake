@@ -1,4 +1,2 @@
 # slam/field hot kernels: hash grid forward/backward (2^16, 2^19), decoder forward+backward.
-if(TARGET unislam_field)
-  unislam_add_benchmark(bench_field SOURCES ${CMAKE_CURRENT_LIST_DIR}/bench_field.cpp DEPS unislam_field)
-endif()
+unislam_add_benchmark(bench_field SOURCES ${CMAKE_CURRENT_LIST_DIR}/bench_field.cpp DEPS unislam_field)

@@ -1,14 +1,17 @@
 # Helpers shared by every folder: one library per folder, tests and benchmarks with the same flags.
 
 add_library(unislam_flags INTERFACE)
-target_compile_options(unislam_flags INTERFACE -Wall -Wextra -Wpedantic -Wno-sign-compare
-                       -Wno-restrict -Wno-maybe-uninitialized -Wno-uninitialized)
-# (GCC 12 false positives: std::string += (PR 105329) and its own avx512fintrin.h under Eigen.)
+target_compile_options(unislam_flags INTERFACE -Wall -Wextra -Wpedantic
+                       # GCC 12 false positive on std::string operator+= at -O3 (GCC PR 105329).
+                       -Wno-restrict)
 if(UNISLAM_WERROR)
   target_compile_options(unislam_flags INTERFACE -Werror)
 endif()
 if(UNISLAM_NATIVE)
-  target_compile_options(unislam_flags INTERFACE -march=native)
+  target_compile_options(unislam_flags INTERFACE -march=native
+                         # GCC 12 warns inside its own avx512fintrin.h when Eigen uses AVX-512
+                         # (the _mm512_undefined_* intrinsics are uninitialised by design).
+                         -Wno-maybe-uninitialized)
 endif()
 if(UNISLAM_SANITIZE)
   target_compile_options(unislam_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
