@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace unislam {
 
@@ -49,6 +50,52 @@ size_t KeyframeDatabase::memory_bytes() const {
   size_t n = 0;
   for (const auto& kf : keyframes_) n += sizeof(Keyframe) + kf.pixels.capacity() * sizeof(KeyframePixel);
   return n;
+}
+
+std::string KeyframeDatabase::serialize() const {
+  std::string out = "UKF1";
+  auto put = [&](const void* p, size_t n) { out.append(static_cast<const char*>(p), n); };
+  const uint64_t n = keyframes_.size();
+  put(&n, 8);
+  for (const auto& kf : keyframes_) {
+    const int32_t idx = kf.frame_index;
+    put(&idx, 4);
+    const Mat4d m = kf.world_from_cam.matrix();
+    put(m.data(), sizeof(double) * 16);
+    const uint64_t np = kf.pixels.size();
+    put(&np, 8);
+    put(kf.pixels.data(), np * sizeof(KeyframePixel));
+  }
+  return out;
+}
+
+Status KeyframeDatabase::deserialize(const std::string& data, const std::string& source) {
+  size_t pos = 0;
+  auto get = [&](void* p, size_t n) {
+    if (pos + n > data.size()) return false;
+    std::memcpy(p, data.data() + pos, n);
+    pos += n;
+    return true;
+  };
+  char magic[4];
+  if (!get(magic, 4) || std::memcmp(magic, "UKF1", 4) != 0) return error_at(source, "not a keyframe checkpoint");
+  uint64_t n = 0;
+  if (!get(&n, 8)) return error_at(source, "truncated");
+  keyframes_.clear();
+  for (uint64_t k = 0; k < n; ++k) {
+    Keyframe kf;
+    int32_t idx;
+    Mat4d m;
+    uint64_t np;
+    if (!get(&idx, 4) || !get(m.data(), sizeof(double) * 16) || !get(&np, 8) || np > data.size())
+      return error_at(source, "truncated");
+    kf.frame_index = idx;
+    kf.world_from_cam = SE3d(m);
+    kf.pixels.resize(np);
+    if (!get(kf.pixels.data(), np * sizeof(KeyframePixel))) return error_at(source, "truncated");
+    keyframes_.push_back(std::move(kf));
+  }
+  return Status::Ok();
 }
 
 }  // namespace unislam

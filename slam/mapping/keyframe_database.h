@@ -1,16 +1,18 @@
-// Keyframe database (method.md, "Mapping"): every mapped frame becomes a keyframe storing a
+// Keyframe database (docs/slam.md, "Per frame"): every mapped frame becomes a keyframe storing a
 // random fraction (10%) of its valid-depth pixels compactly, plus its current pose, which bundle
 // adjustment refines. Memory: 12 bytes a stored pixel, so a 640x480 frame with all depth valid
 // costs 0.1 * 307200 * 12 B = 369 KB.
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "core/camera.h"
 #include "core/frame.h"
 #include "core/rng.h"
 #include "core/se3.h"
+#include "core/status.h"
 
 namespace unislam {
 
@@ -49,6 +51,13 @@ class KeyframeDatabase {
   int find_frame(int frame_index) const;
   size_t memory_bytes() const;
   double pixel_fraction() const { return pixel_fraction_; }
+
+  // The keyframes as bytes (a run's checkpoint): "UKF1", the keyframe count (uint64), then per
+  // keyframe its frame index (int32), pose (16 doubles, column-major), pixel count (uint64) and
+  // pixels (KeyframePixel as in memory); native byte order.
+  std::string serialize() const;
+  // Replaces the keyframes with those in `data` (from serialize); errors name `source`.
+  Status deserialize(const std::string& data, const std::string& source);
 
  private:
   double pixel_fraction_;
