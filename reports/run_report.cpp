@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/fileutil.h"
+#include "slam/system/run_stats.h"
 
 namespace unislam {
 namespace fs = std::filesystem;
@@ -33,6 +34,12 @@ std::optional<double> num(const json& j, std::initializer_list<const char*> path
   }
   if (!p->is_number()) return std::nullopt;
   const double v = p->get<double>();
+  if (!std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+// A recorded number, or none when it is not finite (NaN is how stats.json's null reads).
+std::optional<double> finite(double v) {
   if (!std::isfinite(v)) return std::nullopt;
   return v;
 }
@@ -76,24 +83,23 @@ std::string protocol_text(const json& p, ProtocolPart part) {
 Result<RunRecord> read_run_dir(const std::string& dir) {
   RunRecord r;
   r.dir = dir;
-  auto stats = read_json(dir + "/stats.json");
+  // stats.json through the run's own codec (slam/system/run_stats.h).
+  auto stats = read_run_stats(dir + "/stats.json");
   if (!stats) return stats.status();
-  const json& s = *stats;
-  r.label = s.value("label", s.value("preset", fs::path(dir).filename().string()));
-  std::string root = s.contains("dataset") ? s["dataset"].value("root", std::string()) : std::string();
+  const RunStats& s = *stats;
+  r.label = s.label;
+  std::string root = s.dataset.root;
   while (!root.empty() && root.back() == '/') root.pop_back();
   r.scene = root.empty() ? fs::path(dir).filename().string() : fs::path(root).filename().string();
-  if (s.contains("totals")) {
-    const json& t = s["totals"];
-    r.fps = num(t, {"fps"});
-    r.tracking_ms_per_it = num(t, {"tracking_ms_per_iteration"});
-    r.tracking_it_per_frame = num(t, {"tracking_iterations_per_frame"});
-    r.mapping_ms_per_it = num(t, {"mapping_ms_per_iteration"});
-    r.mapping_it_per_frame = num(t, {"mapping_iterations_per_frame"});
-    r.total_minutes = num(t, {"total_minutes"});
-    r.parameter_count = num(t, {"parameter_count"});
-    r.peak_memory_bytes = num(t, {"peak_memory_bytes"});
-  }
+  const RunSummary& t = s.summary;
+  r.fps = finite(t.fps);
+  r.tracking_ms_per_it = finite(t.tracking_ms_per_iteration);
+  r.tracking_it_per_frame = finite(t.tracking_iterations_per_frame);
+  r.mapping_ms_per_it = finite(t.mapping_ms_per_iteration);
+  r.mapping_it_per_frame = finite(t.mapping_iterations_per_frame);
+  r.total_minutes = finite(t.total_minutes);
+  r.parameter_count = static_cast<double>(t.parameter_count);
+  r.peak_memory_bytes = static_cast<double>(t.peak_memory_bytes);
   const std::string m = dir + "/metrics/";
   if (fs::exists(m + "traj.json")) {
     auto j = read_json(m + "traj.json");

@@ -32,7 +32,8 @@ struct RunRecord {
   std::string depth_l1_text;  // the Depth L1 file's protocol parameters
 };
 
-// Errors when stats.json is missing or malformed (naming the file); metrics files are optional,
+// Errors when stats.json is missing or malformed (naming the file, and the key: it is read
+// through the run's codec, slam/system/run_stats.h); metrics files are optional,
 // but a metrics file that exists and does not parse is an error.
 Result<RunRecord> read_run_dir(const std::string& dir);
 

@@ -1,14 +1,14 @@
 // The state of one SLAM run and its two stages, shared by the synchronous loop and the
 // two-thread loop (slam_system.cpp): the tracking stage (constant-velocity prediction, pose
 // optimisation against a field) and the mapping stage (co-visibility, the BA decision of the
-// algorithm box, mapping calls, keyframe insertion, pose write-back), plus checkpoints and the
-// final outputs. Internal to unislam_system.
+// algorithm box, mapping calls, keyframe insertion, pose write-back), the typed per-frame and
+// total statistics (run_stats.h), and when to write a checkpoint (checkpoint.h) and the final
+// outputs (run_outputs.h). Internal to unislam_system.
 #pragma once
 
 #include <functional>
 #include <memory>
 #include <mutex>
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -23,30 +23,12 @@
 #include "slam/mapping/schedule.h"
 #include "slam/render/renderer.h"
 #include "slam/system/options.h"
+#include "slam/system/run_stats.h"
 #include "slam/tracking/tracker.h"
 
 namespace unislam::detail {
 
-using json = nlohmann::json;
-
 double now_s();
-
-// Run totals. In the threaded loop the tracking thread writes only the tracking and frame-count
-// members and the mapping thread only the mapping and BA members (distinct objects, no race).
-struct Totals {
-  double tracking_s = 0, mapping_s = 0;
-  int64_t tracking_iters = 0, mapping_iters = 0;
-  int local_ba = 0, llco = 0, global_ba = 0, failed_frames = 0, no_depth_frames = 0;
-  // The schedule's decisions (slam/mapping/schedule.h): frames whose uncertainty test or loop
-  // test fired, extra mappings a cooldown suppressed, periodic mappings an extra one replaced.
-  int local_ba_triggers = 0, llco_triggers = 0, cooled_down = 0, periodic_replaced = 0;
-  int64_t max_mapping_iters_frame = 0;  // the most mapping iterations one frame took (not frame 0)
-  double elapsed_s = 0;  // accumulated over resumed segments
-  double retracking_s = 0;     // threaded loop: frames tracked again against the live map
-  int64_t retracking_iters = 0;
-  json to_json() const;
-  void from_json(const json& j);
-};
 
 // What tracking found for a frame, handed to the mapping stage.
 struct TrackOutcome {
@@ -67,7 +49,7 @@ class RunState {
 
   // The first readable frame i: ground-truth (or identity) pose, bounds, field creation and the
   // first mapping.
-  Status initialise(size_t i, const RgbdFrame& frame, json* fst);
+  Status initialise(size_t i, const RgbdFrame& frame, FrameStats* fst);
 
   // Constant-velocity prediction from the two previous poses (thread-safe).
   SE3d predict(size_t i) const;
@@ -75,7 +57,8 @@ class RunState {
   // snapshot) with `renderer` and `rng`; fills the tracking part of `fst`.
   // `predicted`: the initial pose (default: predict(i) from the shared trajectory).
   TrackOutcome track(size_t i, const RgbdFrame& frame, const field::SceneField<float>& field,
-                     render::Renderer<float>& renderer, Rng& rng, json* fst, const SE3d* predicted = nullptr);
+                     render::Renderer<float>& renderer, Rng& rng, FrameStats* fst,
+                     const SE3d* predicted = nullptr);
   // The mapping part of the algorithm box for frame i: co-visibility with every keyframe, then
   // local BA (uncertain frame) or LLCO (old co-visible keyframe), then constant mapping every n
   // frames; refined poses are written back; a mapped frame becomes a keyframe. Fills `fst` and
@@ -83,14 +66,16 @@ class RunState {
   // map (threaded loop), so it is first tracked again against the live map from that pose; the
   // mapping and the local-BA decision then see a pose and an uncertainty consistent with the map
   // they change, as in the synchronous loop.
-  json map(size_t i, const RgbdFrame& frame, const TrackOutcome& tracked, Rng& rng, json* fst, bool retrack = false);
+  std::vector<MappingEvent> map(size_t i, const RgbdFrame& frame, const TrackOutcome& tracked, Rng& rng,
+                                FrameStats* fst, bool retrack = false);
   // The live field (the mapping stage's; the threaded loop copies it for the tracking thread).
   const field::SceneField<float>& live_field() const { return *field_; }
   // A frame that cannot be read: constant-velocity pose, reported.
-  void record_failed_frame(size_t i, const std::string& why, json* fst);
+  void record_failed_frame(size_t i, const std::string& why, FrameStats* fst);
   // renders/ every k frames (warnings only).
   void maybe_render(size_t i, const RgbdFrame& frame);
 
+  // The checkpoint after frames [0, next_frame).
   Status checkpoint(size_t next_frame);
   // Trajectories, mesh, stats.json and the final checkpoint.
   Status finish();
@@ -106,8 +91,8 @@ class RunState {
   const field::SceneField<float>& field() const { return *field_; }
   Rng& rng() { return rng_; }
   Rng& mapper_rng() { return mapper_rng_; }
-  json& frame_stats() { return frame_stats_; }
-  Totals& totals() { return totals_; }
+  std::vector<FrameStats>& frame_stats() { return frame_stats_; }
+  RunTotals& totals() { return totals_; }
   render::Renderer<float>& renderer() { return renderer_; }  // the mapping stage's
   // A renderer with the run's sampling settings (each thread needs its own scratch buffers).
   render::Renderer<float> make_renderer() const;
@@ -126,8 +111,8 @@ class RunState {
   mutable std::mutex poses_mu_;
   std::vector<SE3d> poses_;
   Rng rng_, mapper_rng_;
-  json frame_stats_ = json::array();
-  Totals totals_;
+  std::vector<FrameStats> frame_stats_;
+  RunTotals totals_;
   std::unique_ptr<field::SceneField<float>> field_;
   std::unique_ptr<field::FieldOptimizer<float>> optimizer_;
   field::FieldOptimizerConfig oc_;

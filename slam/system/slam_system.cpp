@@ -5,6 +5,7 @@
 #include <condition_variable>
 #include <deque>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
 
@@ -39,7 +40,6 @@ Result<std::vector<double>> read_bounds_json(const std::string& path) {
 }
 
 namespace {
-using detail::json;
 using detail::now_s;
 using detail::RunState;
 using detail::TrackOutcome;
@@ -57,9 +57,9 @@ void report_progress(const RunControl& control, const RunState& st, size_t i, do
   control.on_frame(rep);
 }
 
-std::string event_names(const json& events) {
+std::string event_names(const std::vector<MappingEvent>& events) {
   std::string out;
-  for (const auto& e : events) out += (out.empty() ? "" : ",") + e["type"].get<std::string>();
+  for (const auto& e : events) out += (out.empty() ? "" : ",") + std::string(mapping_event_name(e.type));
   return out;
 }
 
@@ -78,9 +78,9 @@ Status stop_requested(const RunControl& control, size_t i) {
 // one random stream, so that a run is a pure function of its data, options and seed.
 Status sync_frame(RunState& st, const FrameSource& source, size_t i, const RunControl& control) {
   const double t_frame = now_s();
-  json fst;
-  fst["frame"] = i;
-  fst["timestamp"] = source.timestamp(i);
+  FrameStats fst;
+  fst.frame = i;
+  fst.timestamp = source.timestamp(i);
   auto fr = source.frame(i);
   std::string events;
   double uncertainty = 0;
@@ -95,8 +95,8 @@ Status sync_frame(RunState& st, const FrameSource& source, size_t i, const RunCo
     events = event_names(st.map(i, *fr, tr, st.rng(), &fst));
     uncertainty = tr.uncertainty;
   }
-  fst["ms"] = (now_s() - t_frame) * 1e3;
-  st.frame_stats().push_back(fst);
+  fst.ms = (now_s() - t_frame) * 1e3;
+  st.frame_stats().push_back(std::move(fst));
   if (fr) st.maybe_render(i, *fr);
   if (checkpoint_due(st, i)) {
     Status s = st.checkpoint(i + 1);
@@ -119,7 +119,7 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
     size_t i = 0;
     std::optional<RgbdFrame> frame;  // empty: the frame could not be read
     TrackOutcome tracked;
-    json fst;
+    FrameStats fst;
     double t_start = 0;
     uint64_t map_version = 0;  // the published map it was tracked against
   };
@@ -158,7 +158,7 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
       }
       std::string names;
       if (r.frame) {
-        const json events =
+        const std::vector<MappingEvent> events =
             st.map(r.i, *r.frame, r.tracked, st.mapper_rng(), &r.fst, /*retrack=*/r.map_version != live_version);
         names = event_names(events);
         if (!events.empty()) {
@@ -169,7 +169,7 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
         }
         st.maybe_render(r.i, *r.frame);
       }
-      r.fst["ms"] = (now_s() - r.t_start) * 1e3;  // from reading the frame to mapping it
+      r.fst.ms = (now_s() - r.t_start) * 1e3;  // from reading the frame to mapping it
       {
         std::lock_guard<std::mutex> lock(mu);
         st.frame_stats().push_back(std::move(r.fst));
@@ -211,8 +211,8 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
     r.i = i;
     r.map_version = taken;
     r.t_start = now_s();
-    r.fst["frame"] = i;
-    r.fst["timestamp"] = source.timestamp(i);
+    r.fst.frame = i;
+    r.fst.timestamp = source.timestamp(i);
     auto fr = source.frame(i);
     if (!fr) {
       st.record_failed_frame(i, fr.status().message(), &r.fst);
@@ -225,7 +225,7 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
         std::lock_guard<std::mutex> lock(mu);
         mapped = mapped_until;
       }
-      r.fst["lead_frames"] = i - mapped;  // frames tracked but not yet mapped
+      r.fst.lead_frames = i - mapped;  // frames tracked but not yet mapped
       r.frame = std::move(*fr);
     }
     const double uncertainty = r.tracked.uncertainty;

@@ -8,12 +8,14 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <random>
 
 #include "core/fileutil.h"
 #include "core/image_io.h"
 #include "reports/pareto.h"
+#include "slam/system/run_stats.h"
 
 namespace unislam {
 namespace {
@@ -78,8 +80,12 @@ class ParetoStudyTest : public ::testing::Test {
   std::string make_run(const std::string& name, const std::string& label, const std::string& scene, double fps,
                        double ate_m, double acc_m, double cr5 = 0.99) {
     const std::string dir = root_ + "/" + name;
-    json stats = {{"label", label}, {"dataset", {{"root", "/data/" + scene + "/"}}}, {"totals", {{"fps", fps}}}};
-    EXPECT_TRUE(write_file_atomic(dir + "/stats.json", stats.dump()).ok());
+    RunStats stats;  // as the run writes it (its codec)
+    stats.label = label;
+    stats.preset = "paper";
+    stats.dataset.root = "/data/" + scene + "/";
+    stats.summary.fps = fps;
+    EXPECT_TRUE(write_run_stats(dir + "/stats.json", stats).ok());
     if (ate_m >= 0) {
       json traj = {{"result", {{"ate_m", {{"rmse", ate_m}}}}}};
       EXPECT_TRUE(write_file_atomic(dir + "/metrics/traj.json", traj.dump()).ok());
@@ -222,8 +228,12 @@ TEST_F(ParetoStudyTest, RunsWithoutSpeedOrTrackingErrorAreNamed) {
   EXPECT_NE(e1.status().message().find(no_traj), std::string::npos) << e1.status().message();
   EXPECT_NE(e1.status().message().find("ATE"), std::string::npos);
 
+  // A speed that is not a number (stats.json null) is no speed.
   const std::string no_fps = root_ + "/no-fps";
-  ASSERT_TRUE(write_file_atomic(no_fps + "/stats.json", R"({"label": "base", "totals": {}})").ok());
+  RunStats stats;
+  stats.label = "base";
+  stats.summary.fps = std::numeric_limits<double>::quiet_NaN();
+  ASSERT_TRUE(write_run_stats(no_fps + "/stats.json", stats).ok());
   auto e2 = build_pareto_study({rec(no_fps)});
   ASSERT_FALSE(e2.ok());
   EXPECT_NE(e2.status().message().find(no_fps), std::string::npos);

@@ -9,6 +9,7 @@
 
 #include "core/fileutil.h"
 #include "reports/run_report.h"
+#include "slam/system/run_stats.h"
 
 namespace unislam {
 namespace {
@@ -27,12 +28,20 @@ class RunReport : public ::testing::Test {
   std::string make_run(const std::string& name, const std::string& label, const std::string& scene, double ate_m,
                        double acc_m, double cr5, double psnr, double fps) {
     const std::string dir = root_ + "/" + name;
-    json stats = {{"label", label},
-                  {"dataset", {{"root", "/data/" + scene + "/"}}},
-                  {"totals", {{"fps", fps}, {"tracking_ms_per_iteration", 10.0}, {"tracking_iterations_per_frame", 8.0},
-                              {"mapping_ms_per_iteration", 20.0}, {"mapping_iterations_per_frame", 3.25},
-                              {"total_minutes", 1.5}, {"parameter_count", 2.5e6}, {"peak_memory_bytes", 104857600.0}}}};
-    EXPECT_TRUE(write_file_atomic(dir + "/stats.json", stats.dump()).ok());
+    // stats.json as the run writes it (its codec), with the values the tables read.
+    RunStats stats;
+    stats.label = label;
+    stats.preset = "paper";
+    stats.dataset.root = "/data/" + scene + "/";
+    stats.summary.fps = fps;
+    stats.summary.tracking_ms_per_iteration = 10.0;
+    stats.summary.tracking_iterations_per_frame = 8.0;
+    stats.summary.mapping_ms_per_iteration = 20.0;
+    stats.summary.mapping_iterations_per_frame = 3.25;
+    stats.summary.total_minutes = 1.5;
+    stats.summary.parameter_count = 2500000;
+    stats.summary.peak_memory_bytes = 104857600;
+    EXPECT_TRUE(write_run_stats(dir + "/stats.json", stats).ok());
     json traj = {{"result", {{"ate_m", {{"rmse", ate_m}}}}}};
     EXPECT_TRUE(write_file_atomic(dir + "/metrics/traj.json", traj.dump()).ok());
     json mesh = {{"protocol", {{"name", "co-slam"}, {"culling", {{"mode", "occlusion"}, {"frame_stride", 2}, {"occlusion_eps_m", 0.03}}},
@@ -107,6 +116,16 @@ TEST_F(RunReport, MissingOrBrokenFilesAreNamed) {
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.status().message().find("stats.json"), std::string::npos);
   const std::string dir = make_run("x", "paper", "room", 0.01, 0.01, 0.9, 25, 2);
+  // stats.json is read strictly: a renamed key is an error naming it.
+  const std::string text = read_file(dir + "/stats.json").value();
+  const std::string renamed = root_ + "/renamed";
+  std::string changed = text;
+  changed.replace(changed.find("\"fps\""), 5, "\"FPS\"");
+  ASSERT_TRUE(write_file_atomic(renamed + "/stats.json", changed).ok());
+  auto bad = read_run_dir(renamed);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find(renamed + "/stats.json"), std::string::npos) << bad.status().message();
+  EXPECT_NE(bad.status().message().find("key 'totals.fps': missing"), std::string::npos) << bad.status().message();
   ASSERT_TRUE(write_file_atomic(dir + "/metrics/mesh.json", "{not json").ok());
   auto broken = read_run_dir(dir);
   ASSERT_FALSE(broken.ok());

@@ -1,6 +1,12 @@
 unislam_add_test(test_system_options SOURCES test_options.cpp DEPS unislam_system)
+unislam_add_test(test_system_run_stats SOURCES test_run_stats.cpp DEPS unislam_run_stats)
 if(TARGET unislam_tracking AND TARGET unislam_synth)
+  unislam_add_test(test_system_checkpoint SOURCES test_checkpoint.cpp DEPS unislam_system)
   unislam_add_test(test_system_run SOURCES test_run.cpp DEPS unislam_system unislam_synth LABELS integration
                    TIMEOUT 900)
+  if(TARGET unislam_reports)
+    unislam_add_test(test_system_stats_report SOURCES test_stats_report.cpp
+                     DEPS unislam_system unislam_synth unislam_reports LABELS integration TIMEOUT 600)
+  endif()
 endif()
 unislam_add_test(test_system_configs SOURCES test_configs.cpp DEPS unislam_system)

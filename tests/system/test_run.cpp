@@ -131,6 +131,9 @@ TEST_F(SlamRun, ResumedRunKeepsTheMappingSchedule) {
     EXPECT_EQ(t.at("local_ba").get<int>(), local) << dir;
     EXPECT_EQ(t.at("cooled_down").get<int>(), triggers - local) << dir;
     EXPECT_EQ(t.at("periodic_replaced").get<int>(), replaced) << dir;
+    // The strategy includes global BA, so every periodic mapping that ran was global BA.
+    ASSERT_EQ(o.mapping.ba, "global+local+llco");
+    EXPECT_EQ(t.at("periodic_mappings").get<int>(), periodic) << dir;
     EXPECT_EQ(t.at("global_ba").get<int>(), periodic) << dir;
     for (int i = 1; i < 14; ++i) {
       bool has_local = false, has_periodic = false;

@@ -1,0 +1,66 @@
+// The checkpoint of a run (checkpoint/ in the run directory): what a resumed run needs to go on
+// exactly as an uninterrupted one. Three files: the field with its optimiser state
+// (field_NNNNNN.bin), the keyframe database (keyframes_NNNNNN.bin), and state.json, the commit
+// point, written last and atomically, naming the other two; NNNNNN is the next frame. Files of
+// older checkpoints are removed once state.json is written.
+//
+// state.json versions (each reads in this one):
+//   1  the random stream as "rng": [4 words], "rng_has_spare", "rng_spare"; no mapper stream,
+//      tracking uncertainty or schedule history (a resumed run starts them afresh)
+//   2  "rng" and "rng_mapper" as {"s", "has_spare", "spare"}, "last_uncertainty",
+//      "last_local_ba_frame", "last_llco_frame" (the last three absent in early files)
+//   3  totals.periodic_mappings; totals.global_ba counts only periodic mappings that were global
+//      BA (in 1 and 2 it counted every periodic mapping)
+// Internal to unislam_system.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/rng.h"
+#include "core/se3.h"
+#include "core/status.h"
+#include "slam/field/scene_field.h"
+#include "slam/mapping/keyframe_database.h"
+#include "slam/mapping/schedule.h"
+#include "slam/system/run_stats.h"
+
+namespace unislam::detail {
+
+inline constexpr int kCheckpointVersion = 3;
+
+// state.json.
+struct Checkpoint {
+  int version = kCheckpointVersion;  // of the file read; written as kCheckpointVersion
+  size_t next_frame = 0;             // frames [0, next_frame) are done
+  std::vector<double> bounds;        // the scene bounds the field was made with
+  Rng::State rng{};                  // the tracking (and synchronous loop's) stream
+  std::optional<Rng::State> rng_mapper;  // the mapping thread's stream (absent: version 1)
+  double last_uncertainty = 0;       // the tracking stage's, for frames it cannot track
+  MappingScheduleHistory schedule;
+  std::vector<SE3d> poses;           // frames [0, next_frame)
+  std::vector<FrameStats> frames;    // their records
+  RunTotals totals;                  // elapsed_s: up to the checkpoint
+  // The data files, relative to the checkpoint folder (set by write_checkpoint).
+  std::string field_file, keyframes_file;
+};
+
+// Whether `dir` holds a committed checkpoint (its state.json).
+bool has_checkpoint(const std::string& dir);
+
+// Writes the three files of `c` into `dir` (created), state.json last, then removes older data
+// files. The data file names follow from c.next_frame.
+Status write_checkpoint(const std::string& dir, const Checkpoint& c, const field::SceneField<float>& field,
+                        const field::FieldOptimizer<float>* optimizer, const KeyframeDatabase& kfs);
+
+// Reads `dir`/state.json; errors name the file and the key. `strategy_has_global_ba`: whether
+// the run's BA strategy includes global BA, which version 1 and 2 totals need (their global_ba
+// counted every periodic mapping; read here as version 3 counts).
+Result<Checkpoint> read_checkpoint(const std::string& dir, bool strategy_has_global_ba);
+
+// Loads the field, optimiser state and keyframes that `c` names (`field` made with c.bounds).
+Status read_checkpoint_data(const std::string& dir, const Checkpoint& c, field::SceneField<float>* field,
+                            field::FieldOptimizer<float>* optimizer, KeyframeDatabase* kfs);
+
+}  // namespace unislam::detail

@@ -1,0 +1,159 @@
+// The statistics of a SLAM run as types, and their one JSON codec: the run loop writes them
+// (stats.json, and the frames and totals of a checkpoint), `unislam report` reads them back
+// through the same functions, so the two cannot disagree on a key. The reader is strict: a key
+// it does not know, a missing key it needs or a value of the wrong type is an error naming the
+// key, so a key renamed on either side fails instead of reading as absent. Keys that files
+// written by earlier versions lack are listed where they are read, with the value they take.
+// Depends on core only (library unislam_run_stats), so reports can read run directories without
+// the SLAM system.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+
+namespace unislam {
+
+// A mapping call of a frame (docs/slam.md, the algorithm box). The periodic mapping every
+// mapping.every frames is kGlobalBa when the BA strategy includes global BA, kLocalMapping
+// (BA over the local window) for strategy "local", kMapping (no pose optimisation, all
+// keyframes) for "none".
+enum class MappingEventType { kInit, kLocalBa, kLlco, kGlobalBa, kLocalMapping, kMapping };
+// "init", "local_ba", "llco", "global_ba", "local_mapping", "mapping": the names in stats.json.
+const char* mapping_event_name(MappingEventType t);
+std::optional<MappingEventType> mapping_event_from_name(const std::string& name);
+// The periodic mapping's types (the events totals.periodic_mappings counts).
+bool is_periodic_mapping(MappingEventType t);
+
+struct MappingEvent {
+  MappingEventType type = MappingEventType::kInit;
+  // Frame numbers of the keyframes in the window; kInit has no window (the key is not written).
+  std::vector<int> keyframes;
+  int64_t iterations = 0;
+  double ms = 0, first_loss = 0, last_loss = 0;
+  int64_t poses_optimized = 0;  // not written for kInit
+  bool operator==(const MappingEvent&) const = default;
+};
+
+// Tracking of one frame: optimised (the losses, rays and time), or not (`handling` says why,
+// and only it and iterations = 0 are written).
+struct TrackingStats {
+  int64_t iterations = 0;
+  std::string handling;
+  double first_loss = 0, best_loss = 0, ms = 0;
+  int64_t rays = 0;
+  bool operator==(const TrackingStats&) const = default;
+};
+
+// The threaded loop's second tracking of a frame against the live map.
+struct RetrackingStats {
+  int64_t iterations = 0;
+  double first_loss = 0, best_loss = 0, ms = 0;
+  bool operator==(const RetrackingStats&) const = default;
+};
+
+// One frame's record (stats.json "frames"). An absent optional is a key not written: which keys
+// a frame has depends on what happened to it (read or not, first frame, threaded loop).
+struct FrameStats {
+  uint64_t frame = 0;
+  double timestamp = 0;
+  double ms = 0;  // from reading the frame to the end of its mapping
+  std::optional<double> valid_depth_fraction;  // frames that were read
+  // A frame that could not be read: the reason and what was done instead.
+  std::optional<std::string> error, handling;
+  std::optional<TrackingStats> tracking;  // every read frame but the first
+  std::optional<double> uncertainty;      // image-level uncertainty used by the schedule
+  // Threaded loop: the second tracking and the uncertainty the first one had.
+  std::optional<RetrackingStats> retracking;
+  std::optional<double> uncertainty_at_tracking;
+  std::optional<uint64_t> lead_frames;        // threaded loop: frames tracked but not yet mapped
+  std::optional<double> covisibility_best;    // best co-visibility score with a keyframe
+  std::optional<std::string> cooled_down;     // "local_ba" or "llco": triggered but suppressed
+  bool periodic_replaced = false;             // written only when true
+  std::optional<std::vector<MappingEvent>> events;  // read frames (may be empty)
+  std::optional<uint64_t> keyframes;                // keyframes after the frame (read frames)
+  bool operator==(const FrameStats&) const = default;
+};
+
+// The counters and times the run accumulates (stats.json "totals", and a checkpoint's). In the
+// threaded loop the tracking thread writes only the tracking and frame-count members and the
+// mapping thread only the mapping and BA members.
+struct RunTotals {
+  double tracking_s = 0, mapping_s = 0;
+  int64_t tracking_iters = 0, mapping_iters = 0;
+  int local_ba = 0, llco = 0, failed_frames = 0, no_depth_frames = 0;
+  // Periodic mappings run, and those of them that were global BA (the BA strategy includes
+  // global BA); global_ba <= periodic_mappings.
+  int periodic_mappings = 0, global_ba = 0;
+  // The schedule's decisions (slam/mapping/schedule.h): frames whose uncertainty test or loop
+  // test fired, extra mappings a cooldown suppressed, periodic mappings an extra one replaced.
+  int local_ba_triggers = 0, llco_triggers = 0, cooled_down = 0, periodic_replaced = 0;
+  int64_t max_mapping_iters_frame = 0;  // the most mapping iterations one frame took (not frame 0)
+  double elapsed_s = 0;  // accumulated over resumed segments
+  double retracking_s = 0;  // threaded loop: frames tracked again against the live map
+  int64_t retracking_iters = 0;
+  bool operator==(const RunTotals&) const = default;
+};
+
+// What the end of a run adds to the totals (stats.json "totals", beside RunTotals' keys).
+struct RunSummary {
+  double loop_s = 0;  // the frame loop (tracking and mapping of every frame)
+  uint64_t frames = 0;
+  double fps = 0;               // frames / loop_s (the paper's FPS)
+  double fps_with_outputs = 0;  // frames / elapsed_s (+ mesh, trajectories)
+  double total_minutes = 0;
+  double tracking_ms_per_iteration = 0, mapping_ms_per_iteration = 0;
+  double tracking_iterations_per_frame = 0, mapping_iterations_per_frame = 0;
+  int64_t parameter_count = 0;
+  uint64_t keyframes = 0, keyframe_bytes = 0;
+  int64_t peak_memory_bytes = 0;
+  double mesh_s = 0;
+  bool operator==(const RunSummary&) const = default;
+};
+
+// The rates and per-iteration figures of `t` (its elapsed_s the whole run's) for `frames` frames
+// whose loop took `loop_s`; the measured members (parameters, keyframes, memory, mesh time) are
+// left for the caller.
+RunSummary summarize(const RunTotals& t, uint64_t frames, double loop_s);
+
+struct DatasetStats {
+  std::string type, root;
+  uint64_t frames = 0;
+  int width = 0, height = 0;
+  bool operator==(const DatasetStats&) const = default;
+};
+
+// stats.json.
+struct RunStats {
+  std::string version;  // of the software that wrote it
+  DatasetStats dataset;
+  std::string label, preset, family, mode;
+  uint64_t seed = 0;
+  int threads = 0;
+  std::vector<FrameStats> frames;
+  RunTotals totals;   // elapsed_s: the whole run, outputs included
+  RunSummary summary;  // in "totals" too
+  bool operator==(const RunStats&) const = default;
+};
+
+// The codec. from_json leaves *out unspecified on error; the message names the key path
+// (e.g. "frames[3].tracking.rays"), the caller names the file.
+nlohmann::json to_json(const FrameStats& f);
+Status from_json(const nlohmann::json& j, FrameStats* out);
+nlohmann::json to_json(const std::vector<FrameStats>& frames);
+Status from_json(const nlohmann::json& j, std::vector<FrameStats>* out);
+nlohmann::json to_json(const RunTotals& t);
+Status from_json(const nlohmann::json& j, RunTotals* out);
+nlohmann::json to_json(const RunStats& s);
+Status from_json(const nlohmann::json& j, RunStats* out);
+
+// stats.json as the run writes it (atomically, one space indentation) and reads it back;
+// errors name the file.
+Status write_run_stats(const std::string& path, const RunStats& s);
+Result<RunStats> read_run_stats(const std::string& path);
+
+}  // namespace unislam

@@ -1,0 +1,311 @@
+// The run statistics' codec (slam/system/run_stats.h): a record with every key round-trips to the
+// same value and the same bytes; the keys are exactly the documented ones (a rename inside the
+// codec, which would round-trip, fails here); a key renamed or dropped in a file is an error
+// naming it, except the keys older files lack, which read with their documented values.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "core/fileutil.h"
+#include "slam/system/run_stats.h"
+
+namespace unislam {
+namespace {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+MappingEvent event(MappingEventType type, double seed) {
+  MappingEvent e;
+  e.type = type;
+  if (type != MappingEventType::kInit) {
+    e.keyframes = {0, 3, 5};
+    e.poses_optimized = 2;
+  }
+  e.iterations = 10 + static_cast<int64_t>(seed);
+  e.ms = 1.25 * seed;
+  e.first_loss = 0.5 + seed;
+  e.last_loss = 0.25 + seed;
+  return e;
+}
+
+// Every shape of frame the run writes: the first frame, a threaded frame with every optional key
+// and every mapping type, a frame without valid depth, and one that could not be read.
+RunStats full_stats() {
+  RunStats s;
+  s.version = "0.1.0";
+  s.dataset = {"synthetic", "/data/room", 4, 96, 72};
+  s.label = "fast-a";
+  s.preset = "fast";
+  s.family = "synthetic";
+  s.mode = "threaded";
+  s.seed = 7;
+  s.threads = 2;
+  FrameStats f0;
+  f0.frame = 0;
+  f0.timestamp = 0.0;
+  f0.ms = 120.5;
+  f0.valid_depth_fraction = 1.0;
+  f0.events = std::vector<MappingEvent>{event(MappingEventType::kInit, 1)};
+  f0.keyframes = 1;
+  FrameStats f1;
+  f1.frame = 1;
+  f1.timestamp = 0.033;
+  f1.ms = 40.25;
+  f1.valid_depth_fraction = 0.75;
+  f1.tracking = TrackingStats{6, "", 0.09, 0.07, 3.5, 512};
+  f1.uncertainty = 0.0021;
+  f1.retracking = RetrackingStats{4, 0.08, 0.06, 2.5};
+  f1.uncertainty_at_tracking = 0.0031;
+  f1.lead_frames = 2;
+  f1.covisibility_best = 0.82;
+  f1.cooled_down = "llco";
+  f1.periodic_replaced = true;
+  f1.events = std::vector<MappingEvent>{event(MappingEventType::kLocalBa, 2), event(MappingEventType::kLlco, 3),
+                                        event(MappingEventType::kGlobalBa, 4), event(MappingEventType::kLocalMapping, 5),
+                                        event(MappingEventType::kMapping, 6)};
+  f1.keyframes = 2;
+  FrameStats f2;
+  f2.frame = 2;
+  f2.timestamp = 0.066;
+  f2.ms = 3.0;
+  f2.valid_depth_fraction = 0.0;
+  f2.tracking = TrackingStats{0, "no valid depth: constant-velocity pose", 0, 0, 0, 0};
+  f2.uncertainty = 0.0021;
+  f2.covisibility_best = 0.0;
+  f2.events = std::vector<MappingEvent>{};
+  f2.keyframes = 2;
+  FrameStats f3;
+  f3.frame = 3;
+  f3.timestamp = 0.099;
+  f3.ms = 0.5;
+  f3.error = "depth000003.png: not a PNG";
+  f3.handling = "skipped with the constant-velocity pose";
+  s.frames = {f0, f1, f2, f3};
+  RunTotals& t = s.totals;
+  t.tracking_s = 1.5;
+  t.mapping_s = 2.5;
+  t.tracking_iters = 18;
+  t.mapping_iters = 130;
+  t.local_ba = 1;
+  t.llco = 1;
+  t.failed_frames = 1;
+  t.no_depth_frames = 1;
+  t.periodic_mappings = 3;
+  t.global_ba = 2;
+  t.local_ba_triggers = 4;
+  t.llco_triggers = 5;
+  t.cooled_down = 6;
+  t.periodic_replaced = 7;
+  t.max_mapping_iters_frame = 60;
+  t.elapsed_s = 9.5;
+  t.retracking_s = 0.75;
+  t.retracking_iters = 4;
+  s.summary = summarize(t, 4, 8.0);
+  s.summary.parameter_count = 984325;
+  s.summary.keyframes = 2;
+  s.summary.keyframe_bytes = 4096;
+  s.summary.peak_memory_bytes = 1 << 28;
+  s.summary.mesh_s = 1.5;
+  return s;
+}
+
+// Every key path, array elements as [] ("frames[].tracking.rays").
+void key_paths(const json& j, const std::string& at, std::set<std::string>* out) {
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      const std::string p = at.empty() ? it.key() : at + "." + it.key();
+      out->insert(p);
+      key_paths(it.value(), p, out);
+    }
+  } else if (j.is_array()) {
+    for (const auto& e : j) key_paths(e, at + "[]", out);
+  }
+}
+
+// Where every key is: its object's pointer and the key.
+void key_locations(const json& j, const json::json_pointer& at, std::vector<std::pair<json::json_pointer, std::string>>* out) {
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      out->push_back({at, it.key()});
+      key_locations(it.value(), at / it.key(), out);
+    }
+  } else if (j.is_array()) {
+    for (size_t i = 0; i < j.size(); ++i) key_locations(j[i], at / i, out);
+  }
+}
+
+TEST(RunStatsCodec, EveryKeyRoundTripsToTheSameValueAndBytes) {
+  const RunStats s = full_stats();
+  const json j = to_json(s);
+  RunStats back;
+  ASSERT_TRUE(from_json(j, &back).ok()) << from_json(j, &back).message();
+  EXPECT_EQ(back, s);
+  EXPECT_EQ(to_json(back).dump(1), j.dump(1));
+
+  const std::string dir = (fs::temp_directory_path() / ("unislam_stats_" + std::to_string(::getpid()))).string();
+  ASSERT_TRUE(write_run_stats(dir + "/stats.json", s).ok());
+  auto read = read_run_stats(dir + "/stats.json");
+  ASSERT_TRUE(read.ok()) << read.status().message();
+  EXPECT_EQ(*read, s);
+  ASSERT_TRUE(write_run_stats(dir + "/again.json", *read).ok());
+  EXPECT_EQ(read_file(dir + "/again.json").value(), read_file(dir + "/stats.json").value());
+  fs::remove_all(dir);
+
+  // The frames and the totals alone (a checkpoint's) round-trip too.
+  std::vector<FrameStats> frames;
+  ASSERT_TRUE(from_json(to_json(s.frames), &frames).ok());
+  EXPECT_EQ(frames, s.frames);
+  RunTotals totals;
+  ASSERT_TRUE(from_json(to_json(s.totals), &totals).ok());
+  EXPECT_EQ(totals, s.totals);
+}
+
+// The names are the file format: stats.json of earlier runs, docs/slam.md and the scripts that
+// read it use them. Renaming a key inside the codec (writer and reader together) round-trips, so
+// it is this list that fails.
+TEST(RunStatsCodec, KeysAreTheDocumentedOnes) {
+  std::set<std::string> keys;
+  key_paths(to_json(full_stats()), "", &keys);
+  const std::set<std::string> expected = {
+      "dataset", "dataset.frames", "dataset.height", "dataset.root", "dataset.type", "dataset.width", "family",
+      "frames", "frames[].cooled_down", "frames[].covisibility_best", "frames[].error", "frames[].events",
+      "frames[].events[].first_loss", "frames[].events[].iterations", "frames[].events[].keyframes",
+      "frames[].events[].last_loss", "frames[].events[].ms", "frames[].events[].poses_optimized",
+      "frames[].events[].type", "frames[].frame", "frames[].handling", "frames[].keyframes", "frames[].lead_frames",
+      "frames[].ms", "frames[].periodic_replaced", "frames[].retracking", "frames[].retracking.best_loss",
+      "frames[].retracking.first_loss", "frames[].retracking.iterations", "frames[].retracking.ms",
+      "frames[].timestamp", "frames[].tracking", "frames[].tracking.best_loss", "frames[].tracking.first_loss",
+      "frames[].tracking.handling", "frames[].tracking.iterations", "frames[].tracking.ms", "frames[].tracking.rays",
+      "frames[].uncertainty", "frames[].uncertainty_at_tracking", "frames[].valid_depth_fraction", "label", "mode",
+      "preset", "seed", "threads", "totals", "totals.cooled_down", "totals.elapsed_s", "totals.failed_frames",
+      "totals.fps", "totals.fps_with_outputs", "totals.frames", "totals.global_ba", "totals.keyframe_bytes",
+      "totals.keyframes", "totals.llco", "totals.llco_triggers", "totals.local_ba", "totals.local_ba_triggers",
+      "totals.loop_s", "totals.mapping_iterations", "totals.mapping_iterations_per_frame",
+      "totals.mapping_ms_per_iteration", "totals.mapping_s", "totals.max_mapping_iterations_per_frame",
+      "totals.mesh_s", "totals.no_depth_frames", "totals.parameter_count", "totals.peak_memory_bytes",
+      "totals.periodic_mappings", "totals.periodic_replaced", "totals.retracking_iterations", "totals.retracking_s",
+      "totals.total_minutes", "totals.tracking_iterations", "totals.tracking_iterations_per_frame",
+      "totals.tracking_ms_per_iteration", "totals.tracking_s", "version"};
+  EXPECT_EQ(keys, expected);
+  std::vector<std::string> names;
+  for (MappingEventType t : {MappingEventType::kInit, MappingEventType::kLocalBa, MappingEventType::kLlco,
+                             MappingEventType::kGlobalBa, MappingEventType::kLocalMapping, MappingEventType::kMapping})
+    names.push_back(mapping_event_name(t));
+  EXPECT_EQ(names, (std::vector<std::string>{"init", "local_ba", "llco", "global_ba", "local_mapping", "mapping"}));
+}
+
+// What a writer that renamed one key would produce: the reader names the key, wherever it is.
+TEST(RunStatsCodec, AKeyRenamedInTheFileIsAnErrorNamingIt) {
+  const json j = to_json(full_stats());
+  std::vector<std::pair<json::json_pointer, std::string>> where;
+  key_locations(j, json::json_pointer(), &where);
+  ASSERT_GT(where.size(), 100u);
+  for (const auto& [parent, key] : where) {
+    json renamed = j;
+    json& obj = renamed[parent];
+    obj[key + "_renamed"] = obj[key];
+    obj.erase(key);
+    RunStats out;
+    const Status s = from_json(renamed, &out);
+    ASSERT_FALSE(s.ok()) << parent.to_string() << "/" << key;
+    // Missing under the old name or unknown under the new one (both contain the old name);
+    // without "handling" a tracking record is one of an optimised frame, whose losses are missing.
+    const bool shape = key == "handling" && parent.back() == "tracking";
+    EXPECT_NE(s.message().find(shape ? "tracking.first_loss" : key), std::string::npos) << s.message();
+    EXPECT_EQ(s.message().rfind("key '", 0), 0u) << s.message();
+  }
+  // The path, with the element, in the message.
+  json bad = j;
+  bad["frames"][1]["tracking"]["rays"] = "512";
+  RunStats out;
+  EXPECT_EQ(from_json(bad, &out).message(), "key 'frames[1].tracking.rays': expected an integer");
+  bad = j;
+  bad["frames"][1]["events"][2]["type"] = "global";
+  EXPECT_EQ(from_json(bad, &out).message(), "key 'frames[1].events[2].type': unknown mapping event 'global'");
+}
+
+// Dropping a key is an error, except for the keys files written before them lack.
+TEST(RunStatsCodec, OnlyTheKeysOlderFilesLackMayBeAbsent) {
+  const RunStats full = full_stats();
+  const json j = to_json(full);
+  const std::set<std::string> optional_in_totals = {
+      "retracking_s", "retracking_iterations", "local_ba_triggers", "llco_triggers", "cooled_down",
+      "periodic_replaced", "max_mapping_iterations_per_frame", "periodic_mappings"};
+  for (auto it = j["totals"].begin(); it != j["totals"].end(); ++it) {
+    json dropped = j;
+    dropped["totals"].erase(it.key());
+    RunStats out;
+    const Status s = from_json(dropped, &out);
+    EXPECT_EQ(s.ok(), optional_in_totals.count(it.key()) > 0) << it.key() << ": " << s.message();
+    if (!s.ok()) {
+      EXPECT_EQ(s.message(), "key 'totals." + it.key() + "': missing");
+    }
+  }
+  for (const char* key : {"version", "dataset", "preset", "family", "mode", "seed", "threads", "frames", "totals"}) {
+    json dropped = j;
+    dropped.erase(key);
+    RunStats out;
+    EXPECT_EQ(from_json(dropped, &out).message(), std::string("key '") + key + "': missing");
+  }
+  // Before the split, global_ba counted every periodic mapping; before labels, a run went by
+  // its preset.
+  json old = j;
+  old["totals"].erase("periodic_mappings");
+  old["totals"]["global_ba"] = 5;
+  old.erase("label");
+  RunStats out;
+  ASSERT_TRUE(from_json(old, &out).ok());
+  EXPECT_EQ(out.totals.periodic_mappings, 5);
+  EXPECT_EQ(out.totals.global_ba, 5);
+  EXPECT_EQ(out.label, "fast");
+  // Frames: only frame, timestamp and ms are always there.
+  for (const char* key : {"frame", "timestamp", "ms"}) {
+    json dropped = j;
+    dropped["frames"][0].erase(key);
+    EXPECT_EQ(from_json(dropped, &out).message(), std::string("key 'frames[0].") + key + "': missing");
+  }
+}
+
+// NaN and infinities are written as null (nlohmann::json) and read back as NaN.
+TEST(RunStatsCodec, NonFiniteNumbersAreNull) {
+  RunStats s = full_stats();
+  s.summary.fps = std::numeric_limits<double>::infinity();
+  s.frames[1].tracking->first_loss = std::numeric_limits<double>::quiet_NaN();
+  const std::string text = to_json(s).dump(1);
+  RunStats back;
+  ASSERT_TRUE(from_json(json::parse(text), &back).ok());
+  EXPECT_TRUE(std::isnan(back.summary.fps));
+  EXPECT_TRUE(std::isnan(back.frames[1].tracking->first_loss));
+  EXPECT_EQ(to_json(back).dump(1), text);
+}
+
+TEST(RunStatsCodec, SummaryRates) {
+  RunTotals t;
+  t.tracking_s = 2.0;
+  t.tracking_iters = 40;
+  t.mapping_s = 3.0;
+  t.mapping_iters = 150;
+  t.elapsed_s = 12.0;
+  const RunSummary s = summarize(t, 11, 10.0);
+  EXPECT_DOUBLE_EQ(s.fps, 1.1);
+  EXPECT_DOUBLE_EQ(s.fps_with_outputs, 11 / 12.0);
+  EXPECT_DOUBLE_EQ(s.total_minutes, 0.2);
+  EXPECT_DOUBLE_EQ(s.tracking_ms_per_iteration, 50.0);
+  EXPECT_DOUBLE_EQ(s.mapping_ms_per_iteration, 20.0);
+  EXPECT_DOUBLE_EQ(s.tracking_iterations_per_frame, 4.0);  // the first frame is not tracked
+  EXPECT_DOUBLE_EQ(s.mapping_iterations_per_frame, 150 / 11.0);
+  const RunSummary none = summarize(RunTotals{}, 1, 0.0);
+  EXPECT_EQ(none.fps, 0.0);
+  EXPECT_EQ(none.tracking_ms_per_iteration, 0.0);
+  EXPECT_EQ(none.tracking_iterations_per_frame, 0.0);
+}
+
+}  // namespace
+}  // namespace unislam
