@@ -379,7 +379,7 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
                           : MappingEventType::kLocalMapping,
             ba == "none" ? map_only_ : mapper_, window, opt_.mapping.iterations);
     totals_.periodic_mappings++;
-    totals_.global_ba++;
+    if (use_global_) totals_.global_ba++;  // strategies "none" and "local" run no global BA
   }
   // The current frame's pose as mapping refined it (unchanged when nothing was mapped).
   if (mapped) {

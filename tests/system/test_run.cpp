@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "core/fileutil.h"
@@ -152,6 +153,38 @@ TEST_F(SlamRun, ResumedRunKeepsTheMappingSchedule) {
   ASSERT_EQ(a->size(), b->size());
   for (size_t i = 0; i < a->size(); ++i)
     EXPECT_EQ(a->world_from_cam[i].matrix(), b->world_from_cam[i].matrix()) << "frame " << i;
+}
+
+// The periodic mapping every mapping.every frames is what the BA strategy says: global BA over
+// every keyframe when the strategy includes "global", BA over the local window for "local", and
+// mapping with the poses fixed for "none" (docs/slam.md, "Ablation switches"). totals counts
+// them all as periodic_mappings and only the global ones as global_ba.
+TEST_F(SlamRun, GlobalBaCountsOnlyThePeriodicMappingsThatWereGlobalBa) {
+  auto src = open_dataset(root_ + "/data", "auto");
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  for (const std::string ba : {"none", "local", "global"}) {
+    SlamOptions o = small_options();
+    o.mapping.ba = ba;
+    o.mesh.write = false;
+    ASSERT_FALSE(o.mapping.replace_periodic);  // so every periodic frame runs its mapping
+    const std::string dir = root_ + "/ba-" + ba;
+    ASSERT_TRUE(run_slam(o, **src, dir, RunControl{}).ok()) << ba;
+    const auto st = nlohmann::json::parse(read_file(dir + "/stats.json").value());
+    int periodic = 0;  // frames 1..13 due for periodic mapping
+    for (int i = 1; i < 14; ++i) periodic += i % o.mapping.every == 0;
+    ASSERT_EQ(periodic, 4);
+    const bool global = ba.find("global") != std::string::npos;
+    const std::string periodic_type = global ? "global_ba" : ba == "local" ? "local_mapping" : "mapping";
+    std::map<std::string, int> events;
+    for (const auto& f : st.at("frames"))
+      for (const auto& e : f.at("events")) events[e.at("type").get<std::string>()]++;
+    EXPECT_EQ(events[periodic_type], periodic) << ba;
+    EXPECT_EQ(events["global_ba"] + events["local_mapping"] + events["mapping"], periodic) << ba;
+    const auto& t = st.at("totals");
+    EXPECT_EQ(t.at("periodic_mappings").get<int>(), periodic) << ba;
+    EXPECT_EQ(t.at("global_ba").get<int>(), global ? periodic : 0) << ba;
+    EXPECT_EQ(t.at("global_ba").get<int>(), events["global_ba"]) << ba;
+  }
 }
 
 // The two-thread loop is not deterministic, so it is checked for completeness and sanity: every
