@@ -18,7 +18,7 @@
 
 namespace unislam {
 
-// A mapping call of a frame (docs/slam.md, the algorithm box). The periodic mapping every
+// A mapping call of a frame (docs/slam.md, "Per frame"). The periodic mapping every
 // mapping.every frames is kGlobalBa when the BA strategy includes global BA, kLocalMapping
 // (BA over the local window) for strategy "local", kMapping (no pose optimisation, all
 // keyframes) for "none".
