@@ -9,9 +9,10 @@ if(UNISLAM_WERROR)
 endif()
 if(UNISLAM_NATIVE)
   target_compile_options(unislam_flags INTERFACE -march=native
-                         # GCC 12 warns inside its own avx512fintrin.h when Eigen uses AVX-512
-                         # (the _mm512_undefined_* intrinsics are uninitialised by design).
-                         -Wno-maybe-uninitialized)
+                         # GCC 12 warns inside its own avx512fintrin.h when Eigen uses AVX-512:
+                         # _mm512_undefined_* return an uninitialised register by design
+                         # ("'__Y' is used uninitialized", e.g. in tests/core/test_se3.cpp).
+                         -Wno-maybe-uninitialized -Wno-uninitialized)
 endif()
 if(UNISLAM_SANITIZE)
   target_compile_options(unislam_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
