@@ -1,6 +1,9 @@
-# Tests mirror the module folders; a folder is added when the library it tests is built.
-set(_test_dirs core:unislam_core datasets:unislam_datasets synth:unislam_synth slam:unislam_field tracking:unislam_tracking mesh:unislam_mesh mapping:unislam_mapping system:unislam_system
-    eval:unislam_eval reports:unislam_reports integration:unislam_system apps:unislam)
+# Tests mirror the library folders (tests/<folder> tests <folder>/); a folder is added when the
+# library it tests is built. integration/ runs the whole tool end to end.
+set(_test_dirs core:unislam_core datasets:unislam_datasets datasets/synth:unislam_synth
+    slam/field:unislam_field slam/render:unislam_render slam/tracking:unislam_tracking
+    slam/mapping:unislam_mapping slam/mesh:unislam_mesh slam/system:unislam_system
+    eval:unislam_eval reports:unislam_reports integration:unislam_system apps/unislam:unislam)
 foreach(pair ${_test_dirs})
   string(REPLACE ":" ";" pair "${pair}")
   list(GET pair 0 dir)

@@ -1,5 +1,5 @@
 // Pose parametrisation, rays from a pose and the pose backward (the chain rule is derived in
-// docs/field.md; tests/tracking/test_pose.cpp checks it against finite differences).
+// docs/field.md; tests/slam/tracking/test_pose.cpp checks it against finite differences).
 #include "slam/tracking/pose.h"
 
 #include <cmath>
