@@ -1,5 +1,7 @@
 # Tests mirror the library folders (tests/<folder> tests <folder>/); a folder is added when the
-# library it tests is built. integration/ runs the whole tool end to end.
+# library it tests is built. integration/ runs the whole tool end to end. Helpers shared by all
+# of them live in support/ (target unislam_test_support, linked by unislam_add_test).
+add_subdirectory(support)
 set(_test_dirs core:unislam_core datasets:unislam_datasets datasets/synth:unislam_synth
     slam/field:unislam_field slam/render:unislam_render slam/tracking:unislam_tracking
     slam/mapping:unislam_mapping slam/mesh:unislam_mesh slam/system:unislam_system

@@ -5,13 +5,13 @@
 
 #include "core/config.h"
 #include "core/fileutil.h"
-#include "tests/core/test_util.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam {
 namespace {
 
-using testing_util::Contains;
-using testing_util::TempDir;
+using test::Contains;
+using test::TempDir;
 
 void write(const std::string& path, const std::string& text) { ASSERT_TRUE(write_file_atomic(path, text).ok()); }
 

@@ -9,14 +9,14 @@
 #include "core/frame.h"
 #include "core/image_io.h"
 #include "core/rng.h"
-#include "tests/core/test_util.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam {
 namespace {
 
 namespace fs = std::filesystem;
-using testing_util::Contains;
-using testing_util::TempDir;
+using test::Contains;
+using test::TempDir;
 
 ImageU8 random_rgb(uint64_t seed, int w, int h) {
   Rng rng(seed);

@@ -9,13 +9,13 @@
 #include "core/fileutil.h"
 #include "core/mesh.h"
 #include "core/rng.h"
-#include "tests/core/test_util.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam {
 namespace {
 
-using testing_util::Contains;
-using testing_util::TempDir;
+using test::Contains;
+using test::TempDir;
 
 TriangleMesh random_mesh(uint64_t seed, int nv, int nf, bool colored) {
   Rng rng(seed);

@@ -8,13 +8,13 @@
 #include "core/fileutil.h"
 #include "core/rng.h"
 #include "core/trajectory.h"
-#include "tests/core/test_util.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam {
 namespace {
 
-using testing_util::Contains;
-using testing_util::TempDir;
+using test::Contains;
+using test::TempDir;
 
 SE3d random_pose(Rng& rng) {
   const Quatd q(rng.normal(), rng.normal(), rng.normal(), rng.normal());

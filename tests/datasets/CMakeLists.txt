@@ -5,6 +5,6 @@ unislam_add_test(test_datasets_loaders
 if(TARGET unislam)
   # Runs the built command-line tool on fixtures (only when the app target exists).
   unislam_add_test(test_datasets_cli SOURCES test_cli.cpp DEPS unislam_core nlohmann_json::nlohmann_json)
-  target_compile_definitions(test_datasets_cli PRIVATE UNISLAM_BINARY="$<TARGET_FILE:unislam>")
+  target_compile_definitions(test_datasets_cli PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
   add_dependencies(test_datasets_cli unislam)
 endif()

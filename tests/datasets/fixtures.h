@@ -4,9 +4,7 @@
 #pragma once
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -19,42 +17,9 @@
 #include "core/rng.h"
 #include "core/se3.h"
 #include "core/trajectory.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam::test {
-
-// A unique empty folder under the system temp dir, removed with the object.
-class TempDir {
- public:
-  explicit TempDir(const std::string& leaf = "") {
-    static std::atomic<int> counter{0};
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = "unislam_datasets_";
-    if (info) name += std::string(info->test_suite_name()) + "_" + info->name();
-    name += "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
-    for (char& c : name)
-      if (c == '/') c = '_';
-    base_ = std::filesystem::temp_directory_path() / name;
-    std::filesystem::remove_all(base_);
-    path_ = leaf.empty() ? base_ : base_ / leaf;
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(base_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::string path() const { return path_.string(); }
-  std::string file(const std::string& rel) const { return (path_ / rel).string(); }
-
- private:
-  std::filesystem::path base_, path_;
-};
-
-inline ::testing::AssertionResult Contains(const std::string& haystack, const std::string& needle) {
-  if (haystack.find(needle) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "'" << haystack << "' does not contain '" << needle << "'";
-}
 
 inline void write_text(const std::string& path, const std::string& text) {
   ASSERT_TRUE(write_file_atomic(path, text).ok()) << path;

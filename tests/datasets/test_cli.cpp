@@ -1,54 +1,32 @@
 // `unislam dataset info --json` on generated fixtures: the built binary's JSON against what the
 // fixtures hold, and exit code 1 with a message naming the file on bad input.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "tests/datasets/fixtures.h"
+#include "tests/support/run_tool.h"
 
-#ifndef UNISLAM_BINARY
-#error "UNISLAM_BINARY must name the unislam executable"
+#ifndef UNISLAM_BIN
+#error "UNISLAM_BIN must name the unislam executable"
 #endif
 
 namespace unislam {
 namespace {
 using test::Contains;
+using test::run_unislam;
 using test::TempDir;
-
-struct RunResult {
-  int exit_code = -1;
-  std::string out;  // stdout
-  std::string err;  // stderr (redirected to a file)
-};
-
-RunResult run_unislam(const std::string& args, const TempDir& scratch) {
-  const std::string err_path = scratch.file("stderr.txt");
-  const std::string cmd = std::string(UNISLAM_BINARY) + " " + args + " 2>" + err_path;
-  RunResult r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) r.out.append(buf.data(), n);
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err_path);
-  r.err.assign(std::istreambuf_iterator<char>(in), {});
-  return r;
-}
+using test::ToolRun;
 
 TEST(DatasetsCli, InfoJsonOnReplicaWithInvalidPose) {
-  TempDir dir, scratch;
+  TempDir dir;
   test::write_replica(dir.path(), 4, 32, 24);
   test::write_text(dir.file("cam.json"), test::cam_json(32, 24, 30, 29, 15.5, 11.5, 1000.0));
   auto poses = test::make_poses(4, 1);
   poses[3].matrix().setConstant(-std::numeric_limits<double>::infinity());
   test::write_replica_traj(dir.file("traj.txt"), poses);
-  const RunResult r = run_unislam("dataset info --json --path " + dir.path(), scratch);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const ToolRun r = run_unislam("dataset info --json --path " + dir.path());
+  ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["type"], "replica");
   EXPECT_EQ(j["frames"], 4);
@@ -65,14 +43,14 @@ TEST(DatasetsCli, InfoJsonOnReplicaWithInvalidPose) {
   EXPECT_NEAR(j["last_pose"]["t"][0].get<double>(), t.x(), 1e-9);
   EXPECT_NEAR(j["last_pose"]["t"][2].get<double>(), t.z(), 1e-9);
   // The human table names the same things.
-  const RunResult table = run_unislam("dataset info --path " + dir.path(), scratch);
-  ASSERT_EQ(table.exit_code, 0) << table.err;
+  const ToolRun table = run_unislam("dataset info --path " + dir.path());
+  ASSERT_EQ(table.rc, 0) << table.err;
   EXPECT_TRUE(Contains(table.out, "invalid poses        1"));
   EXPECT_TRUE(Contains(table.out, "replica"));
 }
 
 TEST(DatasetsCli, InfoJsonOnTumCountsDrops) {
-  TempDir dir("rgbd_dataset_freiburg3_cli"), scratch;
+  TempDir dir("rgbd_dataset_freiburg3_cli");
   std::filesystem::create_directories(dir.file("rgb"));
   std::filesystem::create_directories(dir.file("depth"));
   // Three frames; the middle RGB frame has no depth within 0.08 s.
@@ -85,8 +63,8 @@ TEST(DatasetsCli, InfoJsonOnTumCountsDrops) {
       ASSERT_TRUE(write_u16(dir.file(std::string("depth/") + n + ".png"), ImageU16(640, 480, 1, 5000)).ok());
     }
   }
-  const RunResult r = run_unislam("dataset info --json --path " + dir.path(), scratch);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const ToolRun r = run_unislam("dataset info --json --path " + dir.path());
+  ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["type"], "tum");
   EXPECT_EQ(j["frames"], 2);
@@ -100,10 +78,10 @@ TEST(DatasetsCli, InfoJsonOnTumCountsDrops) {
 }
 
 TEST(DatasetsCli, InfoOnScanNetAndSynthetic) {
-  TempDir scannet("scene0000_00"), synth, scratch;
+  TempDir scannet("scene0000_00"), synth;
   test::write_scannet(scannet.path(), 4, 2);
-  RunResult r = run_unislam("dataset info --json --check-all --path " + scannet.path(), scratch);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ToolRun r = run_unislam("dataset info --json --check-all --path " + scannet.path());
+  ASSERT_EQ(r.rc, 0) << r.err;
   auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["type"], "scannet");
   EXPECT_EQ(j["frames"], 4);
@@ -117,26 +95,26 @@ TEST(DatasetsCli, InfoOnScanNetAndSynthetic) {
   test::write_replica(synth.path(), 2, 32, 24);
   test::write_text(synth.file("cam.json"), test::cam_json(32, 24, 30, 30, 15.5, 11.5, 5000.0));
   test::write_text(synth.file("mesh.ply"), "ply\nformat ascii 1.0\nelement vertex 0\nend_header\n");
-  r = run_unislam("dataset info --json --path " + synth.path(), scratch);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_unislam("dataset info --json --path " + synth.path());
+  ASSERT_EQ(r.rc, 0) << r.err;
   j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["type"], "synthetic");
   EXPECT_EQ(j["mesh"], synth.file("mesh.ply"));
   EXPECT_FALSE(j.contains("bounds"));
   EXPECT_EQ(j["depth_scale"], 5000.0);
   // --dataset forces the type: the same folder read as plain Replica.
-  r = run_unislam("dataset info --json --dataset replica --path " + synth.path(), scratch);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_unislam("dataset info --json --dataset replica --path " + synth.path());
+  ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out)["type"], "replica");
 }
 
 TEST(DatasetsCli, InfoReportsMissingFilesAndExitsOne) {
-  TempDir dir, scratch;
+  TempDir dir;
   test::write_replica(dir.path(), 3, 32, 24);
   test::write_text(dir.file("cam.json"), test::cam_json(32, 24, 30, 30, 15.5, 11.5, 1000.0));
   std::filesystem::remove(dir.file("results/frame000001.jpg"));
-  const RunResult r = run_unislam("dataset info --json --path " + dir.path(), scratch);
-  EXPECT_EQ(r.exit_code, 1);
+  const ToolRun r = run_unislam("dataset info --json --path " + dir.path());
+  EXPECT_EQ(r.rc, 1);
   EXPECT_TRUE(Contains(r.err, "frame000001.jpg"));
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["missing_files"].size(), 1u);
@@ -146,11 +124,11 @@ TEST(DatasetsCli, InfoReportsMissingFilesAndExitsOne) {
 TEST(DatasetsCli, BadInputExitsOneNamingTheFolder) {
   TempDir scratch;
   const std::string missing = scratch.file("nope");
-  const RunResult r = run_unislam("dataset info --path " + missing, scratch);
-  EXPECT_EQ(r.exit_code, 1);
+  const ToolRun r = run_unislam("dataset info --path " + missing);
+  EXPECT_EQ(r.rc, 1);
   EXPECT_TRUE(Contains(r.err, missing));
   EXPECT_TRUE(r.out.empty());
-  EXPECT_EQ(run_unislam("dataset info", scratch).exit_code, 2);  // --path is required
+  EXPECT_EQ(run_unislam("dataset info").rc, 2);  // --path is required
 }
 
 }  // namespace

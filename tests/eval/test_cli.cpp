@@ -5,11 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "core/fileutil.h"
 #include "core/image_io.h"
@@ -17,6 +16,8 @@
 #include "core/rng.h"
 #include "core/trajectory.h"
 #include "tests/eval/fixtures.h"
+#include "tests/support/run_tool.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam::eval {
 namespace {
@@ -31,7 +32,8 @@ struct CliRun {
 class EvalCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("unislam_eval_cli_" + std::to_string(::getpid()));
+    tmp_ = std::make_unique<test::TempDir>();
+    dir_ = tmp_->path();
     fs::create_directories(dir_ / "data" / "results");
     room_ = testing::box(Vec3f(0, 0, 0), Vec3f(4, 3, 2.5f), 16);
     room_.append(testing::uv_sphere(0.4f, 10, 20, Vec3f(2.8f, 1.5f, 1.0f)));
@@ -69,20 +71,13 @@ class EvalCli : public ::testing::Test {
     ASSERT_TRUE(write_trajectory(path("data/traj.txt"), traj, TrajectoryFormat::kReplica).ok());
     ASSERT_TRUE(write_trajectory(path("traj.txt"), traj, TrajectoryFormat::kReplica).ok());
   }
-  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static void TearDownTestSuite() { tmp_.reset(); }
 
   static std::string path(const std::string& name) { return (dir_ / name).string(); }
 
   static CliRun run(const std::string& args) {
-    const std::string out = path("stdout.txt");
-    const std::string cmd = std::string(UNISLAM_BIN) + " --log-level quiet " + args + " > " + out + " 2> " + path("stderr.txt");
-    const int status = std::system(cmd.c_str());
-    CliRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, ""};
-    std::ifstream in(out);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    r.out = ss.str();
-    return r;
+    const test::ToolRun r = test::run_unislam("--log-level quiet " + args);
+    return {r.rc, r.out};
   }
   static nlohmann::json run_json(const std::string& args) {
     const CliRun r = run(args + " --json");
@@ -90,6 +85,7 @@ class EvalCli : public ::testing::Test {
     return nlohmann::json::parse(r.out, nullptr, false);
   }
 
+  static inline std::unique_ptr<test::TempDir> tmp_;
   static inline fs::path dir_;
   static inline TriangleMesh room_;
 };

@@ -11,6 +11,7 @@
 #include "eval/depth_l1.h"
 #include "eval/mesh_ops.h"
 #include "tests/eval/fixtures.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam::eval {
 namespace {
@@ -139,7 +140,8 @@ TEST(EvalDepthL1, PosesFileRoundTrip) {
   ASSERT_TRUE(views.ok());
   Trajectory traj;
   for (size_t i = 0; i < views->size(); ++i) traj.push_back(i, (*views)[i]);
-  const std::string path = (std::filesystem::temp_directory_path() / "unislam_test_depth_l1_poses.txt").string();
+  const test::TempDir tmp;
+  const std::string path = tmp.file("poses.txt");
   ASSERT_TRUE(write_trajectory(path, traj, TrajectoryFormat::kReplica).ok());
   auto back = read_trajectory(path, TrajectoryFormat::kReplica);
   ASSERT_TRUE(back.ok());
@@ -147,7 +149,6 @@ TEST(EvalDepthL1, PosesFileRoundTrip) {
   ASSERT_TRUE(a.ok() && b.ok());
   EXPECT_GT(a->depth_l1_m, 0.001);
   EXPECT_NEAR(a->depth_l1_m, b->depth_l1_m, 1e-6);
-  std::filesystem::remove(path);
 }
 
 TEST(EvalObb, RotatedBoxExtentsAscending) {

@@ -7,6 +7,7 @@
 
 #include "eval/protocol.h"
 #include "eval/result_json.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam::eval {
 namespace {
@@ -65,7 +66,8 @@ TEST(EvalProtocol, JsonRoundTripAndOverrides) {
 }
 
 TEST(EvalResultJson, RecordsVersionProtocolAndInputHashes) {
-  const std::string path = (std::filesystem::temp_directory_path() / "unislam_test_eval_input.txt").string();
+  const test::TempDir tmp;
+  const std::string path = tmp.file("input.txt");
   {
     std::ofstream out(path, std::ios::binary);
     out << "abc";

@@ -3,18 +3,17 @@
 // a documented margin (docs/regression.md). A second case breaks the pipeline on purpose
 // (tracking disabled) and asserts that the same thresholds catch it.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cstdlib>
-#include <filesystem>
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "core/fileutil.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam {
 namespace {
-namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 // Measured on the reference configuration below (docs/regression.md); thresholds add margin.
@@ -22,10 +21,9 @@ constexpr double kMaxAteRmseM = 0.020;    // measured 0.70 cm (1.02 cm before th
 constexpr double kMaxAccuracyM = 0.010;   // measured 0.53 cm: ~2x margin
 constexpr double kMinCompletionRatio5cm = 0.97;  // measured 99.8 %
 
-std::string root() {
-  static const std::string r = (fs::temp_directory_path() / ("unislam_regr_" + std::to_string(::getpid()))).string();
-  return r;
-}
+// The suite's folder (data and runs), created in SetUpTestSuite and removed in TearDownTestSuite.
+std::unique_ptr<test::TempDir> g_root;
+std::string root() { return g_root->path(); }
 
 int sh(const std::string& args) {
   const std::string cmd = std::string(UNISLAM_BIN) + " --log-level warning " + args;
@@ -70,10 +68,10 @@ Scores run_and_score(const std::string& name, const std::string& sets, bool must
 class Regression : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    fs::remove_all(root());
+    g_root = std::make_unique<test::TempDir>();
     ASSERT_EQ(sh("synth --scene room --out " + root() + "/data --frames 80 --size 320x240 --seed 0"), 0);
   }
-  static void TearDownTestSuite() { fs::remove_all(root()); }
+  static void TearDownTestSuite() { g_root.reset(); }
 };
 
 TEST_F(Regression, FastPresetOnTheCleanRoomMeetsItsThresholds) {

@@ -3,10 +3,7 @@
 // and errors that name the run directory (library and, when the tool is built, `unislam report
 // --pareto` with its exit codes).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -14,6 +11,8 @@
 #include "core/fileutil.h"
 #include "core/image_io.h"
 #include "reports/pareto.h"
+#include "tests/support/run_tool.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam {
 namespace {
@@ -67,12 +66,6 @@ TEST(ParetoFront, MatchesBruteForceOracleOnRandomPoints) {
 
 class ParetoStudyTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    root_ = (fs::temp_directory_path() / ("unislam_pareto_" + std::to_string(::getpid()))).string();
-    fs::remove_all(root_);
-  }
-  void TearDown() override { fs::remove_all(root_); }
-
   // A run directory as `unislam run` + `unislam eval ... --json` write it (metres, fractions);
   // a negative accuracy leaves out metrics/mesh.json, a negative ATE metrics/traj.json.
   std::string make_run(const std::string& name, const std::string& label, const std::string& scene, double fps,
@@ -108,7 +101,8 @@ class ParetoStudyTest : public ::testing::Test {
     r.push_back(rec(make_run("partial-room-0", "partial", "room", 20.0, 0.001, 0.001)));
     return r;
   }
-  std::string root_;
+  const test::TempDir tmp_;
+  const std::string root_ = tmp_.path();
 };
 
 TEST_F(ParetoStudyTest, MedianPerSceneAndConservativeAggregate) {
@@ -235,13 +229,8 @@ TEST_F(ParetoStudyTest, RunsWithoutSpeedOrTrackingErrorAreNamed) {
 #ifdef UNISLAM_BIN
 // The tool's exit status and output (stdout and stderr together).
 std::pair<int, std::string> run_tool(const std::string& args) {
-  const std::string cmd = std::string(UNISLAM_BIN) + " " + args + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[512];
-  while (p && std::fgets(buf, sizeof(buf), p)) out += buf;
-  const int status = p ? ::pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  const test::ToolRun r = test::run_unislam(args);
+  return {r.rc, r.out + r.err};
 }
 
 TEST_F(ParetoStudyTest, ReportCommandWritesTheStudyAndNamesBadRuns) {

@@ -1,7 +1,6 @@
 // Report tables from fixture run directories: values land in the right cells, repeated runs
 // aggregate by median (odd and even counts), files in every format, bad inputs named.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -9,6 +8,7 @@
 
 #include "core/fileutil.h"
 #include "reports/run_report.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam {
 namespace {
@@ -17,12 +17,6 @@ using json = nlohmann::json;
 
 class RunReport : public ::testing::Test {
  protected:
-  void SetUp() override {
-    root_ = (fs::temp_directory_path() / ("unislam_report_" + std::to_string(::getpid()))).string();
-    fs::remove_all(root_);
-  }
-  void TearDown() override { fs::remove_all(root_); }
-
   // One run directory with the given metric values (metres / fractions as the tools write).
   std::string make_run(const std::string& name, const std::string& label, const std::string& scene, double ate_m,
                        double acc_m, double cr5, double psnr, double fps) {
@@ -45,7 +39,8 @@ class RunReport : public ::testing::Test {
     EXPECT_TRUE(write_file_atomic(dir + "/metrics/render.json", render.dump()).ok());
     return dir;
   }
-  std::string root_;
+  const test::TempDir tmp_;
+  const std::string root_ = tmp_.path();
 };
 
 const ResultTable* find(const std::vector<ResultTable>& ts, const std::string& id) {

@@ -5,7 +5,7 @@
 #include "core/image_io.h"
 #include "datasets/dataset.h"
 #include "datasets/synth/sequence.h"
-#include "synth_test_util.h"
+#include "tests/datasets/synth/synth_test_util.h"
 
 namespace unislam::synth {
 namespace {
@@ -53,7 +53,7 @@ TEST(SynthLoaders, ReplicaLayoutReadsBackAsSynthetic) {
       EXPECT_LT((gt.world_from_cam.matrix() - plan.path.world_from_cam[k].matrix()).norm(), 1e-9) << k;
     }
     const RgbdFrame f = s.frame(7).value();
-    const DepthImage written = read_depth_png(dir / "results/depth000007.png", 6553.5).value();
+    const DepthImage written = read_depth_png(dir.file("results/depth000007.png"), 6553.5).value();
     EXPECT_EQ(f.depth_m.data, written.data);
     EXPECT_EQ(f.color.width, o.width);
     EXPECT_EQ(f.color.height, o.height);
@@ -82,7 +82,7 @@ TEST(SynthLoaders, TumLayoutReadsBackWithTheWrittenIntrinsicsAndPoses) {
     EXPECT_LT((gt.world_from_cam.matrix() - plan.path.world_from_cam[k].matrix()).norm(), 1e-9) << k;
   }
   const RgbdFrame f = s.frame(3).value();
-  const DepthImage written = read_depth_png(dir / "depth/0.100000.png", 5000).value();
+  const DepthImage written = read_depth_png(dir.file("depth/0.100000.png"), 5000).value();
   EXPECT_EQ(f.depth_m.data, written.data);
   // Colour is lossless PNG in the TUM layout: the frame is the exact render, rounded to 8 bits.
   const RgbdImage exact = render_sequence_frame(plan, 3);

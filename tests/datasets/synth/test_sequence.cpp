@@ -15,7 +15,7 @@
 #include "core/raycaster.h"
 #include "core/trajectory.h"
 #include "datasets/synth/sequence.h"
-#include "synth_test_util.h"
+#include "tests/datasets/synth/synth_test_util.h"
 
 namespace unislam::synth {
 namespace {
@@ -78,7 +78,7 @@ TEST(SynthSequence, SameOptionsGiveByteIdenticalFilesForAnyThreadCount) {
   ASSERT_TRUE(write_sequence(o, a.path()).ok());
   o.seed = 3;
   ASSERT_TRUE(write_sequence(o, c.path()).ok());
-  EXPECT_NE(sha256_file(a / "mesh.ply").value(), sha256_file(c / "mesh.ply").value());
+  EXPECT_NE(sha256_file(a.file("mesh.ply")).value(), sha256_file(c.file("mesh.ply")).value());
 }
 
 TEST(SynthSequence, WrittenDepthMatchesRecastAgainstWrittenMesh) {
@@ -87,16 +87,16 @@ TEST(SynthSequence, WrittenDepthMatchesRecastAgainstWrittenMesh) {
     TempDir dir;
     ASSERT_TRUE(write_sequence(o, dir.path()).ok());
     // Only what is on disk: mesh.ply, traj.txt, cam.json, the depth PNGs.
-    const TriangleMesh mesh = read_ply(dir / "mesh.ply").value();
-    const Trajectory traj = read_trajectory(dir / "traj.txt", TrajectoryFormat::kReplica).value();
-    const PinholeCamera cam = camera_from_json(dir / "cam.json");
-    const double scale = read_json(dir / "cam.json").at("depth_scale");
+    const TriangleMesh mesh = read_ply(dir.file("mesh.ply")).value();
+    const Trajectory traj = read_trajectory(dir.file("traj.txt"), TrajectoryFormat::kReplica).value();
+    const PinholeCamera cam = camera_from_json(dir.file("cam.json"));
+    const double scale = read_json(dir.file("cam.json")).at("depth_scale");
     EXPECT_EQ(scale, 6553.5);
     ASSERT_EQ(traj.size(), static_cast<size_t>(o.frames));
     RayCaster caster(mesh);
     size_t total = 0, within = 0, valid = 0;
     for (int k = 0; k < o.frames; ++k) {
-      const DepthImage written = read_depth_png(dir / replica_depth(k), scale).value();
+      const DepthImage written = read_depth_png(dir.file(replica_depth(k)), scale).value();
       const CameraRender r = caster.render(cam, traj.world_from_cam[k]);
       ASSERT_EQ(written.width, cam.width);
       for (size_t i = 0; i < written.data.size(); ++i) {
@@ -117,10 +117,10 @@ TEST(SynthSequence, KnownPixelHasTheTextureColour) {
   TempDir dir;
   ASSERT_TRUE(write_sequence(o, dir.path()).ok());
   const SequencePlan plan = plan_sequence(o).value();  // for the per-face materials
-  const TriangleMesh mesh = read_ply(dir / "mesh.ply").value();
+  const TriangleMesh mesh = read_ply(dir.file("mesh.ply")).value();
   ASSERT_EQ(mesh.faces, plan.scene.mesh.faces);
-  const Trajectory gt = read_trajectory(dir / "groundtruth.txt", TrajectoryFormat::kTum).value();
-  const PinholeCamera cam = camera_from_json(dir / "cam.json");
+  const Trajectory gt = read_trajectory(dir.file("groundtruth.txt"), TrajectoryFormat::kTum).value();
+  const PinholeCamera cam = camera_from_json(dir.file("cam.json"));
   RayCaster caster(mesh);
   CameraRenderOptions ro;
   ro.want_prim_id = true;
@@ -152,7 +152,7 @@ TEST(SynthSequence, ReplicaJpegIsCloseToTheExactColour) {
   ASSERT_TRUE(write_sequence(o, dir.path()).ok());
   const SequencePlan plan = plan_sequence(o).value();
   const RgbdImage exact = render_sequence_frame(plan, 5);
-  const ImageU8 jpg = read_rgb8(dir / replica_color(5)).value();
+  const ImageU8 jpg = read_rgb8(dir.file(replica_color(5))).value();
   double err = 0;
   for (size_t i = 0; i < jpg.data.size(); ++i) err += std::abs(jpg.data[i] / 255.0 - exact.color.data[i]);
   EXPECT_LT(err / jpg.data.size(), 0.03);
@@ -164,18 +164,18 @@ TEST(SynthSequence, TumAndReplicaLayoutsAgree) {
   TempDir dr, dt;
   ASSERT_TRUE(write_sequence(rep, dr.path()).ok());
   ASSERT_TRUE(write_sequence(tum, dt.path()).ok());
-  const Trajectory a = read_trajectory(dr / "traj.txt", TrajectoryFormat::kReplica).value();
-  const Trajectory b = read_trajectory(dt / "groundtruth.txt", TrajectoryFormat::kTum).value();
+  const Trajectory a = read_trajectory(dr.file("traj.txt"), TrajectoryFormat::kReplica).value();
+  const Trajectory b = read_trajectory(dt.file("groundtruth.txt"), TrajectoryFormat::kTum).value();
   ASSERT_EQ(a.size(), b.size());
   for (size_t k = 0; k < a.size(); ++k) {
     EXPECT_LT((a.world_from_cam[k].matrix() - b.world_from_cam[k].matrix()).norm(), 1e-9);
     EXPECT_NEAR(b.timestamps[k], k / 30.0, 1e-6);
   }
-  EXPECT_EQ(read_json(dt / "cam.json").at("depth_scale"), 5000.0);
-  EXPECT_EQ(sha256_file(dr / "mesh.ply").value(), sha256_file(dt / "mesh.ply").value());
+  EXPECT_EQ(read_json(dt.file("cam.json")).at("depth_scale"), 5000.0);
+  EXPECT_EQ(sha256_file(dr.file("mesh.ply")).value(), sha256_file(dt.file("mesh.ply")).value());
   // rgb.txt and depth.txt list every frame at its 30 Hz stamp, and the files exist.
   for (const char* list : {"rgb.txt", "depth.txt"}) {
-    std::istringstream in(read_file(dt / list).value());
+    std::istringstream in(read_file(dt.file(list)).value());
     std::string line;
     int k = 0;
     while (std::getline(in, line)) {
@@ -185,18 +185,18 @@ TEST(SynthSequence, TumAndReplicaLayoutsAgree) {
       std::string rel;
       ls >> t >> rel;
       EXPECT_NEAR(t, k / 30.0, 1e-6);
-      EXPECT_TRUE(std::filesystem::exists(dt / rel)) << rel;
+      EXPECT_TRUE(std::filesystem::exists(dt.file(rel))) << rel;
       ++k;
     }
     EXPECT_EQ(k, tum.frames);
   }
   // Same depth in both: TUM units are 5000 per metre.
-  const ImageU16 raw = read_u16(dt / "depth/0.000000.png").value();
-  const DepthImage d = read_depth_png(dr / replica_depth(0), 6553.5).value();
+  const ImageU16 raw = read_u16(dt.file("depth/0.000000.png")).value();
+  const DepthImage d = read_depth_png(dr.file(replica_depth(0)), 6553.5).value();
   for (size_t i = 0; i < raw.data.size(); i += 37) EXPECT_NEAR(raw.data[i] / 5000.0, d.data[i], 1.0 / 5000 + 1.0 / 6553.5);
   // bounds.json holds the mesh with a margin and the room box.
-  const auto bj = read_json(dr / "bounds.json");
-  const TriangleMesh mesh = read_ply(dr / "mesh.ply").value();
+  const auto bj = read_json(dr.file("bounds.json"));
+  const TriangleMesh mesh = read_ply(dr.file("mesh.ply")).value();
   Vec3f lo, hi;
   mesh.bounds(&lo, &hi);
   for (int ax = 0; ax < 3; ++ax) {
@@ -211,12 +211,12 @@ TEST(SynthSequence, DegradedVariantHasTheStatedInvalidFractionAndNoise) {
   const SequenceOptions o = small("thin", true, OutputFormat::kReplica);
   TempDir dir;
   ASSERT_TRUE(write_sequence(o, dir.path()).ok());
-  const auto sj = read_json(dir / "synth.json");
+  const auto sj = read_json(dir.file("synth.json"));
   const int b0 = sj["path"]["burst_begin"], b1 = sj["path"]["burst_end"];
   EXPECT_EQ(b1 - b0, 8);
-  const TriangleMesh mesh = read_ply(dir / "mesh.ply").value();
-  const Trajectory traj = read_trajectory(dir / "traj.txt", TrajectoryFormat::kReplica).value();
-  const PinholeCamera cam = camera_from_json(dir / "cam.json");
+  const TriangleMesh mesh = read_ply(dir.file("mesh.ply")).value();
+  const Trajectory traj = read_trajectory(dir.file("traj.txt"), TrajectoryFormat::kReplica).value();
+  const PinholeCamera cam = camera_from_json(dir.file("cam.json"));
   RayCaster caster(mesh);
   const int border = 2, w = cam.width, h = cam.height;
   const double border_frac = 1.0 - static_cast<double>((w - 2 * border) * (h - 2 * border)) / (w * h);
@@ -224,7 +224,7 @@ TEST(SynthSequence, DegradedVariantHasTheStatedInvalidFractionAndNoise) {
   double invalid = 0, z2 = 0, n_valid = 0;
   int recast_misses = 0;
   for (int k = 0; k < o.frames; ++k) {
-    const DepthImage d = read_depth_png(dir / replica_depth(k), 6553.5).value();
+    const DepthImage d = read_depth_png(dir.file(replica_depth(k)), 6553.5).value();
     const CameraRender clean = caster.render(cam, traj.world_from_cam[k]);
     for (size_t i = 0; i < d.data.size(); ++i) {
       if (d.data[i] == 0) {

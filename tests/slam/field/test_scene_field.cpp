@@ -3,15 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <vector>
-
-#include <unistd.h>
 
 #include "core/fileutil.h"
 #include "slam/field/scene_field.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam::field {
 namespace {
@@ -24,12 +20,6 @@ SceneFieldConfig small_config() {
   c.log2_table_geometry = 12;
   c.log2_table_appearance = 13;
   return c;
-}
-
-std::string temp_dir() {
-  auto d = std::filesystem::temp_directory_path() / ("unislam_field_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(d);
-  return d.string();
 }
 
 TEST(SceneField, LayoutAndInit) {
@@ -73,7 +63,8 @@ TEST(SceneField, QueriesMatchComposedParts) {
 }
 
 TEST(SceneField, SaveLoadRoundTripWithOptimizer) {
-  const std::string dir = temp_dir();
+  const test::TempDir tmp;
+  const std::string& dir = tmp.path();
   SceneField<float> f(small_config(), 4);
   FieldOptimizer<float> opt(f, FieldOptimizerConfig());
   // One optimiser step with some gradient so the state is non-trivial.
@@ -102,11 +93,11 @@ TEST(SceneField, SaveLoadRoundTripWithOptimizer) {
   Result<SceneField<float>> h = SceneField<float>::load(dir + "/f2.bin");
   ASSERT_TRUE(h.ok()) << h.status().message();
   EXPECT_EQ(h->params(), f.params());
-  std::filesystem::remove_all(dir);
 }
 
 TEST(SceneField, BadFilesGiveErrors) {
-  const std::string dir = temp_dir();
+  const test::TempDir tmp;
+  const std::string& dir = tmp.path();
   SceneField<float> f(small_config(), 5);
   const std::string path = dir + "/field.bin";
   ASSERT_TRUE(f.save(path).ok());
@@ -132,7 +123,6 @@ TEST(SceneField, BadFilesGiveErrors) {
   SceneField<double> d(small_config(), 5);
   ASSERT_TRUE(d.save(dir + "/d.bin").ok());
   EXPECT_FALSE(SceneField<float>::load(dir + "/d.bin").ok());
-  std::filesystem::remove_all(dir);
 }
 
 TEST(SceneField, ConfigValidationNamesTheKey) {

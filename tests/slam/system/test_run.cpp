@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "core/fileutil.h"
@@ -14,6 +15,8 @@
 #include "datasets/dataset.h"
 #include "datasets/synth/sequence.h"
 #include "slam/system/slam_system.h"
+#include "tests/support/json_assert.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam {
 namespace {
@@ -22,7 +25,8 @@ namespace fs = std::filesystem;
 class SlamRun : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    root_ = (fs::temp_directory_path() / ("unislam_run_" + std::to_string(::getpid()))).string();
+    tmp_ = std::make_unique<test::TempDir>();
+    root_ = tmp_->path();
     synth::SequenceOptions so;
     so.scene = "room";
     so.frames = 14;
@@ -30,7 +34,7 @@ class SlamRun : public ::testing::Test {
     so.height = 72;
     ASSERT_TRUE(synth::write_sequence(so, root_ + "/data").ok());
   }
-  static void TearDownTestSuite() { fs::remove_all(root_); }
+  static void TearDownTestSuite() { tmp_.reset(); }
 
   static SlamOptions small_options() {
     SlamOptions o = preset_options("fast", "synthetic").value();
@@ -59,9 +63,9 @@ class SlamRun : public ::testing::Test {
     resume.resume = true;
     ASSERT_TRUE(run_slam(o, src, dir, resume).ok());
   }
-  static std::string root_;
+  static inline std::unique_ptr<test::TempDir> tmp_;
+  static inline std::string root_;
 };
-std::string SlamRun::root_;
 
 TEST_F(SlamRun, ResumedRunEndsWithTheUninterruptedTrajectory) {
   auto src = open_dataset(root_ + "/data", "auto");
@@ -178,9 +182,9 @@ TEST_F(SlamRun, ThreadedRunTracksEveryFrameAndResumes) {
         << "frame " << i;
   }
   std::printf("threaded: worst position error %.4f m\n", worst);
-  auto stats = read_file(dir + "/stats.json");
-  ASSERT_TRUE(stats.ok());
-  EXPECT_NE(stats->find("\"mode\": \"threaded\""), std::string::npos);
+  nlohmann::json stats;
+  ASSERT_TRUE(test::ReadJsonFile(dir + "/stats.json", &stats));
+  EXPECT_TRUE(test::JsonEq(stats, "/mode", "threaded"));
 }
 
 // Bad frames do not end a run: an unreadable depth file is skipped with the constant-velocity
@@ -202,14 +206,18 @@ TEST_F(SlamRun, BadFramesAreRecordedAndHandled) {
   ASSERT_TRUE(traj.ok());
   ASSERT_EQ(traj->size(), 14u);
   for (size_t i = 0; i < traj->size(); ++i) EXPECT_TRUE(traj->world_from_cam[i].matrix().allFinite()) << i;
-  auto stats_text = read_file(dir + "/stats.json");
-  ASSERT_TRUE(stats_text.ok());
-  const std::string& st = *stats_text;
-  EXPECT_NE(st.find("skipped with the constant-velocity pose"), std::string::npos);
-  EXPECT_NE(st.find("depth000004.png"), std::string::npos);  // the error names the file
-  EXPECT_NE(st.find("no valid depth: constant-velocity pose"), std::string::npos);
-  EXPECT_NE(st.find("\"failed_frames\": 1"), std::string::npos);
-  EXPECT_NE(st.find("\"no_depth_frames\": 1"), std::string::npos);
+  nlohmann::json st;
+  ASSERT_TRUE(test::ReadJsonFile(dir + "/stats.json", &st));
+  EXPECT_TRUE(test::JsonEq(st, "/totals/failed_frames", 1));
+  EXPECT_TRUE(test::JsonEq(st, "/totals/no_depth_frames", 1));
+  // Frame 4 (unreadable depth) is skipped, its error names the file; no other frame has one.
+  EXPECT_TRUE(test::JsonEq(st, "/frames/4/handling", "skipped with the constant-velocity pose"));
+  EXPECT_TRUE(test::JsonStringContains(st, "/frames/4/error", "depth000004.png"));
+  for (int i = 0; i < 14; ++i)
+    EXPECT_EQ(st.at("frames").at(i).contains("error"), i == 4) << "frame " << i;
+  // Frame 8 (no valid depth) is read but not tracked.
+  EXPECT_TRUE(test::JsonEq(st, "/frames/8/tracking/handling", "no valid depth: constant-velocity pose"));
+  EXPECT_TRUE(test::JsonEq(st, "/frames/8/tracking/iterations", 0));
   auto cfg = read_file(dir + "/config.resolved.yaml");
   ASSERT_TRUE(cfg.ok());
   EXPECT_EQ(cfg->find("bounds: []"), std::string::npos);  // estimated bounds were written back
