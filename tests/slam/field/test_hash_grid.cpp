@@ -8,6 +8,7 @@
 
 #include "core/rng.h"
 #include "slam/field/hash_grid.h"
+#include "tests/support/gradient_check.h"
 
 namespace unislam::field {
 namespace {
@@ -147,7 +148,9 @@ TEST(HashGrid, TableGradientMatchesFiniteDifferences) {
   EXPECT_GE(touched.count(), nonzero_rows);
   EXPECT_LE(touched.count(), int64_t{8} * n * c.levels);
   bool saw_dense = false, saw_hashed = false;
-  int checked = 0;
+  test::GradientCheckOptions fd;  // every 7th touched row of each level, every feature
+  fd.step = 1e-4;
+  fd.abs_tol = fd.rel_tol = 1e-8;
   for (int l = 0; l < c.levels; ++l) {
     const std::vector<uint32_t> level_rows = touched.level_rows(l);
     for (uint32_t row : level_rows) {
@@ -155,23 +158,16 @@ TEST(HashGrid, TableGradientMatchesFiniteDifferences) {
       ASSERT_LT(row, g.level_row_offset(l) + g.level_rows(l));
     }
     for (size_t j = 0; j < level_rows.size(); j += 7) {
-      const uint32_t row = level_rows[j];
-      for (int f = 0; f < c.features; ++f) {
-        const int64_t idx = int64_t{row} * c.features + f;
-        std::vector<double> tp = table, tm = table;
-        const double h = 1e-4;
-        tp[idx] += h;
-        tm[idx] -= h;
-        const double fd = (loss(tp) - loss(tm)) / (2 * h);
-        ASSERT_NEAR(grad[idx], fd, 1e-8 * (1 + std::abs(fd))) << "level " << l << " row " << row;
-        ++checked;
-      }
+      for (int f = 0; f < c.features; ++f) fd.indices.push_back(int64_t{level_rows[j]} * c.features + f);
       (g.level_dense(l) ? saw_dense : saw_hashed) = true;
     }
   }
   EXPECT_TRUE(saw_dense);
   EXPECT_TRUE(saw_hashed);
-  EXPECT_GT(checked, 50);
+  const test::GradientCheckResult check = test::check_gradient(loss, table, grad, fd);
+  EXPECT_TRUE(test::GradientMatches(check)) << "table entry " << check.worst_index << " (row "
+                                            << check.worst_index / c.features << ")";
+  EXPECT_GT(check.checked, 50);
   touched.clear();
   EXPECT_EQ(touched.count(), 0);
   for (uint64_t w : touched.bits) ASSERT_EQ(w, 0u);
@@ -205,14 +201,16 @@ TEST(HashGrid, SpatialGradientMatchesFiniteDifferences) {
       for (int k = 0; k < K; ++k) s += coef[k * n + i] * f[k];
       return s;
     };
-    for (int i = 0; i < n; ++i) {
-      const double h = 1e-7;
-      const double an[3] = {dpx[i], dpy[i], dpz[i]};
-      for (int a = 0; a < 3; ++a) {
-        const double fd = (loss_at(i, a, h) - loss_at(i, a, -h)) / (2 * h);
-        EXPECT_NEAR(an[a], fd, 1e-5 * (1 + std::abs(fd))) << "sample " << i << " axis " << a;
-      }
-    }
+    // Entry 3 i + a: sample i, axis a.
+    test::GradientCheckOptions fd;
+    fd.step = 1e-7;
+    fd.abs_tol = fd.rel_tol = 1e-5;
+    const test::GradientCheckResult check = test::check_partials(
+        3 * n, [&](int64_t k, double delta) { return loss_at(k / 3, k % 3, delta); },
+        [&](int64_t k) { return (k % 3 == 0 ? dpx : k % 3 == 1 ? dpy : dpz)[k / 3]; }, fd);
+    EXPECT_TRUE(test::GradientMatches(check)) << "sample " << check.worst_index / 3 << " axis "
+                                              << check.worst_index % 3 << ", level pick " << level_pick;
+    EXPECT_EQ(check.checked, 3 * n);
   }
 }
 

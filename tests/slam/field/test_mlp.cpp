@@ -7,6 +7,7 @@
 
 #include "core/rng.h"
 #include "slam/field/mlp.h"
+#include "tests/support/gradient_check.h"
 
 namespace unislam::field {
 namespace {
@@ -47,21 +48,17 @@ TEST_P(MlpGrad, WeightsAndInputsMatchFiniteDifferences) {
   std::vector<double> d_params(mlp.num_params(), 0.0), d_x(x.size());
   mlp.backward(params.data(), x.data(), work.data(), out.data(), coef.data(), n, d_x.data(),
                d_params.data(), scratch.data());
-  const double h = 1e-6;
-  for (int64_t k = 0; k < mlp.num_params(); ++k) {
-    std::vector<double> pp = params, pm = params;
-    pp[k] += h;
-    pm[k] -= h;
-    const double fd = (loss(pp, x) - loss(pm, x)) / (2 * h);
-    ASSERT_NEAR(d_params[k], fd, 1e-6 * (1 + std::abs(fd))) << "param " << k;
-  }
-  for (size_t k = 0; k < x.size(); k += 3) {
-    std::vector<double> xp = x, xm = x;
-    xp[k] += h;
-    xm[k] -= h;
-    const double fd = (loss(params, xp) - loss(params, xm)) / (2 * h);
-    ASSERT_NEAR(d_x[k], fd, 1e-6 * (1 + std::abs(fd))) << "input " << k;
-  }
+  test::GradientCheckOptions fd;  // every weight; every third input
+  fd.step = 1e-6;
+  fd.abs_tol = fd.rel_tol = 1e-6;
+  const test::GradientCheckResult dp =
+      test::check_gradient([&](const std::vector<double>& p) { return loss(p, x); }, params, d_params, fd);
+  EXPECT_TRUE(test::GradientMatches(dp)) << "param " << dp.worst_index;
+  EXPECT_EQ(dp.checked, mlp.num_params());
+  fd.stride = 3;
+  const test::GradientCheckResult dx =
+      test::check_gradient([&](const std::vector<double>& xx) { return loss(params, xx); }, x, d_x, fd);
+  EXPECT_TRUE(test::GradientMatches(dx)) << "input " << dx.worst_index;
   // Input gradients alone (tracking) equal those of the full backward.
   std::vector<double> d_x2(x.size());
   mlp.backward(params.data(), x.data(), work.data(), out.data(), coef.data(), n, d_x2.data(),

@@ -8,6 +8,7 @@
 
 #include "core/rng.h"
 #include "slam/render/composite.h"
+#include "tests/support/gradient_check.h"
 
 namespace unislam::render {
 namespace {
@@ -69,23 +70,20 @@ TEST(Composite, OutputsAndUncertaintyMatchFiniteDifferences) {
   composite_outputs_backward(w.data(), t.data(), rgb.data(), n, n, out, coef, d_w.data(), d_rgb.data());
   double d_beta = 0;
   composite_weights_backward(s.data(), w.data(), n, beta, d_w.data(), d_s.data(), &d_beta);
-  const double h = 1e-6;
-  for (int i = 0; i < n; ++i) {
-    std::vector<double> sp = s, sm = s;
-    sp[i] += h;
-    sm[i] -= h;
-    const double fd = (loss(sp, beta, rgb) - loss(sm, beta, rgb)) / (2 * h);
-    EXPECT_NEAR(d_s[i], fd, 1e-7 * (1 + std::abs(fd))) << "s " << i;
-  }
-  const double fdb = (loss(s, beta + h, rgb) - loss(s, beta - h, rgb)) / (2 * h);
-  EXPECT_NEAR(d_beta, fdb, 1e-7 * (1 + std::abs(fdb)));
-  for (int k = 0; k < 3 * n; ++k) {
-    std::vector<double> cp = rgb, cm = rgb;
-    cp[k] += h;
-    cm[k] -= h;
-    const double fd = (loss(s, beta, cp) - loss(s, beta, cm)) / (2 * h);
-    EXPECT_NEAR(d_rgb[k], fd, 1e-7 * (1 + std::abs(fd))) << "rgb " << k;
-  }
+  test::GradientCheckOptions fd;
+  fd.step = 1e-6;
+  fd.abs_tol = fd.rel_tol = 1e-7;
+  const test::GradientCheckResult cs =
+      test::check_gradient([&](const std::vector<double>& ss) { return loss(ss, beta, rgb); }, s, d_s, fd);
+  EXPECT_TRUE(test::GradientMatches(cs)) << "s " << cs.worst_index;
+  EXPECT_EQ(cs.checked, n);
+  const test::GradientCheckResult cb = test::check_gradient(
+      [&](const std::vector<double>& b) { return loss(s, b[0], rgb); }, {beta}, {d_beta}, fd);
+  EXPECT_TRUE(test::GradientMatches(cb)) << "beta";
+  const test::GradientCheckResult cc =
+      test::check_gradient([&](const std::vector<double>& cc2) { return loss(s, beta, cc2); }, rgb, d_rgb, fd);
+  EXPECT_TRUE(test::GradientMatches(cc)) << "rgb " << cc.worst_index;
+  EXPECT_EQ(cc.checked, 3 * n);
 }
 
 
@@ -144,22 +142,20 @@ TEST(Composite, ColorCompletionMatchesDefinitionAndFiniteDifferences) {
     const RayOutputs<double> o = colour(ww, cc2);
     return gc[0] * o.rgb[0] + gc[1] * o.rgb[1] + gc[2] * o.rgb[2];
   };
-  const double h = 1e-7;
-  for (int i = 0; i < n; ++i) {
-    std::vector<double> wp = w, wm = w;
-    wp[i] += h;
-    wm[i] -= h;
-    const double fd = (loss(wp, rgb) - loss(wm, rgb)) / (2 * h);
-    EXPECT_NEAR(d_w[i], fd, 1e-6 * (1 + std::abs(fd))) << "w " << i << (ev[i] ? " evaluated" : " skipped");
-    if (!ev[i]) continue;
-    for (int c = 0; c < 3; ++c) {
-      std::vector<double> cp = rgb, cm = rgb;
-      cp[c * n + i] += h;
-      cm[c * n + i] -= h;
-      const double fdc = (loss(w, cp) - loss(w, cm)) / (2 * h);
-      EXPECT_NEAR(d_rgb[c * n + i], fdc, 1e-6 * (1 + std::abs(fdc))) << "rgb " << c << " " << i;
-    }
-  }
+  test::GradientCheckOptions fd;  // every weight (evaluated and skipped samples)
+  fd.step = 1e-7;
+  fd.abs_tol = fd.rel_tol = 1e-6;
+  const test::GradientCheckResult cw =
+      test::check_gradient([&](const std::vector<double>& ww) { return loss(ww, rgb); }, w, d_w, fd);
+  EXPECT_TRUE(test::GradientMatches(cw)) << "w " << cw.worst_index << (ev[cw.worst_index] ? " evaluated" : " skipped");
+  EXPECT_EQ(cw.checked, n);
+  for (int i = 0; i < n; ++i)  // the colours of the evaluated samples
+    if (ev[i])
+      for (int c = 0; c < 3; ++c) fd.indices.push_back(c * n + i);
+  const test::GradientCheckResult crgb =
+      test::check_gradient([&](const std::vector<double>& cc2) { return loss(w, cc2); }, rgb, d_rgb, fd);
+  EXPECT_TRUE(test::GradientMatches(crgb)) << "rgb " << crgb.worst_index / n << " " << crgb.worst_index % n;
+  EXPECT_GT(crgb.checked, 0);
 }
 
 }  // namespace

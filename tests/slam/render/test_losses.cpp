@@ -12,6 +12,7 @@
 #include "core/rng.h"
 #include "slam/render/renderer.h"
 #include "slam/tracking/pose.h"
+#include "tests/support/gradient_check.h"
 
 namespace unislam::render {
 namespace {
@@ -123,18 +124,24 @@ TEST_P(LossTermGrad, ParametersMatchFiniteDifferences) {
   for (int64_t k : idx) max_abs = std::max(max_abs, std::abs(grads[k]));
   ASSERT_GT(max_abs, 0.0);
   int nonzero = 0;
-  for (int64_t k : idx) {
-    SceneField<double> fp = field, fm = field;
-    const double h = 1e-6 * std::max(1.0, std::abs(field.params()[k]));
-    fp.params()[k] += h;
-    fm.params()[k] -= h;
-    const double lp = renderer.evaluate_loss(fp, rays, lc, seed, false).loss;
-    const double lm = renderer.evaluate_loss(fm, rays, lc, seed, false).loss;
-    const double fd = (lp - lm) / (2 * h);
-    EXPECT_NEAR(grads[k], fd, 1e-6 * max_abs + 1e-5 * std::abs(fd)) << "term " << term << " param " << k;
-    nonzero += grads[k] != 0;
-  }
+  for (int64_t k : idx) nonzero += grads[k] != 0;
   EXPECT_GT(nonzero, 10);
+  test::GradientCheckOptions fd;
+  fd.indices = idx;
+  fd.step = 1e-6;
+  fd.relative_step = true;  // h = 1e-6 max(1, |param|)
+  fd.abs_tol = 1e-6 * max_abs;
+  fd.rel_tol = 1e-5;
+  const test::GradientCheckResult check = test::check_partials(
+      field.num_params(),
+      [&](int64_t k, double delta) {
+        SceneField<double> f = field;
+        f.params()[k] += delta;
+        return renderer.evaluate_loss(f, rays, lc, seed, false).loss;
+      },
+      [&](int64_t k) { return grads[k]; }, fd, field.params().data());
+  EXPECT_TRUE(test::GradientMatches(check)) << "term " << term << " param " << check.worst_index;
+  EXPECT_EQ(check.checked, static_cast<int64_t>(idx.size()));
 }
 
 INSTANTIATE_TEST_SUITE_P(Terms, LossTermGrad, ::testing::Values(0, 1, 2, 3, 4));
@@ -276,25 +283,23 @@ TEST(Losses, PoseChainMatchesFiniteDifferences) {
   auto loss_at = [&](const PoseParams& p) {
     return renderer.evaluate_loss(field, make_rays(p, px), lc, seed, true).loss;
   };
-  const double h = 1e-6;
   double scale = 0;
   for (double v : dq) scale = std::max(scale, std::abs(v));
   for (double v : dt) scale = std::max(scale, std::abs(v));
   ASSERT_GT(scale, 0.0);
-  for (int k = 0; k < 4; ++k) {
-    PoseParams pp = pose, pm = pose;
-    pp.q[k] += h;
-    pm.q[k] -= h;
-    const double fd = (loss_at(pp) - loss_at(pm)) / (2 * h);
-    EXPECT_NEAR(dq[k], fd, 2e-3 * scale) << "q " << k;
-  }
-  for (int k = 0; k < 3; ++k) {
-    PoseParams pp = pose, pm = pose;
-    pp.t[k] += h;
-    pm.t[k] -= h;
-    const double fd = (loss_at(pp) - loss_at(pm)) / (2 * h);
-    EXPECT_NEAR(dt[k], fd, 2e-3 * scale) << "t " << k;
-  }
+  // Entries 0-3: q, 4-6: t.
+  test::GradientCheckOptions fd;
+  fd.step = 1e-6;
+  fd.abs_tol = 2e-3 * scale;
+  const test::GradientCheckResult check = test::check_partials(
+      7,
+      [&](int64_t k, double delta) {
+        PoseParams p = pose;
+        (k < 4 ? p.q[k] : p.t[k - 4]) += delta;
+        return loss_at(p);
+      },
+      [&](int64_t k) { return k < 4 ? dq[k] : dt[k - 4]; }, fd);
+  EXPECT_TRUE(test::GradientMatches(check)) << (check.worst_index < 4 ? "q " : "t ") << check.worst_index % 4;
   // The normalisation makes the loss invariant to the quaternion's scale: d L / d q . q = 0.
   EXPECT_NEAR(dq[0] * pose.q[0] + dq[1] * pose.q[1] + dq[2] * pose.q[2] + dq[3] * pose.q[3], 0.0, 1e-9 * scale);
   // The mapping step's ray gradients (bundle adjustment) equal the tracking ones for the same

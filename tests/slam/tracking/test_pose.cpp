@@ -9,6 +9,7 @@
 
 #include "core/rng.h"
 #include "slam/tracking/pose.h"
+#include "tests/support/gradient_check.h"
 
 namespace unislam {
 namespace {
@@ -89,17 +90,23 @@ TEST(Pose, RotationDerivativesMatchFiniteDifferences) {
   const double q[4] = {0.7, -0.3, 0.5, 0.4};
   double R[3][3], dR[4][3][3];
   quat_rotation(q, R, dR);
-  const double h = 1e-6;
-  for (int k = 0; k < 4; ++k) {
-    double qp[4] = {q[0], q[1], q[2], q[3]}, qm[4] = {q[0], q[1], q[2], q[3]};
-    qp[k] += h;
-    qm[k] -= h;
-    double Rp[3][3], Rm[3][3];
-    quat_rotation(qp, Rp, nullptr);
-    quat_rotation(qm, Rm, nullptr);
+  // Output 3 a + b: R[a][b].
+  auto rotation = [](const std::vector<double>& qq) {
+    double Rq[3][3];
+    quat_rotation(qq.data(), Rq, nullptr);
+    std::vector<double> out;
     for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) EXPECT_NEAR(dR[k][a][b], (Rp[a][b] - Rm[a][b]) / (2 * h), 1e-8);
-  }
+      for (int b = 0; b < 3; ++b) out.push_back(Rq[a][b]);
+    return out;
+  };
+  test::GradientCheckOptions fd;
+  fd.step = 1e-6;
+  fd.abs_tol = 1e-8;
+  const test::GradientCheckResult check = test::check_jacobian(
+      rotation, {q[0], q[1], q[2], q[3]}, [&](int64_t i, int64_t k) { return dR[k][i / 3][i % 3]; }, fd);
+  EXPECT_TRUE(test::GradientMatches(check)) << "R[" << check.worst_output / 3 << "][" << check.worst_output % 3
+                                            << "] / q" << check.worst_index % 4;
+  EXPECT_EQ(check.checked, 36);
 }
 
 TEST(Pose, BackwardMatchesFiniteDifferences) {
@@ -126,21 +133,20 @@ TEST(Pose, BackwardMatchesFiniteDifferences) {
     sub.x.push_back(d.x[i]), sub.y.push_back(d.y[i]), sub.z.push_back(d.z[i]);
     Ls.a.push_back(L.a[i]), Ls.b.push_back(L.b[i]), Ls.c.push_back(L.c[i]);
   }
-  const double h = 1e-6;
-  for (int k = 0; k < 4; ++k) {
-    PoseParams pp = p, pm = p;
-    pp.q[k] += h;
-    pm.q[k] -= h;
-    const double fd = (Ls.value(rays_at(pp, sub)) - Ls.value(rays_at(pm, sub))) / (2 * h);
-    EXPECT_NEAR(dq[k], fd, 1e-6 * (1 + std::abs(fd))) << "q " << k;
-  }
-  for (int k = 0; k < 3; ++k) {
-    PoseParams pp = p, pm = p;
-    pp.t[k] += h;
-    pm.t[k] -= h;
-    const double fd = (Ls.value(rays_at(pp, sub)) - Ls.value(rays_at(pm, sub))) / (2 * h);
-    EXPECT_NEAR(dt[k], fd, 1e-6 * (1 + std::abs(fd))) << "t " << k;
-  }
+  // Entries 0-3: q, 4-6: t.
+  test::GradientCheckOptions fd;
+  fd.step = 1e-6;
+  fd.abs_tol = fd.rel_tol = 1e-6;
+  const test::GradientCheckResult check = test::check_partials(
+      7,
+      [&](int64_t k, double delta) {
+        PoseParams pd = p;
+        (k < 4 ? pd.q[k] : pd.t[k - 4]) += delta;
+        return Ls.value(rays_at(pd, sub));
+      },
+      [&](int64_t k) { return k < 4 ? dq[k] : dt[k - 4]; }, fd);
+  EXPECT_TRUE(test::GradientMatches(check)) << (check.worst_index < 4 ? "q " : "t ") << check.worst_index % 4;
+  EXPECT_EQ(check.checked, 7);
   // Scale invariance of the normalised quaternion: d L / d q is orthogonal to q.
   EXPECT_NEAR(dq[0] * p.q[0] + dq[1] * p.q[1] + dq[2] * p.q[2] + dq[3] * p.q[3], 0.0, 1e-9);
 }
