@@ -3,6 +3,8 @@
 #   gradient_check.h  central finite differences against analytic gradients and Jacobians
 #   json_assert.h     parse JSON, then check values by JSON pointer
 #   run_tool.h        run the built tool (UNISLAM_BIN) and capture exit status, stdout, stderr
+#   analytic_room.h   a box room traced exactly into RGB-D frames, and a field fitted to them
+#                     (tracking and mapping tests; needs the slam libraries)
 # unislam_add_test links it into every test; test_support tests the helpers themselves.
 add_library(unislam_test_support INTERFACE)
 target_include_directories(unislam_test_support INTERFACE ${PROJECT_SOURCE_DIR})

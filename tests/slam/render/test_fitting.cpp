@@ -13,6 +13,7 @@
 #include "core/se3.h"
 #include "slam/render/renderer.h"
 #include "slam/tracking/pose.h"
+#include "tests/support/analytic_room.h"
 
 namespace unislam::render {
 namespace {
@@ -21,6 +22,7 @@ using field::FieldOptimizer;
 using field::FieldOptimizerConfig;
 using field::SceneField;
 using field::SceneFieldConfig;
+using test::look_at;
 
 // ---- the analytic scene ---------------------------------------------------------------------
 constexpr double kRoom = 1.0;                      // interior of [-1, 1]^3
@@ -68,18 +70,6 @@ Hit trace(const Vec3d& o, const Vec3d& d) {
 double scene_sdf(const Vec3d& x) {
   const double wall = kRoom - x.cwiseAbs().maxCoeff();
   return std::min(wall, (x - kSphereCentre).norm() - kSphereRadius);
-}
-
-SE3d look_at(const Vec3d& eye, const Vec3d& target) {
-  const Vec3d z = (target - eye).normalized();
-  const Vec3d x = Vec3d(0, 1, 0).cross(z).normalized();
-  const Vec3d y = z.cross(x);
-  SE3d pose = SE3d::Identity();
-  pose.linear().col(0) = x;
-  pose.linear().col(1) = y;
-  pose.linear().col(2) = z;
-  pose.translation() = eye;
-  return pose;
 }
 
 struct Scene {
