@@ -1,114 +1,99 @@
-// The mapper's bundle adjustment on a small analytic scene (a box room, frames traced exactly):
-// a keyframe whose stored pose is off moves towards its true pose, the first keyframe never
-// moves (it fixes the gauge), and with pose optimisation off no pose changes.
+// The mapper on a small analytic scene (tests/support/analytic_room.h: a box room, frames traced
+// exactly): it lowers the rendering loss on its frames; in bundle adjustment a keyframe or
+// current frame whose pose is off moves towards its true pose while the first keyframe (the
+// gauge) and a first current frame never move; with pose optimisation off, or zero iterations,
+// no pose changes.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <memory>
 #include <vector>
 
 #include "core/rng.h"
 #include "core/se3.h"
 #include "slam/mapping/mapper.h"
+#include "tests/support/analytic_room.h"
 
 namespace unislam {
 namespace {
 
-constexpr double kRoom = 1.0;  // interior of [-1, 1]^3
+using field::FieldOptimizer;
+using field::FieldOptimizerConfig;
+using field::SceneField;
 
-PinholeCamera camera() {
-  PinholeCamera c;
-  c.width = 64;
-  c.height = 48;
-  c.fx = c.fy = 45;
-  c.cx = 31.5;
-  c.cy = 23.5;
-  return c;
-}
-
-SE3d look_at(const Vec3d& eye, const Vec3d& target) {
-  const Vec3d z = (target - eye).normalized();
-  const Vec3d x = Vec3d(0, 1, 0).cross(z).normalized();
-  SE3d pose = SE3d::Identity();
-  pose.linear().col(0) = x;
-  pose.linear().col(1) = z.cross(x);
-  pose.linear().col(2) = z;
-  pose.translation() = eye;
-  return pose;
-}
-
-// Exact RGB-D frame of the room's walls (a colour pattern per face) seen from `pose`.
-RgbdFrame trace_frame(const PinholeCamera& cam, const SE3d& pose, int index) {
-  RgbdFrame f;
-  f.index = index;
-  f.color = ImageF(cam.width, cam.height, 3);
-  f.depth_m = DepthImage(cam.width, cam.height, 1);
-  for (int y = 0; y < cam.height; ++y)
-    for (int x = 0; x < cam.width; ++x) {
-      const Vec3d dc = cam.pixel_center_ray(x, y);
-      const Vec3d o = pose.translation(), d = pose.linear() * dc;
-      double t = 1e30;
-      int axis = 0;
-      for (int a = 0; a < 3; ++a) {
-        if (std::abs(d[a]) < 1e-12) continue;
-        const double ta = ((d[a] > 0 ? kRoom : -kRoom) - o[a]) / d[a];
-        if (ta < t) t = ta, axis = a;
-      }
-      const Vec3d p = o + t * d;
-      const double s = 0.5 + 0.3 * std::sin(5 * p[(axis + 1) % 3]) * std::cos(4 * p[(axis + 2) % 3]);
-      f.color.at(x, y, 0) = static_cast<float>(s);
-      f.color.at(x, y, 1) = static_cast<float>(0.3 + 0.2 * axis);
-      f.color.at(x, y, 2) = static_cast<float>(1.0 - s);
-      f.depth_m.at(x, y) = static_cast<float>(t * dc.z());
-    }
-  return f;
-}
-
-field::SceneFieldConfig field_config() {
-  field::SceneFieldConfig c;
-  c.bounds_min_m = {-1.1, -1.1, -1.1};
-  c.bounds_max_m = {1.1, 1.1, 1.1};
-  c.voxel_m = 0.04;
-  c.log2_table_geometry = 14;
-  c.log2_table_appearance = 14;
-  return c;
-}
-
+// Three keyframes of the room at their true poses.
 struct MappedRoom {
-  PinholeCamera cam = camera();
+  PinholeCamera cam = test::room_camera();
   std::vector<SE3d> truth;
   std::vector<RgbdFrame> frames;
-  field::SceneField<float> field{field_config(), 1};
-  field::FieldOptimizer<float> opt{field, field::FieldOptimizerConfig()};
-  render::Renderer<float> renderer;
+  SceneField<float> field{test::room_field_config(), 1};
+  FieldOptimizer<float> opt{field, FieldOptimizerConfig()};
   KeyframeDatabase kfs{0.3};
   Rng rng{4};
 
-  // Three views; the field is first fitted with poses fixed at the truth.
   MappedRoom() {
     for (int k = 0; k < 3; ++k) {
-      const double a = 0.5 * k;
-      truth.push_back(look_at(Vec3d(0.3 * std::cos(a), 0.1 * k, 0.3 * std::sin(a)),
-                              Vec3d(std::cos(a + 1.2), -0.1, std::sin(a + 1.2))));
-      frames.push_back(trace_frame(cam, truth.back(), k));
+      truth.push_back(test::room_view(k));
+      frames.push_back(test::trace_room_frame(cam, truth.back(), k));
       kfs.add(frames.back(), truth.back(), rng);
     }
+  }
+  // Fits the field with every pose fixed at the truth.
+  void fit(int iterations) {
     MapperConfig mc;
     mc.rays = 1024;
     mc.optimize_poses = false;
-    Mapper fit(mc);
-    fit.run(&field, &opt, renderer, &kfs, {0, 1, 2}, nullptr, nullptr, false, cam, 150, rng);
+    Mapper m(mc);
+    render::Renderer<float> renderer;
+    m.run(&field, &opt, renderer, &kfs, {0, 1, 2}, nullptr, nullptr, false, cam, iterations, rng);
   }
 };
 
-SE3d perturbed(const SE3d& pose) {
+SE3d perturbed(const SE3d& pose) {  // 2.7 cm and 1.3 degrees off
   SE3d p = pose;
   p.translation() += Vec3d(0.02, -0.015, 0.01);
   p.linear() = so3_exp(Vec3d(0.0, 0.02, 0.01)) * pose.linear();
   return p;
 }
 
-TEST(Mapper, BundleAdjustmentMovesAPerturbedKeyframeAndNeverTheFirst) {
-  MappedRoom s;
+// The mapping loss and the mean absolute depth error on a fixed set of rays of every frame at its
+// true pose (drawn from a generator seeded with `seed`: the same rays before and after).
+struct HeldOut {
+  double loss = 0, depth_err = 0;
+};
+HeldOut held_out(const MappedRoom& s, uint64_t seed) {
+  const int per_frame = 512;
+  render::RayBatch<float> rays;
+  rays.resize(per_frame * static_cast<int64_t>(s.frames.size()));
+  Rng rng(seed);
+  for (size_t k = 0; k < s.frames.size(); ++k)
+    test::room_rays(s.frames[k], s.cam, s.truth[k], per_frame, rng, &rays, static_cast<int64_t>(k) * per_frame);
+  render::Renderer<float> renderer;
+  HeldOut h;
+  h.loss = renderer.evaluate_loss(s.field, rays, render::LossConfig::mapping(), 1, false).loss;
+  render::RayRenders<float> out;
+  const uint64_t jitter = 1;
+  renderer.render_rays(s.field, rays, &out, &jitter);
+  for (int64_t i = 0; i < rays.size(); ++i) h.depth_err += std::abs(out.depth[i] - rays.depth[i]);
+  h.depth_err /= static_cast<double>(rays.size());
+  return h;
+}
+
+// The room fitted once for the suite (150 mapping iterations of 1024 rays, poses at the truth);
+// each test works on its own copy.
+class MapperOnRoom : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    fitted_ = std::make_unique<MappedRoom>();
+    fitted_->fit(150);
+  }
+  static void TearDownTestSuite() { fitted_.reset(); }
+  static inline std::unique_ptr<MappedRoom> fitted_;
+};
+
+TEST_F(MapperOnRoom, BundleAdjustmentMovesAPerturbedKeyframeAndNeverTheFirst) {
+  MappedRoom s = *fitted_;
   const SE3d start = perturbed(s.truth[2]);
   s.kfs[2].world_from_cam = start;
   const SE3d first = s.kfs[0].world_from_cam;
@@ -116,33 +101,124 @@ TEST(Mapper, BundleAdjustmentMovesAPerturbedKeyframeAndNeverTheFirst) {
   mc.rays = 1024;
   mc.lr_pose = 1e-3;
   Mapper ba(mc);
-  const MapResult r = ba.run(&s.field, &s.opt, s.renderer, &s.kfs, {0, 1, 2}, nullptr, nullptr, false,
-                             s.cam, 60, s.rng);
+  render::Renderer<float> renderer;
+  const MapResult r = ba.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, nullptr, nullptr, false, s.cam, 60, s.rng);
+  EXPECT_EQ(r.iterations, 60);
   EXPECT_EQ(r.poses_optimized, 2);  // keyframes 1 and 2; keyframe 0 fixes the gauge
-  EXPECT_TRUE(s.kfs[0].world_from_cam.isApprox(first, 0.0)) << "the first keyframe moved";
+  EXPECT_EQ(s.kfs[0].world_from_cam.matrix(), first.matrix()) << "the first keyframe moved";
   const double t_before = translation_between(s.truth[2], start);
   const double t_after = translation_between(s.truth[2], s.kfs[2].world_from_cam);
   const double r_before = rotation_angle_between(s.truth[2], start);
   const double r_after = rotation_angle_between(s.truth[2], s.kfs[2].world_from_cam);
-  std::fprintf(stderr, "perturbed keyframe: %.2f -> %.2f mm, %.3f -> %.3f deg\n", t_before * 1e3,
-               t_after * 1e3, r_before * 180 / M_PI, r_after * 180 / M_PI);
+  const double t_kf1 = translation_between(s.truth[1], s.kfs[1].world_from_cam);
+  const double r_kf1 = rotation_angle_between(s.truth[1], s.kfs[1].world_from_cam);
+  std::fprintf(stderr, "perturbed keyframe: %.2f -> %.2f mm, %.3f -> %.3f deg; keyframe 1 (at the truth): %.2f mm, %.3f deg\n",
+               t_before * 1e3, t_after * 1e3, r_before * 180 / M_PI, r_after * 180 / M_PI, t_kf1 * 1e3,
+               r_kf1 * 180 / M_PI);
+  // The map is refitted at the same time and the perturbed keyframe pulls it too, so the pose
+  // does not come all the way back in 60 steps: measured 26.9 -> 12.9 mm, 1.28 -> 0.32 degrees
+  // (the bound leaves 25 %). Keyframe 1, which started at its truth, is pulled along by about
+  // 1 cm; that is printed, not asserted (no analytic bound).
   EXPECT_LT(t_after, 0.6 * t_before);
   EXPECT_LT(r_after, r_before);
 }
 
-TEST(Mapper, WithoutPoseOptimisationNoPoseChanges) {
-  MappedRoom s;
+TEST_F(MapperOnRoom, BundleAdjustmentMovesAPerturbedCurrentFrame) {
+  // The current frame's path: every pixel, its pose optimised with the keyframes'.
+  MappedRoom s = *fitted_;
+  const SE3d start = perturbed(s.truth[2]);
+  SE3d current = start;
+  MapperConfig mc;
+  mc.rays = 1024;
+  Mapper ba(mc);
+  render::Renderer<float> renderer;
+  const MapResult r = ba.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1}, &s.frames[2], &current, false, s.cam, 60, s.rng);
+  EXPECT_EQ(r.poses_optimized, 2);  // keyframe 1 and the current frame
+  const double t_before = translation_between(s.truth[2], start);
+  const double t_after = translation_between(s.truth[2], current);
+  const double r_after = rotation_angle_between(s.truth[2], current);
+  std::fprintf(stderr, "perturbed current frame: %.2f -> %.2f mm, %.3f -> %.3f deg\n", t_before * 1e3,
+               t_after * 1e3, rotation_angle_between(s.truth[2], start) * 180 / M_PI, r_after * 180 / M_PI);
+  // Measured 26.9 -> 14.8 mm, 1.28 -> 0.40 degrees: at least a quarter of the way back, and the
+  // rotation at least halved.
+  EXPECT_LT(t_after, 0.75 * t_before);
+  EXPECT_LT(r_after, 0.5 * rotation_angle_between(s.truth[2], start));
+}
+
+TEST_F(MapperOnRoom, WithoutPoseOptimisationNoPoseChanges) {
+  MappedRoom s = *fitted_;
   s.kfs[2].world_from_cam = perturbed(s.truth[2]);
   std::vector<SE3d> before;
   for (size_t k = 0; k < s.kfs.size(); ++k) before.push_back(s.kfs[k].world_from_cam);
+  const SE3d current_before = perturbed(s.truth[1]);
+  SE3d current = current_before;
   MapperConfig mc;
   mc.rays = 1024;
   mc.optimize_poses = false;
   Mapper m(mc);
-  const MapResult r = m.run(&s.field, &s.opt, s.renderer, &s.kfs, {0, 1, 2}, nullptr, nullptr, false, s.cam, 20, s.rng);
+  render::Renderer<float> renderer;
+  const MapResult r =
+      m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, &s.frames[1], &current, false, s.cam, 20, s.rng);
+  EXPECT_EQ(r.iterations, 20);
   EXPECT_EQ(r.poses_optimized, 0);
   for (size_t k = 0; k < s.kfs.size(); ++k)
-    EXPECT_TRUE(s.kfs[k].world_from_cam.isApprox(before[k], 0.0)) << "keyframe " << k;
+    EXPECT_EQ(s.kfs[k].world_from_cam.matrix(), before[k].matrix()) << "keyframe " << k;
+  EXPECT_EQ(current.matrix(), current_before.matrix()) << "the current frame moved";
+}
+
+// From a fresh field: mapping lowers the loss and the depth error on held-out rays of its frames.
+TEST(Mapper, ReducesTheRenderingLossOnItsFrames) {
+  MappedRoom s;
+  const HeldOut before = held_out(s, 21);
+  MapperConfig mc;
+  mc.rays = 1024;
+  mc.optimize_poses = false;
+  Mapper m(mc);
+  render::Renderer<float> renderer;
+  const MapResult r = m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, nullptr, nullptr, false, s.cam, 60, s.rng);
+  const HeldOut after = held_out(s, 21);
+  std::fprintf(stderr, "held-out loss %.5f -> %.5f, mean |depth error| %.1f -> %.1f mm; mapper loss %.5f -> %.5f\n",
+               before.loss, after.loss, before.depth_err * 1e3, after.depth_err * 1e3, r.first_loss, r.last_loss);
+  EXPECT_EQ(r.iterations, 60);
+  EXPECT_EQ(r.rays_per_iteration, 1024);
+  // A fresh field renders no surface (mean depth error ~1 m); 60 iterations place the walls:
+  // measured loss 4.13 -> 0.0050 (1/800) and depth error 997 -> 14 mm. The bounds: a hundredth of
+  // the loss, and the walls within 5 cm on average (the 4 cm voxels of the finest level).
+  EXPECT_LT(after.loss, 0.01 * before.loss);
+  EXPECT_LT(after.depth_err, 0.05);
+  EXPECT_LT(r.last_loss, r.first_loss);
+}
+
+// The very first frame as the current frame fixes the gauge: with pose optimisation on, its pose
+// is not optimised and comes back bit for bit.
+TEST(Mapper, TheFirstFrameIsNeverMoved) {
+  MappedRoom s;
+  KeyframeDatabase none;
+  SE3d current = s.truth[0];
+  MapperConfig mc;
+  mc.rays = 256;
+  Mapper m(mc);
+  render::Renderer<float> renderer;
+  const MapResult r = m.run(&s.field, &s.opt, renderer, &none, {}, &s.frames[0], &current, true, s.cam, 5, s.rng);
+  EXPECT_EQ(r.iterations, 5);
+  EXPECT_EQ(r.poses_optimized, 0);
+  EXPECT_EQ(current.matrix(), s.truth[0].matrix());
+}
+
+TEST(Mapper, ZeroIterationsChangeNothing) {
+  MappedRoom s;
+  const std::vector<float> params = s.field.params();
+  SE3d current = perturbed(s.truth[1]);
+  const SE3d current_before = current;
+  s.kfs[2].world_from_cam = perturbed(s.truth[2]);
+  const SE3d kf2 = s.kfs[2].world_from_cam;
+  Mapper m(MapperConfig{});
+  render::Renderer<float> renderer;
+  const MapResult r = m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, &s.frames[1], &current, false, s.cam, 0, s.rng);
+  EXPECT_EQ(r.iterations, 0);
+  EXPECT_EQ(s.field.params(), params);
+  EXPECT_EQ(current.matrix(), current_before.matrix());
+  EXPECT_EQ(s.kfs[2].world_from_cam.matrix(), kf2.matrix());
 }
 
 }  // namespace
