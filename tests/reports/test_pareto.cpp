@@ -3,10 +3,7 @@
 // and errors that name the run directory (library and, when the tool is built, `unislam report
 // --pareto` with its exit codes).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -16,6 +13,8 @@
 #include "core/image_io.h"
 #include "reports/pareto.h"
 #include "slam/system/run_stats.h"
+#include "tests/support/run_tool.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam {
 namespace {
@@ -69,12 +68,6 @@ TEST(ParetoFront, MatchesBruteForceOracleOnRandomPoints) {
 
 class ParetoStudyTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    root_ = (fs::temp_directory_path() / ("unislam_pareto_" + std::to_string(::getpid()))).string();
-    fs::remove_all(root_);
-  }
-  void TearDown() override { fs::remove_all(root_); }
-
   // A run directory as `unislam run` + `unislam eval ... --json` write it (metres, fractions);
   // a negative accuracy leaves out metrics/mesh.json, a negative ATE metrics/traj.json.
   std::string make_run(const std::string& name, const std::string& label, const std::string& scene, double fps,
@@ -114,7 +107,8 @@ class ParetoStudyTest : public ::testing::Test {
     r.push_back(rec(make_run("partial-room-0", "partial", "room", 20.0, 0.001, 0.001)));
     return r;
   }
-  std::string root_;
+  const test::TempDir tmp_;
+  const std::string root_ = tmp_.path();
 };
 
 TEST_F(ParetoStudyTest, MedianPerSceneAndConservativeAggregate) {
@@ -245,13 +239,8 @@ TEST_F(ParetoStudyTest, RunsWithoutSpeedOrTrackingErrorAreNamed) {
 #ifdef UNISLAM_BIN
 // The tool's exit status and output (stdout and stderr together).
 std::pair<int, std::string> run_tool(const std::string& args) {
-  const std::string cmd = std::string(UNISLAM_BIN) + " " + args + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[512];
-  while (p && std::fgets(buf, sizeof(buf), p)) out += buf;
-  const int status = p ? ::pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  const test::ToolRun r = test::run_unislam(args);
+  return {r.rc, r.out + r.err};
 }
 
 TEST_F(ParetoStudyTest, ReportCommandWritesTheStudyAndNamesBadRuns) {
