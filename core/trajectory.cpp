@@ -106,6 +106,36 @@ Result<Trajectory> parse_trajectory(const std::string& text, TrajectoryFormat fo
   return traj;
 }
 
+Result<TrajectoryFormat> detect_trajectory_format_text(const std::string& text, const std::string& path,
+                                                       const std::string& override_hint) {
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const size_t first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    std::istringstream ss(line);
+    std::string tok;
+    int n = 0;
+    while (ss >> tok) ++n;
+    if (n == 8) return TrajectoryFormat::kTum;
+    if (n == 12) return TrajectoryFormat::kKitti;
+    if (n == 16) return TrajectoryFormat::kReplica;
+    return error_at(path, line_no,
+                    "cannot tell the trajectory format from " + std::to_string(n) +
+                        " values (tum has 8, kitti 12, replica 16)" +
+                        (override_hint.empty() ? std::string() : "; " + override_hint));
+  }
+  return error_at(path, "trajectory file has no poses");
+}
+
+Result<TrajectoryFormat> detect_trajectory_format(const std::string& path, const std::string& override_hint) {
+  auto text = read_file(path);
+  if (!text) return text.status();
+  return detect_trajectory_format_text(*text, path, override_hint);
+}
+
 Result<Trajectory> read_trajectory(const std::string& path, TrajectoryFormat format) {
   auto text = read_file(path);
   if (!text) return text.status();

@@ -32,6 +32,15 @@ struct Trajectory {
   size_t count_non_finite() const;
 };
 
+// The format from the number of whitespace-separated values on the first data line (blank and
+// '#' lines skipped): tum 8, kitti 12, replica 16. The error names the file and line;
+// `override_hint` (how the caller names the format explicitly, e.g. a command-line flag) is
+// appended to it when the count fits no format.
+Result<TrajectoryFormat> detect_trajectory_format(const std::string& path, const std::string& override_hint = "");
+// The same on text already in memory; `path` only names the source in messages.
+Result<TrajectoryFormat> detect_trajectory_format_text(const std::string& text, const std::string& path,
+                                                       const std::string& override_hint = "");
+
 Result<Trajectory> read_trajectory(const std::string& path, TrajectoryFormat format);
 // Parses text already in memory; `path` only names the source in messages.
 Result<Trajectory> parse_trajectory(const std::string& text, TrajectoryFormat format,
