@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "core/mesh.h"
 #include "eval/knn.h"
 
 namespace unislam::eval {
@@ -69,6 +70,12 @@ IcpResult icp_point_to_point(const std::vector<Vec3f>& source, const std::vector
         std::abs(prev.rmse - m.rmse) < opt.relative_rmse)
       break;
   }
+  return r;
+}
+
+IcpResult align_mesh_icp(TriangleMesh* rec, const TriangleMesh& gt, const IcpOptions& opt) {
+  const IcpResult r = icp_point_to_point(rec->vertices, gt.vertices, opt);
+  rec->transform(r.target_from_source);
   return r;
 }
 

@@ -1,4 +1,4 @@
-// Point-to-point ICP (eval-protocols.md: reconstruction vertices to ground-truth vertices, max
+// Point-to-point ICP (docs/evaluation.md: reconstruction vertices to ground-truth vertices, max
 // correspondence 0.1 m, identity start, 30 iterations), following Open3D's registration_icp with
 // TransformationEstimationPointToPoint and its default convergence test (relative fitness and
 // inlier RMSE changes < 1e-6), which the reference scripts call.
@@ -7,6 +7,10 @@
 #include <vector>
 
 #include "core/se3.h"
+
+namespace unislam {
+struct TriangleMesh;
+}
 
 namespace unislam::eval {
 
@@ -26,5 +30,9 @@ struct IcpResult {
 
 IcpResult icp_point_to_point(const std::vector<Vec3f>& source, const std::vector<Vec3f>& target,
                              const IcpOptions& opt);
+
+// The protocols' alignment step before mesh metrics and Depth L1: ICP of the reconstruction's
+// vertices onto the ground truth's, then the reconstruction moved by the transform found.
+IcpResult align_mesh_icp(TriangleMesh* rec, const TriangleMesh& gt, const IcpOptions& opt);
 
 }  // namespace unislam::eval

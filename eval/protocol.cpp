@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 
 namespace unislam::eval {
 
@@ -211,6 +212,16 @@ Result<EvalProtocol> protocol_from_json(const json& j) {
   }
   const std::string problem = validate(p);
   if (!problem.empty()) return Status::Error("protocol: " + problem);
+  return p;
+}
+
+Result<EvalProtocol> protocol_with_overrides(const std::string& name, const std::vector<std::string>& overrides) {
+  auto p = protocol_preset(name);
+  if (!p.ok()) return p.status();
+  for (const auto& o : overrides) {
+    const Status s = override_protocol(&*p, o);
+    if (!s.ok()) return s;
+  }
   return p;
 }
 

@@ -1,10 +1,10 @@
-// Named evaluation protocols (eval-protocols.md, Named protocols): one struct with every
+// Named evaluation protocols (docs/evaluation.md, Protocols): one struct with every
 // parameter of every metric, presets `nice-slam`, `co-slam`, `uni-slam`, and per-field
 // overrides by dotted key (e.g. "culling.occlusion_eps_m=0.05").
 #pragma once
 
 #include <cstdint>
-#include <nlohmann/json.hpp>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -37,6 +37,8 @@ struct EvalProtocol {
 std::vector<std::string> protocol_names();
 // nice-slam | co-slam | uni-slam; error listing the names otherwise.
 Result<EvalProtocol> protocol_preset(const std::string& name);
+// The preset with each "key.path=value" override applied in order (the first error is returned).
+Result<EvalProtocol> protocol_with_overrides(const std::string& name, const std::vector<std::string>& overrides);
 
 nlohmann::json to_json(const EvalProtocol& p);
 // Strict: every key must be known (the message names an unknown key).

@@ -2,27 +2,11 @@
 // each metric reports counts of 0 instead of NaN.
 #include "eval/result_json.h"
 
-#include <filesystem>
-
 #include "core/fileutil.h"
 
 namespace unislam::eval {
 
 using nlohmann::json;
-
-Result<InputFile> describe_input(const std::string& role, const std::string& path) {
-  InputFile f;
-  f.role = role;
-  f.path = path;
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(path, ec);
-  if (ec) return error_at(path, "cannot read the file (" + ec.message() + ")");
-  f.size_bytes = size;
-  auto h = sha256_file(path);
-  if (!h.ok()) return h.status();
-  f.sha256 = *h;
-  return f;
-}
 
 json result_header(const std::string& metric, const EvalProtocol* protocol, const std::vector<InputFile>& inputs) {
   json j;
@@ -38,6 +22,12 @@ json result_header(const std::string& metric, const EvalProtocol* protocol, cons
     in.push_back({{"role", f.role}, {"path", f.path}, {"size_bytes", f.size_bytes}, {"sha256", f.sha256}});
   j["inputs"] = in;
   return j;
+}
+
+std::string format_result_json(const json& j) { return j.dump(2) + "\n"; }
+
+Status write_result_json(const std::string& path, const json& j) {
+  return write_file_atomic(path, format_result_json(j));
 }
 
 json to_json(const ErrorStats& s) {

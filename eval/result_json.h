@@ -1,5 +1,5 @@
 // Result files: every result JSON records the tool version, protocol (all parameters), seed and
-// the input files' sizes and SHA-256 hashes (eval-protocols.md, first paragraph).
+// the input files' sizes and SHA-256 hashes (docs/evaluation.md).
 #pragma once
 
 #include <cstdint>
@@ -11,6 +11,7 @@
 #include "eval/culling.h"
 #include "eval/depth_l1.h"
 #include "eval/icp.h"
+#include "eval/input_file.h"
 #include "eval/protocol.h"
 #include "eval/recon_metrics.h"
 #include "eval/stats.h"
@@ -18,18 +19,15 @@
 
 namespace unislam::eval {
 
-struct InputFile {
-  std::string role;  // "gt", "est", "rec", "poses", ...
-  std::string path;
-  uint64_t size_bytes = 0;
-  std::string sha256;
-};
-// Error when the file cannot be read.
-Result<InputFile> describe_input(const std::string& role, const std::string& path);
-
 // {"tool", "version", "metric", "protocol" (when given), "seed", "inputs"}.
 nlohmann::json result_header(const std::string& metric, const EvalProtocol* protocol,
                              const std::vector<InputFile>& inputs);
+
+// The text of a result file: `j` indented by 2, one trailing newline. `unislam eval --json` prints
+// exactly this and `unislam demo` writes it, so the demo's metrics files equal what a user gets.
+std::string format_result_json(const nlohmann::json& j);
+// format_result_json(j) written atomically to `path` (parent folders created).
+Status write_result_json(const std::string& path, const nlohmann::json& j);
 
 nlohmann::json to_json(const ErrorStats& s);
 nlohmann::json to_json(const Association& a);
