@@ -21,5 +21,7 @@ unislam_add_command(cmd_dataset.cpp unislam_datasets)
 unislam_add_command(cmd_synth.cpp unislam_synth)
 unislam_add_command(cmd_run.cpp unislam_system unislam_tracking unislam_mesh unislam_datasets)
 unislam_add_command(cmd_eval.cpp unislam_eval unislam_datasets)
+# The culling cameras of `eval mesh`, which `demo` uses as well.
+unislam_add_command(eval_cameras.cpp unislam_eval unislam_datasets)
 unislam_add_command(cmd_report.cpp unislam_reports)
 unislam_add_command(cmd_demo.cpp unislam_synth unislam_system unislam_tracking unislam_reports unislam_datasets unislam_eval)

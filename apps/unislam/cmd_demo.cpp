@@ -1,20 +1,22 @@
 // `unislam demo`: the main job on the embedded default. Synthesises small scenes (clean and
-// degraded), runs the SLAM, scores each run with `unislam eval ... --json` under the co-slam
-// protocol (the same binary, so the metrics files are exactly what a user gets), and writes
-// DIR/report.md with the tables and pictures.
-#include <unistd.h>
-
+// degraded), runs the SLAM, scores each run under the co-slam protocol with the eval library's
+// pipelines (the functions and JSON writer behind `unislam eval ... --json`, so the metrics files
+// are exactly what a user gets), and writes DIR/report.md with the tables and pictures.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <ctime>
+#include <exception>
 #include <filesystem>
+#include <fstream>
+#include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "apps/unislam/commands.h"
+#include "apps/unislam/eval_cameras.h"
 #include "core/fileutil.h"
 #include "core/image_io.h"
 #include "core/log.h"
@@ -24,6 +26,12 @@
 #include "core/trajectory.h"
 #include "datasets/dataset.h"
 #include "datasets/synth/sequence.h"
+#include "eval/depth_pipeline.h"
+#include "eval/mesh_pipeline.h"
+#include "eval/protocol.h"
+#include "eval/render_pipeline.h"
+#include "eval/result_json.h"
+#include "eval/traj_pipeline.h"
 #include "reports/figures.h"
 #include "reports/reference.h"
 #include "reports/run_report.h"
@@ -46,32 +54,38 @@ struct DemoArgs {
   std::vector<std::string> sets;
 };
 
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
+// One evaluation's result file, or why there is none.
+using EvalJson = std::function<Result<nlohmann::json>()>;
+
+template <class R>
+Result<nlohmann::json> as_json(const Result<R>& r) {
+  if (!r.ok()) return r.status();
+  return eval::to_json(*r);
 }
 
-std::string self_exe() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("unislam") : p.string();
-}
-
-// Runs `unislam ARGS --json` writing stdout to `json_path` atomically; false (and a warning)
-// when the evaluation fails, so the report can say which metric is missing and why.
-bool eval_to_file(const std::string& args, const std::string& json_path, const std::string& log_path) {
-  const std::string tmp = temp_path_for(json_path);
-  const std::string cmd = quote(self_exe()) + " --log-level warning " + args + " --json > " + quote(tmp) + " 2>> " +
-                          quote(log_path);
-  const int rc = std::system(cmd.c_str());
-  if (rc != 0) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    log_warning("evaluation failed (see " + log_path + "): unislam " + args);
-    return false;
+// Runs `evaluate` and writes its JSON to `json_path` (eval::write_result_json: the bytes
+// `unislam eval ... --json` prints). On failure the message goes to `log_path`, as the command
+// line prints it, and false is returned, so the report can say which metric is missing and why
+// while the other metrics are still computed.
+bool eval_to_file(const std::string& what, const EvalJson& evaluate, const std::string& json_path,
+                  const std::string& log_path) {
+  std::ofstream log(log_path, std::ios::app);  // created even when every evaluation succeeds
+  std::string error;
+  try {
+    auto j = evaluate();
+    if (j.ok()) {
+      const Status s = eval::write_result_json(json_path, *j);
+      if (s.ok()) return true;
+      error = "error: " + s.message();
+    } else {
+      error = "error: " + j.status().message();
+    }
+  } catch (const std::exception& e) {
+    error = std::string("internal error: ") + e.what();
   }
-  return commit_temp(tmp, json_path).ok();
+  log << "unislam: " << error << "\n";
+  log_warning("evaluation failed (see " + log_path + "): " + what);
+  return false;
 }
 
 std::string latest_render(const std::string& dir) {
@@ -137,27 +151,49 @@ int demo_command(const DemoArgs& a) {
     };
     ok_or_throw(run_slam(opt, *src, run, control));
     bar.finish();
-    // 3. Evaluate with the public subcommands.
+    // 3. Evaluate with the pipelines behind `unislam eval`.
     log_info("demo: evaluating " + v.name + " (protocol co-slam)");
     ok_or_throw(ensure_dir(run + "/metrics"));
-    eval_to_file("eval traj --gt " + quote(data + "/traj.txt") + " --gt-format replica --est " + quote(run + "/traj.txt") +
-                     " --est-format replica",
-                 run + "/metrics/traj.json", log_path);
+    const EvalJson traj_json = [&]() -> Result<nlohmann::json> {
+      const eval::TrajEvalInputs in{data + "/traj.txt", run + "/traj.txt", "replica", "replica"};
+      return as_json(eval::evaluate_trajectory_files(in, eval::TrajEvalProtocol{}));
+    };
+    eval_to_file("eval traj of " + run + "/traj.txt", traj_json, run + "/metrics/traj.json", log_path);
     if (fs::exists(run + "/mesh.ply")) {
       // Depth L1 renders the culled meshes (as the reference scripts do): the raw marching-cubes
       // mesh also holds surfaces the cameras never saw.
       const std::string culled = run + "/metrics/culled";
-      if (eval_to_file("eval mesh --gt " + quote(data + "/mesh.ply") + " --rec " + quote(run + "/mesh.ply") +
-                           " --protocol co-slam --data " + quote(data) + " --seed " + std::to_string(a.seed) +
-                           " --save-culled " + quote(culled),
-                       run + "/metrics/mesh.json", log_path))
-        eval_to_file("eval depth-l1 --gt " + quote(culled + "/gt_culled.ply") + " --rec " +
-                         quote(culled + "/rec_culled.ply") + " --protocol co-slam --views " +
-                         std::to_string(a.depth_views) + " --seed " + std::to_string(a.seed),
-                     run + "/metrics/depth_l1.json", log_path);
+      const EvalJson mesh_json = [&]() -> Result<nlohmann::json> {
+        auto p = eval::protocol_preset("co-slam");
+        if (!p.ok()) return p.status();
+        p->seed = a.seed;
+        eval::MeshEvalInputs in;
+        in.gt_path = data + "/mesh.ply";
+        in.rec_path = run + "/mesh.ply";
+        in.save_culled_dir = culled;
+        auto cams = dataset_culling_cameras(data, "auto");
+        if (!cams.ok()) return cams.status();
+        in.cameras = std::move(cams).value();
+        return as_json(eval::evaluate_mesh(in, *p));
+      };
+      const EvalJson depth_json = [&]() -> Result<nlohmann::json> {
+        auto p = eval::protocol_preset("co-slam");
+        if (!p.ok()) return p.status();
+        p->seed = a.seed;
+        // As `eval depth-l1 --views N` treats N (negative: the protocol's count), with its
+        // message, which is what eval.log has always said for --depth-views 0.
+        if (a.depth_views == 0) return Status::Error("--views must be > 0");
+        if (a.depth_views > 0) p->depth_l1.views = a.depth_views;
+        const eval::DepthEvalInputs in{culled + "/gt_culled.ply", culled + "/rec_culled.ply"};
+        return as_json(eval::evaluate_depth_l1(in, *p));
+      };
+      if (eval_to_file("eval mesh of " + run + "/mesh.ply", mesh_json, run + "/metrics/mesh.json", log_path))
+        eval_to_file("eval depth-l1 of " + culled, depth_json, run + "/metrics/depth_l1.json", log_path);
     }
-    eval_to_file("eval render --gt-dir " + quote(data + "/results") + " --est-dir " + quote(run + "/renders/color"),
-                 run + "/metrics/render.json", log_path);
+    const EvalJson render_json = [&]() -> Result<nlohmann::json> {
+      return as_json(eval::evaluate_renders({data + "/results", run + "/renders/color"}));
+    };
+    eval_to_file("eval render of " + run + "/renders/color", render_json, run + "/metrics/render.json", log_path);
     records.push_back(value_or_throw(read_run_dir(run)));
     records.back().scene = v.name;
 

@@ -1,0 +1,23 @@
+// Where `unislam eval mesh` and `unislam demo` get the cameras that cull both meshes: a dataset
+// folder (ground-truth poses, intrinsics and sensor depth), or a trajectory with a cam.json; plus
+// observation-only virtual cameras. Kept beside the commands because they need the dataset
+// loaders, which the eval library does not depend on.
+#pragma once
+
+#include <string>
+
+#include "core/status.h"
+#include "eval/mesh_pipeline.h"
+
+namespace unislam::app {
+
+// The dataset's valid ground-truth poses (in groundtruth.txt's frame, as the ground-truth mesh),
+// its intrinsics and depth images. `type`: replica|tum|scannet|synthetic|auto.
+Result<eval::MeshCameras> dataset_culling_cameras(const std::string& dir, const std::string& type);
+// The finite poses of `traj` (format as eval::load_trajectory) with the intrinsics of `cam_json`.
+Result<eval::MeshCameras> trajectory_culling_cameras(const std::string& traj, const std::string& traj_format,
+                                                     const std::string& cam_json);
+// Adds the poses of `path` (one 4x4 per line) as virtual cameras.
+Status add_virtual_cameras(const std::string& path, eval::MeshCameras* cams);
+
+}  // namespace unislam::app
