@@ -8,6 +8,10 @@
 
 #include "core/se3.h"
 
+namespace unislam {
+struct TriangleMesh;
+}
+
 namespace unislam::eval {
 
 struct IcpOptions {
@@ -26,5 +30,9 @@ struct IcpResult {
 
 IcpResult icp_point_to_point(const std::vector<Vec3f>& source, const std::vector<Vec3f>& target,
                              const IcpOptions& opt);
+
+// The protocols' alignment step before mesh metrics and Depth L1: ICP of the reconstruction's
+// vertices onto the ground truth's, then the reconstruction moved by the transform found.
+IcpResult align_mesh_icp(TriangleMesh* rec, const TriangleMesh& gt, const IcpOptions& opt);
 
 }  // namespace unislam::eval
