@@ -68,13 +68,13 @@ PinholeCamera PinholeCamera::cropped(int edge) const {
   return c;
 }
 
-std::string PinholeCamera::validate() const {
+Status PinholeCamera::Check() const {
   if (width <= 0 || height <= 0)
-    return "image size must be positive, got " + std::to_string(width) + "x" + std::to_string(height);
+    return Status::Error("image size must be positive, got " + std::to_string(width) + "x" + std::to_string(height));
   if (!(fx > 0) || !(fy > 0) || !std::isfinite(fx) || !std::isfinite(fy))
-    return "focal lengths must be positive and finite";
-  if (!std::isfinite(cx) || !std::isfinite(cy)) return "principal point must be finite";
-  return "";
+    return Status::Error("focal lengths must be positive and finite");
+  if (!std::isfinite(cx) || !std::isfinite(cy)) return Status::Error("principal point must be finite");
+  return Status::Ok();
 }
 
 }  // namespace unislam

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/se3.h"
+#include "core/status.h"
 
 namespace unislam {
 
@@ -39,7 +40,7 @@ struct PinholeCamera {
   PinholeCamera scaled(double sx, double sy) const;
   PinholeCamera cropped(int edge) const;
   // Empty when valid, else what is wrong (non-positive size or focal, non-finite values).
-  std::string validate() const;
+  Status Check() const;
 };
 
 }  // namespace unislam

@@ -12,19 +12,19 @@
 
 namespace unislam {
 
-std::string TriangleMesh::validate() const {
+Status TriangleMesh::Check() const {
   for (size_t i = 0; i < vertices.size(); ++i)
-    if (!vertices[i].allFinite()) return "vertex " + std::to_string(i) + " is not finite";
+    if (!vertices[i].allFinite()) return Status::Error("vertex " + std::to_string(i) + " is not finite");
   const int64_t n = static_cast<int64_t>(vertices.size());
   for (size_t f = 0; f < faces.size(); ++f)
     for (int k = 0; k < 3; ++k)
       if (faces[f][k] < 0 || faces[f][k] >= n)
-        return "face " + std::to_string(f) + " references vertex " + std::to_string(faces[f][k]) +
-               " but the mesh has " + std::to_string(n) + " vertices";
+        return Status::Error("face " + std::to_string(f) + " references vertex " + std::to_string(faces[f][k]) +
+               " but the mesh has " + std::to_string(n) + " vertices");
   if (!colors.empty() && colors.size() != vertices.size())
-    return "colour count " + std::to_string(colors.size()) + " differs from vertex count " +
-           std::to_string(vertices.size());
-  return "";
+    return Status::Error("colour count " + std::to_string(colors.size()) + " differs from vertex count " +
+           std::to_string(vertices.size()));
+  return Status::Ok();
 }
 
 double TriangleMesh::area() const {
@@ -446,13 +446,13 @@ Result<TriangleMesh> read_ply(const std::string& path) {
       }
     }
   }
-  const std::string problem = mesh.validate();
+  const std::string problem = mesh.Check().message();
   if (!problem.empty()) return error_at(path, problem);
   return mesh;
 }
 
 Status write_ply(const std::string& path, const TriangleMesh& mesh, PlyEncoding encoding) {
-  const std::string problem = mesh.validate();
+  const std::string problem = mesh.Check().message();
   UNISLAM_CHECK(problem.empty(), "write_ply of an invalid mesh: " + problem);
   const bool colored = mesh.has_colors();
   std::string out;

@@ -23,7 +23,7 @@ struct TriangleMesh {
   bool has_colors() const { return !colors.empty() && colors.size() == vertices.size(); }
   bool empty() const { return vertices.empty() || faces.empty(); }
   // Empty when the mesh is usable: finite vertices, indices in range, colour count matching.
-  std::string validate() const;
+  Status Check() const;
   // Total surface area in m^2.
   double area() const;
   // Axis-aligned bounds; (inf, -inf) for an empty mesh.

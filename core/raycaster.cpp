@@ -25,7 +25,7 @@ struct RayCaster::Impl {
 };
 
 RayCaster::RayCaster(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
-  const std::string problem = mesh.validate();
+  const std::string problem = mesh.Check().message();
   UNISLAM_CHECK(problem.empty(), "RayCaster needs a valid mesh: " + problem);
   impl_->vertices = mesh.vertices;
   impl_->faces = mesh.faces;
@@ -106,7 +106,7 @@ std::vector<RayHit> RayCaster::cast(const std::vector<Ray>& rays) const {
 
 CameraRender RayCaster::render(const PinholeCamera& cam, const SE3d& world_from_cam,
                                const CameraRenderOptions& opt) const {
-  const std::string problem = cam.validate();
+  const std::string problem = cam.Check().message();
   UNISLAM_CHECK(problem.empty(), "RayCaster::render needs a valid camera: " + problem);
   const int w = cam.width, h = cam.height;
   CameraRender out;

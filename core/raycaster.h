@@ -55,7 +55,7 @@ struct ClosestPoint {
 
 class RayCaster {
  public:
-  // Builds the BVH. The mesh must pass TriangleMesh::validate() (a contract).
+  // Builds the BVH. The mesh must pass TriangleMesh::Check() (a contract).
   explicit RayCaster(const TriangleMesh& mesh);
   ~RayCaster();
   RayCaster(RayCaster&&) noexcept;

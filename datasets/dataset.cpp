@@ -27,7 +27,7 @@ Result<DatasetType> detect_dataset_type(const std::string& root) {
 
 Result<std::unique_ptr<FrameSource>> open_dataset(const std::string& root, DatasetType type,
                                                   const DatasetOptions& options) {
-  Status s = options.validate();
+  Status s = options.Check();
   if (!s) return s;
   switch (type) {
     case DatasetType::kReplica: return open_replica(root, options, /*synthetic=*/false);

@@ -24,7 +24,7 @@ std::string to_string(DatasetType type) {
   return "?";
 }
 
-Status DatasetOptions::validate() const {
+Status DatasetOptions::Check() const {
   auto bad = [](const std::string& field, const std::string& what) {
     return Status::Error("dataset option " + field + ": " + what);
   };
@@ -32,7 +32,7 @@ Status DatasetOptions::validate() const {
     return bad("depth_scale", "expected a positive number of raw units per metre, got " +
                                   std::to_string(*depth_scale));
   if (intrinsics) {
-    const std::string e = intrinsics->validate();
+    const std::string e = intrinsics->Check().message();
     if (!e.empty()) return bad("intrinsics", e);
   }
   if (resize_width < 0 || resize_height < 0 || (resize_width == 0) != (resize_height == 0))

@@ -46,7 +46,7 @@ struct DatasetOptions {
   int prefetch_frames = 0;
 
   // OK, or an error naming the offending field and the accepted range.
-  Status validate() const;
+  Status Check() const;
 };
 
 }  // namespace unislam

@@ -69,7 +69,7 @@ Result<CamJson> read_cam_json(const std::string& path) {
     if (!(scale > 0)) return error_at(path, "depth_scale must be positive (raw units per metre)");
     out.depth_scale = scale;
   }
-  const std::string bad = c.validate();
+  const std::string bad = c.Check().message();
   if (!bad.empty()) return error_at(path, "invalid intrinsics: " + bad);
   static const char* known[] = {"width", "height", "fx", "fy", "cx", "cy", "depth_scale",
                                 "k1", "k2", "p1", "p2", "k3"};

@@ -200,10 +200,10 @@ class SequenceSource final : public FrameSource {
 
 Result<std::unique_ptr<FrameSource>> make_sequence_source(SequenceSpec spec,
                                                           const DatasetOptions& options) {
-  Status s = options.validate();
+  Status s = options.Check();
   if (!s) return s;
   const std::string what_cam = spec.intrinsics_source;
-  const std::string bad_cam = spec.native_camera.validate();
+  const std::string bad_cam = spec.native_camera.Check().message();
   if (!bad_cam.empty()) return error_at(what_cam, "invalid intrinsics: " + bad_cam);
   if (!(std::isfinite(spec.depth_scale) && spec.depth_scale > 0))
     return error_at(spec.summary.root, "depth scale must be a positive number, got " +

@@ -205,13 +205,13 @@ Status visibility_occlusion(const TriangleMesh& mesh, const CullingCameras& cams
 
 Result<VertexVisibility> vertex_visibility(const TriangleMesh& mesh, const CullingCameras& cams,
                                            const CullingOptions& opt) {
-  const std::string problem = mesh.validate();
+  const std::string problem = mesh.Check().message();
   if (!problem.empty()) return Status::Error("cannot cull the mesh: " + problem);
   if (opt.frame_stride < 1) return Status::Error("culling frame stride must be >= 1");
   if (opt.mode != CullingMode::kNone) {
     PinholeCamera k = cams.camera;
     k.distortion = Distortion();
-    const std::string cam_problem = k.validate();
+    const std::string cam_problem = k.Check().message();
     if (!cam_problem.empty()) return Status::Error("culling camera: " + cam_problem);
     if (cams.world_from_cam.empty()) return Status::Error("culling needs at least one camera pose");
     for (size_t f = 0; f < cams.world_from_cam.size(); ++f)
@@ -240,7 +240,7 @@ Result<VertexVisibility> vertex_visibility(const TriangleMesh& mesh, const Culli
 }
 
 Result<CullingResult> cull_mesh(const TriangleMesh& input, const CullingCameras& cams, const CullingOptions& opt) {
-  const std::string problem = input.validate();
+  const std::string problem = input.Check().message();
   if (!problem.empty()) return Status::Error("cannot cull the mesh: " + problem);
   TriangleMesh subdivided;
   const TriangleMesh* mesh = &input;

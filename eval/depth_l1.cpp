@@ -91,7 +91,7 @@ Result<DepthL1Result> depth_l1(const TriangleMesh& gt, const TriangleMesh& rec, 
   if (!st.ok()) return st;
   if (views.empty()) return Status::Error("depth-l1: no views");
   const PinholeCamera k = opt.camera();
-  const std::string cam_problem = k.validate();
+  const std::string cam_problem = k.Check().message();
   if (!cam_problem.empty()) return Status::Error("depth-l1 camera: " + cam_problem);
   const RayCaster rc_gt(gt), rc_rec(rec);
   CameraRenderOptions ro;

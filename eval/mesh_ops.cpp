@@ -18,7 +18,7 @@ Status check_eval_mesh(const TriangleMesh& mesh, const std::string& what) {
   if (mesh.vertices.empty() || mesh.faces.empty())
     return Status::Error(what + ": the mesh is empty (" + std::to_string(mesh.vertices.size()) + " vertices, " +
                          std::to_string(mesh.faces.size()) + " faces); expected a triangle mesh");
-  const std::string problem = mesh.validate();
+  const std::string problem = mesh.Check().message();
   if (!problem.empty()) return Status::Error(what + ": " + problem);
   return Status::Ok();
 }

@@ -210,8 +210,7 @@ Result<EvalProtocol> protocol_from_json(const json& j) {
   } catch (const json::exception& e) {
     return Status::Error(std::string("protocol: wrong value type: ") + e.what());
   }
-  const std::string problem = validate(p);
-  if (!problem.empty()) return Status::Error("protocol: " + problem);
+  if (Status c = p.Check(); !c.ok()) return Status::Error("protocol: " + c.message());
   return p;
 }
 
@@ -258,17 +257,17 @@ Status override_protocol(EvalProtocol* p, const std::string& assignment) {
   return Status::Ok();
 }
 
-std::string validate(const EvalProtocol& p) {
-  if (p.samples == 0) return "samples must be > 0";
-  if (p.culling.frame_stride < 1) return "culling.frame_stride must be >= 1";
-  if (p.depth_l1.views < 1) return "depth_l1.views must be >= 1";
-  if (p.depth_l1.width < 1 || p.depth_l1.height < 1) return "depth_l1 width/height must be >= 1";
-  if (p.trajectory.rpe_delta < 1) return "trajectory.rpe_delta must be >= 1";
-  if (p.render_every < 1) return "render_every must be >= 1";
-  if (p.icp_options.max_iterations < 0) return "icp_options.max_iterations must be >= 0";
-  for (double t : p.metrics.completion_ratio_thresholds_m)
-    if (!(t > 0)) return "completion_ratio_thresholds_m must be positive";
-  return "";
+Status EvalProtocol::Check() const {
+  if (samples == 0) return Status::Error("samples must be > 0");
+  if (culling.frame_stride < 1) return Status::Error("culling.frame_stride must be >= 1");
+  if (depth_l1.views < 1) return Status::Error("depth_l1.views must be >= 1");
+  if (depth_l1.width < 1 || depth_l1.height < 1) return Status::Error("depth_l1 width/height must be >= 1");
+  if (trajectory.rpe_delta < 1) return Status::Error("trajectory.rpe_delta must be >= 1");
+  if (render_every < 1) return Status::Error("render_every must be >= 1");
+  if (icp_options.max_iterations < 0) return Status::Error("icp_options.max_iterations must be >= 0");
+  for (double t : metrics.completion_ratio_thresholds_m)
+    if (!(t > 0)) return Status::Error("completion_ratio_thresholds_m must be positive");
+  return Status::Ok();
 }
 
 }  // namespace unislam::eval

@@ -32,6 +32,7 @@ struct EvalProtocol {
   // Rendering
   int render_every = 5;             // every n-th frame
   uint64_t seed = 0;                // surface sampling, Depth L1 views, OBB
+  Status Check() const;  // consistent values (e.g. samples > 0), else the first problem
 };
 
 std::vector<std::string> protocol_names();
@@ -45,7 +46,5 @@ nlohmann::json to_json(const EvalProtocol& p);
 Result<EvalProtocol> protocol_from_json(const nlohmann::json& j);
 // "key.path=value" (value parsed as JSON, else taken as a string); error names the key.
 Status override_protocol(EvalProtocol* p, const std::string& assignment);
-// Empty when consistent, else what is wrong (e.g. samples == 0).
-std::string validate(const EvalProtocol& p);
 
 }  // namespace unislam::eval

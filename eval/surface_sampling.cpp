@@ -9,7 +9,7 @@
 namespace unislam::eval {
 
 Result<std::vector<Vec3f>> sample_surface(const TriangleMesh& mesh, size_t count, uint64_t seed) {
-  const std::string problem = mesh.validate();
+  const std::string problem = mesh.Check().message();
   if (!problem.empty()) return Status::Error("cannot sample the mesh: " + problem);
   if (mesh.faces.empty()) return Status::Error("cannot sample an empty mesh (no faces)");
   std::vector<double> cdf(mesh.faces.size());

@@ -111,7 +111,7 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
     } else {
       throw InputError("synth: --format '" + opt->format + "': expected replica or tum");
     }
-    const std::string bad = seq.validate();
+    const std::string bad = seq.Check().message();
     if (!bad.empty()) throw InputError("synth: " + bad);
     ProgressBar bar(seq.frames, "synth " + seq.scene);
     auto summary = synth::write_sequence(seq, opt->out, [&bar]() { bar.tick(); });

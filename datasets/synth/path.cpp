@@ -37,18 +37,18 @@ struct Curve {
 };
 }  // namespace
 
-std::string PathOptions::validate() const {
-  if (frames < 2) return "frames must be >= 2, got " + std::to_string(frames);
-  if (!(step_m > 0 && step_m <= 0.2)) return "step_m must be in (0, 0.2] m";
-  if (!(deg_per_frame > 0 && deg_per_frame <= 10)) return "deg_per_frame must be in (0, 10]";
-  if (!(clearance_m >= 0 && clearance_m <= 1.0)) return "clearance_m must be in [0, 1] m";
-  if (!(height_m > 0.3 && height_m < 2.5)) return "height_m must be in (0.3, 2.5) m";
+Status PathOptions::Check() const {
+  if (frames < 2) return Status::Error("frames must be >= 2, got " + std::to_string(frames));
+  if (!(step_m > 0 && step_m <= 0.2)) return Status::Error("step_m must be in (0, 0.2] m");
+  if (!(deg_per_frame > 0 && deg_per_frame <= 10)) return Status::Error("deg_per_frame must be in (0, 10]");
+  if (!(clearance_m >= 0 && clearance_m <= 1.0)) return Status::Error("clearance_m must be in [0, 1] m");
+  if (!(height_m > 0.3 && height_m < 2.5)) return Status::Error("height_m must be in (0.3, 2.5) m");
   if (burst) {
-    if (burst_frames < 1) return "burst_frames must be >= 1";
-    if (!(burst_speed >= 1 && burst_speed <= 20)) return "burst_speed must be in [1, 20]";
-    if (!(burst_start >= 0 && burst_start <= 1)) return "burst_start must be in [0, 1]";
+    if (burst_frames < 1) return Status::Error("burst_frames must be >= 1");
+    if (!(burst_speed >= 1 && burst_speed <= 20)) return Status::Error("burst_speed must be in [1, 20]");
+    if (!(burst_start >= 0 && burst_start <= 1)) return Status::Error("burst_start must be in [0, 1]");
   }
-  return {};
+  return Status::Ok();
 }
 
 Mat3d look_rotation(const Vec3d& forward, double roll) {
@@ -63,7 +63,7 @@ Mat3d look_rotation(const Vec3d& forward, double roll) {
 }
 
 Result<SynthPath> make_path(const SynthScene& scene, const RayCaster& caster, const PathOptions& opt) {
-  const std::string bad = opt.validate();
+  const std::string bad = opt.Check().message();
   if (!bad.empty()) return Status::Error("path options: " + bad);
   const int n = opt.frames;
   Rng rng(opt.seed ^ 0x5EED0F0A7Bull);

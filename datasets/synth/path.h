@@ -29,7 +29,7 @@ struct PathOptions {
   double burst_start = 0.5;
 
   // Empty when valid, else the offending field and the expected range.
-  std::string validate() const;
+  Status Check() const;
 };
 
 struct SynthPath {

@@ -86,16 +86,16 @@ RgbdImage render_rgbd_blurred(const SynthScene& scene, const RayCaster& caster, 
   return out;
 }
 
-std::string DegradeOptions::validate() const {
-  if (!(noise_coeff >= 0 && noise_coeff <= 0.1)) return "noise_coeff must be in [0, 0.1]";
-  if (!(hole_fraction >= 0 && hole_fraction <= 0.5)) return "hole_fraction must be in [0, 0.5]";
+Status DegradeOptions::Check() const {
+  if (!(noise_coeff >= 0 && noise_coeff <= 0.1)) return Status::Error("noise_coeff must be in [0, 0.1]");
+  if (!(hole_fraction >= 0 && hole_fraction <= 0.5)) return Status::Error("hole_fraction must be in [0, 0.5]");
   if (!(hole_radius_min > 0 && hole_radius_min <= hole_radius_max && hole_radius_max <= 0.5))
-    return "hole radii must satisfy 0 < hole_radius_min <= hole_radius_max <= 0.5";
-  if (border_px < -1 || border_px > 200) return "border_px must be -1 (auto) or in [0, 200]";
-  if (!(dropout >= 0 && dropout <= 0.5)) return "dropout must be in [0, 0.5]";
-  if (blur_samples < 0 || blur_samples > 64) return "blur_samples must be in [0, 64]";
-  if (!(blur_exposure > 0 && blur_exposure <= 1)) return "blur_exposure must be in (0, 1]";
-  return {};
+    return Status::Error("hole radii must satisfy 0 < hole_radius_min <= hole_radius_max <= 0.5");
+  if (border_px < -1 || border_px > 200) return Status::Error("border_px must be -1 (auto) or in [0, 200]");
+  if (!(dropout >= 0 && dropout <= 0.5)) return Status::Error("dropout must be in [0, 0.5]");
+  if (blur_samples < 0 || blur_samples > 64) return Status::Error("blur_samples must be in [0, 64]");
+  if (!(blur_exposure > 0 && blur_exposure <= 1)) return Status::Error("blur_exposure must be in (0, 1]");
+  return Status::Ok();
 }
 
 void degrade_depth(DepthImage* depth_m, const DegradeOptions& opt, double depth_scale, Rng* rng) {

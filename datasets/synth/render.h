@@ -10,6 +10,7 @@
 #include "core/raycaster.h"
 #include "core/rng.h"
 #include "datasets/synth/scene.h"
+#include "core/status.h"
 
 namespace unislam::synth {
 
@@ -38,7 +39,7 @@ struct DegradeOptions {
   double blur_exposure = 0.8;     // fraction of the frame interval the shutter is open
 
   // Empty when valid, else the offending field and its range.
-  std::string validate() const;
+  Status Check() const;
 };
 
 // Degrades depth in place: noise, quantisation to 1/depth_scale, border, holes, dropout.

@@ -33,26 +33,26 @@ std::string stamp_name(double t) {
 nlohmann::json range(double lo, double hi) { return nlohmann::json::array({lo, hi}); }
 }  // namespace
 
-std::string SequenceOptions::validate() const {
+Status SequenceOptions::Check() const {
   if (scene_description(scene).empty()) {
     std::string known;
     for (const auto& n : scene_names()) known += (known.empty() ? "" : ", ") + n;
-    return "unknown scene '" + scene + "' (expected one of: " + known + ")";
+    return Status::Error("unknown scene '" + scene + "' (expected one of: " + known + ")");
   }
-  if (frames < 2 || frames > 100000) return "frames must be in [2, 100000], got " + std::to_string(frames);
+  if (frames < 2 || frames > 100000) return Status::Error("frames must be in [2, 100000], got " + std::to_string(frames));
   if (width < 16 || height < 16 || width > 8192 || height > 8192)
-    return "size must be between 16x16 and 8192x8192, got " + std::to_string(width) + "x" + std::to_string(height);
-  if (!(fps > 0 && fps <= 1000)) return "fps must be in (0, 1000]";
-  if (!(depth_scale >= 0 && depth_scale <= 1e5)) return "depth_scale must be 0 (format default) or in (0, 1e5]";
-  if (jpeg_quality < 1 || jpeg_quality > 100) return "jpeg_quality must be in [1, 100]";
-  if (!(max_edge_m >= 0.01 && max_edge_m <= 0.5)) return "max_edge_m must be in [0.01, 0.5]";
+    return Status::Error("size must be between 16x16 and 8192x8192, got " + std::to_string(width) + "x" + std::to_string(height));
+  if (!(fps > 0 && fps <= 1000)) return Status::Error("fps must be in (0, 1000]");
+  if (!(depth_scale >= 0 && depth_scale <= 1e5)) return Status::Error("depth_scale must be 0 (format default) or in (0, 1e5]");
+  if (jpeg_quality < 1 || jpeg_quality > 100) return Status::Error("jpeg_quality must be in [1, 100]");
+  if (!(max_edge_m >= 0.01 && max_edge_m <= 0.5)) return Status::Error("max_edge_m must be in [0.01, 0.5]");
   PathOptions p = path;
   p.frames = frames;
-  std::string bad = p.validate();
-  if (!bad.empty()) return "path: " + bad;
-  bad = degrade.validate();
-  if (!bad.empty()) return "degradation: " + bad;
-  return {};
+  std::string bad = p.Check().message();
+  if (!bad.empty()) return Status::Error("path: " + bad);
+  bad = degrade.Check().message();
+  if (!bad.empty()) return Status::Error("degradation: " + bad);
+  return Status::Ok();
 }
 
 double SequenceOptions::effective_depth_scale() const {
@@ -71,7 +71,7 @@ PinholeCamera default_camera(int width, int height) {
 }
 
 Result<SequencePlan> plan_sequence(const SequenceOptions& options) {
-  const std::string bad = options.validate();
+  const std::string bad = options.Check().message();
   if (!bad.empty()) return Status::Error("synth options: " + bad);
   SequencePlan plan;
   plan.options = options;

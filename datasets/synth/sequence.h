@@ -33,7 +33,7 @@ struct SequenceOptions {
   PathOptions path;               // frames and seed are taken from above
   DegradeOptions degrade;
 
-  std::string validate() const;
+  Status Check() const;
   double effective_depth_scale() const;
 };
 

@@ -126,18 +126,18 @@ const Table& table() {
 
 const int8_t (*marching_cubes_table())[32] { return table().tri; }
 
-std::string MarchingCubesOptions::validate() const {
-  if (!(voxel_m > 0) || !std::isfinite(voxel_m)) return "mesh voxel must be positive";
-  if (block_cells < 1) return "mesh block_cells must be >= 1";
-  if (batch < 64) return "mesh batch must be >= 64";
-  if (!std::isfinite(iso)) return "mesh iso must be finite";
-  return "";
+Status MarchingCubesOptions::Check() const {
+  if (!(voxel_m > 0) || !std::isfinite(voxel_m)) return Status::Error("mesh voxel must be positive");
+  if (block_cells < 1) return Status::Error("mesh block_cells must be >= 1");
+  if (batch < 64) return Status::Error("mesh batch must be >= 64");
+  if (!std::isfinite(iso)) return Status::Error("mesh iso must be finite");
+  return Status::Ok();
 }
 
 TriangleMesh marching_cubes(const Vec3d& lo, const Vec3d& hi, const SdfBatchFn& sdf,
                             const ColorBatchFn* color, const MarchingCubesOptions& opt,
                             MarchingCubesStats* stats) {
-  const std::string problem = opt.validate();
+  const std::string problem = opt.Check().message();
   UNISLAM_CHECK(problem.empty(), problem);
   UNISLAM_CHECK((hi - lo).minCoeff() > 0, "marching_cubes needs a non-empty box");
   const auto& tri = table().tri;

@@ -26,7 +26,7 @@ struct MarchingCubesOptions {
   // Points per batched query call (memory bound for the field's scratch buffers).
   size_t batch = 1 << 16;
   // Empty when valid, else what is wrong.
-  std::string validate() const;
+  Status Check() const;
 };
 
 struct MarchingCubesStats {

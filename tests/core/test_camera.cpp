@@ -202,19 +202,19 @@ TEST(Camera, CroppedCameraSeesPointsShiftedByTheEdge) {
 }
 
 TEST(Camera, ValidateNamesTheProblem) {
-  EXPECT_EQ(replica_camera().validate(), "");
+  EXPECT_EQ(replica_camera().Check().message(), "");
   PinholeCamera c = replica_camera();
   c.width = 0;
-  EXPECT_NE(c.validate().find("size"), std::string::npos);
+  EXPECT_NE(c.Check().message().find("size"), std::string::npos);
   c = replica_camera();
   c.fx = -1;
-  EXPECT_NE(c.validate().find("focal"), std::string::npos);
+  EXPECT_NE(c.Check().message().find("focal"), std::string::npos);
   c = replica_camera();
   c.fy = std::numeric_limits<double>::infinity();
-  EXPECT_NE(c.validate().find("focal"), std::string::npos);
+  EXPECT_NE(c.Check().message().find("focal"), std::string::npos);
   c = replica_camera();
   c.cx = std::nan("");
-  EXPECT_NE(c.validate().find("principal"), std::string::npos);
+  EXPECT_NE(c.Check().message().find("principal"), std::string::npos);
 }
 
 }  // namespace

@@ -437,7 +437,7 @@ TEST(Ply, MeshUtilities) {
   EXPECT_EQ(c.vertices.size(), 7u);
   EXPECT_EQ(c.faces[1], (std::array<int32_t, 3>{4, 5, 6}));
   EXPECT_TRUE(c.has_colors());
-  EXPECT_EQ(c.validate(), "");
+  EXPECT_EQ(c.Check().message(), "");
   const TriangleMesh d = c.filter_faces({false, true});
   EXPECT_EQ(d.faces.size(), 1u);
   EXPECT_EQ(d.vertices.size(), 3u);

@@ -201,7 +201,7 @@ TEST(RayCaster, InvalidMeshIsAContractError) {
   m.vertices = {{0, 0, 0}};
   m.faces = {{0, 0, 1}};
   EXPECT_THROW(RayCaster{m}, ContractError);
-  // So is rendering with a camera that fails validate().
+  // So is rendering with a camera that fails Check().
   const RayCaster ok{TriangleMesh{}};
   PinholeCamera cam;
   cam.width = -4;

@@ -137,8 +137,8 @@ TEST(EvalCulling, FrustumMatchesBruteForce) {
   auto r = cull_mesh(s.mesh, s.cams, opt);
   ASSERT_TRUE(r.ok()) << r.status().message();
   expect_same(*r, brute_force_keep(s, opt), "frustum");
-  r->mesh.validate();
-  EXPECT_TRUE(r->mesh.validate().empty());
+  r->mesh.Check().message();
+  EXPECT_TRUE(r->mesh.Check().message().empty());
 }
 
 size_t keep_tolerance(const TriangleMesh& m) { return m.faces.size() / 500; }  // 0.2 %
@@ -224,7 +224,7 @@ TEST(EvalCulling, BadInputIsAnError) {
 TEST(EvalSubdivision, BoundsEdgesAndKeepsArea) {
   const TriangleMesh m = testing::uv_sphere(0.3f, 6, 10);
   const TriangleMesh d = subdivide_to_size(m, 0.05);
-  EXPECT_TRUE(d.validate().empty());
+  EXPECT_TRUE(d.Check().message().empty());
   EXPECT_NEAR(d.area(), m.area(), 1e-4 * m.area());
   for (const auto& f : d.faces)
     for (int k = 0; k < 3; ++k) EXPECT_LE((d.vertices[f[k]] - d.vertices[f[(k + 1) % 3]]).norm(), 0.05f + 1e-6f);

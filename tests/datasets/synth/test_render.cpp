@@ -166,9 +166,9 @@ TEST(SynthDegrade, DeterministicForASeedAndValidatesOptions) {
   degrade_depth(&c, o, 5000, &r3);
   EXPECT_EQ(a.data, b.data);
   EXPECT_NE(a.data, c.data);
-  EXPECT_EQ(o.validate(), "");
+  EXPECT_EQ(o.Check().message(), "");
   o.hole_fraction = 0.9;
-  EXPECT_NE(o.validate().find("hole_fraction"), std::string::npos);
+  EXPECT_NE(o.Check().message().find("hole_fraction"), std::string::npos);
 }
 
 }  // namespace

@@ -48,7 +48,7 @@ class EachScene : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EachScene, ValidColouredFinelySubdividedMeshInsideRoom) {
   const SynthScene s = build(GetParam(), 3);
-  EXPECT_EQ(s.mesh.validate(), "");
+  EXPECT_EQ(s.mesh.Check().message(), "");
   ASSERT_TRUE(s.mesh.has_colors());
   EXPECT_EQ(s.face_material.size(), s.mesh.faces.size());
   EXPECT_LT(s.mesh.faces.size(), 400000u);

@@ -275,10 +275,10 @@ TEST(SynthSequence, BadOptionsNameTheField) {
   EXPECT_NE(r.status().message().find("attic"), std::string::npos);
   o = small("room", false, OutputFormat::kReplica);
   o.width = 4;
-  EXPECT_NE(o.validate().find("size"), std::string::npos);
+  EXPECT_NE(o.Check().message().find("size"), std::string::npos);
   o = small("room", true, OutputFormat::kReplica);
   o.degrade.dropout = -1;
-  EXPECT_NE(o.validate().find("dropout"), std::string::npos);
+  EXPECT_NE(o.Check().message().find("dropout"), std::string::npos);
 }
 
 TEST(SynthSequence, DefaultCameraFollowsTheOpenCvConvention) {
@@ -287,7 +287,7 @@ TEST(SynthSequence, DefaultCameraFollowsTheOpenCvConvention) {
   EXPECT_EQ(c.fy, 525.0);
   EXPECT_EQ(c.cx, 319.5);
   EXPECT_EQ(c.cy, 239.5);
-  EXPECT_EQ(c.validate(), "");
+  EXPECT_EQ(c.Check().message(), "");
 }
 
 }  // namespace

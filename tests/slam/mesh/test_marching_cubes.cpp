@@ -68,7 +68,7 @@ TEST(MarchingCubes, SphereIsClosedOrientedGenusZeroOnTheSurface) {
   const TriangleMesh m = marching_cubes(Vec3d(-0.5, -0.45, -0.4), Vec3d(0.5, 0.5, 0.5),
                                         sphere(Vec3f::Zero(), r), nullptr, opt);
   ASSERT_GT(m.faces.size(), 100u);
-  EXPECT_EQ(m.validate(), "");
+  EXPECT_EQ(m.Check().message(), "");
   expect_closed_oriented(m);
   EXPECT_EQ(euler_characteristic(m), 2);
   // Linear interpolation error of a sphere is O(h^2 / r).
@@ -156,7 +156,7 @@ TEST(MarchingCubes, NonFiniteValuesAreSkippedNotPropagated) {
   MarchingCubesOptions opt;
   opt.voxel_m = 0.05;
   const TriangleMesh m = marching_cubes(Vec3d(-0.5, -0.5, -0.5), Vec3d(0.5, 0.5, 0.5), f, nullptr, opt);
-  EXPECT_EQ(m.validate(), "");
+  EXPECT_EQ(m.Check().message(), "");
   for (const auto& v : m.vertices) EXPECT_TRUE(v.allFinite());
 }
 
