@@ -1,4 +1,4 @@
-// Evaluation kernels (performance.md targets): culling of a ~1 M-vertex room seen by 1200x680
+// Evaluation kernels (docs/performance.md targets): culling of a ~1 M-vertex room seen by 1200x680
 // cameras (rays/s, camera-vertex projections/s), reconstruction metrics on 200 k + 200 k samples
 // (points/s), SSIM and MS-SSIM on 1200x680 RGB (pixels/s). Inputs prebuilt and seeded.
 #include <benchmark/benchmark.h>

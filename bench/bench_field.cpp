@@ -1,4 +1,4 @@
-// Hash grid and decoder throughput (performance.md targets: forward >= 10 / 7 M samples/s per
+// Hash grid and decoder throughput (docs/performance.md targets: forward >= 10 / 7 M samples/s per
 // core at 2^16 / 2^19, backward >= 6 M/s, MLP forward+backward >= 3 M samples/s per core).
 // Single-threaded kernels: the counters are per core.
 #include <benchmark/benchmark.h>

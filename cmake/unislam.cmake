@@ -19,7 +19,7 @@ if(UNISLAM_SANITIZE)
                                                  -fno-sanitize-recover=undefined)
   target_link_options(unislam_flags INTERFACE -fsanitize=address,undefined)
 endif()
-# Eigen must not spawn its own threads: one outer parallel loop (performance.md).
+# Eigen must not spawn its own threads: one outer parallel loop (docs/performance.md).
 target_compile_definitions(unislam_flags INTERFACE EIGEN_DONT_PARALLELIZE
                            UNISLAM_VERSION="${PROJECT_VERSION}")
 

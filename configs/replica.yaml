@@ -1,4 +1,4 @@
-# Uni-SLAM on Replica: the paper's values (docs/slam.md, method.md; paper supp. A.1).
+# Uni-SLAM on Replica: the paper's values (docs/slam.md, docs/method.md; paper supp. A.1).
 # Use: unislam run --data DIR --config configs/replica.yaml
 # Every key here equals the `paper` preset for the replica family; they are spelled out so that
 # a reader sees the hyperparameters and can copy this file to change them. `unislam run

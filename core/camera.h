@@ -1,5 +1,5 @@
 // Pinhole camera with optional Brown-Conrady distortion (OpenCV's k1 k2 p1 p2 k3).
-// Pixel convention (method.md): the centre of pixel (j, i) is at (u, v) = (j, i).
+// Pixel convention (docs/method.md): the centre of pixel (j, i) is at (u, v) = (j, i).
 #pragma once
 
 #include <array>

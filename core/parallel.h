@@ -1,4 +1,4 @@
-// One outer parallel loop (performance.md): static, deterministic chunking over [begin, end).
+// One outer parallel loop (docs/performance.md): static, deterministic chunking over [begin, end).
 // Chunk boundaries depend only on the range and the grain, never on scheduling, so code that
 // writes per-chunk outputs and reduces them in chunk order is deterministic for any thread count.
 #pragma once

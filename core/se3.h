@@ -44,7 +44,7 @@ Eigen::Matrix<double, 6, 1> se3_log(const SE3d& pose);
 // Rotation from axis-angle vector (so(3) exp).
 Mat3d so3_exp(const Vec3d& phi);
 Vec3d so3_log(const Mat3d& r);
-// Constant-velocity prediction on SE(3): T_k = T_{k-1} (T_{k-2}^-1 T_{k-1}) (method.md, Tracking).
+// Constant-velocity prediction on SE(3): T_k = T_{k-1} (T_{k-2}^-1 T_{k-1}) (docs/method.md, Tracking).
 inline SE3d constant_velocity(const SE3d& prev2, const SE3d& prev1) {
   return prev1 * (inverse(prev2) * prev1);
 }

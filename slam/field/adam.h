@@ -1,5 +1,5 @@
 // Adam over views of a flat parameter buffer: dense (decoders, beta) and sparse (hash tables,
-// touched rows only; performance.md: dense Adam over two 2^19 grids costs ~13 ms per step).
+// touched rows only; docs/performance.md: dense Adam over two 2^19 grids costs ~13 ms per step).
 #pragma once
 
 #include <cstdint>

@@ -1,4 +1,4 @@
-// Hash grid kernels: level-by-level forward (performance.md: ~3x faster than point-by-point since
+// Hash grid kernels: level-by-level forward (docs/performance.md: ~3x faster than point-by-point since
 // one level's table stays in cache), per-level scatter backward, spatial Jacobian in the same pass.
 #include "slam/field/hash_grid.h"
 
@@ -167,7 +167,7 @@ struct CornerIndexer {
 
 // Samples per block: the corner rows of a whole block are computed (and prefetched) before any
 // table value is used, so up to 8 x kBlock independent loads are in flight (the loop is bound
-// by load latency, performance.md).
+// by load latency, docs/performance.md).
 constexpr int kBlock = 32;
 
 struct BlockCells {

@@ -1,4 +1,4 @@
-// Instant-NGP multiresolution hash encoding (paper 3.1, supp. A.1; method.md "Scene
+// Instant-NGP multiresolution hash encoding (paper 3.1, supp. A.1; docs/method.md "Scene
 // representation"): L levels of F features, dense coarse levels, hashed fine levels, trilinear.
 // The grid owns no parameters: it is a layout plus kernels over a flat buffer the optimiser views.
 #pragma once
@@ -24,7 +24,7 @@ struct HashGridConfig {
 // R = ceil(max side / voxel), never below the base resolution.
 int finest_resolution_for(double max_side_m, double voxel_m, int base_resolution = 16);
 
-// Rows touched by a backward pass, for the sparse Adam (performance.md: only ~8% of the table
+// Rows touched by a backward pass, for the sparse Adam (docs/performance.md: only ~8% of the table
 // is touched per batch): one bit a row, set unconditionally by the scatter (no branch, no list;
 // 1 bit a row keeps the set cache resident). Levels are row ranges starting on multiples of 64,
 // so per-level owners never share a word (no atomics), and iterating a level's set bits gives
@@ -80,7 +80,7 @@ class HashGrid {
   // A batch stored as consecutive tiles of `tile` samples (the last may be shorter), each tile's
   // features a feature-major block of its own (block of tile t at t * tile * feature_dim(),
   // leading dimension = the tile's length; jac likewise with 3 * feature_dim() rows). Levels are
-  // the outer loop, so one level's table stays in cache across the whole batch (performance.md).
+  // the outer loop, so one level's table stays in cache across the whole batch (docs/performance.md).
   void forward_tiled(const T* params, const T* px, const T* py, const T* pz, int64_t n,
                      int64_t tile, T* feats, T* jac = nullptr) const;
   // Scatter-adds d loss / d feats into grad (same layout as params) for levels [l0, l1) and

@@ -1,4 +1,4 @@
-// Marching cubes over an implicit function (the geometry field's zero level set, method.md
+// Marching cubes over an implicit function (the geometry field's zero level set, docs/method.md
 // "Mesh"), evaluating the function densely only in blocks near the surface.
 #pragma once
 

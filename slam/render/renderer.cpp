@@ -1,4 +1,4 @@
-// The fused render -> loss -> backward pipeline over tiles of rays (performance.md levers:
+// The fused render -> loss -> backward pipeline over tiles of rays (docs/performance.md levers:
 // level-by-level encoding, no table scatter or weight products when the map is frozen,
 // per-level ownership of table gradients, and no work on samples that cannot change a loss or a
 // gradient). One pass (Renderer::run) is a fixed sequence of phases; the RenderMode decides

@@ -81,7 +81,7 @@ class Renderer {
   const RenderOptions& config() const { return cfg_; }
 
   // Tracking: map frozen; only d loss / d rays flows (grid spatial gradients, no table scatter,
-  // no weight-gradient products). Rays without valid depth are skipped (method.md).
+  // no weight-gradient products). Rays without valid depth are skipped (docs/method.md).
   StepStats tracking_step(const field::SceneField<T>& field, const RayBatch<T>& rays,
                           const LossConfig& loss, uint64_t seed, RayGrads<T>* ray_grads);
   // Mapping: adds d loss / d parameters into field->grads() (touched rows recorded for the

@@ -1,4 +1,4 @@
-// Ray sampling (method.md "Rendering", paper eq. 2-3 and Co-SLAM's depth-guided sampling):
+// Ray sampling (docs/method.md "Rendering", paper eq. 2-3 and Co-SLAM's depth-guided sampling):
 // N_str stratified + N_imp near-surface samples for valid depth; for invalid depth, stratified
 // to the ray's exit from the scene box, then N_imp samples from the normalised weights.
 // Sample positions are ray parameters t with x = o + t d; when d has camera-frame z = 1, t is

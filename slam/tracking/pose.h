@@ -1,4 +1,4 @@
-// The camera pose as tracking and bundle adjustment optimise it (method.md "Tracking"): a
+// The camera pose as tracking and bundle adjustment optimise it (docs/method.md "Tracking"): a
 // camera-to-world quaternion (w, x, y, z), normalised in the forward pass, and a translation in
 // metres; world rays from it, and the chain rule from per-ray gradients back to the pose.
 #pragma once

@@ -257,7 +257,7 @@ TEST_F(Fitting, PoseOnlyOptimisationRecoversPerturbedCamera) {
   PoseParams pose = PoseParams::from_se3(start);
   Renderer<float> renderer;
   const LossConfig lc = LossConfig::tracking();
-  // Adam on (q, t) with separate learning rates (method.md "Tracking").
+  // Adam on (q, t) with separate learning rates (docs/method.md "Tracking").
   std::array<double, 7> m{}, v{};
   const double lr_t = 2e-3, lr_q = 1e-3, b1 = 0.9, b2 = 0.99;
   double best_loss = 1e30;
