@@ -44,7 +44,7 @@ EXTERNAL = {
     "eval_recon.py", "cull_mesh.py",                              # NICE-SLAM evaluation
     "avx512fintrin.h",                                            # GCC's intrinsics header
 }
-# Placeholders in usage lines.
+# Generic file names in usage lines (cmd_file.cpp stands for any subcommand source).
 EXAMPLES = {"cmd_file.cpp"}
 # This script: its self-test cases cite missing files on purpose.
 SELF = "ci/check-doc-citations.sh"
@@ -139,7 +139,8 @@ def hash_parts(text):
     return out
 
 
-def placeholder(token):
+def is_generic_name(token):
+    """A name that stands for a family of files (DIR/x.md, frameNNNNNN.png), not one file."""
     parts = token.split("/")
     stem = parts[-1].rsplit(".", 1)[0]
     if any(re.fullmatch(r"[A-Z][A-Z0-9_]*", p) for p in parts[:-1]):
@@ -201,7 +202,7 @@ def check(root):
                 if resolves(t, f, paths):
                     continue
                 base = posixpath.basename(t)
-                if base in OUTPUTS or base in EXTERNAL or base in EXAMPLES or placeholder(t):
+                if base in OUTPUTS or base in EXTERNAL or base in EXAMPLES or is_generic_name(t):
                     continue
                 problems.append((f, ln, t, "not in the repository"))
     return problems

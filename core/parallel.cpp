@@ -20,8 +20,12 @@ int g_threads = 0;
 
 void set_num_threads(int n) {
   std::lock_guard<std::mutex> lock(g_mutex);
-  const int hw = std::max(1, tbb::info::default_concurrency());
-  g_threads = n <= 0 ? hw : n;
+  if (n <= 0) {  // TBB's default concurrency (all hardware threads)
+    g_control.reset();
+    g_threads = 0;
+    return;
+  }
+  g_threads = n;
   g_control = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                     static_cast<size_t>(g_threads));
 }
@@ -30,21 +34,14 @@ ScopedThreadCount::ScopedThreadCount(int n) {
   if (n <= 0) return;
   {
     std::lock_guard<std::mutex> lock(g_mutex);
-    saved_ = g_control ? g_threads : 0;
+    saved_ = g_threads;
   }
   active_ = true;
   set_num_threads(n);
 }
 
 ScopedThreadCount::~ScopedThreadCount() {
-  if (!active_) return;
-  if (saved_ > 0) {
-    set_num_threads(saved_);
-    return;
-  }
-  std::lock_guard<std::mutex> lock(g_mutex);
-  g_control.reset();  // back to TBB's default concurrency
-  g_threads = 0;
+  if (active_) set_num_threads(saved_);
 }
 
 int num_threads() {
