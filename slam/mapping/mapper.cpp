@@ -11,7 +11,8 @@ namespace unislam {
 namespace {
 struct Source {
   int keyframe = -1;           // -1: the current frame
-  int64_t pool_begin = 0, pool_size = 0;
+  int window_slot = -1;        // its position in the window (-1: the current frame)
+  int64_t pool_size = 0;       // pixels it draws from: stored ones (keyframe) or all (current)
   PoseParams pose;
   bool optimise = false;
   field::DenseAdam<double> adam;
@@ -25,53 +26,69 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
                       const PinholeCamera& cam, int iterations, Rng& rng) {
   MapResult res;
   std::vector<Source> sources;
-  int64_t pool = 0;
   const field::AdamGroupConfig pose_adam{opt_.lr_pose, 0.9, 0.999, 1e-8};
-  for (int k : window) {
+  res.keyframe_rays.assign(window.size(), 0);
+  for (size_t j = 0; j < window.size(); ++j) {
+    const int k = window[j];
     const Keyframe& kf = (*kfs)[k];
-    if (kf.pixels.empty()) continue;
+    if (kf.pixels.empty()) continue;  // no stored pixels: it can take no rays
     Source s;
     s.keyframe = k;
-    s.pool_begin = pool;
+    s.window_slot = static_cast<int>(j);
     s.pool_size = static_cast<int64_t>(kf.pixels.size());
     s.pose = PoseParams::from_se3(kf.world_from_cam);
     s.optimise = optimize_poses_ && k != 0;
     s.adam = field::DenseAdam<double>(0, 7, pose_adam);
-    pool += s.pool_size;
     sources.push_back(std::move(s));
   }
-  if (current) {
+  if (current && current->depth_m.pixel_count() > 0) {
     Source s;
     s.keyframe = -1;
-    s.pool_begin = pool;
     s.pool_size = static_cast<int64_t>(current->depth_m.pixel_count());
     s.pose = PoseParams::from_se3(*current_pose);
     s.optimise = optimize_poses_ && !current_is_first;
     s.adam = field::DenseAdam<double>(0, 7, pose_adam);
-    pool += s.pool_size;
     sources.push_back(std::move(s));
   }
-  if (pool == 0 || iterations <= 0) return res;
+  if (sources.empty() || iterations <= 0) return res;
   for (const auto& s : sources) res.poses_optimized += s.optimise ? 1 : 0;
 
+  // Equal shares (docs/method.md, "One mapping call"): each of the F sources gets floor(n / F)
+  // rays from its own pixels, whatever its pixel count, so the current frame (all its pixels)
+  // does not outweigh a keyframe (its stored fraction) as a pooled draw would. The n mod F rays
+  // left over go one each to n mod F consecutive sources (cyclically) starting at
+  // (it * (n mod F)) mod F: over iterations every source gets the same number, and with n < F
+  // every source gets rays within ceil(F / n) iterations.
   const int n = opt_.rays;
+  const int64_t n_sources = static_cast<int64_t>(sources.size());
+  const int64_t share = n / n_sources, extra = n % n_sources;
   const render::LossConfig loss = opt_.loss(renderer.config());
-  std::vector<int64_t> picks(n);
+  std::vector<int64_t> picks(n);  // per ray: the index of its pixel within its source
   for (int it = 0; it < iterations; ++it) {
-    for (auto& p : picks) p = static_cast<int64_t>(rng.uniform_int(static_cast<uint64_t>(pool)));
-    std::sort(picks.begin(), picks.end());  // rays of one source become contiguous
+    const int64_t first_extra = (static_cast<int64_t>(it) * extra) % n_sources;
+    int64_t begin = 0;
+    for (int64_t j = 0; j < n_sources; ++j) {
+      Source& s = sources[j];
+      const bool gets_extra = (j - first_extra + n_sources) % n_sources < extra;
+      s.ray_begin = begin;
+      s.ray_end = begin + share + (gets_extra ? 1 : 0);
+      begin = s.ray_end;
+      (s.window_slot >= 0 ? res.keyframe_rays[s.window_slot] : res.current_rays) += s.ray_end - s.ray_begin;
+      // Uniform with replacement from the source's own pixels, from the seeded stream. A
+      // source's rays stay contiguous (the pose backward works on ray ranges) and sorted
+      // (sequential access to the stored pixels).
+      for (int64_t r = s.ray_begin; r < s.ray_end; ++r)
+        picks[r] = static_cast<int64_t>(rng.uniform_int(static_cast<uint64_t>(s.pool_size)));
+      std::sort(picks.begin() + s.ray_begin, picks.begin() + s.ray_end);
+    }
     rays_.resize(n);
     dcx_.resize(n);
     dcy_.resize(n);
     dcz_.resize(n);
-    for (auto& s : sources) {
-      s.ray_begin = std::lower_bound(picks.begin(), picks.end(), s.pool_begin) - picks.begin();
-      s.ray_end = std::lower_bound(picks.begin(), picks.end(), s.pool_begin + s.pool_size) - picks.begin();
-    }
     size_t si = 0;
     for (int r = 0; r < n; ++r) {
       while (r >= sources[si].ray_end) ++si;
-      const int64_t local = picks[r] - sources[si].pool_begin;
+      const int64_t local = picks[r];
       int x, y;
       if (sources[si].keyframe >= 0) {
         const KeyframePixel& px = (*kfs)[sources[si].keyframe].pixels[local];

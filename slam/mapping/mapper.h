@@ -1,8 +1,10 @@
 // One mapping call (paper 3.4): joint optimisation of the scene field and, in bundle
-// adjustment, the camera poses of a window of keyframes plus the current frame. Rays are drawn
-// uniformly from the pooled stored pixels of the window's keyframes and every pixel of the
-// current frame (whose invalid-depth pixels take the two-pass sampling path). The first
-// keyframe's pose is never optimised (it fixes the gauge).
+// adjustment, the camera poses of a window of keyframes plus the current frame. Every frame of
+// the window gets an equal share of each iteration's rays (the reference code's
+// mapping_pixels // frames; docs/method.md, "One mapping call"), drawn uniformly from its own
+// pixels: a keyframe's stored ones, every pixel of the current frame (whose invalid-depth
+// pixels take the two-pass sampling path). The first keyframe's pose is never optimised (it
+// fixes the gauge).
 #pragma once
 
 #include <vector>
@@ -25,6 +27,10 @@ struct MapResult {
   double first_loss = 0, last_loss = 0;
   int poses_optimized = 0;
   int64_t rays_per_iteration = 0;
+  // Rays each frame of the window drew over the call: keyframe_rays[j] for window[j] (0 for a
+  // keyframe without stored pixels), current_rays for the current frame.
+  std::vector<int64_t> keyframe_rays;
+  int64_t current_rays = 0;
 };
 
 class Mapper {

@@ -2,7 +2,7 @@
 // exactly): it lowers the rendering loss on its frames; in bundle adjustment a keyframe or
 // current frame whose pose is off moves towards its true pose while the first keyframe (the
 // gauge) and a first current frame never move; with pose optimisation off, or zero iterations,
-// no pose changes.
+// no pose changes; every frame of the window gets an equal share of the rays.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -115,9 +115,9 @@ TEST_F(MapperOnRoom, BundleAdjustmentMovesAPerturbedKeyframeAndNeverTheFirst) {
                t_before * 1e3, t_after * 1e3, r_before * 180 / M_PI, r_after * 180 / M_PI, t_kf1 * 1e3,
                r_kf1 * 180 / M_PI);
   // The map is refitted at the same time and the perturbed keyframe pulls it too, so the pose
-  // does not come all the way back in 60 steps: measured 26.9 -> 12.9 mm, 1.28 -> 0.32 degrees
-  // (the bound leaves 25 %). Keyframe 1, which started at its truth, is pulled along by about
-  // 1 cm; that is printed, not asserted (no analytic bound).
+  // does not come all the way back in 60 steps: measured 26.9 -> 11.9 mm, 1.28 -> 0.36 degrees
+  // (the bound leaves 30 %). Keyframe 1, which started at its truth, is pulled along by about
+  // 7 mm; that is printed, not asserted (no analytic bound).
   EXPECT_LT(t_after, 0.6 * t_before);
   EXPECT_LT(r_after, r_before);
 }
@@ -138,7 +138,7 @@ TEST_F(MapperOnRoom, BundleAdjustmentMovesAPerturbedCurrentFrame) {
   const double r_after = rotation_angle_between(s.truth[2], current);
   std::fprintf(stderr, "perturbed current frame: %.2f -> %.2f mm, %.3f -> %.3f deg\n", t_before * 1e3,
                t_after * 1e3, rotation_angle_between(s.truth[2], start) * 180 / M_PI, r_after * 180 / M_PI);
-  // Measured 26.9 -> 14.8 mm, 1.28 -> 0.40 degrees: at least a quarter of the way back, and the
+  // Measured 26.9 -> 13.0 mm, 1.28 -> 0.33 degrees: at least a quarter of the way back, and the
   // rotation at least halved.
   EXPECT_LT(t_after, 0.75 * t_before);
   EXPECT_LT(r_after, 0.5 * rotation_angle_between(s.truth[2], start));
@@ -179,7 +179,7 @@ TEST(Mapper, ReducesTheRenderingLossOnItsFrames) {
   EXPECT_EQ(r.iterations, 60);
   EXPECT_EQ(r.rays_per_iteration, 1024);
   // A fresh field renders no surface (mean depth error ~1 m); 60 iterations place the walls:
-  // measured loss 4.13 -> 0.0050 (1/800) and depth error 997 -> 14 mm. The bounds: a hundredth of
+  // measured loss 4.13 -> 0.0046 (1/900) and depth error 997 -> 15 mm. The bounds: a hundredth of
   // the loss, and the walls within 5 cm on average (the 4 cm voxels of the finest level).
   EXPECT_LT(after.loss, 0.01 * before.loss);
   EXPECT_LT(after.depth_err, 0.05);
@@ -200,6 +200,60 @@ TEST(Mapper, TheFirstFrameIsNeverMoved) {
   EXPECT_EQ(r.iterations, 5);
   EXPECT_EQ(r.poses_optimized, 0);
   EXPECT_EQ(current.matrix(), s.truth[0].matrix());
+}
+
+// Every frame of the window gets an equal share of the rays (docs/method.md, "One mapping call"),
+// however many pixels it offers: here the current frame offers all 3072 of its pixels and each
+// keyframe its stored 30 % (922), so a draw from the pooled pixels would give the current frame
+// about 53 % of the rays, not a quarter. With n = 1022 rays over F = 4 frames each gets 255 and
+// the 2 left over rotate: iteration `it` gives them to frames 2 it mod 4 and 2 it + 1 mod 4.
+TEST(Mapper, EveryFrameOfTheWindowGetsAnEqualShareOfTheRays) {
+  MappedRoom s;
+  MappingOptions mc;
+  mc.rays = 1022;
+  Mapper m(mc, /*optimize_poses=*/false);
+  render::Renderer<float> renderer;
+  SE3d current = s.truth[2];
+  MapResult r = m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, &s.frames[2], &current, false, s.cam, 1, s.rng);
+  EXPECT_EQ(r.rays_per_iteration, 1022);
+  EXPECT_EQ(r.keyframe_rays, (std::vector<int64_t>{256, 256, 255}));
+  EXPECT_EQ(r.current_rays, 255);
+  r = m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, &s.frames[2], &current, false, s.cam, 2, s.rng);
+  EXPECT_EQ(r.keyframe_rays, (std::vector<int64_t>{511, 511, 511}));  // frames 2, 3 got iteration 1's
+  EXPECT_EQ(r.current_rays, 511);
+  // Over F iterations every frame gets exactly n rays.
+  r = m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, &s.frames[2], &current, false, s.cam, 4, s.rng);
+  EXPECT_EQ(r.keyframe_rays, (std::vector<int64_t>{1022, 1022, 1022}));
+  EXPECT_EQ(r.current_rays, 1022);
+
+  // A keyframe without stored pixels (no valid depth) takes no rays and no share: the other
+  // three frames split the rays, 1022 = 3 x 340 + 2.
+  RgbdFrame no_depth = s.frames[1];
+  no_depth.index = 7;
+  no_depth.depth_m = DepthImage(s.cam.width, s.cam.height, 1, 0.0f);
+  const int empty = s.kfs.add(no_depth, s.truth[1], s.rng);
+  ASSERT_TRUE(s.kfs[empty].pixels.empty());
+  r = m.run(&s.field, &s.opt, renderer, &s.kfs, {0, empty, 1}, &s.frames[2], &current, false, s.cam, 3, s.rng);
+  EXPECT_EQ(r.keyframe_rays, (std::vector<int64_t>{1022, 0, 1022}));
+  EXPECT_EQ(r.current_rays, 1022);
+}
+
+// With fewer rays than frames (n < F) the rotation still reaches every frame: 3 rays over 4
+// frames go to frames {0, 1, 2}, then {3, 0, 1}, then {2, 3, 0}, ...: all within ceil(4 / 3) = 2
+// iterations, and 3 each after 4.
+TEST(Mapper, FewerRaysThanFramesStillReachEveryFrame) {
+  MappedRoom s;
+  MappingOptions mc;
+  mc.rays = 3;
+  Mapper m(mc, /*optimize_poses=*/false);
+  render::Renderer<float> renderer;
+  SE3d current = s.truth[2];
+  MapResult r = m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, &s.frames[2], &current, false, s.cam, 2, s.rng);
+  EXPECT_EQ(r.keyframe_rays, (std::vector<int64_t>{2, 2, 1}));
+  EXPECT_EQ(r.current_rays, 1);
+  r = m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, &s.frames[2], &current, false, s.cam, 4, s.rng);
+  EXPECT_EQ(r.keyframe_rays, (std::vector<int64_t>{3, 3, 3}));
+  EXPECT_EQ(r.current_rays, 3);
 }
 
 TEST(Mapper, ZeroIterationsChangeNothing) {
