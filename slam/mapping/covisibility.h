@@ -28,9 +28,10 @@ double covisibility_score(const std::vector<Vec3d>& points_in_world, const Pinho
 std::vector<double> covisibility_scores(const std::vector<Vec3d>& points_in_world, const PinholeCamera& cam,
                                         const KeyframeDatabase& kfs, const CovisibilityOptions& opt);
 
-// Activated local BA window: the `window - 1` keyframes with the highest scores (ties broken by
-// the more recent keyframe), in increasing keyframe order. The current frame is added by the
-// caller.
+// Activated local BA window: up to `window - 1` keyframes that overlap the current frame (score
+// > 0), the highest scores first (ties broken by the more recent keyframe), returned in
+// increasing keyframe order; fewer, or none, when fewer overlap. The current frame is added by
+// the caller.
 std::vector<int> select_local_window(const std::vector<double>& scores, int window);
 
 struct LoopCandidate {

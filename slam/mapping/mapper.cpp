@@ -37,16 +37,23 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
     s.window_slot = static_cast<int>(j);
     s.pool_size = static_cast<int64_t>(kf.pixels.size());
     s.pose = PoseParams::from_se3(kf.world_from_cam);
-    s.optimise = optimize_poses_ && k != 0;
     s.adam = field::DenseAdam<double>(0, 7, pose_adam);
     sources.push_back(std::move(s));
   }
+  // The oldest pose of the window is held (docs/method.md, "One mapping call"; the release
+  // fixes the first pose of each BA window): keyframe 0 in global BA, the oldest keyframe of a
+  // local BA or LLCO window, so that a local window cannot float away from the map around it.
+  // It is the oldest keyframe that takes rays; with none, the current frame itself.
+  int oldest = -1;
+  for (const Source& s : sources)
+    if (oldest < 0 || s.keyframe < oldest) oldest = s.keyframe;
+  for (Source& s : sources) s.optimise = optimize_poses_ && s.keyframe != oldest;
   if (current && current->depth_m.pixel_count() > 0) {
     Source s;
     s.keyframe = -1;
     s.pool_size = static_cast<int64_t>(current->depth_m.pixel_count());
     s.pose = PoseParams::from_se3(*current_pose);
-    s.optimise = optimize_poses_ && !current_is_first;
+    s.optimise = optimize_poses_ && !current_is_first && oldest >= 0;
     s.adam = field::DenseAdam<double>(0, 7, pose_adam);
     sources.push_back(std::move(s));
   }
@@ -118,7 +125,7 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
         rays_from_pose(s.pose, dcx_.data() + s.ray_begin, dcy_.data() + s.ray_begin, dcz_.data() + s.ray_begin,
                                s.ray_end - s.ray_begin, &rays_, s.ray_begin);
     const bool any_pose = res.poses_optimized > 0;
-    // Spatial gradients only for rays whose pose moves (none for the fixed first keyframe).
+    // Spatial gradients only for rays whose pose moves (none for the window's fixed oldest pose).
     pose_rays_.assign(n, 0);
     for (const auto& s : sources)
       if (s.optimise) std::fill(pose_rays_.begin() + s.ray_begin, pose_rays_.begin() + s.ray_end, 1);

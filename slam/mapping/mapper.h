@@ -3,8 +3,9 @@
 // the window gets an equal share of each iteration's rays (the reference code's
 // mapping_pixels // frames; docs/method.md, "One mapping call"), drawn uniformly from its own
 // pixels: a keyframe's stored ones, every pixel of the current frame (whose invalid-depth
-// pixels take the two-pass sampling path). The first keyframe's pose is never optimised (it
-// fixes the gauge).
+// pixels take the two-pass sampling path). The window's oldest pose is never optimised: that of
+// its oldest keyframe with stored pixels (keyframe 0 in global BA), or the current frame's when
+// no keyframe takes part; it anchors the window to the map around it.
 #pragma once
 
 #include <vector>
@@ -35,7 +36,7 @@ struct MapResult {
 
 class Mapper {
  public:
-  // `optimize_poses`: BA (keyframe and current poses move, never keyframe 0) or mapping with
+  // `optimize_poses`: BA (keyframe and current poses move, never the window's oldest) or mapping with
   // fixed poses; the system builds one mapper of each kind from the same options.
   Mapper(const MappingOptions& options, bool optimize_poses)
       : opt_(options), optimize_poses_(optimize_poses) {}

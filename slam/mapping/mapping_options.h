@@ -46,9 +46,9 @@ struct MappingOptions {
   render::Reweighting reweight = render::Reweighting::mapping();
   double keyframe_pixel_fraction = 0.1;
   BaStrategy ba = BaStrategy::kGlobalLocalLlco;
-  bool optimize_keyframe_poses = true;  // BA refines keyframe poses (never the first)
+  bool optimize_keyframe_poses = true;  // BA refines keyframe poses (never a window's oldest)
   double uncertainty_threshold = 1e-3;  // beta_unc: image-level uncertainty activating local BA
-  int local_window = 20;           // 19 most co-visible keyframes + the current frame
+  int local_window = 20;           // up to 19 overlapping keyframes + the current frame
   int local_iteration_factor = 2;  // local BA / LLCO run this many times the iterations
   double loop_threshold = 0.95;    // tau_cov
   int loop_min_gap_frames = 100;

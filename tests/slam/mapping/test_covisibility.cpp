@@ -86,8 +86,21 @@ TEST(Covisibility, FrameWithoutDepthScoresZero) {
 TEST(BaWindows, LocalWindowTakesTheMostCovisibleInKeyframeOrder) {
   const std::vector<double> scores = {0.1, 0.9, 0.5, 0.9, 0.0, 0.7};
   EXPECT_EQ(select_local_window(scores, 4), (std::vector<int>{1, 3, 5}));
-  EXPECT_EQ(select_local_window(scores, 20), (std::vector<int>{0, 1, 2, 3, 4, 5}));
   EXPECT_TRUE(select_local_window(scores, 1).empty());
+  // Ties go to the more recent keyframe: both 0.9s (0 and 3), then of the two 0.5s keyframe 6.
+  EXPECT_EQ(select_local_window({0.9, 0.5, 0.2, 0.9, 0.1, 0.2, 0.5}, 4), (std::vector<int>{0, 3, 6}));
+}
+
+// Only keyframes that overlap the current frame enter the window (paper 3.4): a window larger
+// than the overlap list is not padded with keyframes of score 0, which would make local BA
+// global.
+TEST(BaWindows, LocalWindowDropsKeyframesThatDoNotOverlap) {
+  const std::vector<double> scores = {0.1, 0.9, 0.5, 0.9, 0.0, 0.7, 0.0};
+  EXPECT_EQ(select_local_window(scores, 20), (std::vector<int>{0, 1, 2, 3, 5}));
+  EXPECT_EQ(select_local_window(scores, 6), (std::vector<int>{0, 1, 2, 3, 5}));
+  EXPECT_EQ(select_local_window(scores, 5), (std::vector<int>{1, 2, 3, 5}));
+  EXPECT_TRUE(select_local_window({0.0, 0.0, 0.0}, 20).empty());
+  EXPECT_TRUE(select_local_window({}, 20).empty());
 }
 
 TEST(BaWindows, LoopNeedsAnOldEnoughKeyframeAboveTheThreshold) {

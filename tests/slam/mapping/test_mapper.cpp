@@ -1,8 +1,9 @@
 // The mapper on a small analytic scene (tests/support/analytic_room.h: a box room, frames traced
 // exactly): it lowers the rendering loss on its frames; in bundle adjustment a keyframe or
-// current frame whose pose is off moves towards its true pose while the first keyframe (the
-// gauge) and a first current frame never move; with pose optimisation off, or zero iterations,
-// no pose changes; every frame of the window gets an equal share of the rays.
+// current frame whose pose is off moves towards its true pose while the window's oldest pose
+// (the first keyframe in global BA, the gauge) and a first current frame never move; with pose
+// optimisation off, or zero iterations, no pose changes; every frame of the window gets an
+// equal share of the rays.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -120,6 +121,49 @@ TEST_F(MapperOnRoom, BundleAdjustmentMovesAPerturbedKeyframeAndNeverTheFirst) {
   // 7 mm; that is printed, not asserted (no analytic bound).
   EXPECT_LT(t_after, 0.6 * t_before);
   EXPECT_LT(r_after, r_before);
+}
+
+// A local window is anchored by its oldest pose (docs/method.md, "One mapping call"): here the
+// window is keyframes 2 and 1 (in that order) and the current frame, all three perturbed;
+// keyframe 1, the oldest, comes back bit for bit while keyframe 2 and the current frame move
+// towards their true poses. Keyframe 0 is not in the window and is not touched either.
+TEST_F(MapperOnRoom, TheOldestPoseOfALocalWindowIsHeld) {
+  MappedRoom s = *fitted_;
+  const SE3d kf1 = perturbed(s.truth[1]), kf2 = perturbed(s.truth[2]), current_start = perturbed(s.truth[0]);
+  s.kfs[1].world_from_cam = kf1;
+  s.kfs[2].world_from_cam = kf2;
+  const SE3d kf0 = s.kfs[0].world_from_cam;
+  SE3d current = current_start;
+  MappingOptions mc;
+  mc.rays = 1024;
+  Mapper ba(mc, /*optimize_poses=*/true);
+  render::Renderer<float> renderer;
+  const MapResult r = ba.run(&s.field, &s.opt, renderer, &s.kfs, {2, 1}, &s.frames[0], &current, false, s.cam, 30, s.rng);
+  EXPECT_EQ(r.poses_optimized, 2);  // keyframe 2 and the current frame
+  EXPECT_EQ(s.kfs[1].world_from_cam.matrix(), kf1.matrix()) << "the window's oldest keyframe moved";
+  EXPECT_EQ(s.kfs[0].world_from_cam.matrix(), kf0.matrix()) << "a keyframe outside the window moved";
+  EXPECT_NE(s.kfs[2].world_from_cam.matrix(), kf2.matrix());
+  EXPECT_NE(current.matrix(), current_start.matrix());
+  EXPECT_LT(translation_between(s.truth[2], s.kfs[2].world_from_cam), translation_between(s.truth[2], kf2));
+  EXPECT_LT(translation_between(s.truth[0], current), translation_between(s.truth[0], current_start));
+}
+
+// With no keyframe in the window the current frame is the window's oldest pose and is held: the
+// call maps the field around it and moves no pose.
+TEST_F(MapperOnRoom, AWindowOfTheCurrentFrameAloneHoldsItsPose) {
+  MappedRoom s = *fitted_;
+  const SE3d start = perturbed(s.truth[1]);
+  SE3d current = start;
+  MappingOptions mc;
+  mc.rays = 256;
+  Mapper ba(mc, /*optimize_poses=*/true);
+  render::Renderer<float> renderer;
+  const std::vector<float> params = s.field.params();
+  const MapResult r = ba.run(&s.field, &s.opt, renderer, &s.kfs, {}, &s.frames[1], &current, false, s.cam, 3, s.rng);
+  EXPECT_EQ(r.iterations, 3);
+  EXPECT_EQ(r.poses_optimized, 0);
+  EXPECT_EQ(current.matrix(), start.matrix());
+  EXPECT_NE(s.field.params(), params);  // the field was mapped
 }
 
 TEST_F(MapperOnRoom, BundleAdjustmentMovesAPerturbedCurrentFrame) {
