@@ -254,6 +254,8 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
 
   bool mapped = false;
   auto run_map = [&](MappingEventType type, Mapper& m, const std::vector<int>& window, int iterations) {
+    std::vector<SE3d> window_before;  // the window's keyframe poses before this mapping
+    for (int k : window) window_before.push_back(kfs_[k].world_from_cam);
     const double t0 = now_s();
     const MapResult mr =
         m.run(field_.get(), optimizer_.get(), renderer_, &kfs_, window, &frame, &pose, false, cam_, iterations, rng);
@@ -269,8 +271,13 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
     e.last_loss = mr.last_loss;
     e.poses_optimized = mr.poses_optimized;
     events.push_back(std::move(e));
-    // BA refined keyframe poses: write them back to the trajectory.
-    for (int k : window) set_pose(kfs_[k].frame_index, kfs_[k].world_from_cam);
+    // BA refined keyframe poses: write them back to the trajectory, and carry the frames that
+    // are not keyframes with them.
+    for (size_t j = 0; j < window.size(); ++j) {
+      const int k = window[j];
+      set_pose(kfs_[k].frame_index, kfs_[k].world_from_cam);
+      follow_keyframe(k, window_before[j], i);
+    }
     mapped = true;
   };
   const int local_iters = opt_.mapping.iterations * opt_.mapping.local_iteration_factor;
@@ -320,6 +327,20 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
   fst->events = events;
   fst->keyframes = kfs_.size();
   return events;
+}
+
+void RunState::follow_keyframe(int k, const SE3d& before, size_t current) {
+  const SE3d& after = kfs_[k].world_from_cam;
+  if (after.matrix() == before.matrix()) return;  // not moved (or a pose held fixed)
+  // Each frame that is not a keyframe keeps its pose relative to the nearest earlier keyframe
+  // (Co-SLAM's scheme; docs/method.md, "One mapping call"): T_j <- (T_k,new T_k,old^-1) T_j for
+  // the frames after keyframe k up to the next keyframe, or, for the newest keyframe, up to the
+  // current frame (which the mapping itself moves). Keyframes are stored in frame order.
+  const SE3d correction = after * inverse(before);
+  const size_t begin = static_cast<size_t>(kfs_[k].frame_index) + 1;
+  const size_t end = static_cast<size_t>(k) + 1 < kfs_.size() ? static_cast<size_t>(kfs_[k + 1].frame_index) : current;
+  std::lock_guard<std::mutex> lock(poses_mu_);
+  for (size_t j = begin; j < end && j < poses_.size(); ++j) poses_[j] = correction * poses_[j];
 }
 
 void RunState::maybe_render(size_t i, const RgbdFrame& frame) {

@@ -1,7 +1,8 @@
 // The state of one SLAM run and its two stages, shared by the synchronous loop and the
 // two-thread loop (slam_system.cpp): the tracking stage (constant-velocity prediction, pose
 // optimisation against a field) and the mapping stage (co-visibility, the BA decision of the
-// algorithm box, mapping calls, keyframe insertion, pose write-back), the typed per-frame and
+// algorithm box, mapping calls, keyframe insertion, pose write-back, and the frames that are not
+// keyframes carried along with the keyframe before them), the typed per-frame and
 // total statistics (run_stats.h), and when to write a checkpoint (checkpoint.h) and the final
 // outputs (run_outputs.h). Internal to unislam_system.
 #pragma once
@@ -61,7 +62,8 @@ class RunState {
                      const SE3d* predicted = nullptr);
   // The mapping part of the algorithm box for frame i: co-visibility with every keyframe, then
   // local BA (uncertain frame) or LLCO (old co-visible keyframe), then constant mapping every n
-  // frames; refined poses are written back; a mapped frame becomes a keyframe. Fills `fst` and
+  // frames; refined poses are written back, and each frame that is not a keyframe moves with the
+  // keyframe before it; a mapped frame becomes a keyframe. Fills `fst` and
   // returns the events run. `retrack`: the frame was tracked against an older snapshot of the
   // map (threaded loop), so it is first tracked again against the live map from that pose; the
   // mapping and the local-BA decision then see a pose and an uncertainty consistent with the map
@@ -126,6 +128,10 @@ class RunState {
   double last_uncertainty_ = 0;  // the tracking stage's, for frames it cannot track
 
   field::SceneFieldConfig field_config(const std::vector<double>& b) const;
+  // After a mapping moved keyframe k from `before` to its pose now: applies the same motion to
+  // the frames that are not keyframes between it and the next keyframe (for the newest one: up
+  // to frame `current`, exclusive), so their poses relative to it are kept.
+  void follow_keyframe(int k, const SE3d& before, size_t current);
 };
 
 }  // namespace unislam::detail
