@@ -1,10 +1,12 @@
-// A scripted RGB-D sequence of the analytic room (analytic_room.h) served through the FrameSource
-// interface, for end-to-end tests of the SLAM strategy: any camera path, every frame traced
-// exactly on demand (no files), ground truth for every frame, and frames that can be made
-// unreadable. Tests set system.bounds themselves (the room is [-1, 1]^3). Needs unislam_datasets.
+// Scripted RGB-D sequences served through the FrameSource interface, for end-to-end tests of the
+// SLAM strategy: any camera path, every frame rendered on demand (no files) by a function the
+// test gives (the analytic room of analytic_room.h, traced exactly, or any other renderer),
+// ground truth for every frame, and frames that can be made unreadable. Tests set system.bounds
+// themselves (the analytic room is [-1, 1]^3). Needs unislam_datasets.
 #pragma once
 
 #include <cmath>
+#include <functional>
 #include <set>
 #include <string>
 #include <utility>
@@ -32,12 +34,16 @@ inline SE3d room_yaw_view(const Vec3d& eye, double yaw_rad) {
   return look_at(eye, eye + Vec3d(std::cos(yaw_rad), 0.0, std::sin(yaw_rad)));
 }
 
-class RoomSequence : public FrameSource {
+// A FrameSource over scripted camera poses whose frames come from `render` (called on demand,
+// from any thread), with ground truth for every frame; frames in `unreadable` fail to read.
+class ScriptedSequence : public FrameSource {
  public:
-  RoomSequence(const PinholeCamera& cam, std::vector<SE3d> world_from_cam, std::set<size_t> unreadable = {})
-      : cam_(cam), poses_(std::move(world_from_cam)), unreadable_(std::move(unreadable)) {
+  using RenderFn = std::function<RgbdFrame(const SE3d& world_from_cam)>;
+  ScriptedSequence(const PinholeCamera& cam, std::vector<SE3d> world_from_cam, RenderFn render,
+                   std::set<size_t> unreadable = {}, std::string name = "scripted sequence")
+      : cam_(cam), poses_(std::move(world_from_cam)), render_(std::move(render)), unreadable_(std::move(unreadable)) {
     summary_.type = "synthetic";
-    summary_.root = "analytic room";
+    summary_.root = std::move(name);
     summary_.frame_count = summary_.listed_frames = summary_.gt_pose_count = poses_.size();
     summary_.native_camera = cam_;
     summary_.intrinsics_source = "tests/support/room_sequence.h";
@@ -56,9 +62,12 @@ class RoomSequence : public FrameSource {
   double timestamp(size_t i) const override { return static_cast<double>(i) / 30.0; }
   Result<RgbdFrame> frame(size_t i) const override {
     if (i >= poses_.size() || unreadable_.count(i))
-      return Status::Error("analytic room frame " + std::to_string(i) + ": unreadable (scripted)");
-    RgbdFrame f = trace_room_frame(cam_, poses_[i], static_cast<int>(i));
+      return Status::Error(summary_.root + " frame " + std::to_string(i) + ": unreadable (scripted)");
+    RgbdFrame f = render_(poses_[i]);
+    f.index = static_cast<int>(i);
     f.timestamp = timestamp(i);
+    f.has_gt_pose = f.gt_pose_valid = true;
+    f.world_from_cam_gt = poses_[i];
     return f;
   }
   const DatasetSummary& summary() const override { return summary_; }
@@ -67,8 +76,18 @@ class RoomSequence : public FrameSource {
  private:
   PinholeCamera cam_;
   std::vector<SE3d> poses_;
+  RenderFn render_;
   std::set<size_t> unreadable_;
   DatasetSummary summary_;
+};
+
+// The analytic room at scripted poses, traced exactly.
+class RoomSequence : public ScriptedSequence {
+ public:
+  RoomSequence(const PinholeCamera& cam, std::vector<SE3d> world_from_cam, std::set<size_t> unreadable = {})
+      : ScriptedSequence(
+            cam, std::move(world_from_cam), [cam](const SE3d& pose) { return trace_room_frame(cam, pose, 0); },
+            std::move(unreadable), "analytic room") {}
 };
 
 }  // namespace unislam::test

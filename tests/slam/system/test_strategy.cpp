@@ -1,19 +1,25 @@
-// The strategy logic of the SLAM run, end to end on the analytic room (tests/support/
-// room_sequence.h: a box room traced exactly at scripted camera paths, 80x60 pixels, small
-// tables and few rays): what the mapping decides and what it writes back, checked against
-// expectations the test derives itself (recorded uncertainties, ground-truth geometry, the
-// keyframe database of the run's checkpoints), so that breaking a decision fails a test.
+// The strategy logic of the SLAM run, end to end on the analytic room
+// (tests/support/room_sequence.h: a box room traced exactly at scripted camera paths, 80x60
+// pixels, 160x120 for the loop, small tables and few rays): what the mapping decides and what it
+// writes back, checked against expectations the test derives itself (the recorded uncertainties
+// and events, the geometry of the scripted views, the keyframe database and trajectory of the
+// run's checkpoints), so that breaking a decision fails a test: the write-back of BA-refined
+// poses (a), activated local BA firing where the uncertainty exceeds its threshold (b), LLCO on
+// a revisit (c), the local window's co-visibility rule (d), and frames that are not keyframes
+// moving with their keyframe.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "core/fileutil.h"
+#include "core/trajectory.h"
 #include "core/se3.h"
 #include "slam/mapping/keyframe_database.h"
 #include "slam/system/checkpoint.h"
@@ -124,6 +130,218 @@ TEST(Strategy, FramesThatAreNotKeyframesMoveWithTheirKeyframe) {
   std::printf("%d frames that are not keyframes checked, %d of them after a keyframe that moved\n", checked, moved);
   EXPECT_GE(checked, 4);
   EXPECT_GE(moved, checked / 2);
+}
+
+// A camera near the room's centre looking at yaw `yaw_rad` and 20 degrees down (world y is down
+// in the room's views), so that it sees two walls and the floor: a view that constrains all six
+// degrees of freedom. The eye moves with the yaw on a 15 cm circle, so one yaw is one pose.
+SE3d corner_view(double yaw_rad) {
+  const Vec3d eye(0.15 * std::cos(yaw_rad) - 0.1, 0.0, 0.15 * std::sin(yaw_rad) - 0.1);
+  return test::look_at(eye, eye + Vec3d(std::cos(yaw_rad), 0.36, std::sin(yaw_rad)));
+}
+
+// Yaw per frame from rates per frame (the first frame at 45 degrees, looking into a corner).
+std::vector<double> yaws_from_rates(const std::vector<double>& rates) {
+  std::vector<double> yaws{M_PI / 4};
+  for (size_t i = 1; i < rates.size(); ++i) yaws.push_back(yaws.back() + rates[i]);
+  return yaws;
+}
+
+std::vector<SE3d> corner_views(const std::vector<double>& yaws) {
+  std::vector<SE3d> poses;
+  for (double yaw : yaws) poses.push_back(corner_view(yaw));
+  return poses;
+}
+
+// Whether frame record `f` of stats.json has a mapping event of `type`; its keyframe list in
+// *keyframes when given.
+bool has_event(const nlohmann::json& f, const std::string& type, std::vector<int>* keyframes = nullptr) {
+  for (const auto& e : f.at("events")) {
+    if (e.at("type") != type) continue;
+    if (keyframes) keyframes->clear();
+    if (keyframes && e.contains("keyframes"))
+      for (const auto& k : e.at("keyframes")) keyframes->push_back(k.get<int>());
+    return true;
+  }
+  return false;
+}
+
+// (a) BA-refined keyframe poses are written back to the trajectory. Tracking is off, so every
+// pose starts as the constant-velocity prediction and only the mappings (global BA every 4
+// frames) correct them. A run stopped after frame 11 holds the keyframe poses as they were then;
+// the full run (the same run up to there) moves them on in its later BAs. The trajectory the
+// full run reports must be, for every keyframe, exactly the keyframe database's final pose, not
+// the pose the keyframe had when it was made.
+TEST(Strategy, BaRefinedKeyframePosesReachTheTrajectory) {
+  const test::TempDir tmp;
+  const std::vector<SE3d> truth = slow_walk(20);
+  const test::RoomSequence seq(test::room_camera(kWidth, kHeight), truth);
+  SlamOptions o = room_options();
+  o.tracking.enabled = false;
+  o.system.checkpoint_every = 12;
+  RunControl stop;
+  stop.stop_after_frames = 12;
+  ASSERT_FALSE(run_slam(o, seq, tmp.file("early"), stop).ok());
+  ASSERT_TRUE(run_slam(o, seq, tmp.file("full"), RunControl{}).ok());
+  const RunCheckpoint early = read_run_checkpoint(tmp.file("early"));
+  const RunCheckpoint full = read_run_checkpoint(tmp.file("full"));
+  auto traj = read_trajectory(tmp.file("full") + "/traj.txt", TrajectoryFormat::kReplica);
+  ASSERT_TRUE(traj.ok());
+  ASSERT_EQ(traj->size(), truth.size());
+  ASSERT_GE(full.keyframes.size(), 5u);  // frames 0, 4, 8, 12, 16
+  for (const Keyframe& kf : full.keyframes.all())
+    EXPECT_LT(max_abs_difference(traj->world_from_cam[kf.frame_index], kf.world_from_cam), 1e-12)
+        << "keyframe of frame " << kf.frame_index;
+  // The later BAs did move the early keyframes (else the check above could not tell).
+  int moved = 0;
+  for (const Keyframe& kf : early.keyframes.all()) {
+    const int k = full.keyframes.find_frame(kf.frame_index);
+    ASSERT_GE(k, 0);
+    const double d = max_abs_difference(kf.world_from_cam, full.keyframes[k].world_from_cam);
+    std::printf("keyframe of frame %2d: moved %.2e after frame 11; error to the truth %.1f -> %.1f mm\n",
+                kf.frame_index, d, translation_between(truth[kf.frame_index], kf.world_from_cam) * 1e3,
+                translation_between(truth[kf.frame_index], full.keyframes[k].world_from_cam) * 1e3);
+    moved += d > 1e-6;
+  }
+  EXPECT_GE(moved, 2);  // all but keyframe 0, the gauge
+  EXPECT_EQ(max_abs_difference(full.keyframes[0].world_from_cam, truth[0]), 0.0);
+}
+
+// A calm start looking into one corner, then a burst of fast turning (up to 8.6 degrees a frame)
+// through about 150 degrees into parts of the room no frame has seen, then calm again. Run once
+// for the tests of activated local BA and its window.
+class StrategyBurst : public ::testing::Test {
+ protected:
+  static constexpr double kThreshold = 1e-3;  // mapping.uncertainty_threshold (the paper's)
+  static constexpr int kCalmFrames = 14;      // frames 0-13 turn by 0.6 degrees a frame
+
+  static void SetUpTestSuite() {
+    tmp_ = std::make_unique<test::TempDir>();
+    std::vector<double> rates(kCalmFrames, 0.01);
+    for (double r = 0.025; r < 0.15; r += 0.02) rates.push_back(r);
+    for (int k = 0; k < 9; ++k) rates.push_back(0.15);
+    for (double r = 0.135; r > 0.01; r -= 0.02) rates.push_back(r);
+    for (int k = 0; k < 6; ++k) rates.push_back(0.01);
+    yaws_ = yaws_from_rates(rates);
+    const test::RoomSequence seq(test::room_camera(kWidth, kHeight), corner_views(yaws_));
+    SlamOptions o = room_options();
+    o.mapping.uncertainty_threshold = kThreshold;
+    ASSERT_TRUE(run_slam(o, seq, tmp_->path(), RunControl{}).ok());
+    stats_ = read_stats(tmp_->path());
+  }
+  static void TearDownTestSuite() { tmp_.reset(); }
+  static double yaw_deg(int frame) { return yaws_[frame] * 180 / M_PI; }
+
+  static inline std::unique_ptr<test::TempDir> tmp_;
+  static inline std::vector<double> yaws_;
+  static inline nlohmann::json stats_;
+};
+
+// (b) Activated local BA runs exactly on the frames whose image uncertainty exceeds beta_unc
+// (the schedule with no cooldown), and the path has both kinds: it does not fire on the calm
+// start, over a map that has seen it, and fires during the burst into unseen parts.
+TEST_F(StrategyBurst, LocalBaFiresWhereTheUncertaintyExceedsTheThreshold) {
+  const auto& frames = stats_.at("frames");
+  ASSERT_EQ(frames.size(), yaws_.size());
+  int fired = 0, calm_quiet = 0, burst_fired = 0, burst = 0;
+  for (size_t i = 1; i < frames.size(); ++i) {
+    const double u = frames.at(i).at("uncertainty").get<double>();
+    const bool local = has_event(frames.at(i), "local_ba");
+    EXPECT_EQ(local, u > kThreshold) << "frame " << i << ", uncertainty " << u;
+    fired += local;
+    if (static_cast<int>(i) < kCalmFrames) calm_quiet += !local;
+    if (yaws_[i] - yaws_[i - 1] > 0.1) {  // turning faster than 5.7 degrees a frame
+      ++burst;
+      burst_fired += local;
+    }
+  }
+  std::printf("local BA on %d of %zu frames: quiet on %d of %d calm frames, fired on %d of %d burst frames\n", fired,
+              frames.size() - 1, calm_quiet, kCalmFrames - 1, burst_fired, burst);
+  EXPECT_TRUE(test::JsonEq(stats_, "/totals/local_ba", fired));
+  EXPECT_TRUE(test::JsonEq(stats_, "/totals/local_ba_triggers", fired));
+  EXPECT_GE(calm_quiet, kCalmFrames - 3);  // measured: quiet on all 13
+  EXPECT_GE(burst_fired, burst / 2);       // measured: fired on all
+  EXPECT_GT(burst, 5);
+}
+
+// (d) The local BA window holds only keyframes that overlap the current frame. Here the yaw only
+// grows, and a keyframe whose view is 110 degrees of yaw or more behind the current frame's
+// cannot overlap it: a keyframe counts a point only within 22 degrees of its axis (its image
+// less the 20 px border), the current frame's points lie within 42 degrees of its own axis, and
+// the two cameras stand within 30 cm, which turns the direction of a point 0.6 m or more away by
+// at most 27 degrees; so axes more than 91 degrees apart (plus a few degrees of tracking error)
+// share nothing, and 110 degrees of yaw at 20 degrees of pitch is 101 degrees between the axes.
+// Such keyframes exist when the late frames of the burst run local BA; a window that ignored the
+// scores would take them (fewer than 19 keyframes exist).
+TEST_F(StrategyBurst, LocalBaWindowsHoldOnlyOverlappingKeyframes) {
+  constexpr double kApartDeg = 110;
+  const auto& frames = stats_.at("frames");
+  std::vector<int> keyframes;  // frames mapped so far
+  int events_with_far_keyframes = 0;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    std::vector<int> window;
+    if (has_event(frames.at(i), "local_ba", &window)) {
+      EXPECT_FALSE(window.empty()) << "frame " << i;
+      for (int k : window) {
+        EXPECT_NE(std::find(keyframes.begin(), keyframes.end(), k), keyframes.end()) << "frame " << i;
+        EXPECT_LT(yaw_deg(static_cast<int>(i)) - yaw_deg(k), kApartDeg)
+            << "frame " << i << " (yaw " << yaw_deg(static_cast<int>(i)) << ") holds keyframe " << k << " (yaw "
+            << yaw_deg(k) << ") in its local window";
+      }
+      events_with_far_keyframes +=
+          std::any_of(keyframes.begin(), keyframes.end(),
+                      [&](int k) { return yaw_deg(static_cast<int>(i)) - yaw_deg(k) >= kApartDeg; });
+    }
+    if (!frames.at(i).at("events").empty()) keyframes.push_back(static_cast<int>(i));
+  }
+  std::printf("%d local BA windows had keyframes %.0f degrees or more away to leave out\n", events_with_far_keyframes,
+              kApartDeg);
+  EXPECT_GE(events_with_far_keyframes, 2);  // measured: 3
+}
+
+// (c) LLCO fires on a path that comes back to its first view: the camera turns away by 30
+// degrees and back, then stands at frame 0's pose again. With mapping.loop_min_gap_frames = 12
+// the first keyframe is old enough from frame 13 on. Local BA is switched off (a threshold the
+// uncertainty cannot exceed), so the co-visibility check runs on every frame. 160x120 pixels:
+// a co-visibility point must project 20 px inside the image (supp. A.3, docs/method.md), which
+// at this size caps the score of even an identical view at about 0.5 (the inner 120 x 80 of
+// 160 x 120), so loop_threshold is lowered to 0.4 from the paper's 0.95.
+TEST(Strategy, LlcoFiresWhenThePathComesBack) {
+  const test::TempDir tmp;
+  std::vector<double> rates(4, 0.01);
+  for (int k = 0; k < 10; ++k) rates.push_back(0.05);
+  for (int k = 0; k < 10; ++k) rates.push_back(-0.05);
+  for (int k = 0; k < 3; ++k) rates.push_back(-0.01);
+  std::vector<double> yaws = yaws_from_rates(rates);
+  for (int k = 0; k < 3; ++k) yaws.push_back(M_PI / 4);  // frame 0's view again, exactly
+  const test::RoomSequence seq(test::room_camera(160, 120), corner_views(yaws));
+  ASSERT_EQ(seq.poses().back().matrix(), seq.poses().front().matrix());
+  SlamOptions o = room_options();
+  o.mapping.uncertainty_threshold = 1.0;  // pixel uncertainty (1 - p)^2 is at most 1
+  o.mapping.loop_min_gap_frames = 12;
+  o.mapping.loop_threshold = 0.4;
+  ASSERT_TRUE(run_slam(o, seq, tmp.path(), RunControl{}).ok());
+  const auto st = read_stats(tmp.path());
+  const auto& frames = st.at("frames");
+  std::vector<int> keyframes;  // frames mapped so far: the keyframe database, in order
+  int llco = 0, llco_at_start_view = 0;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    std::vector<int> window;
+    if (has_event(frames.at(i), "llco", &window)) {
+      ++llco;
+      llco_at_start_view += i + 3 >= frames.size();
+      ASSERT_FALSE(window.empty()) << "frame " << i;
+      // The loop keyframe is more than the gap older; the window is it and every later keyframe.
+      EXPECT_GT(static_cast<int>(i) - window.front(), o.mapping.loop_min_gap_frames) << "frame " << i;
+      const auto from = std::find(keyframes.begin(), keyframes.end(), window.front());
+      EXPECT_EQ(window, std::vector<int>(from, keyframes.end())) << "frame " << i;
+    }
+    if (!frames.at(i).at("events").empty()) keyframes.push_back(static_cast<int>(i));
+  }
+  std::printf("LLCO on %d of %zu frames, %d of the last 3 (frame 0's view)\n", llco, frames.size(), llco_at_start_view);
+  EXPECT_TRUE(test::JsonEq(st, "/totals/llco", llco));
+  EXPECT_GE(llco_at_start_view, 1);
+  EXPECT_TRUE(test::JsonEq(st, "/totals/local_ba", 0));
 }
 
 }  // namespace
