@@ -36,8 +36,8 @@ struct MapResult {
 
 class Mapper {
  public:
-  // `optimize_poses`: BA (keyframe and current poses move, never the window's oldest) or mapping with
-  // fixed poses; the system builds one mapper of each kind from the same options.
+  // `optimize_poses`: BA (keyframe and current poses move, never the window's oldest) or mapping
+  // with fixed poses; the system builds one mapper of each kind from the same options.
   Mapper(const MappingOptions& options, bool optimize_poses)
       : opt_(options), optimize_poses_(optimize_poses) {}
   const MappingOptions& options() const { return opt_; }

@@ -76,9 +76,9 @@ void visit(SlamOptions& o, V& v) {
   visit_reweight("mapping.reweight", m.reweight, v);
   v("mapping.keyframe_pixel_fraction", m.keyframe_pixel_fraction, "fraction of valid pixels a keyframe stores");
   v("mapping.ba", m.ba, "BA strategy: none | global | local | global+local | global+local+llco");
-  v("mapping.optimize_keyframe_poses", m.optimize_keyframe_poses, "refine keyframe poses in BA (not the oldest of the window)");
+  v("mapping.optimize_keyframe_poses", m.optimize_keyframe_poses, "refine keyframe poses in BA (never a window's oldest)");
   v("mapping.uncertainty_threshold", m.uncertainty_threshold, "image-level uncertainty that activates local BA");
-  v("mapping.local_window", m.local_window, "local BA window: overlapping keyframes (most co-visible first) + the current frame");
+  v("mapping.local_window", m.local_window, "local BA window: overlapping keyframes + the current frame");
   v("mapping.local_iteration_factor", m.local_iteration_factor, "local BA / LLCO iterations = this x iterations");
   v("mapping.loop_threshold", m.loop_threshold, "co-visibility tau_cov that triggers LLCO");
   v("mapping.loop_min_gap_frames", m.loop_min_gap_frames, "LLCO needs a keyframe at least this many frames older");

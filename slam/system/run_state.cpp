@@ -338,7 +338,8 @@ void RunState::follow_keyframe(int k, const SE3d& before, size_t current) {
   // current frame (which the mapping itself moves). Keyframes are stored in frame order.
   const SE3d correction = after * inverse(before);
   const size_t begin = static_cast<size_t>(kfs_[k].frame_index) + 1;
-  const size_t end = static_cast<size_t>(k) + 1 < kfs_.size() ? static_cast<size_t>(kfs_[k + 1].frame_index) : current;
+  const bool newest = static_cast<size_t>(k) + 1 == kfs_.size();
+  const size_t end = newest ? current : static_cast<size_t>(kfs_[k + 1].frame_index);
   std::lock_guard<std::mutex> lock(poses_mu_);
   for (size_t j = begin; j < end && j < poses_.size(); ++j) poses_[j] = correction * poses_[j];
 }
