@@ -64,6 +64,11 @@ void visit(SlamOptions& o, V& v) {
   visit_reweight("tracking.reweight", t.reweight, v);
   v("tracking.outlier_factor", t.outlier_factor, "drop rays whose depth residual exceeds this x median");
   v("tracking.constant_velocity", t.constant_velocity, "constant-velocity initialisation on SE(3)");
+  v("tracking.adam_beta1", t.adam_beta1, "pose Adam first-moment decay, in [0, 1)");
+  v("tracking.adam_beta2", t.adam_beta2, "pose Adam second-moment decay, in [0, 1)");
+  v("tracking.uncertain_iteration_factor", t.uncertain_iteration_factor,
+    "a frame whose image uncertainty exceeds mapping.uncertainty_threshold is tracked for this x "
+    "iterations (1 = off, 2 = the release's doubling)");
   auto& m = o.mapping;
   v("mapping.every", m.every, "global BA every n frames");
   v("mapping.rays", m.rays, "rays per mapping iteration");

@@ -59,8 +59,8 @@ RunState::RunState(const SlamOptions& opt, const FrameSource& source, std::strin
       rng_(opt.system.seed),
       mapper_rng_(opt.system.seed ^ kMapperStreamSalt),
       renderer_(opt.render),
-      tracker_(opt.tracking),
-      retracker_(opt.tracking),
+      tracker_(opt.tracking, opt.mapping.uncertainty_threshold),
+      retracker_(opt.tracking, opt.mapping.uncertainty_threshold),
       mapper_(opt.mapping, opt.mapping.optimize_keyframe_poses && opt.mapping.ba != BaStrategy::kNone),
       map_only_(opt.mapping, /*optimize_poses=*/false) {
   n_frames_ = opt_.system.max_frames > 0 ? std::min<size_t>(source.size(), opt_.system.max_frames) : source.size();
@@ -188,11 +188,13 @@ TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::Scen
     const double dt = now_s() - t0;
     totals_.tracking_s += dt;
     totals_.tracking_iters += tr.iterations;
+    totals_.tracking_extra_iters += tr.extra_iterations;
     out.pose = tr.world_from_cam;
     out.tracked = tr.tracked;
     out.uncertainty = tr.image_uncertainty;
     TrackingStats ts;
     ts.iterations = tr.iterations;
+    ts.extra_iterations = tr.extra_iterations;
     ts.first_loss = tr.first_loss;
     ts.best_loss = tr.best_loss;
     ts.rays = tr.rays_used;
@@ -234,6 +236,7 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
     }
     RetrackingStats rs;
     rs.iterations = tr.iterations;
+    rs.extra_iterations = tr.extra_iterations;
     rs.first_loss = tr.first_loss;
     rs.best_loss = tr.best_loss;
     rs.ms = dt * 1e3;

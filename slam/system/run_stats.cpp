@@ -48,7 +48,7 @@ MappingEvent read_event(const json& j, const std::string& path) {
 json tracking_json(const TrackingStats& t) {
   if (!t.handling.empty()) return {{"iterations", t.iterations}, {"handling", t.handling}};
   return {{"iterations", t.iterations}, {"first_loss", t.first_loss}, {"best_loss", t.best_loss}, {"rays", t.rays},
-          {"ms", t.ms}};
+          {"ms", t.ms}, {"extra_iterations", t.extra_iterations}};
 }
 
 TrackingStats read_tracking(const json& j, const std::string& path) {
@@ -63,13 +63,16 @@ TrackingStats read_tracking(const json& j, const std::string& path) {
     t.best_loss = r.num("best_loss");
     t.rays = r.int64("rays");
     t.ms = r.num("ms");
+    // Written since uncertain frames can get extra iterations; 0 before.
+    t.extra_iterations = r.int64_or("extra_iterations", 0);
   }
   r.done();
   return t;
 }
 
 json retracking_json(const RetrackingStats& t) {
-  return {{"iterations", t.iterations}, {"first_loss", t.first_loss}, {"best_loss", t.best_loss}, {"ms", t.ms}};
+  return {{"iterations", t.iterations}, {"first_loss", t.first_loss}, {"best_loss", t.best_loss}, {"ms", t.ms},
+          {"extra_iterations", t.extra_iterations}};
 }
 
 RetrackingStats read_retracking(const json& j, const std::string& path) {
@@ -79,6 +82,7 @@ RetrackingStats read_retracking(const json& j, const std::string& path) {
   t.first_loss = r.num("first_loss");
   t.best_loss = r.num("best_loss");
   t.ms = r.num("ms");
+  t.extra_iterations = r.int64_or("extra_iterations", 0);  // as in read_tracking
   r.done();
   return t;
 }
@@ -131,6 +135,7 @@ void put_totals(const RunTotals& t, json* j) {
   o["tracking_iterations"] = t.tracking_iters;
   o["retracking_s"] = t.retracking_s;
   o["retracking_iterations"] = t.retracking_iters;
+  o["tracking_extra_iterations"] = t.tracking_extra_iters;
   o["mapping_iterations"] = t.mapping_iters;
   o["local_ba"] = t.local_ba;
   o["llco"] = t.llco;
@@ -167,6 +172,8 @@ RunTotals read_totals(ObjectReader& r) {
   t.cooled_down = r.int32_or("cooled_down", 0);
   t.periodic_replaced = r.int32_or("periodic_replaced", 0);
   t.max_mapping_iters_frame = r.int64_or("max_mapping_iterations_per_frame", 0);
+  // Written since uncertain frames can get extra tracking iterations; 0 before.
+  t.tracking_extra_iters = r.int64_or("tracking_extra_iterations", 0);
   // Written since global_ba counts only the periodic mappings that were global BA; before,
   // global_ba counted every periodic mapping, which is therefore the count. (A checkpoint of a
   // strategy without global BA corrects global_ba itself: checkpoint.cpp.)

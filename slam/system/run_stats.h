@@ -40,12 +40,14 @@ struct MappingEvent {
 };
 
 // Tracking of one frame: optimised (the losses, rays and time), or not (`handling` says why,
-// and only it and iterations = 0 are written).
+// and only it and iterations = 0 are written). `iterations` counts every iteration run,
+// `extra_iterations` those an uncertain frame added (tracking.uncertain_iteration_factor).
 struct TrackingStats {
   int64_t iterations = 0;
   std::string handling;
   double first_loss = 0, best_loss = 0, ms = 0;
   int64_t rays = 0;
+  int64_t extra_iterations = 0;
   bool operator==(const TrackingStats&) const = default;
 };
 
@@ -53,6 +55,7 @@ struct TrackingStats {
 struct RetrackingStats {
   int64_t iterations = 0;
   double first_loss = 0, best_loss = 0, ms = 0;
+  int64_t extra_iterations = 0;  // as in TrackingStats
   bool operator==(const RetrackingStats&) const = default;
 };
 
@@ -96,6 +99,8 @@ struct RunTotals {
   double elapsed_s = 0;  // accumulated over resumed segments
   double retracking_s = 0;  // threaded loop: frames tracked again against the live map
   int64_t retracking_iters = 0;
+  // Tracking iterations that uncertain frames added (part of tracking_iters).
+  int64_t tracking_extra_iters = 0;
   bool operator==(const RunTotals&) const = default;
 };
 

@@ -25,6 +25,13 @@ Status TrackingOptions::Check() const {
     return Status::Error("option 'tracking.lr_translation' must be >= 0");
   if (!(lr_rotation >= 0) || !std::isfinite(lr_rotation))
     return Status::Error("option 'tracking.lr_rotation' must be >= 0");
+  if (!(adam_beta1 >= 0 && adam_beta1 < 1))
+    return Status::Error("option 'tracking.adam_beta1' must be in [0, 1), got " + std::to_string(adam_beta1));
+  if (!(adam_beta2 >= 0 && adam_beta2 < 1))
+    return Status::Error("option 'tracking.adam_beta2' must be in [0, 1), got " + std::to_string(adam_beta2));
+  if (uncertain_iteration_factor < 1)
+    return Status::Error("option 'tracking.uncertain_iteration_factor' must be >= 1, got " +
+                         std::to_string(uncertain_iteration_factor));
   if (Status s = loss(render::RenderOptions{}).Check(); !s.ok()) return Status::Error("tracking." + s.message());
   return Status::Ok();
 }
@@ -74,10 +81,11 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
   // Pose parameters: [qw qx qy qz | tx ty tz], Adam groups with separate learning rates.
   PoseParams pose = PoseParams::from_se3(init);
   double params[7], grads[7];
-  field::DenseAdam<double> adam_q(0, 4, {cfg_.lr_rotation, 0.9, 0.999, 1e-8});
-  field::DenseAdam<double> adam_t(4, 7, {cfg_.lr_translation, 0.9, 0.999, 1e-8});
+  field::DenseAdam<double> adam_q(0, 4, {cfg_.lr_rotation, cfg_.adam_beta1, cfg_.adam_beta2, 1e-8});
+  field::DenseAdam<double> adam_t(4, 7, {cfg_.lr_translation, cfg_.adam_beta1, cfg_.adam_beta2, 1e-8});
   double best = std::numeric_limits<double>::infinity();
-  for (int it = 0; it < cfg_.iterations; ++it) {
+  int total_iterations = cfg_.iterations;
+  for (int it = 0; it < total_iterations; ++it) {
     draw_frame_rays(frame, cam, pool, cfg_.rays, pose, rng, &rays_, &dcx_, &dcy_, &dcz_);
     grads_.resize(cfg_.rays);
     const render::StepStats st = renderer.tracking_step(field, rays_, loss, rng.next_u64(), &grads_);
@@ -85,6 +93,13 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
     res.image_uncertainty = st.mean_pixel_uncertainty;
     res.rays_used = st.rays;
     if (it == 0) res.first_loss = st.loss;
+    // An uncertain frame (image uncertainty of the last regular iteration above beta_unc) goes on
+    // with the same Adam state, as the release's doubling does (docs/method.md, "Tracking").
+    if (it + 1 == cfg_.iterations && cfg_.uncertain_iteration_factor > 1 &&
+        res.image_uncertainty > uncertainty_threshold_) {
+      total_iterations = cfg_.iterations * cfg_.uncertain_iteration_factor;
+      res.extra_iterations = total_iterations - cfg_.iterations;
+    }
     // The loss belongs to the pose the rays were built from (before this iteration's update).
     if (std::isfinite(st.loss) && st.loss < best) {
       best = st.loss;

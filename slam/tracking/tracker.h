@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "core/camera.h"
@@ -24,7 +25,8 @@ namespace unislam {
 struct TrackResult {
   SE3d world_from_cam = SE3d::Identity();
   bool tracked = false;           // false: no usable rays (no valid depth), init pose returned
-  int iterations = 0;
+  int iterations = 0;             // every iteration run, the extra ones included
+  int extra_iterations = 0;       // added because the frame was uncertain (see Tracker)
   double best_loss = 0;
   double first_loss = 0;
   double image_uncertainty = 0;   // mean beta_m over the last iteration's rays
@@ -42,14 +44,21 @@ void draw_frame_rays(const RgbdFrame& frame, const PinholeCamera& cam, const std
 
 class Tracker {
  public:
-  explicit Tracker(const TrackingOptions& cfg) : cfg_(cfg) {}
+  // `uncertainty_threshold`: beta_unc (mapping.uncertainty_threshold), the image uncertainty
+  // above which a frame gets tracking.uncertain_iteration_factor times the iterations; infinity
+  // never extends (the schedule's test and this one compare the same value).
+  explicit Tracker(const TrackingOptions& cfg,
+                   double uncertainty_threshold = std::numeric_limits<double>::infinity())
+      : cfg_(cfg), uncertainty_threshold_(uncertainty_threshold) {}
   const TrackingOptions& config() const { return cfg_; }
+  double uncertainty_threshold() const { return uncertainty_threshold_; }
   TrackResult track(const field::SceneField<float>& field, render::Renderer<float>& renderer,
                     const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& init_world_from_cam,
                     Rng& rng);
 
  private:
   TrackingOptions cfg_;
+  double uncertainty_threshold_;
   render::RayBatch<float> rays_;
   render::RayGrads<float> grads_;
   std::vector<float> dcx_, dcy_, dcz_;

@@ -20,6 +20,14 @@ struct TrackingOptions {
   render::Reweighting reweight = render::Reweighting::tracking();
   double outlier_factor = 10.0;    // drop rays whose depth residual exceeds this x median
   bool constant_velocity = true;   // initialise with T_{k-1} (T_{k-2}^-1 T_{k-1})
+  // The pose Adam's moment decays (both parameter groups): the ESLAM code and the release use
+  // beta1 = 0.5 for the pose (docs/method.md, "Tracking"), torch's default beta2.
+  double adam_beta1 = 0.5;
+  double adam_beta2 = 0.999;
+  // A frame whose image uncertainty after the regular iterations exceeds beta_unc
+  // (mapping.uncertainty_threshold) is tracked for (factor - 1) x iterations more with the same
+  // Adam state: 2 is the release's doubling, 1 turns it off.
+  int uncertain_iteration_factor = 1;
   // The renderer's tracking loss for these options, with the render section's mask threshold.
   render::LossConfig loss(const render::RenderOptions& render) const;
   Status Check() const;             // names the offending tracking.* key

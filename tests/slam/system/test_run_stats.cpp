@@ -59,9 +59,9 @@ RunStats full_stats() {
   f1.timestamp = 0.033;
   f1.ms = 40.25;
   f1.valid_depth_fraction = 0.75;
-  f1.tracking = TrackingStats{6, "", 0.09, 0.07, 3.5, 512};
+  f1.tracking = TrackingStats{6, "", 0.09, 0.07, 3.5, 512, 3};
   f1.uncertainty = 0.0021;
-  f1.retracking = RetrackingStats{4, 0.08, 0.06, 2.5};
+  f1.retracking = RetrackingStats{4, 0.08, 0.06, 2.5, 2};
   f1.uncertainty_at_tracking = 0.0031;
   f1.lead_frames = 2;
   f1.covisibility_best = 0.82;
@@ -76,7 +76,7 @@ RunStats full_stats() {
   f2.timestamp = 0.066;
   f2.ms = 3.0;
   f2.valid_depth_fraction = 0.0;
-  f2.tracking = TrackingStats{0, "no valid depth: constant-velocity pose", 0, 0, 0, 0};
+  f2.tracking = TrackingStats{0, "no valid depth: constant-velocity pose", 0, 0, 0, 0, 0};
   f2.uncertainty = 0.0021;
   f2.covisibility_best = 0.0;
   f2.events = std::vector<MappingEvent>{};
@@ -107,6 +107,7 @@ RunStats full_stats() {
   t.elapsed_s = 9.5;
   t.retracking_s = 0.75;
   t.retracking_iters = 4;
+  t.tracking_extra_iters = 3;
   s.summary = summarize(t, 4, 8.0);
   s.summary.parameter_count = 984325;
   s.summary.keyframes = 2;
@@ -180,8 +181,10 @@ TEST(RunStatsCodec, KeysAreTheDocumentedOnes) {
       "frames[].events[].last_loss", "frames[].events[].ms", "frames[].events[].poses_optimized",
       "frames[].events[].type", "frames[].frame", "frames[].handling", "frames[].keyframes", "frames[].lead_frames",
       "frames[].ms", "frames[].periodic_replaced", "frames[].retracking", "frames[].retracking.best_loss",
-      "frames[].retracking.first_loss", "frames[].retracking.iterations", "frames[].retracking.ms",
-      "frames[].timestamp", "frames[].tracking", "frames[].tracking.best_loss", "frames[].tracking.first_loss",
+      "frames[].retracking.extra_iterations", "frames[].retracking.first_loss", "frames[].retracking.iterations",
+      "frames[].retracking.ms",
+      "frames[].timestamp", "frames[].tracking", "frames[].tracking.best_loss",
+      "frames[].tracking.extra_iterations", "frames[].tracking.first_loss",
       "frames[].tracking.handling", "frames[].tracking.iterations", "frames[].tracking.ms", "frames[].tracking.rays",
       "frames[].uncertainty", "frames[].uncertainty_at_tracking", "frames[].valid_depth_fraction", "label", "mode",
       "preset", "seed", "threads", "totals", "totals.cooled_down", "totals.elapsed_s", "totals.failed_frames",
@@ -191,7 +194,8 @@ TEST(RunStatsCodec, KeysAreTheDocumentedOnes) {
       "totals.mapping_ms_per_iteration", "totals.mapping_s", "totals.max_mapping_iterations_per_frame",
       "totals.mesh_s", "totals.no_depth_frames", "totals.parameter_count", "totals.peak_memory_bytes",
       "totals.periodic_mappings", "totals.periodic_replaced", "totals.retracking_iterations", "totals.retracking_s",
-      "totals.total_minutes", "totals.tracking_iterations", "totals.tracking_iterations_per_frame",
+      "totals.total_minutes", "totals.tracking_extra_iterations", "totals.tracking_iterations",
+      "totals.tracking_iterations_per_frame",
       "totals.tracking_ms_per_iteration", "totals.tracking_s", "version"};
   EXPECT_EQ(keys, expected);
   std::vector<std::string> names;
@@ -237,7 +241,7 @@ TEST(RunStatsCodec, OnlyTheKeysOlderFilesLackMayBeAbsent) {
   const json j = to_json(full);
   const std::set<std::string> optional_in_totals = {
       "retracking_s", "retracking_iterations", "local_ba_triggers", "llco_triggers", "cooled_down",
-      "periodic_replaced", "max_mapping_iterations_per_frame", "periodic_mappings"};
+      "periodic_replaced", "max_mapping_iterations_per_frame", "periodic_mappings", "tracking_extra_iterations"};
   for (auto it = j["totals"].begin(); it != j["totals"].end(); ++it) {
     json dropped = j;
     dropped["totals"].erase(it.key());

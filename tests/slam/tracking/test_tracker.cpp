@@ -2,16 +2,21 @@
 // a field fitted to three views at their true poses): from a pose 2 cm and 1 degree off it comes
 // back to the truth and lowers the loss, started at the truth it stays there; with zero
 // iterations or no valid depth it returns the start pose untouched; its ray pool and rays
-// against a brute-force recomputation.
+// against a brute-force recomputation; its iterates against the loop written out from its
+// definition (the Adam betas it is given, the extra iterations of an uncertain frame).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <string>
+#include <utility>
 #include <memory>
 #include <vector>
 
 #include "core/rng.h"
 #include "core/se3.h"
+#include "slam/field/adam.h"
 #include "slam/tracking/tracker.h"
 #include "tests/support/analytic_room.h"
 
@@ -42,6 +47,64 @@ double fixed_ray_loss(const SceneField<float>& field, const RgbdFrame& frame, co
   test::room_rays(frame, cam, pose, 2048, rng, &rays);
   return renderer.evaluate_loss(field, rays, render::LossConfig::tracking(), 1, true).loss;
 }
+
+// The tracker's loop written out from docs/method.md ("Tracking"), as the oracle of its wiring:
+// each iteration draws rays at the current pose, takes one renderer step, back-propagates to the
+// pose and steps one Adam per group (quaternion, translation) with the options' learning rates
+// and betas. Records, per iteration, the pose the rays were built from, its loss and the image
+// uncertainty; `total` iterations whatever the options say.
+struct Iterates {
+  std::vector<SE3d> poses;
+  std::vector<double> losses, uncertainty;
+  // The pose of the lowest loss among the first n iterations (the tracker's selection).
+  SE3d best(size_t n) const {
+    size_t b = 0;
+    for (size_t k = 1; k < n; ++k)
+      if (losses[k] < losses[b]) b = k;
+    return poses[b];
+  }
+  size_t best_index(size_t n) const {
+    size_t b = 0;
+    for (size_t k = 1; k < n; ++k)
+      if (losses[k] < losses[b]) b = k;
+    return b;
+  }
+};
+Iterates reference_iterates(const SceneField<float>& field, const RgbdFrame& frame, const PinholeCamera& cam,
+                            const SE3d& start, const TrackingOptions& c, int total, uint64_t seed) {
+  render::Renderer<float> renderer;
+  Rng rng(seed);
+  const std::vector<uint32_t> pool = tracking_pixel_pool(frame, c.edge_margin_px);
+  const render::LossConfig loss = c.loss(renderer.config());
+  PoseParams pose = PoseParams::from_se3(start);
+  field::DenseAdam<double> adam_q(0, 4, {c.lr_rotation, c.adam_beta1, c.adam_beta2, 1e-8});
+  field::DenseAdam<double> adam_t(4, 7, {c.lr_translation, c.adam_beta1, c.adam_beta2, 1e-8});
+  render::RayBatch<float> rays;
+  render::RayGrads<float> grads;
+  std::vector<float> dcx, dcy, dcz;
+  Iterates out;
+  for (int it = 0; it < total; ++it) {
+    draw_frame_rays(frame, cam, pool, c.rays, pose, rng, &rays, &dcx, &dcy, &dcz);
+    grads.resize(c.rays);
+    const render::StepStats st = renderer.tracking_step(field, rays, loss, rng.next_u64(), &grads);
+    out.poses.push_back(pose.to_se3());
+    out.losses.push_back(st.loss);
+    out.uncertainty.push_back(st.mean_pixel_uncertainty);
+    std::array<double, 4> d_q{};
+    std::array<double, 3> d_t{};
+    pose_backward(pose, dcx.data(), dcy.data(), dcz.data(), grads, 0, c.rays, &d_q, &d_t);
+    double params[7], g[7];
+    for (int k = 0; k < 4; ++k) params[k] = pose.q[k], g[k] = d_q[k];
+    for (int k = 0; k < 3; ++k) params[4 + k] = pose.t[k], g[4 + k] = d_t[k];
+    adam_q.step(params, g);
+    adam_t.step(params, g);
+    for (int k = 0; k < 4; ++k) pose.q[k] = params[k];
+    for (int k = 0; k < 3; ++k) pose.t[k] = params[4 + k];
+  }
+  return out;
+}
+
+double pose_difference(const SE3d& a, const SE3d& b) { return (a.matrix() - b.matrix()).norm(); }
 
 // Fits the field once for the suite: 100 steps of 256 rays per view (about 4.5 s of CPU time).
 class TrackerOnRoom : public ::testing::Test {
@@ -91,12 +154,14 @@ TEST_F(TrackerOnRoom, RecoversASmallPoseOffsetAndLowersTheLoss) {
                "tracked from 20 mm, 1 deg to %.2f mm, %.3f deg; tracker loss %.5f -> %.5f; fixed-ray loss "
                "%.5f -> %.5f (truth %.5f)\n",
                t_err * 1e3, r_err, r.first_loss, r.best_loss, loss_start, loss_end, loss_truth);
-  // Tolerances: a quarter of the offset. Measured over the three views and six seeds each: at
-  // most 2.3 mm and 0.11 degrees (the fitted field's own error and Adam's step noise), so the
-  // bounds leave a factor of two; a tracker that moved the wrong way or stopped early stays
-  // near 20 mm / 1 degree.
-  EXPECT_LT(t_err, 0.005);  // 5 mm, from 20 mm
-  EXPECT_LT(r_err, 0.25);   // 0.25 degrees, from 1 degree
+  // Tolerances: half the offset in translation, 0.4 of it in rotation. Measured with the default
+  // pose Adam (beta1 = 0.5, whose steps average less gradient noise than 0.9's) over the three
+  // views and seeds 1 to 10: at most 3.5 mm and 0.18 degrees from the offset, 5.5 mm and 0.20
+  // degrees from the truth (the fitted field's own error and Adam's step noise at a constant
+  // learning rate), so the bounds leave about a factor of two; a tracker that moved the wrong
+  // way or stopped early stays near 20 mm / 1 degree.
+  EXPECT_LT(t_err, 0.010);  // 10 mm, from 20 mm
+  EXPECT_LT(r_err, 0.4);    // 0.4 degrees, from 1 degree
   // The loss decreases: the tracker's own (best against first iteration, different rays each
   // iteration) and, independently, on one fixed set of rays evaluated at both poses, by at
   // least 10x (measured ~40x: the loss at the start is that of a 2 cm depth error, at the end
@@ -115,10 +180,115 @@ TEST_F(TrackerOnRoom, StartedAtTheTruthStaysThere) {
   const double t_err = translation_between(truth, r.world_from_cam);
   const double r_err = rotation_angle_between(truth, r.world_from_cam) * 180 / M_PI;
   std::fprintf(stderr, "tracked from the truth to %.2f mm, %.3f deg\n", t_err * 1e3, r_err);
-  // Only the field's own error and Adam's step noise can move it (measured at most 2.3 mm and
-  // 0.11 degrees over three views and six seeds): the same bounds as above.
-  EXPECT_LT(t_err, 0.005);
-  EXPECT_LT(r_err, 0.25);
+  // Only the field's own error and Adam's step noise can move it (measured above): the same
+  // bounds as above.
+  EXPECT_LT(t_err, 0.010);
+  EXPECT_LT(r_err, 0.4);
+}
+
+// The betas reach the pose Adam: the tracker's result is the oracle's with the configured betas
+// (to rounding; the arithmetic is the same library code), and not the oracle's with another beta1.
+// Adam's first step does not depend on beta1 (bias correction makes m_hat = g), so the two
+// trajectories part from the third iterate on; from 2 cm off the best pose is a late one.
+TEST_F(TrackerOnRoom, UsesTheConfiguredAdamBetas) {
+  const SE3d start = offset_pose(frames_[1].world_from_cam_gt, 2.0, 1.0);
+  TrackingOptions c;
+  c.iterations = 8;
+  c.rays = 256;
+  EXPECT_EQ(c.adam_beta1, 0.5);  // the default: the ESLAM code's pose beta1
+  EXPECT_EQ(c.adam_beta2, 0.999);
+  for (const double beta1 : {0.5, 0.9}) {
+    TrackingOptions mine = c;
+    mine.adam_beta1 = beta1;
+    TrackingOptions other = c;
+    other.adam_beta1 = beta1 == 0.5 ? 0.9 : 0.5;
+    const Iterates want = reference_iterates(*field_, frames_[1], cam_, start, mine, 8, 5);
+    const Iterates other_want = reference_iterates(*field_, frames_[1], cam_, start, other, 8, 5);
+    ASSERT_GE(want.best_index(8), 2u) << "the best pose must be one where the betas matter";
+    EXPECT_EQ(pose_difference(want.poses[1], other_want.poses[1]), 0.0);  // step 1: beta1-free
+    Tracker tracker(mine);
+    render::Renderer<float> renderer;
+    Rng rng(5);
+    const TrackResult r = tracker.track(*field_, renderer, frames_[1], cam_, start, rng);
+    EXPECT_EQ(r.iterations, 8);
+    EXPECT_LT(pose_difference(r.world_from_cam, want.best(8)), 1e-12) << "beta1 " << beta1;
+    EXPECT_GT(pose_difference(r.world_from_cam, other_want.best(8)), 1e-6) << "beta1 " << beta1;
+  }
+  // beta2 too: with beta2 = 0.5 the second moment forgets, and the iterates change.
+  TrackingOptions b2 = c;
+  b2.adam_beta2 = 0.5;
+  const Iterates want = reference_iterates(*field_, frames_[1], cam_, start, b2, 8, 5);
+  Tracker tracker(b2);
+  render::Renderer<float> renderer;
+  Rng rng(5);
+  const TrackResult r = tracker.track(*field_, renderer, frames_[1], cam_, start, rng);
+  EXPECT_LT(pose_difference(r.world_from_cam, want.best(8)), 1e-12);
+  EXPECT_GT(pose_difference(r.world_from_cam, reference_iterates(*field_, frames_[1], cam_, start, c, 8, 5).best(8)),
+            1e-6);
+}
+
+// An uncertain frame gets (factor - 1) x iterations more, continuing the same Adam state, exactly
+// when the image uncertainty of its last regular iteration exceeds the threshold (strictly, as
+// the schedule's test): threshold just below it extends, the value itself and above do not.
+TEST_F(TrackerOnRoom, AnUncertainFrameGetsExtraIterationsExactlyAboveTheThreshold) {
+  // On the fitted room every ray ends on a wall (p = 1 in float, no uncertainty): a depth of
+  // 5 cm on every third pixel puts that pixel's samples in the empty space in front of the camera
+  // (p ~ 0, beta_m ~ 1), so the frame's uncertainty is about a third and varies with the draw.
+  RgbdFrame frame = frames_[2];
+  for (int y = 0; y < cam_.height; ++y)
+    for (int x = 0; x < cam_.width; ++x)
+      if ((x + 2 * y) % 3 == 0) frame.depth_m.at(x, y) = 0.05f;
+  const SE3d start = offset_pose(frame.world_from_cam_gt, 2.0, 1.0);
+  TrackingOptions c;
+  c.iterations = 4;
+  c.rays = 256;
+  const Iterates want = reference_iterates(*field_, frame, cam_, start, c, 12, 9);
+  const double u = want.uncertainty[3];  // the last regular iteration's
+  ASSERT_GT(u, 0.0);
+  struct Case {
+    int factor;
+    double threshold;
+    int iterations;
+  };
+  const double below = std::nextafter(u, 0.0);
+  for (const Case& k : {Case{2, below, 8}, Case{3, below, 12}, Case{2, u, 4}, Case{2, 2 * u, 4}, Case{1, below, 4},
+                        Case{2, std::numeric_limits<double>::infinity(), 4}}) {
+    TrackingOptions o = c;
+    o.uncertain_iteration_factor = k.factor;
+    Tracker tracker(o, k.threshold);
+    render::Renderer<float> renderer;
+    Rng rng(9);
+    const TrackResult r = tracker.track(*field_, renderer, frame, cam_, start, rng);
+    const std::string what = "factor " + std::to_string(k.factor) + ", threshold " + std::to_string(k.threshold / u) + " u";
+    EXPECT_EQ(r.iterations, k.iterations) << what;
+    EXPECT_EQ(r.extra_iterations, k.iterations - 4) << what;
+    // The same Adam state goes on: the result is the oracle's best over all the iterations, and
+    // the reported uncertainty is the last iteration's.
+    EXPECT_LT(pose_difference(r.world_from_cam, want.best(k.iterations)), 1e-12) << what;
+    EXPECT_EQ(r.image_uncertainty, want.uncertainty[k.iterations - 1]) << what;
+  }
+  // The default never extends.
+  Tracker plain(c);
+  EXPECT_EQ(plain.uncertainty_threshold(), std::numeric_limits<double>::infinity());
+}
+
+TEST(Tracker, OptionsAreValidatedNamingTheKey) {
+  for (const auto& [key, set] : std::vector<std::pair<std::string, void (*)(TrackingOptions*)>>{
+           {"tracking.adam_beta1", [](TrackingOptions* o) { o->adam_beta1 = 1.0; }},
+           {"tracking.adam_beta1", [](TrackingOptions* o) { o->adam_beta1 = -0.1; }},
+           {"tracking.adam_beta2", [](TrackingOptions* o) { o->adam_beta2 = 1.0; }},
+           {"tracking.adam_beta2", [](TrackingOptions* o) { o->adam_beta2 = NAN; }},
+           {"tracking.uncertain_iteration_factor", [](TrackingOptions* o) { o->uncertain_iteration_factor = 0; }}}) {
+    TrackingOptions o;
+    set(&o);
+    const Status s = o.Check();
+    ASSERT_FALSE(s.ok()) << key;
+    EXPECT_NE(s.message().find(key), std::string::npos) << s.message();
+  }
+  TrackingOptions ok;
+  ok.adam_beta1 = 0.0;
+  ok.uncertain_iteration_factor = 2;
+  EXPECT_TRUE(ok.Check().ok());
 }
 
 // The early returns need no fitted field: any field, the start pose must come back bit for bit.
