@@ -70,6 +70,10 @@ void draw_frame_rays(const RgbdFrame& frame, const PinholeCamera& cam, const std
   rays_from_pose(pose, dcx->data(), dcy->data(), dcz->data(), n, rays);
 }
 
+bool has_loss_term(const render::StepStats& st) {
+  return st.rgb_rays + st.depth_rays + st.center_samples + st.tail_samples + st.fs_samples > 0;
+}
+
 TrackResult Tracker::track(const field::SceneField<float>& field, render::Renderer<float>& renderer,
                            const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& init, Rng& rng) {
   TrackResult res;
@@ -100,8 +104,11 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
       total_iterations = cfg_.iterations * cfg_.uncertain_iteration_factor;
       res.extra_iterations = total_iterations - cfg_.iterations;
     }
-    // The loss belongs to the pose the rays were built from (before this iteration's update).
-    if (std::isfinite(st.loss) && st.loss < best) {
+    // The loss belongs to the pose the rays were built from (before this iteration's update). An
+    // iteration whose loss has no term (no confident ray: the masks of docs/method.md, "Losses",
+    // left every set empty, so the loss is 0 by construction) says nothing about its pose and
+    // must not win the selection.
+    if (has_loss_term(st) && std::isfinite(st.loss) && st.loss < best) {
       best = st.loss;
       res.world_from_cam = pose.to_se3();
       res.tracked = true;

@@ -24,7 +24,8 @@ namespace unislam {
 
 struct TrackResult {
   SE3d world_from_cam = SE3d::Identity();
-  bool tracked = false;           // false: no usable rays (no valid depth), init pose returned
+  bool tracked = false;           // false: no iteration had a loss term (no valid depth, or no
+                                  // confident ray), init pose returned
   int iterations = 0;             // every iteration run, the extra ones included
   int extra_iterations = 0;       // added because the frame was uncertain (see Tracker)
   double best_loss = 0;
@@ -41,6 +42,10 @@ std::vector<uint32_t> tracking_pixel_pool(const RgbdFrame& frame, int edge_margi
 void draw_frame_rays(const RgbdFrame& frame, const PinholeCamera& cam, const std::vector<uint32_t>& pool,
                      int n, const PoseParams& pose, Rng& rng, render::RayBatch<float>* rays,
                      std::vector<float>* dcx, std::vector<float>* dcy, std::vector<float>* dcz);
+
+// Whether a step's loss has any term (a colour or depth ray, an SDF sample); a step without one
+// (every ray masked as not confident) has loss 0 and takes no part in the best-loss selection.
+bool has_loss_term(const render::StepStats& st);
 
 class Tracker {
  public:

@@ -56,19 +56,16 @@ double fixed_ray_loss(const SceneField<float>& field, const RgbdFrame& frame, co
 struct Iterates {
   std::vector<SE3d> poses;
   std::vector<double> losses, uncertainty;
-  // The pose of the lowest loss among the first n iterations (the tracker's selection).
-  SE3d best(size_t n) const {
-    size_t b = 0;
-    for (size_t k = 1; k < n; ++k)
-      if (losses[k] < losses[b]) b = k;
-    return poses[b];
-  }
+  std::vector<bool> has_loss;  // the step's loss had a term (some ray or sample took a loss)
+  // The iteration of the lowest loss among the first n that have a loss term (the tracker's
+  // selection); n when there is none.
   size_t best_index(size_t n) const {
-    size_t b = 0;
-    for (size_t k = 1; k < n; ++k)
-      if (losses[k] < losses[b]) b = k;
+    size_t b = n;
+    for (size_t k = 0; k < n; ++k)
+      if (has_loss[k] && (b == n || losses[k] < losses[b])) b = k;
     return b;
   }
+  SE3d best(size_t n) const { return poses[best_index(n)]; }
 };
 Iterates reference_iterates(const SceneField<float>& field, const RgbdFrame& frame, const PinholeCamera& cam,
                             const SE3d& start, const TrackingOptions& c, int total, uint64_t seed) {
@@ -90,6 +87,7 @@ Iterates reference_iterates(const SceneField<float>& field, const RgbdFrame& fra
     out.poses.push_back(pose.to_se3());
     out.losses.push_back(st.loss);
     out.uncertainty.push_back(st.mean_pixel_uncertainty);
+    out.has_loss.push_back(st.rgb_rays + st.depth_rays + st.center_samples + st.tail_samples + st.fs_samples > 0);
     std::array<double, 4> d_q{};
     std::array<double, 3> d_t{};
     pose_backward(pose, dcx.data(), dcy.data(), dcz.data(), grads, 0, c.rays, &d_q, &d_t);
@@ -270,6 +268,66 @@ TEST_F(TrackerOnRoom, AnUncertainFrameGetsExtraIterationsExactlyAboveTheThreshol
   // The default never extends.
   Tracker plain(c);
   EXPECT_EQ(plain.uncertainty_threshold(), std::numeric_limits<double>::infinity());
+}
+
+// A depth of 5 cm puts a pixel's samples in the empty space in front of the camera: no confident
+// ray there, so with the tracking masks such a ray takes no loss at all.
+RgbdFrame with_short_depth(const RgbdFrame& frame, bool (*where)(int x, int y)) {
+  RgbdFrame f = frame;
+  for (int y = 0; y < f.depth_m.height; ++y)
+    for (int x = 0; x < f.depth_m.width; ++x)
+      if (where(x, y)) f.depth_m.at(x, y) = 0.05f;
+  return f;
+}
+
+// An iteration without a confident ray has loss 0 by construction; it must not win the best-loss
+// selection. Every pixel unconfident: no iteration counts, the frame is not tracked (before, the
+// first iteration's 0 won and the frame counted as tracked).
+TEST_F(TrackerOnRoom, AnIterationWithoutConfidentRaysIsNeverTheBest) {
+  const RgbdFrame blind = with_short_depth(frames_[0], [](int, int) { return true; });
+  const SE3d start = offset_pose(blind.world_from_cam_gt, 2.0, 1.0);
+  TrackingOptions c;
+  c.iterations = 4;
+  c.rays = 256;
+  const Iterates all_blind = reference_iterates(*field_, blind, cam_, start, c, 4, 3);
+  for (size_t k = 0; k < 4; ++k) {
+    ASSERT_FALSE(all_blind.has_loss[k]) << k;
+    ASSERT_EQ(all_blind.losses[k], 0.0) << k;
+  }
+  {
+    Tracker tracker(c);
+    render::Renderer<float> renderer;
+    Rng rng(3);
+    const TrackResult r = tracker.track(*field_, renderer, blind, cam_, start, rng);
+    EXPECT_EQ(r.iterations, 4);
+    EXPECT_FALSE(r.tracked);
+    EXPECT_EQ(r.world_from_cam.matrix(), start.matrix());
+    EXPECT_EQ(r.best_loss, 0.0);
+  }
+  // Half the image unconfident and one ray per iteration: find a draw whose first iteration is
+  // blind (loss 0, the old winner) and whose best seeing iteration is at a pose that has moved
+  // (an earlier iteration saw the wall too). The tracker returns that pose and its loss, not the
+  // start pose and 0.
+  const RgbdFrame half = with_short_depth(frames_[0], [](int x, int) { return x < 32; });
+  c.rays = 1;
+  c.iterations = 6;
+  bool found = false;
+  for (uint64_t seed = 1; seed <= 64 && !found; ++seed) {
+    const Iterates want = reference_iterates(*field_, half, cam_, start, c, 6, seed);
+    if (want.has_loss[0] || want.best_index(6) == 6 || pose_difference(want.best(6), start) == 0) continue;
+    found = true;
+    ASSERT_GT(want.losses[want.best_index(6)], 0.0);
+    Tracker tracker(c);
+    render::Renderer<float> renderer;
+    Rng rng(seed);
+    const TrackResult r = tracker.track(*field_, renderer, half, cam_, start, rng);
+    EXPECT_TRUE(r.tracked) << "seed " << seed;
+    EXPECT_LT(pose_difference(r.world_from_cam, want.best(6)), 1e-12) << "seed " << seed;
+    EXPECT_EQ(r.best_loss, want.losses[want.best_index(6)]) << "seed " << seed;
+    EXPECT_GT(r.best_loss, 0.0);
+    EXPECT_GT(pose_difference(r.world_from_cam, start), 0.0);
+  }
+  EXPECT_TRUE(found) << "no draw with a blind first iteration and a seeing later one";
 }
 
 TEST(Tracker, OptionsAreValidatedNamingTheKey) {
