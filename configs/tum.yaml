@@ -16,7 +16,7 @@ field:
   hidden_width: 32
   hidden_layers: 2
 render:
-  n_stratified: 32
+  n_stratified: 48            # supp. A.1 (32 on Replica)
   n_surface: 10
   truncation_m: 0.06
   beta_init: 10.0

@@ -262,6 +262,7 @@ SlamOptions preset_options(Preset preset, DatasetFamily family) {
       break;
     case DatasetFamily::kScanNet:
       o.field.voxel_m = 0.02;
+      o.render.n_stratified = 48;  // supp. A.1: N_str = 48 on ScanNet and TUM
       o.tracking.lr_translation = 5e-4;
       o.tracking.lr_rotation = 3e-3;
       o.tracking.iterations = 20;
@@ -270,6 +271,7 @@ SlamOptions preset_options(Preset preset, DatasetFamily family) {
       o.mapping.iterations = 20;
       break;
     case DatasetFamily::kTum:
+      o.render.n_stratified = 48;
       o.tracking.lr_translation = 1e-2;
       o.tracking.lr_rotation = 5e-3;
       o.tracking.iterations = 20;

@@ -36,6 +36,82 @@ TEST(SlamOptions, PaperPresetsFollowTheMethodPage) {
   EXPECT_FALSE(preset_options("paper", "kitti").ok());
 }
 
+// Every value of the family columns of docs/method.md's tables that differs between families or
+// that the paper states per family (supp. A.1), for each family, and what `fast` changes in each.
+TEST(SlamOptions, EveryFamilyHasTheMethodPageValues) {
+  struct Family {
+    const char* name;
+    double voxel_m;
+    int log2_table_appearance, n_stratified;
+    bool learn_beta;
+    int tracking_iterations, tracking_rays, edge_margin_px;
+    double lr_translation, lr_rotation;
+    int mapping_every, mapping_rays, mapping_iterations;
+    double lr_grid, uncertainty_threshold;
+  };
+  for (const Family& f : {Family{"replica", 0.01, 19, 32, true, 8, 2000, 0, 2e-3, 1e-3, 4, 4000, 13, 5e-2, 1e-3},
+                          Family{"synthetic", 0.01, 19, 32, true, 8, 2000, 0, 2e-3, 1e-3, 4, 4000, 13, 5e-2, 1e-3},
+                          Family{"scannet", 0.02, 16, 48, true, 20, 2000, 75, 5e-4, 3e-3, 5, 4000, 20, 5e-2, 1e-3},
+                          Family{"tum", 0.01, 16, 48, false, 20, 4000, 20, 1e-2, 5e-3, 4, 4000, 20, 2e-2, 2e-3}}) {
+    SCOPED_TRACE(f.name);
+    const SlamOptions o = preset_options("paper", f.name).value();
+    EXPECT_TRUE(o.Check().ok()) << o.Check().message();
+    EXPECT_DOUBLE_EQ(o.field.voxel_m, f.voxel_m);
+    EXPECT_EQ(o.field.levels, 16);
+    EXPECT_EQ(o.field.features_per_level, 2);
+    EXPECT_EQ(o.field.base_resolution, 16);
+    EXPECT_EQ(o.field.log2_table_geometry, 16);
+    EXPECT_EQ(o.field.log2_table_appearance, f.log2_table_appearance);
+    EXPECT_EQ(o.field.hidden_width, 32);
+    EXPECT_EQ(o.field.hidden_layers, 2);
+    EXPECT_EQ(o.render.n_stratified, f.n_stratified);
+    EXPECT_EQ(o.render.n_surface, 10);
+    EXPECT_DOUBLE_EQ(o.render.truncation_m, 0.06);
+    EXPECT_EQ(o.render.learn_beta, f.learn_beta);
+    EXPECT_DOUBLE_EQ(o.render.pixel_uncertainty_threshold, 1e-2);
+    EXPECT_DOUBLE_EQ(o.render.weight_threshold, 1e-3);
+    EXPECT_EQ(o.tracking.iterations, f.tracking_iterations);
+    EXPECT_EQ(o.tracking.rays, f.tracking_rays);
+    EXPECT_EQ(o.tracking.edge_margin_px, f.edge_margin_px);
+    EXPECT_DOUBLE_EQ(o.tracking.lr_translation, f.lr_translation);
+    EXPECT_DOUBLE_EQ(o.tracking.lr_rotation, f.lr_rotation);
+    EXPECT_DOUBLE_EQ(o.tracking.adam_beta1, 0.5);
+    EXPECT_DOUBLE_EQ(o.tracking.adam_beta2, 0.999);
+    EXPECT_EQ(o.tracking.uncertain_iteration_factor, 1);
+    EXPECT_EQ(o.mapping.every, f.mapping_every);
+    EXPECT_EQ(o.mapping.rays, f.mapping_rays);
+    EXPECT_EQ(o.mapping.iterations, f.mapping_iterations);
+    EXPECT_EQ(o.mapping.first_frame_iterations, 200);
+    EXPECT_DOUBLE_EQ(o.mapping.lr_grid, f.lr_grid);
+    EXPECT_DOUBLE_EQ(o.mapping.lr_decoder, 5e-3);
+    EXPECT_DOUBLE_EQ(o.mapping.lr_pose, 1e-3);
+    EXPECT_DOUBLE_EQ(o.mapping.uncertainty_threshold, f.uncertainty_threshold);
+    EXPECT_EQ(o.mapping.local_window, 20);
+    EXPECT_DOUBLE_EQ(o.mapping.loop_threshold, 0.95);
+    EXPECT_EQ(o.mapping.loop_min_gap_frames, 100);
+    EXPECT_EQ(o.mapping.local_ba_cooldown_frames, 0);
+    // fast: the same changes in every family, the rest as the family's paper values.
+    const SlamOptions fast = preset_options("fast", f.name).value();
+    EXPECT_EQ(fast.render.n_stratified, 16);
+    EXPECT_EQ(fast.render.n_surface, 4);
+    EXPECT_EQ(fast.tracking.rays, 512);
+    EXPECT_EQ(fast.tracking.iterations, 6);
+    EXPECT_EQ(fast.mapping.rays, 1024);
+    EXPECT_EQ(fast.mapping.iterations, 10);
+    EXPECT_EQ(fast.mapping.every, 5);
+    EXPECT_EQ(fast.mapping.first_frame_iterations, 100);
+    EXPECT_EQ(fast.mapping.local_ba_cooldown_frames, 1);
+    EXPECT_EQ(fast.field.log2_table_geometry, 14);
+    EXPECT_EQ(fast.field.log2_table_appearance, 14);
+    EXPECT_DOUBLE_EQ(fast.field.voxel_m, f.voxel_m);
+    EXPECT_EQ(fast.tracking.edge_margin_px, f.edge_margin_px);
+    EXPECT_DOUBLE_EQ(fast.tracking.lr_translation, f.lr_translation);
+    EXPECT_DOUBLE_EQ(fast.mapping.lr_grid, f.lr_grid);
+    EXPECT_DOUBLE_EQ(fast.mapping.uncertainty_threshold, f.uncertainty_threshold);
+    EXPECT_EQ(fast.render.learn_beta, f.learn_beta);
+  }
+}
+
 TEST(SlamOptions, ConfigOverridesAndRejectsUnknownKeys) {
   auto o = preset_options("paper", "replica");
   auto cfg = Config::parse("tracking:\n  iterations: 12\nmapping:\n  ba: global\n", "my.yaml");
