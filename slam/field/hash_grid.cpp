@@ -122,10 +122,15 @@ void HashGrid<T>::init_params(T* params, Rng& rng) const {
 namespace {
 
 // Cell and fractional position along one axis; inside = the position was not clamped.
+// A non-finite position (a NaN pose or depth upstream) must not reach the float-to-int conversion:
+// that is undefined behaviour, and the cell it gives would index outside the table. NaN and -inf
+// clamp to 0 (the lower bound), +inf to 1, like any position outside the box, and `inside` is 0
+// for all three, so their Jacobian along that axis is 0 (hash_grid.h). The clamp is written with
+// comparisons that are false for NaN: std::max(NaN, 0) returns the NaN.
 template <class T>
 inline void cell_of(T p, T scale, int max_cell, uint32_t* cell, T* frac, T* inside) {
   *inside = (p >= T(0) && p <= T(1)) ? T(1) : T(0);
-  p = std::min(std::max(p, T(0)), T(1));
+  p = p > T(0) ? (p < T(1) ? p : T(1)) : T(0);
   const T x = p * scale;
   int c = static_cast<int>(x);  // x >= 0, so truncation is floor
   if (c > max_cell) c = max_cell;
@@ -249,6 +254,9 @@ struct Avx512Cells {
     __m512 v = _mm512_loadu_ps(p);
     const __mmask16 in = _mm512_cmp_ps_mask(v, zero, _CMP_GE_OQ) & _mm512_cmp_ps_mask(v, one, _CMP_LE_OQ);
     *inside = _mm512_mask_blend_ps(in, zero, one);
+    // NaN lanes to 0 explicitly (as cell_of does), rather than through max_ps's operand order,
+    // so that no NaN reaches the conversion (which would give INT_MIN, a cell far outside).
+    v = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(v, v, _CMP_ORD_Q), v);
     v = _mm512_min_ps(_mm512_max_ps(v, zero), one);
     const __m512 x = _mm512_mul_ps(v, vscale);
     *c = _mm512_min_epi32(_mm512_cvttps_epi32(x), vmax);

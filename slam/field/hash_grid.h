@@ -71,7 +71,10 @@ class HashGrid {
   // Features of n positions normalised into [0,1] (clamped), struct of arrays px/py/pz.
   // feats is feature-major: feats[(l*F + f) * ld + i]. When jac is given it receives
   // d feats / d p (normalised coordinates) as jac[(a * feature_dim() + k) * ld + i], a = axis;
-  // zero along an axis where the position was clamped. Evaluated level by level.
+  // zero along an axis where the position was clamped. Evaluated level by level. A non-finite
+  // coordinate is clamped like an outside one: NaN and -inf to 0, +inf to 1 (zero Jacobian along
+  // that axis), in every path, so the features stay finite and every index inside the table;
+  // backward scatters such a sample to the cell of the clamped position.
   void forward(const T* params, const T* px, const T* py, const T* pz, int64_t n, T* feats,
                int64_t ld, T* jac = nullptr) const;
   // Levels [l0, l1) only (same layout).

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <sstream>
+#include <utility>
 
 #include "core/fileutil.h"
 #include "core/parallel.h"
@@ -334,6 +335,48 @@ void FieldOptimizer<T>::step(SceneField<T>* f) {
   } else {
     g[f->beta_offset()] = T(0);
   }
+}
+
+namespace {
+// Calls fn(row) for every row marked in `touched`, in ascending order.
+template <class Fn>
+void for_each_touched(const TouchedRows& touched, Fn fn) {
+  for (size_t w = 0; w < touched.bits.size(); ++w)
+    for (uint64_t b = touched.bits[w]; b; b &= b - 1) fn(static_cast<int64_t>(w * 64 + __builtin_ctzll(b)));
+}
+}  // namespace
+
+template <class T>
+bool FieldOptimizer<T>::gradients_finite(const SceneField<T>& f) const {
+  // v - v is 0 for a finite v and NaN for NaN or an infinity: one test at the end, no branch per
+  // entry. The grids' entries are read only where the step would read them (the touched rows).
+  const T* g = f.grads().data();
+  const int F = f.config().features_per_level;
+  T acc = T(0);
+  for (const auto& [offset, touched] : {std::pair<int64_t, const TouchedRows*>{f.geometry_grid_offset(),
+                                                                               &f.geometry_touched()},
+                                        {f.appearance_grid_offset(), &f.appearance_touched()}}) {
+    const T* grid = g + offset;
+    for_each_touched(*touched, [&](int64_t r) {
+      for (int k = 0; k < F; ++k) acc += grid[r * F + k] - grid[r * F + k];
+    });
+  }
+  for (int64_t i = f.geometry_mlp_offset(); i < f.num_params(); ++i) acc += g[i] - g[i];
+  return acc == T(0);
+}
+
+template <class T>
+void FieldOptimizer<T>::discard(SceneField<T>* f) const {
+  T* g = f->grads().data();
+  const int F = f->config().features_per_level;
+  for (const auto& [offset, touched] : {std::pair<int64_t, TouchedRows*>{f->geometry_grid_offset(),
+                                                                         &f->geometry_touched()},
+                                        {f->appearance_grid_offset(), &f->appearance_touched()}}) {
+    T* grid = g + offset;
+    for_each_touched(*touched, [&](int64_t r) { std::fill(grid + r * F, grid + (r + 1) * F, T(0)); });
+    touched->clear();
+  }
+  std::fill(g + f->geometry_mlp_offset(), g + f->num_params(), T(0));
 }
 
 template <class T>

@@ -58,6 +58,8 @@ class SceneField {
   // Rows of the grids' gradients written since the last optimiser step.
   TouchedRows& geometry_touched() { return geo_touched_; }
   TouchedRows& appearance_touched() { return app_touched_; }
+  const TouchedRows& geometry_touched() const { return geo_touched_; }
+  const TouchedRows& appearance_touched() const { return app_touched_; }
 
   // World metres -> [0,1] per axis (grid input) and the scale d p_norm / d x per axis.
   void normalise(const T* x, const T* y, const T* z, int64_t n, T* px, T* py, T* pz) const;
@@ -103,6 +105,13 @@ class FieldOptimizer {
   void set_decoder_lr(double lr);
   // Applies every group, zeroes the gradient buffer's used entries and the touched lists.
   void step(SceneField<T>* field);
+  // Whether every gradient the next step would use is finite: the touched rows of both grids,
+  // the decoders and beta. A step on a NaN or infinite gradient would poison the parameters and
+  // the moments for good, so the mapper skips such a step (docs/method.md, "Mapping").
+  bool gradients_finite(const SceneField<T>& field) const;
+  // Drops the gradients the next step would use (zeroes them, clears the touched lists) without
+  // changing parameters or optimiser state: a skipped step.
+  void discard(SceneField<T>* field) const;
   void write(std::ostream& os) const;
   bool read(std::istream& is);
 

@@ -16,6 +16,8 @@ struct Source {
   bool optimise = false;
   field::DenseAdam<double> adam;
   int64_t ray_begin = 0, ray_end = 0;
+  std::array<double, 4> d_q{};  // this iteration's pose gradient
+  std::array<double, 3> d_t{};
 };
 }  // namespace
 
@@ -111,27 +113,37 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
     res.last_loss = st.loss;
     res.iterations = it + 1;
     res.rays_per_iteration = st.rays;
+    // A non-finite loss or gradient (a NaN pose, depth or colour upstream) would poison the
+    // parameters and the Adam moments for good: such an iteration takes no field step and no pose
+    // step, and is counted (docs/method.md, "Mapping and strategic bundle adjustment").
+    bool finite = std::isfinite(st.loss) && optimizer->gradients_finite(*field);
+    if (any_pose) {
+      for (auto& s : sources) {
+        if (!s.optimise || s.ray_end <= s.ray_begin) continue;
+        pose_backward(s.pose, dcx_.data() + s.ray_begin, dcy_.data() + s.ray_begin, dcz_.data() + s.ray_begin,
+                      grads_, s.ray_begin, s.ray_end, &s.d_q, &s.d_t);
+        for (double g : s.d_q) finite &= std::isfinite(g);
+        for (double g : s.d_t) finite &= std::isfinite(g);
+      }
+    }
+    if (!finite) {
+      optimizer->discard(field);
+      ++res.skipped_nonfinite_steps;
+      continue;
+    }
     optimizer->step(field);
     if (any_pose) {
       for (auto& s : sources) {
         if (!s.optimise || s.ray_end <= s.ray_begin) continue;
-        std::array<double, 4> d_q{};
-        std::array<double, 3> d_t{};
-        pose_backward(s.pose, dcx_.data() + s.ray_begin, dcy_.data() + s.ray_begin, dcz_.data() + s.ray_begin,
-                              grads_, s.ray_begin, s.ray_end, &d_q, &d_t);
         double params[7], g[7];
-        bool finite = true;
         for (int k = 0; k < 4; ++k) {
           params[k] = s.pose.q[k];
-          g[k] = d_q[k];
-          finite &= std::isfinite(g[k]);
+          g[k] = s.d_q[k];
         }
         for (int k = 0; k < 3; ++k) {
           params[4 + k] = s.pose.t[k];
-          g[4 + k] = d_t[k];
-          finite &= std::isfinite(g[4 + k]);
+          g[4 + k] = s.d_t[k];
         }
-        if (!finite) continue;
         s.adam.step(params, g);
         for (int k = 0; k < 4; ++k) s.pose.q[k] = params[k];
         for (int k = 0; k < 3; ++k) s.pose.t[k] = params[4 + k];

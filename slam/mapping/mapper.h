@@ -25,6 +25,8 @@ struct MapResult {
   double first_loss = 0, last_loss = 0;
   int poses_optimized = 0;
   int64_t rays_per_iteration = 0;
+  // Iterations whose loss or gradients were not finite: no field or pose step was taken.
+  int64_t skipped_nonfinite_steps = 0;
 };
 
 class Mapper {

@@ -160,6 +160,7 @@ Status RunState::initialise(size_t i, const RgbdFrame& frame, FrameStats* fst) {
   const double dt = now_s() - t0;
   totals_.mapping_s += dt;
   totals_.mapping_iters += mr.iterations;
+  totals_.skipped_nonfinite_mapping_steps += mr.skipped_nonfinite_steps;
   MappingEvent init;
   init.type = MappingEventType::kInit;
   init.iterations = mr.iterations;
@@ -189,6 +190,7 @@ TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::Scen
     totals_.tracking_s += dt;
     totals_.tracking_iters += tr.iterations;
     totals_.tracking_extra_iters += tr.extra_iterations;
+    totals_.skipped_nonfinite_tracking_steps += tr.skipped_nonfinite_steps;
     out.pose = tr.world_from_cam;
     out.tracked = tr.tracked;
     out.uncertainty = tr.image_uncertainty;
@@ -229,6 +231,7 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
     const double dt = now_s() - t0;
     totals_.retracking_s += dt;
     totals_.retracking_iters += tr.iterations;
+    totals_.skipped_nonfinite_retracking_steps += tr.skipped_nonfinite_steps;
     if (tr.tracked) {
       tracked.pose = tr.world_from_cam;
       tracked.uncertainty = tr.image_uncertainty;
@@ -263,6 +266,7 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
     const double dt = now_s() - t0;
     totals_.mapping_s += dt;
     totals_.mapping_iters += mr.iterations;
+    totals_.skipped_nonfinite_mapping_steps += mr.skipped_nonfinite_steps;
     MappingEvent e;
     e.type = type;
     for (int k : window) e.keyframes.push_back(kfs_[k].frame_index);

@@ -136,6 +136,9 @@ void put_totals(const RunTotals& t, json* j) {
   o["retracking_s"] = t.retracking_s;
   o["retracking_iterations"] = t.retracking_iters;
   o["tracking_extra_iterations"] = t.tracking_extra_iters;
+  o["skipped_nonfinite_tracking_steps"] = t.skipped_nonfinite_tracking_steps;
+  o["skipped_nonfinite_mapping_steps"] = t.skipped_nonfinite_mapping_steps;
+  o["skipped_nonfinite_retracking_steps"] = t.skipped_nonfinite_retracking_steps;
   o["mapping_iterations"] = t.mapping_iters;
   o["local_ba"] = t.local_ba;
   o["llco"] = t.llco;
@@ -174,6 +177,10 @@ RunTotals read_totals(ObjectReader& r) {
   t.max_mapping_iters_frame = r.int64_or("max_mapping_iterations_per_frame", 0);
   // Written since uncertain frames can get extra tracking iterations; 0 before.
   t.tracking_extra_iters = r.int64_or("tracking_extra_iterations", 0);
+  // Written since steps on a non-finite loss or gradient are skipped; 0 before.
+  t.skipped_nonfinite_tracking_steps = r.int64_or("skipped_nonfinite_tracking_steps", 0);
+  t.skipped_nonfinite_mapping_steps = r.int64_or("skipped_nonfinite_mapping_steps", 0);
+  t.skipped_nonfinite_retracking_steps = r.int64_or("skipped_nonfinite_retracking_steps", 0);
   // Written since global_ba counts only the periodic mappings that were global BA; before,
   // global_ba counted every periodic mapping, which is therefore the count. (A checkpoint of a
   // strategy without global BA corrects global_ba itself: checkpoint.cpp.)
@@ -197,6 +204,7 @@ void put_summary(const RunSummary& s, json* j) {
   o["keyframe_bytes"] = s.keyframe_bytes;
   o["peak_memory_bytes"] = s.peak_memory_bytes;
   o["mesh_s"] = s.mesh_s;
+  o["skipped_nonfinite_steps"] = s.skipped_nonfinite_steps;
 }
 
 RunSummary read_summary(ObjectReader& r) {
@@ -215,6 +223,7 @@ RunSummary read_summary(ObjectReader& r) {
   s.keyframe_bytes = r.uint("keyframe_bytes");
   s.peak_memory_bytes = r.int64("peak_memory_bytes");
   s.mesh_s = r.num("mesh_s");
+  s.skipped_nonfinite_steps = r.int64_or("skipped_nonfinite_steps", 0);  // as in read_totals
   return s;
 }
 
@@ -255,6 +264,8 @@ RunSummary summarize(const RunTotals& t, uint64_t frames, double loop_s) {
   s.mapping_ms_per_iteration = t.mapping_iters ? 1e3 * t.mapping_s / t.mapping_iters : 0.0;
   s.tracking_iterations_per_frame = frames > 1 ? static_cast<double>(t.tracking_iters) / (frames - 1) : 0.0;
   s.mapping_iterations_per_frame = static_cast<double>(t.mapping_iters) / frames;
+  s.skipped_nonfinite_steps =
+      t.skipped_nonfinite_tracking_steps + t.skipped_nonfinite_mapping_steps + t.skipped_nonfinite_retracking_steps;
   return s;
 }
 

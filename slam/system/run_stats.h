@@ -101,6 +101,10 @@ struct RunTotals {
   int64_t retracking_iters = 0;
   // Tracking iterations that uncertain frames added (part of tracking_iters).
   int64_t tracking_extra_iters = 0;
+  // Iterations whose loss or gradients were not finite and that therefore took no step, by stage
+  // (tracking: the tracking thread; mapping calls and re-tracking: the mapping thread).
+  int64_t skipped_nonfinite_tracking_steps = 0, skipped_nonfinite_mapping_steps = 0,
+          skipped_nonfinite_retracking_steps = 0;
   bool operator==(const RunTotals&) const = default;
 };
 
@@ -117,6 +121,7 @@ struct RunSummary {
   uint64_t keyframes = 0, keyframe_bytes = 0;
   int64_t peak_memory_bytes = 0;
   double mesh_s = 0;
+  int64_t skipped_nonfinite_steps = 0;  // the three skipped-step counts of RunTotals together
   bool operator==(const RunSummary&) const = default;
 };
 

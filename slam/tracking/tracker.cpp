@@ -124,9 +124,15 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
       params[4 + k] = pose.t[k];
       grads[4 + k] = d_t[k];
     }
-    bool finite = true;
+    // A non-finite loss or gradient must not reach Adam (it would poison the pose and the moments
+    // for the rest of the frame): the iteration takes no step and is counted (docs/method.md,
+    // "Tracking"); the next one draws new rays from the same pose.
+    bool finite = std::isfinite(st.loss);
     for (double g : grads) finite &= std::isfinite(g);
-    if (!finite) break;
+    if (!finite) {
+      ++res.skipped_nonfinite_steps;
+      continue;
+    }
     adam_q.step(params, grads);
     adam_t.step(params, grads);
     for (int k = 0; k < 4; ++k) pose.q[k] = params[k];

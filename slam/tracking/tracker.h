@@ -32,6 +32,7 @@ struct TrackResult {
   double first_loss = 0;
   double image_uncertainty = 0;   // mean beta_m over the last iteration's rays
   int64_t rays_used = 0;          // rays with valid depth in the last iteration
+  int skipped_nonfinite_steps = 0;  // iterations with a non-finite loss or gradient: no step
 };
 
 // Valid-depth pixels (row-major indices) inside the margin: the tracking ray pool of a frame.

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <string>
 #include <set>
 #include <vector>
 
@@ -295,6 +297,100 @@ TEST(HashGrid, ClampedAxisHasZeroSpatialGradient) {
   for (int k = 0; k < K; ++k) {
     EXPECT_EQ(jac[0 * K + k], 0.0);
     EXPECT_EQ(jac[2 * K + k], 0.0);
+  }
+}
+
+// Non-finite positions (a NaN pose or depth upstream) in every path: the scalar kernels (double,
+// and float with F = 1 or 4), the AVX-512 kernels where compiled (float, F = 2: 16-sample blocks,
+// the tail of the batch scalar), forward, tiled forward, Jacobian, backward and the spatial
+// backward. A NaN or -inf coordinate behaves exactly as 0 (the lower bound) and +inf as 1: the
+// same features and table gradient, bit for bit, as those clamped positions through the same
+// path, a zero Jacobian along that axis, and every output finite (before, the scalar paths cast
+// the NaN to int: undefined behaviour, an out-of-bounds read in forward and write in backward).
+template <class T>
+void check_non_finite_positions(int features_per_level) {
+  HashGridConfig c = small_config();
+  c.features_per_level = features_per_level;
+  HashGrid<T> g(c);
+  Rng rng(23);
+  std::vector<T> table(g.num_params());
+  g.init_params(table.data(), rng);
+  const int n = 37, K = g.feature_dim();  // two blocks of 16 and a tail of 5
+  const T nan = std::numeric_limits<T>::quiet_NaN(), inf = std::numeric_limits<T>::infinity();
+  std::vector<T> p[3], clamped[3];
+  for (int a = 0; a < 3; ++a) {
+    p[a].resize(n);
+    for (int i = 0; i < n; ++i) p[a][i] = static_cast<T>(rng.uniform());
+    clamped[a] = p[a];
+  }
+  // (sample, axis, value): in the first vector block, the second, and the scalar tail; one
+  // sample with every axis non-finite.
+  struct Bad {
+    int i, axis;
+    T value;
+  };
+  const Bad bad[] = {{0, 0, nan},  {3, 1, inf},  {5, 2, -inf}, {15, 0, -inf}, {17, 1, nan}, {20, 2, inf},
+                     {31, 0, inf}, {33, 0, nan}, {33, 1, inf}, {33, 2, -inf}, {36, 2, nan}};
+  std::vector<std::vector<bool>> non_finite(3, std::vector<bool>(n, false));
+  for (const Bad& b : bad) {
+    p[b.axis][b.i] = b.value;
+    clamped[b.axis][b.i] = b.value == inf ? T(1) : T(0);
+    non_finite[b.axis][b.i] = true;
+  }
+  // Forward with the Jacobian.
+  std::vector<T> f(K * n), j(3 * K * n), fc(K * n), jc(3 * K * n);
+  g.forward(table.data(), p[0].data(), p[1].data(), p[2].data(), n, f.data(), n, j.data());
+  g.forward(table.data(), clamped[0].data(), clamped[1].data(), clamped[2].data(), n, fc.data(), n, jc.data());
+  for (int k = 0; k < K; ++k)
+    for (int i = 0; i < n; ++i) {
+      ASSERT_TRUE(std::isfinite(f[k * n + i])) << "feature " << k << " sample " << i;
+      ASSERT_EQ(f[k * n + i], fc[k * n + i]) << "feature " << k << " sample " << i;
+      for (int a = 0; a < 3; ++a) {
+        const T v = j[(a * K + k) * n + i];
+        ASSERT_TRUE(std::isfinite(v));
+        const T want = non_finite[a][i] ? T(0) : jc[(a * K + k) * n + i];
+        ASSERT_EQ(v, want) << "axis " << a << " sample " << i;
+      }
+    }
+  // Features without the Jacobian take the same values.
+  std::vector<T> f2(K * n);
+  g.forward(table.data(), p[0].data(), p[1].data(), p[2].data(), n, f2.data(), n);
+  EXPECT_EQ(f2, f);
+  // Tiled forward (tiles of 16: the non-finite samples fall in vector blocks and in tails).
+  std::vector<T> ft(K * n), jt(3 * K * n);
+  g.forward_tiled(table.data(), p[0].data(), p[1].data(), p[2].data(), n, 16, ft.data(), jt.data());
+  for (T v : ft) ASSERT_TRUE(std::isfinite(v));
+  for (T v : jt) ASSERT_TRUE(std::isfinite(v));
+  // Backward: the gradient and the touched rows of the clamped positions, all finite.
+  std::vector<T> d(K * n);
+  for (T& v : d) v = static_cast<T>(rng.normal());
+  std::vector<T> grad(g.num_params(), T(0)), grad_c(g.num_params(), T(0));
+  TouchedRows t = g.make_touched(), tc = g.make_touched();
+  g.backward(p[0].data(), p[1].data(), p[2].data(), n, d.data(), n, 0, c.levels, grad.data(), &t);
+  g.backward(clamped[0].data(), clamped[1].data(), clamped[2].data(), n, d.data(), n, 0, c.levels, grad_c.data(),
+             &tc);
+  for (size_t k = 0; k < grad.size(); ++k) {
+    ASSERT_TRUE(std::isfinite(grad[k])) << k;
+    ASSERT_EQ(grad[k], grad_c[k]) << k;
+  }
+  EXPECT_EQ(t.bits, tc.bits);
+  EXPECT_GT(t.count(), 0);
+  // Spatial backward from the Jacobian.
+  std::vector<T> dx(n), dy(n), dz(n);
+  g.spatial_backward(j.data(), d.data(), n, n, dx.data(), dy.data(), dz.data(), false);
+  for (int i = 0; i < n; ++i) {
+    ASSERT_TRUE(std::isfinite(dx[i]) && std::isfinite(dy[i]) && std::isfinite(dz[i])) << i;
+    if (non_finite[0][i]) {
+      EXPECT_EQ(dx[i], T(0)) << i;
+    }
+  }
+}
+
+TEST(HashGrid, NonFinitePositionsClampToTheBoxInEveryPath) {
+  for (int F : {1, 2, 4}) {
+    SCOPED_TRACE("F = " + std::to_string(F));
+    check_non_finite_positions<double>(F);
+    check_non_finite_positions<float>(F);  // F = 2: the AVX-512 kernels when compiled
   }
 }
 

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include "core/fileutil.h"
@@ -93,6 +95,54 @@ TEST(SceneField, SaveLoadRoundTripWithOptimizer) {
   Result<SceneField<float>> h = SceneField<float>::load(dir + "/f2.bin");
   ASSERT_TRUE(h.ok()) << h.status().message();
   EXPECT_EQ(h->params(), f.params());
+}
+
+// The optimiser's finiteness test reads exactly what its step would read: the touched rows of
+// both grids, the decoders and beta; discard drops those gradients and leaves parameters and
+// state alone, so a skipped step leaves no trace.
+TEST(SceneField, NonFiniteGradientsAreDetectedWhereTheStepReadsAndDiscarded) {
+  SceneField<float> f(small_config(), 6);
+  FieldOptimizer<float> opt(f, FieldOptimizerConfig());
+  const int F = f.config().features_per_level;
+  auto state = [&] {
+    std::ostringstream os;
+    opt.write(os);
+    return os.str();
+  };
+  const std::string state0 = state();
+  const std::vector<float> params0 = f.params();
+  EXPECT_TRUE(opt.gradients_finite(f));  // all zero
+  // An untouched grid row is not read by the step: a NaN there does not count.
+  f.grads()[f.appearance_grid_offset() + 9 * F] = NAN;
+  EXPECT_TRUE(opt.gradients_finite(f));
+  f.grads()[f.appearance_grid_offset() + 9 * F] = 0.f;
+  for (const float bad : {NAN, INFINITY, -INFINITY}) {
+    // A touched row of either grid.
+    for (const bool geometry : {true, false}) {
+      const int64_t offset = geometry ? f.geometry_grid_offset() : f.appearance_grid_offset();
+      TouchedRows& touched = geometry ? f.geometry_touched() : f.appearance_touched();
+      f.grads()[offset + 4 * F] = 0.5f;
+      touched.mark(4);
+      f.grads()[offset + 9 * F + F - 1] = bad;
+      touched.mark(9);
+      EXPECT_FALSE(opt.gradients_finite(f)) << bad << (geometry ? " geometry" : " appearance");
+      opt.discard(&f);
+      EXPECT_EQ(touched.count(), 0);
+      EXPECT_EQ(f.grads()[offset + 4 * F], 0.f);
+      EXPECT_EQ(f.grads()[offset + 9 * F + F - 1], 0.f);
+      EXPECT_TRUE(opt.gradients_finite(f));
+    }
+    // A decoder weight and beta.
+    for (const int64_t i : {f.geometry_mlp_offset() + 2, f.appearance_mlp_offset(), f.beta_offset()}) {
+      f.grads()[i] = bad;
+      EXPECT_FALSE(opt.gradients_finite(f)) << i;
+      opt.discard(&f);
+      EXPECT_EQ(f.grads()[i], 0.f);
+    }
+  }
+  for (float g : f.grads()) ASSERT_EQ(g, 0.f);
+  EXPECT_EQ(f.params(), params0);
+  EXPECT_EQ(state(), state0);
 }
 
 TEST(SceneField, BadFilesGiveErrors) {

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include "core/rng.h"
@@ -200,6 +202,61 @@ TEST(Mapper, TheFirstFrameIsNeverMoved) {
   EXPECT_EQ(r.iterations, 5);
   EXPECT_EQ(r.poses_optimized, 0);
   EXPECT_EQ(current.matrix(), s.truth[0].matrix());
+}
+
+// A non-finite loss (here every colour of the current frame is NaN, so every batch's colour loss
+// is) takes no step: field parameters, optimiser state and every pose stay as they were, each
+// iteration is counted, and the gradients are dropped, so that the next mapping call is exactly
+// the one a run that never saw the bad frame would make.
+TEST(Mapper, ANonFiniteLossStepsNothing) {
+  MappedRoom s;
+  MappedRoom clean;  // the same room, field and optimiser, never shown the bad frame
+  auto state = [](const FieldOptimizer<float>& o) {
+    std::ostringstream os;
+    o.write(os);
+    return os.str();
+  };
+  RgbdFrame bad = s.frames[1];
+  for (int y = 0; y < s.cam.height; ++y)
+    for (int x = 0; x < s.cam.width; ++x)
+      for (int c = 0; c < 3; ++c) bad.color.at(x, y, c) = NAN;
+  s.kfs[2].world_from_cam = perturbed(s.truth[2]);
+  clean.kfs[2].world_from_cam = s.kfs[2].world_from_cam;
+  const std::vector<float> params = s.field.params();
+  const std::string opt_state = state(s.opt);
+  std::vector<SE3d> kf_before;
+  for (size_t k = 0; k < s.kfs.size(); ++k) kf_before.push_back(s.kfs[k].world_from_cam);
+  SE3d current = perturbed(s.truth[1]);
+  const SE3d current_before = current;
+  MappingOptions mc;
+  mc.rays = 512;
+  Mapper m(mc, /*optimize_poses=*/true);
+  render::Renderer<float> renderer;
+  Rng rng(8);
+  const MapResult r = m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, &bad, &current, false, s.cam, 5, rng);
+  EXPECT_EQ(r.iterations, 5);
+  EXPECT_EQ(r.skipped_nonfinite_steps, 5);
+  EXPECT_TRUE(std::isnan(r.first_loss));
+  EXPECT_EQ(s.field.params(), params);
+  EXPECT_EQ(state(s.opt), opt_state);
+  // The optimised poses come back through their quaternion (to_se3 of from_se3), which rounds at
+  // 1e-16: unmoved means equal to that.
+  for (size_t k = 0; k < s.kfs.size(); ++k)
+    EXPECT_LT((s.kfs[k].world_from_cam.matrix() - kf_before[k].matrix()).norm(), 1e-12) << "keyframe " << k;
+  EXPECT_LT((current.matrix() - current_before.matrix()).norm(), 1e-12);
+  for (float g : s.field.grads()) ASSERT_EQ(g, 0.f);
+  EXPECT_EQ(s.field.geometry_touched().count(), 0);
+  EXPECT_EQ(s.field.appearance_touched().count(), 0);
+  // No trace: the next call equals the clean room's, bit for bit.
+  Rng r1(9), r2(9);
+  const MapResult a = m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, nullptr, nullptr, false, s.cam, 3, r1);
+  render::Renderer<float> renderer2;
+  const MapResult b =
+      m.run(&clean.field, &clean.opt, renderer2, &clean.kfs, {0, 1, 2}, nullptr, nullptr, false, s.cam, 3, r2);
+  EXPECT_EQ(a.skipped_nonfinite_steps, 0);
+  EXPECT_EQ(a.last_loss, b.last_loss);
+  EXPECT_EQ(s.field.params(), clean.field.params());
+  EXPECT_EQ(s.kfs[2].world_from_cam.matrix(), clean.kfs[2].world_from_cam.matrix());
 }
 
 TEST(Mapper, ZeroIterationsChangeNothing) {

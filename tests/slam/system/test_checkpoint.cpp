@@ -83,6 +83,10 @@ class CheckpointTest : public ::testing::Test {
     c_.totals.periodic_mappings = 1;
     c_.totals.global_ba = 1;
     c_.totals.elapsed_s = 2.25;
+    c_.totals.tracking_extra_iters = 6;
+    c_.totals.skipped_nonfinite_tracking_steps = 1;
+    c_.totals.skipped_nonfinite_mapping_steps = 2;
+    c_.totals.skipped_nonfinite_retracking_steps = 3;
   }
   void TearDown() override { fs::remove_all(dir_); }
 

@@ -108,6 +108,9 @@ RunStats full_stats() {
   t.retracking_s = 0.75;
   t.retracking_iters = 4;
   t.tracking_extra_iters = 3;
+  t.skipped_nonfinite_tracking_steps = 2;
+  t.skipped_nonfinite_mapping_steps = 5;
+  t.skipped_nonfinite_retracking_steps = 1;
   s.summary = summarize(t, 4, 8.0);
   s.summary.parameter_count = 984325;
   s.summary.keyframes = 2;
@@ -194,6 +197,8 @@ TEST(RunStatsCodec, KeysAreTheDocumentedOnes) {
       "totals.mapping_ms_per_iteration", "totals.mapping_s", "totals.max_mapping_iterations_per_frame",
       "totals.mesh_s", "totals.no_depth_frames", "totals.parameter_count", "totals.peak_memory_bytes",
       "totals.periodic_mappings", "totals.periodic_replaced", "totals.retracking_iterations", "totals.retracking_s",
+      "totals.skipped_nonfinite_mapping_steps", "totals.skipped_nonfinite_retracking_steps",
+      "totals.skipped_nonfinite_steps", "totals.skipped_nonfinite_tracking_steps",
       "totals.total_minutes", "totals.tracking_extra_iterations", "totals.tracking_iterations",
       "totals.tracking_iterations_per_frame",
       "totals.tracking_ms_per_iteration", "totals.tracking_s", "version"};
@@ -241,7 +246,9 @@ TEST(RunStatsCodec, OnlyTheKeysOlderFilesLackMayBeAbsent) {
   const json j = to_json(full);
   const std::set<std::string> optional_in_totals = {
       "retracking_s", "retracking_iterations", "local_ba_triggers", "llco_triggers", "cooled_down",
-      "periodic_replaced", "max_mapping_iterations_per_frame", "periodic_mappings", "tracking_extra_iterations"};
+      "periodic_replaced", "max_mapping_iterations_per_frame", "periodic_mappings", "tracking_extra_iterations",
+      "skipped_nonfinite_tracking_steps", "skipped_nonfinite_mapping_steps", "skipped_nonfinite_retracking_steps",
+      "skipped_nonfinite_steps"};
   for (auto it = j["totals"].begin(); it != j["totals"].end(); ++it) {
     json dropped = j;
     dropped["totals"].erase(it.key());
@@ -297,6 +304,9 @@ TEST(RunStatsCodec, SummaryRates) {
   t.mapping_s = 3.0;
   t.mapping_iters = 150;
   t.elapsed_s = 12.0;
+  t.skipped_nonfinite_tracking_steps = 1;
+  t.skipped_nonfinite_mapping_steps = 2;
+  t.skipped_nonfinite_retracking_steps = 4;
   const RunSummary s = summarize(t, 11, 10.0);
   EXPECT_DOUBLE_EQ(s.fps, 1.1);
   EXPECT_DOUBLE_EQ(s.fps_with_outputs, 11 / 12.0);
@@ -305,6 +315,7 @@ TEST(RunStatsCodec, SummaryRates) {
   EXPECT_DOUBLE_EQ(s.mapping_ms_per_iteration, 20.0);
   EXPECT_DOUBLE_EQ(s.tracking_iterations_per_frame, 4.0);  // the first frame is not tracked
   EXPECT_DOUBLE_EQ(s.mapping_iterations_per_frame, 150 / 11.0);
+  EXPECT_EQ(s.skipped_nonfinite_steps, 7);  // tracking, mapping and re-tracking together
   const RunSummary none = summarize(RunTotals{}, 1, 0.0);
   EXPECT_EQ(none.fps, 0.0);
   EXPECT_EQ(none.tracking_ms_per_iteration, 0.0);

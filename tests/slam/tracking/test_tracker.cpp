@@ -330,6 +330,30 @@ TEST_F(TrackerOnRoom, AnIterationWithoutConfidentRaysIsNeverTheBest) {
   EXPECT_TRUE(found) << "no draw with a blind first iteration and a seeing later one";
 }
 
+// A non-finite loss (every colour NaN) never reaches the pose Adam: each iteration is counted
+// and skipped, the pose does not move, and with no finite loss the frame is not tracked.
+TEST(Tracker, ANonFiniteLossTakesNoPoseStep) {
+  const PinholeCamera cam = test::room_camera();
+  RgbdFrame frame = test::trace_room_frame(cam, test::room_view(0), 0);
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x)
+      for (int c = 0; c < 3; ++c) frame.color.at(x, y, c) = NAN;
+  const SceneField<float> field(test::room_field_config(), 1);
+  const SE3d start = offset_pose(frame.world_from_cam_gt, 2.0, 1.0);
+  TrackingOptions c;
+  c.iterations = 5;
+  c.rays = 128;
+  Tracker tracker(c);
+  render::Renderer<float> renderer;
+  Rng rng(4);
+  const TrackResult r = tracker.track(field, renderer, frame, cam, start, rng);
+  EXPECT_EQ(r.iterations, 5);
+  EXPECT_EQ(r.skipped_nonfinite_steps, 5);
+  EXPECT_FALSE(r.tracked);
+  EXPECT_EQ(r.world_from_cam.matrix(), start.matrix());
+  EXPECT_TRUE(std::isnan(r.first_loss));
+}
+
 TEST(Tracker, OptionsAreValidatedNamingTheKey) {
   for (const auto& [key, set] : std::vector<std::pair<std::string, void (*)(TrackingOptions*)>>{
            {"tracking.adam_beta1", [](TrackingOptions* o) { o->adam_beta1 = 1.0; }},
