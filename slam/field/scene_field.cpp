@@ -297,6 +297,25 @@ Status FieldOptimizerConfig::Check() const {
   return Status::Ok();
 }
 
+void FieldOptimizerConfig::use_per_call_adam() {
+  for (AdamGroupConfig* g : {&grids, &decoders, &beta}) {
+    g->beta1 = 0.9;
+    g->beta2 = 0.999;
+    g->eps = 1e-8;
+  }
+  reset_each_call = true;
+}
+
+template <class T>
+void FieldOptimizer<T>::begin_call() {
+  if (!cfg_.reset_each_call) return;
+  geo_grid_.reset_state();
+  app_grid_.reset_state();
+  geo_mlp_.reset_state();
+  app_mlp_.reset_state();
+  beta_.reset_state();
+}
+
 template <class T>
 FieldOptimizer<T>::FieldOptimizer(const SceneField<T>& f, const FieldOptimizerConfig& cfg)
     : cfg_(cfg),

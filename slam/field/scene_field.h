@@ -91,6 +91,13 @@ struct FieldOptimizerConfig {
   AdamGroupConfig decoders{5e-3, 0.9, 0.99, 1e-15};   // both decoders
   AdamGroupConfig beta{5e-3, 0.9, 0.99, 1e-15};       // "beta with the decoders"
   bool learn_beta = true;                             // fixed on TUM
+  // Moments and step counts go back to zero at the start of every mapping call (begin_call): the
+  // reference code builds a fresh torch Adam per call. false: one optimiser for the whole run
+  // (tiny-cuda-nn's behaviour).
+  bool reset_each_call = false;
+  // The reference code's per-call optimiser: torch Adam's betas (0.9, 0.999) and eps 1e-8 in every
+  // group, reset each call; the learning rates stay.
+  void use_per_call_adam();
   Status Check() const;
 };
 
@@ -103,6 +110,9 @@ class FieldOptimizer {
   FieldOptimizerConfig& config() { return cfg_; }
   void set_grid_lr(double lr);
   void set_decoder_lr(double lr);
+  // The start of a mapping call: with reset_each_call, every group's moments and step counts are
+  // reset (a fresh optimiser, as the reference code's); otherwise nothing.
+  void begin_call();
   // Applies every group, zeroes the gradient buffer's used entries and the touched lists.
   void step(SceneField<T>* field);
   // Whether every gradient the next step would use is finite: the touched rows of both grids,

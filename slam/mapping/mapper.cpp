@@ -25,6 +25,7 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
                       render::Renderer<float>& renderer, KeyframeDatabase* kfs, const std::vector<int>& window,
                       const RgbdFrame* current, SE3d* current_pose, bool current_is_first,
                       const PinholeCamera& cam, int iterations, Rng& rng) {
+  optimizer->begin_call();  // mapping.field_optimizer = per_call: a fresh field Adam per call
   MapResult res;
   std::vector<Source> sources;
   int64_t pool = 0;

@@ -39,7 +39,10 @@ class Mapper {
   bool optimizes_poses() const { return optimize_poses_; }
   // Optimises the field over `window` (keyframe indices) and, when `current` is given, the
   // current frame with pose *current_pose. Refined poses are written back into `kfs` and
-  // *current_pose. `current_is_first` fixes the current pose (the very first frame).
+  // *current_pose. `current_is_first` fixes the current pose (the very first frame). The call
+  // starts with optimizer->begin_call() (a fresh field Adam with mapping.field_optimizer
+  // per_call, whose config the system sets), and a step whose loss or gradients are not finite
+  // is skipped (counted in MapResult).
   MapResult run(field::SceneField<float>* field, field::FieldOptimizer<float>* optimizer,
                 render::Renderer<float>& renderer, KeyframeDatabase* kfs, const std::vector<int>& window,
                 const RgbdFrame* current, SE3d* current_pose, bool current_is_first, const PinholeCamera& cam,

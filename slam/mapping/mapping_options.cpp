@@ -38,6 +38,14 @@ Result<BaStrategy> parse_ba_strategy(const std::string& name) {
                        name + "'");
 }
 
+const char* to_string(FieldOptimizerMode m) { return m == FieldOptimizerMode::kPerCall ? "per_call" : "persistent"; }
+
+Result<FieldOptimizerMode> parse_field_optimizer_mode(const std::string& name) {
+  if (name == "persistent") return FieldOptimizerMode::kPersistent;
+  if (name == "per_call") return FieldOptimizerMode::kPerCall;
+  return Status::Error("option 'mapping.field_optimizer' must be persistent or per_call; got '" + name + "'");
+}
+
 render::LossConfig MappingOptions::loss(const render::RenderOptions& render) const {
   render::LossConfig c = render::LossConfig::mapping();
   c.pixel_uncertainty_threshold = render.pixel_uncertainty_threshold;

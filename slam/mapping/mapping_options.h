@@ -23,6 +23,15 @@ inline bool uses_local_ba(BaStrategy s) {
 }
 inline bool uses_llco(BaStrategy s) { return s == BaStrategy::kGlobalLocalLlco; }
 
+// The field optimiser's lifetime (the key mapping.field_optimizer, docs/method.md "Mapping and
+// strategic bundle adjustment"): kPersistent keeps one Adam for the whole run with
+// tiny-cuda-nn's betas (0.9, 0.99) and eps 1e-15; kPerCall is the reference code's fresh torch
+// Adam per mapping call: betas (0.9, 0.999), eps 1e-8, moments and step counts reset at the start
+// of every mapping call.
+enum class FieldOptimizerMode { kPersistent, kPerCall };
+const char* to_string(FieldOptimizerMode m);  // persistent | per_call
+Result<FieldOptimizerMode> parse_field_optimizer_mode(const std::string& name);
+
 // Keys mapping.covisibility.pixels and mapping.covisibility.points_per_ray; the range and border
 // are fixed by the method (supp. A.3).
 struct CovisibilityOptions {
@@ -42,6 +51,7 @@ struct MappingOptions {
   double lr_grid = 5e-2;
   double lr_decoder = 5e-3;        // beta learns with the decoders
   double lr_pose = 1e-3;
+  FieldOptimizerMode field_optimizer = FieldOptimizerMode::kPersistent;
   render::LossWeights weights = render::LossWeights::mapping();
   render::Reweighting reweight = render::Reweighting::mapping();
   double keyframe_pixel_fraction = 0.1;

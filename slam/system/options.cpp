@@ -77,6 +77,9 @@ void visit(SlamOptions& o, V& v) {
   v("mapping.lr_grid", m.lr_grid, "Adam learning rate of both hash grids");
   v("mapping.lr_decoder", m.lr_decoder, "Adam learning rate of the decoders and beta");
   v("mapping.lr_pose", m.lr_pose, "Adam learning rate of keyframe poses in BA");
+  v("mapping.field_optimizer", m.field_optimizer,
+    "field Adam: persistent (one for the run, betas 0.9/0.99, eps 1e-15) | per_call (reset every mapping "
+    "call, betas 0.9/0.999, eps 1e-8: the reference code)");
   visit_weights("mapping.weights", m.weights, v);
   visit_reweight("mapping.reweight", m.reweight, v);
   v("mapping.keyframe_pixel_fraction", m.keyframe_pixel_fraction, "fraction of valid pixels a keyframe stores");
@@ -158,6 +161,9 @@ struct Reader {
   }
   void operator()(const std::string& k, BaStrategy& x, const char*) { read_enum(k, x, parse_ba_strategy); }
   void operator()(const std::string& k, RunMode& x, const char*) { read_enum(k, x, parse_run_mode); }
+  void operator()(const std::string& k, FieldOptimizerMode& x, const char*) {
+    read_enum(k, x, parse_field_optimizer_mode);
+  }
 };
 
 // YAML value of an option: enums by name.
@@ -167,6 +173,7 @@ const T& yaml_value(const T& x) {
 }
 std::string yaml_value(BaStrategy x) { return to_string(x); }
 std::string yaml_value(RunMode x) { return to_string(x); }
+std::string yaml_value(FieldOptimizerMode x) { return to_string(x); }
 
 struct YamlWriter {
   YAML::Node root{YAML::NodeType::Map};

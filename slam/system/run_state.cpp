@@ -68,6 +68,7 @@ RunState::RunState(const SlamOptions& opt, const FrameSource& source, std::strin
   oc_.decoders.lr = opt_.mapping.lr_decoder;
   oc_.beta.lr = opt_.mapping.lr_decoder;
   oc_.learn_beta = opt_.render.learn_beta;
+  if (opt_.mapping.field_optimizer == FieldOptimizerMode::kPerCall) oc_.use_per_call_adam();
   poses_.assign(n_frames_, SE3d::Identity());
   segment_start_ = now_s();
 }

@@ -145,6 +145,82 @@ TEST(SceneField, NonFiniteGradientsAreDetectedWhereTheStepReadsAndDiscarded) {
   EXPECT_EQ(state(), state0);
 }
 
+// Gradients on a few rows of both grids, the decoders and beta (as a backward pass leaves them),
+// scaled by `scale` so that successive steps see different gradients.
+void put_gradients(SceneField<float>* f, float scale) {
+  const int F = f->config().features_per_level;
+  for (int r : {1, 4, 9}) {
+    for (int k = 0; k < F; ++k) {
+      f->grads()[f->geometry_grid_offset() + r * F + k] = scale * (0.1f * r + 0.01f * k);
+      f->grads()[f->appearance_grid_offset() + r * F + k] = -scale * 0.2f * (r + k);
+    }
+    f->geometry_touched().mark(r);
+    f->appearance_touched().mark(r);
+  }
+  f->grads()[f->geometry_mlp_offset() + 3] = scale * 0.5f;
+  f->grads()[f->appearance_mlp_offset() + 7] = -scale * 0.3f;
+  f->grads()[f->beta_offset()] = scale * 0.05f;
+}
+
+// mapping.field_optimizer = per_call: torch Adam's betas and eps, and every mapping call
+// (begin_call) starts from zero moments and step counts, so the first step of a second call is
+// exactly the first step of a fresh optimiser on the same parameters and gradient; the persistent
+// optimiser's is not. The per-call state still round-trips through the checkpoint file.
+TEST(SceneField, PerCallOptimizerStartsEveryMappingCallFresh) {
+  FieldOptimizerConfig per_call;
+  per_call.grids.lr = 0.05;
+  per_call.use_per_call_adam();
+  EXPECT_TRUE(per_call.reset_each_call);
+  EXPECT_EQ(per_call.grids.lr, 0.05);  // learning rates stay
+  for (const AdamGroupConfig* g : {&per_call.grids, &per_call.decoders, &per_call.beta}) {
+    EXPECT_EQ(g->beta1, 0.9);
+    EXPECT_EQ(g->beta2, 0.999);
+    EXPECT_EQ(g->eps, 1e-8);
+  }
+  EXPECT_FALSE(FieldOptimizerConfig().reset_each_call);
+  for (const bool reset : {true, false}) {
+    const FieldOptimizerConfig cfg = reset ? per_call : FieldOptimizerConfig();
+    SceneField<float> f(small_config(), 8);
+    FieldOptimizer<float> opt(f, cfg);
+    // Call 1: three steps.
+    opt.begin_call();
+    for (int k = 1; k <= 3; ++k) {
+      put_gradients(&f, static_cast<float>(k));
+      opt.step(&f);
+    }
+    // Call 2, first step, against a fresh optimiser from the same parameters.
+    SceneField<float> g = f;
+    FieldOptimizer<float> fresh(g, cfg);
+    opt.begin_call();
+    fresh.begin_call();
+    put_gradients(&f, -2.0f);
+    put_gradients(&g, -2.0f);
+    opt.step(&f);
+    fresh.step(&g);
+    if (reset) {
+      EXPECT_EQ(f.params(), g.params());
+    } else {
+      EXPECT_NE(f.params(), g.params());  // the persistent moments carry over
+    }
+  }
+  // Round trip of the per-call state: the next step after loading equals the one without.
+  const test::TempDir tmp;
+  SceneField<float> f(small_config(), 9);
+  FieldOptimizer<float> opt(f, per_call);
+  opt.begin_call();
+  put_gradients(&f, 1.0f);
+  opt.step(&f);
+  ASSERT_TRUE(save_field_state(tmp.path() + "/state.bin", f, &opt).ok());
+  SceneField<float> g;
+  FieldOptimizer<float> loaded(f, per_call);
+  ASSERT_TRUE(load_field_state(tmp.path() + "/state.bin", &g, &loaded).ok());
+  put_gradients(&f, 0.5f);
+  put_gradients(&g, 0.5f);
+  opt.step(&f);
+  loaded.step(&g);
+  EXPECT_EQ(f.params(), g.params());
+}
+
 TEST(SceneField, BadFilesGiveErrors) {
   const test::TempDir tmp;
   const std::string& dir = tmp.path();

@@ -259,6 +259,33 @@ TEST(Mapper, ANonFiniteLossStepsNothing) {
   EXPECT_EQ(s.kfs[2].world_from_cam.matrix(), clean.kfs[2].world_from_cam.matrix());
 }
 
+// mapping.field_optimizer = per_call: each mapping call starts the field optimiser afresh
+// (FieldOptimizer::begin_call at the start of Mapper::run), so a second call is exactly a call
+// with a new optimiser on the same field; with the persistent optimiser it is not.
+TEST(Mapper, APerCallFieldOptimizerStartsFreshInEveryCall) {
+  for (const bool per_call : {true, false}) {
+    FieldOptimizerConfig cfg;
+    if (per_call) cfg.use_per_call_adam();
+    MappedRoom s;
+    s.opt = FieldOptimizer<float>(s.field, cfg);
+    MappingOptions mc;
+    mc.rays = 256;
+    Mapper m(mc, /*optimize_poses=*/false);
+    render::Renderer<float> renderer;
+    m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, nullptr, nullptr, false, s.cam, 3, s.rng);
+    SceneField<float> fresh_field = s.field;
+    FieldOptimizer<float> fresh(fresh_field, cfg);
+    Rng r1(31), r2(31);
+    m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, nullptr, nullptr, false, s.cam, 2, r1);
+    m.run(&fresh_field, &fresh, renderer, &s.kfs, {0, 1, 2}, nullptr, nullptr, false, s.cam, 2, r2);
+    if (per_call) {
+      EXPECT_EQ(s.field.params(), fresh_field.params());
+    } else {
+      EXPECT_NE(s.field.params(), fresh_field.params());
+    }
+  }
+}
+
 TEST(Mapper, ZeroIterationsChangeNothing) {
   MappedRoom s;
   const std::vector<float> params = s.field.params();

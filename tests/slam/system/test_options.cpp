@@ -203,6 +203,19 @@ TEST(SlamOptions, EnumKeysRoundTripByName) {
   const Status s = apply_config(*bad, &*o);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("system.mode"), std::string::npos) << s.message();
+  for (const char* fo : {"persistent", "per_call"}) {
+    auto o2 = preset_options("paper", "replica");
+    auto cfg = Config::parse(std::string("mapping:\n  field_optimizer: ") + fo + "\n", "f.yaml");
+    ASSERT_TRUE(apply_config(*cfg, &*o2).ok()) << fo;
+    EXPECT_STREQ(to_string(o2->mapping.field_optimizer), fo);
+    EXPECT_NE(options_to_yaml(*o2).find(std::string("field_optimizer: ") + fo + "\n"), std::string::npos) << fo;
+  }
+  EXPECT_EQ(preset_options("paper", "replica")->mapping.field_optimizer, FieldOptimizerMode::kPersistent);
+  auto bad_fo = Config::parse("mapping:\n  field_optimizer: fresh\n", "f.yaml");
+  auto o4 = preset_options("paper", "replica");
+  const Status s5 = apply_config(*bad_fo, &*o4);
+  ASSERT_FALSE(s5.ok());
+  EXPECT_NE(s5.message().find("mapping.field_optimizer"), std::string::npos) << s5.message();
   for (const auto& f : dataset_families()) EXPECT_EQ(to_string(parse_dataset_family(f).value()), f);
   EXPECT_EQ(parse_preset("fast").value(), Preset::kFast);
   EXPECT_FALSE(parse_preset("slow").ok());
