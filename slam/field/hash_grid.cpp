@@ -254,9 +254,10 @@ struct Avx512Cells {
     __m512 v = _mm512_loadu_ps(p);
     const __mmask16 in = _mm512_cmp_ps_mask(v, zero, _CMP_GE_OQ) & _mm512_cmp_ps_mask(v, one, _CMP_LE_OQ);
     *inside = _mm512_mask_blend_ps(in, zero, one);
-    // NaN lanes to 0 explicitly (as cell_of does), rather than through max_ps's operand order,
-    // so that no NaN reaches the conversion (which would give INT_MIN, a cell far outside).
-    v = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(v, v, _CMP_ORD_Q), v);
+    // NaN lanes become 0 here, as in cell_of: max_ps(a, b) is defined as (a > b ? a : b), so a
+    // NaN in a gives b = 0 (Intel's definition of VMAXPS, not an accident of operand order), and no
+    // NaN reaches the conversion, which would give INT_MIN, a cell far outside the table. The
+    // non-finite test in tests/slam/field/test_hash_grid.cpp holds this lane by lane.
     v = _mm512_min_ps(_mm512_max_ps(v, zero), one);
     const __m512 x = _mm512_mul_ps(v, vscale);
     *c = _mm512_min_epi32(_mm512_cvttps_epi32(x), vmax);
