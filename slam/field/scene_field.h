@@ -58,6 +58,8 @@ class SceneField {
   // Rows of the grids' gradients written since the last optimiser step.
   TouchedRows& geometry_touched() { return geo_touched_; }
   TouchedRows& appearance_touched() { return app_touched_; }
+  const TouchedRows& geometry_touched() const { return geo_touched_; }
+  const TouchedRows& appearance_touched() const { return app_touched_; }
 
   // World metres -> [0,1] per axis (grid input) and the scale d p_norm / d x per axis.
   void normalise(const T* x, const T* y, const T* z, int64_t n, T* px, T* py, T* pz) const;
@@ -89,6 +91,13 @@ struct FieldOptimizerConfig {
   AdamGroupConfig decoders{5e-3, 0.9, 0.99, 1e-15};   // both decoders
   AdamGroupConfig beta{5e-3, 0.9, 0.99, 1e-15};       // "beta with the decoders"
   bool learn_beta = true;                             // fixed on TUM
+  // Moments and step counts go back to zero at the start of every mapping call (begin_call): the
+  // reference code builds a fresh torch Adam per call. false: one optimiser for the whole run
+  // (tiny-cuda-nn's behaviour).
+  bool reset_each_call = false;
+  // The reference code's per-call optimiser: torch Adam's betas (0.9, 0.999) and eps 1e-8 in every
+  // group, reset each call; the learning rates stay.
+  void use_per_call_adam();
   Status Check() const;
 };
 
@@ -101,8 +110,18 @@ class FieldOptimizer {
   FieldOptimizerConfig& config() { return cfg_; }
   void set_grid_lr(double lr);
   void set_decoder_lr(double lr);
+  // The start of a mapping call: with reset_each_call, every group's moments and step counts are
+  // reset (a fresh optimiser, as the reference code's); otherwise nothing.
+  void begin_call();
   // Applies every group, zeroes the gradient buffer's used entries and the touched lists.
   void step(SceneField<T>* field);
+  // Whether every gradient the next step would use is finite: the touched rows of both grids,
+  // the decoders and beta. A step on a NaN or infinite gradient would poison the parameters and
+  // the moments for good, so the mapper skips such a step (docs/method.md, "Mapping").
+  bool gradients_finite(const SceneField<T>& field) const;
+  // Drops the gradients the next step would use (zeroes them, clears the touched lists) without
+  // changing parameters or optimiser state: a skipped step.
+  void discard(SceneField<T>* field) const;
   void write(std::ostream& os) const;
   bool read(std::istream& is);
 

@@ -32,6 +32,8 @@ struct MapResult {
   // keyframe without stored pixels), current_rays for the current frame.
   std::vector<int64_t> keyframe_rays;
   int64_t current_rays = 0;
+  // Iterations whose loss or gradients were not finite: no field or pose step was taken.
+  int64_t skipped_nonfinite_steps = 0;
 };
 
 class Mapper {
@@ -44,7 +46,10 @@ class Mapper {
   bool optimizes_poses() const { return optimize_poses_; }
   // Optimises the field over `window` (keyframe indices) and, when `current` is given, the
   // current frame with pose *current_pose. Refined poses are written back into `kfs` and
-  // *current_pose. `current_is_first` fixes the current pose (the very first frame).
+  // *current_pose. `current_is_first` fixes the current pose (the very first frame). The call
+  // starts with optimizer->begin_call() (a fresh field Adam with mapping.field_optimizer
+  // per_call, whose config the system sets), and a step whose loss or gradients are not finite
+  // is skipped (counted in MapResult).
   MapResult run(field::SceneField<float>* field, field::FieldOptimizer<float>* optimizer,
                 render::Renderer<float>& renderer, KeyframeDatabase* kfs, const std::vector<int>& window,
                 const RgbdFrame* current, SE3d* current_pose, bool current_is_first, const PinholeCamera& cam,

@@ -64,6 +64,11 @@ void visit(SlamOptions& o, V& v) {
   visit_reweight("tracking.reweight", t.reweight, v);
   v("tracking.outlier_factor", t.outlier_factor, "drop rays whose depth residual exceeds this x median");
   v("tracking.constant_velocity", t.constant_velocity, "constant-velocity initialisation on SE(3)");
+  v("tracking.adam_beta1", t.adam_beta1, "pose Adam first-moment decay, in [0, 1)");
+  v("tracking.adam_beta2", t.adam_beta2, "pose Adam second-moment decay, in [0, 1)");
+  v("tracking.uncertain_iteration_factor", t.uncertain_iteration_factor,
+    "a frame whose image uncertainty exceeds mapping.uncertainty_threshold is tracked for this x "
+    "iterations (1 = off, 2 = the release's doubling)");
   auto& m = o.mapping;
   v("mapping.every", m.every, "global BA every n frames");
   v("mapping.rays", m.rays, "rays per mapping iteration");
@@ -72,6 +77,9 @@ void visit(SlamOptions& o, V& v) {
   v("mapping.lr_grid", m.lr_grid, "Adam learning rate of both hash grids");
   v("mapping.lr_decoder", m.lr_decoder, "Adam learning rate of the decoders and beta");
   v("mapping.lr_pose", m.lr_pose, "Adam learning rate of keyframe poses in BA");
+  v("mapping.field_optimizer", m.field_optimizer,
+    "field Adam: persistent (one for the run, betas 0.9/0.99, eps 1e-15) | per_call (reset every mapping "
+    "call, betas 0.9/0.999, eps 1e-8: the reference code)");
   visit_weights("mapping.weights", m.weights, v);
   visit_reweight("mapping.reweight", m.reweight, v);
   v("mapping.keyframe_pixel_fraction", m.keyframe_pixel_fraction, "fraction of valid pixels a keyframe stores");
@@ -153,6 +161,9 @@ struct Reader {
   }
   void operator()(const std::string& k, BaStrategy& x, const char*) { read_enum(k, x, parse_ba_strategy); }
   void operator()(const std::string& k, RunMode& x, const char*) { read_enum(k, x, parse_run_mode); }
+  void operator()(const std::string& k, FieldOptimizerMode& x, const char*) {
+    read_enum(k, x, parse_field_optimizer_mode);
+  }
 };
 
 // YAML value of an option: enums by name.
@@ -162,6 +173,7 @@ const T& yaml_value(const T& x) {
 }
 std::string yaml_value(BaStrategy x) { return to_string(x); }
 std::string yaml_value(RunMode x) { return to_string(x); }
+std::string yaml_value(FieldOptimizerMode x) { return to_string(x); }
 
 struct YamlWriter {
   YAML::Node root{YAML::NodeType::Map};
@@ -257,6 +269,7 @@ SlamOptions preset_options(Preset preset, DatasetFamily family) {
       break;
     case DatasetFamily::kScanNet:
       o.field.voxel_m = 0.02;
+      o.render.n_stratified = 48;  // supp. A.1: N_str = 48 on ScanNet and TUM
       o.tracking.lr_translation = 5e-4;
       o.tracking.lr_rotation = 3e-3;
       o.tracking.iterations = 20;
@@ -265,6 +278,7 @@ SlamOptions preset_options(Preset preset, DatasetFamily family) {
       o.mapping.iterations = 20;
       break;
     case DatasetFamily::kTum:
+      o.render.n_stratified = 48;
       o.tracking.lr_translation = 1e-2;
       o.tracking.lr_rotation = 5e-3;
       o.tracking.iterations = 20;

@@ -59,8 +59,8 @@ RunState::RunState(const SlamOptions& opt, const FrameSource& source, std::strin
       rng_(opt.system.seed),
       mapper_rng_(opt.system.seed ^ kMapperStreamSalt),
       renderer_(opt.render),
-      tracker_(opt.tracking),
-      retracker_(opt.tracking),
+      tracker_(opt.tracking, opt.mapping.uncertainty_threshold),
+      retracker_(opt.tracking, opt.mapping.uncertainty_threshold),
       mapper_(opt.mapping, opt.mapping.optimize_keyframe_poses && opt.mapping.ba != BaStrategy::kNone),
       map_only_(opt.mapping, /*optimize_poses=*/false) {
   n_frames_ = opt_.system.max_frames > 0 ? std::min<size_t>(source.size(), opt_.system.max_frames) : source.size();
@@ -68,6 +68,7 @@ RunState::RunState(const SlamOptions& opt, const FrameSource& source, std::strin
   oc_.decoders.lr = opt_.mapping.lr_decoder;
   oc_.beta.lr = opt_.mapping.lr_decoder;
   oc_.learn_beta = opt_.render.learn_beta;
+  if (opt_.mapping.field_optimizer == FieldOptimizerMode::kPerCall) oc_.use_per_call_adam();
   poses_.assign(n_frames_, SE3d::Identity());
   segment_start_ = now_s();
 }
@@ -160,6 +161,7 @@ Status RunState::initialise(size_t i, const RgbdFrame& frame, FrameStats* fst) {
   const double dt = now_s() - t0;
   totals_.mapping_s += dt;
   totals_.mapping_iters += mr.iterations;
+  totals_.skipped_nonfinite_mapping_steps += mr.skipped_nonfinite_steps;
   MappingEvent init;
   init.type = MappingEventType::kInit;
   init.iterations = mr.iterations;
@@ -188,11 +190,14 @@ TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::Scen
     const double dt = now_s() - t0;
     totals_.tracking_s += dt;
     totals_.tracking_iters += tr.iterations;
+    totals_.tracking_extra_iters += tr.extra_iterations;
+    totals_.skipped_nonfinite_tracking_steps += tr.skipped_nonfinite_steps;
     out.pose = tr.world_from_cam;
     out.tracked = tr.tracked;
     out.uncertainty = tr.image_uncertainty;
     TrackingStats ts;
     ts.iterations = tr.iterations;
+    ts.extra_iterations = tr.extra_iterations;
     ts.first_loss = tr.first_loss;
     ts.best_loss = tr.best_loss;
     ts.rays = tr.rays_used;
@@ -227,6 +232,7 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
     const double dt = now_s() - t0;
     totals_.retracking_s += dt;
     totals_.retracking_iters += tr.iterations;
+    totals_.skipped_nonfinite_retracking_steps += tr.skipped_nonfinite_steps;
     if (tr.tracked) {
       tracked.pose = tr.world_from_cam;
       tracked.uncertainty = tr.image_uncertainty;
@@ -234,6 +240,7 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
     }
     RetrackingStats rs;
     rs.iterations = tr.iterations;
+    rs.extra_iterations = tr.extra_iterations;
     rs.first_loss = tr.first_loss;
     rs.best_loss = tr.best_loss;
     rs.ms = dt * 1e3;
@@ -262,6 +269,7 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
     const double dt = now_s() - t0;
     totals_.mapping_s += dt;
     totals_.mapping_iters += mr.iterations;
+    totals_.skipped_nonfinite_mapping_steps += mr.skipped_nonfinite_steps;
     MappingEvent e;
     e.type = type;
     for (int k : window) e.keyframes.push_back(kfs_[k].frame_index);

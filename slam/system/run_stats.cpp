@@ -48,7 +48,7 @@ MappingEvent read_event(const json& j, const std::string& path) {
 json tracking_json(const TrackingStats& t) {
   if (!t.handling.empty()) return {{"iterations", t.iterations}, {"handling", t.handling}};
   return {{"iterations", t.iterations}, {"first_loss", t.first_loss}, {"best_loss", t.best_loss}, {"rays", t.rays},
-          {"ms", t.ms}};
+          {"ms", t.ms}, {"extra_iterations", t.extra_iterations}};
 }
 
 TrackingStats read_tracking(const json& j, const std::string& path) {
@@ -63,13 +63,16 @@ TrackingStats read_tracking(const json& j, const std::string& path) {
     t.best_loss = r.num("best_loss");
     t.rays = r.int64("rays");
     t.ms = r.num("ms");
+    // Written since uncertain frames can get extra iterations; 0 before.
+    t.extra_iterations = r.int64_or("extra_iterations", 0);
   }
   r.done();
   return t;
 }
 
 json retracking_json(const RetrackingStats& t) {
-  return {{"iterations", t.iterations}, {"first_loss", t.first_loss}, {"best_loss", t.best_loss}, {"ms", t.ms}};
+  return {{"iterations", t.iterations}, {"first_loss", t.first_loss}, {"best_loss", t.best_loss}, {"ms", t.ms},
+          {"extra_iterations", t.extra_iterations}};
 }
 
 RetrackingStats read_retracking(const json& j, const std::string& path) {
@@ -79,6 +82,7 @@ RetrackingStats read_retracking(const json& j, const std::string& path) {
   t.first_loss = r.num("first_loss");
   t.best_loss = r.num("best_loss");
   t.ms = r.num("ms");
+  t.extra_iterations = r.int64_or("extra_iterations", 0);  // as in read_tracking
   r.done();
   return t;
 }
@@ -131,6 +135,10 @@ void put_totals(const RunTotals& t, json* j) {
   o["tracking_iterations"] = t.tracking_iters;
   o["retracking_s"] = t.retracking_s;
   o["retracking_iterations"] = t.retracking_iters;
+  o["tracking_extra_iterations"] = t.tracking_extra_iters;
+  o["skipped_nonfinite_tracking_steps"] = t.skipped_nonfinite_tracking_steps;
+  o["skipped_nonfinite_mapping_steps"] = t.skipped_nonfinite_mapping_steps;
+  o["skipped_nonfinite_retracking_steps"] = t.skipped_nonfinite_retracking_steps;
   o["mapping_iterations"] = t.mapping_iters;
   o["local_ba"] = t.local_ba;
   o["llco"] = t.llco;
@@ -167,6 +175,12 @@ RunTotals read_totals(ObjectReader& r) {
   t.cooled_down = r.int32_or("cooled_down", 0);
   t.periodic_replaced = r.int32_or("periodic_replaced", 0);
   t.max_mapping_iters_frame = r.int64_or("max_mapping_iterations_per_frame", 0);
+  // Written since uncertain frames can get extra tracking iterations; 0 before.
+  t.tracking_extra_iters = r.int64_or("tracking_extra_iterations", 0);
+  // Written since steps on a non-finite loss or gradient are skipped; 0 before.
+  t.skipped_nonfinite_tracking_steps = r.int64_or("skipped_nonfinite_tracking_steps", 0);
+  t.skipped_nonfinite_mapping_steps = r.int64_or("skipped_nonfinite_mapping_steps", 0);
+  t.skipped_nonfinite_retracking_steps = r.int64_or("skipped_nonfinite_retracking_steps", 0);
   // Written since global_ba counts only the periodic mappings that were global BA; before,
   // global_ba counted every periodic mapping, which is therefore the count. (A checkpoint of a
   // strategy without global BA corrects global_ba itself: checkpoint.cpp.)
@@ -190,6 +204,7 @@ void put_summary(const RunSummary& s, json* j) {
   o["keyframe_bytes"] = s.keyframe_bytes;
   o["peak_memory_bytes"] = s.peak_memory_bytes;
   o["mesh_s"] = s.mesh_s;
+  o["skipped_nonfinite_steps"] = s.skipped_nonfinite_steps;
 }
 
 RunSummary read_summary(ObjectReader& r) {
@@ -208,6 +223,7 @@ RunSummary read_summary(ObjectReader& r) {
   s.keyframe_bytes = r.uint("keyframe_bytes");
   s.peak_memory_bytes = r.int64("peak_memory_bytes");
   s.mesh_s = r.num("mesh_s");
+  s.skipped_nonfinite_steps = r.int64_or("skipped_nonfinite_steps", 0);  // as in read_totals
   return s;
 }
 
@@ -248,6 +264,8 @@ RunSummary summarize(const RunTotals& t, uint64_t frames, double loop_s) {
   s.mapping_ms_per_iteration = t.mapping_iters ? 1e3 * t.mapping_s / t.mapping_iters : 0.0;
   s.tracking_iterations_per_frame = frames > 1 ? static_cast<double>(t.tracking_iters) / (frames - 1) : 0.0;
   s.mapping_iterations_per_frame = static_cast<double>(t.mapping_iters) / frames;
+  s.skipped_nonfinite_steps =
+      t.skipped_nonfinite_tracking_steps + t.skipped_nonfinite_mapping_steps + t.skipped_nonfinite_retracking_steps;
   return s;
 }
 
