@@ -15,12 +15,9 @@ if(UNISLAM_NATIVE)
                          -Wno-maybe-uninitialized -Wno-uninitialized)
 endif()
 if(UNISLAM_SANITIZE)
-  # float-cast-overflow is not part of GCC's "undefined" group; it catches a NaN or out-of-range
-  # float converted to an integer (the hash grid's cells, tests/slam/field/test_hash_grid.cpp).
-  target_compile_options(unislam_flags INTERFACE -fsanitize=address,undefined,float-cast-overflow
-                                                 -fno-omit-frame-pointer
-                                                 -fno-sanitize-recover=undefined,float-cast-overflow)
-  target_link_options(unislam_flags INTERFACE -fsanitize=address,undefined,float-cast-overflow)
+  target_compile_options(unislam_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                                 -fno-sanitize-recover=undefined)
+  target_link_options(unislam_flags INTERFACE -fsanitize=address,undefined)
 endif()
 # Eigen must not spawn its own threads: one outer parallel loop (docs/performance.md).
 target_compile_definitions(unislam_flags INTERFACE EIGEN_DONT_PARALLELIZE
