@@ -1,9 +1,12 @@
-// Atomic writes, whole-file reads and SHA-256 (FIPS 180-4) without extra dependencies.
+// Atomic durable writes, whole-file reads and SHA-256 (FIPS 180-4) without extra dependencies.
 #include "core/fileutil.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <array>
+#include <cctype>
+#include <cerrno>
 #include <atomic>
 #include <cstdio>
 #include <cstring>
@@ -12,12 +15,50 @@
 #include <sstream>
 #include <vector>
 
+#include "core/test_hook.h"
+
 namespace unislam {
 namespace fs = std::filesystem;
 
 std::string temp_path_for(const std::string& path) {
   static std::atomic<uint64_t> counter{0};
   return path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+}
+
+bool is_temp_name(const std::string& filename) {
+  // "<name>.tmp.<digits>.<digits>", optionally followed by an extension (".png").
+  size_t pos = filename.find(".tmp.");
+  while (pos != std::string::npos) {
+    size_t k = pos + 5;
+    int groups = 0;
+    for (; groups < 2; ++groups) {
+      const size_t begin = k;
+      while (k < filename.size() && std::isdigit(static_cast<unsigned char>(filename[k]))) ++k;
+      if (k == begin) break;
+      if (groups == 0) {
+        if (k >= filename.size() || filename[k] != '.') break;
+        ++k;
+      }
+    }
+    if (groups == 2 && (k == filename.size() || filename[k] == '.')) return true;
+    pos = filename.find(".tmp.", pos + 1);
+  }
+  return false;
+}
+
+Result<size_t> remove_temp_files(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return size_t{0};
+  std::vector<fs::path> found;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator();
+       it.increment(ec))
+    if (it->is_regular_file(ec) && is_temp_name(it->path().filename().string())) found.push_back(it->path());
+  if (ec) return error_at(dir, "cannot list folder: " + ec.message());
+  for (const fs::path& p : found) {
+    fs::remove(p, ec);
+    if (ec) return error_at(p.string(), "cannot remove temporary file: " + ec.message());
+  }
+  return found.size();
 }
 
 Status ensure_dir(const std::string& path) {
@@ -28,14 +69,70 @@ Status ensure_dir(const std::string& path) {
   return Status::Ok();
 }
 
-Status commit_temp(const std::string& tmp, const std::string& path) {
+namespace {
+
+// fsync of an open descriptor, retried on EINTR.
+bool sync_fd(int fd) {
+  while (::fsync(fd) != 0)
+    if (errno != EINTR) return false;
+  return true;
+}
+
+// The folder's entry for a renamed file reaches the disk only when the folder itself is synced.
+Status sync_parent_dir(const std::string& path) {
+  std::string parent = fs::path(path).parent_path().string();
+  if (parent.empty()) parent = ".";
+  const int fd = ::open(parent.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return error_at(parent, std::string("cannot open folder to sync it: ") + std::strerror(errno));
+  const bool ok = sync_fd(fd);
+  const int err = errno;
+  ::close(fd);
+  if (!ok) return error_at(parent, std::string("cannot sync folder: ") + std::strerror(err));
+  return Status::Ok();
+}
+
+// Renames tmp over path (tmp's bytes already on disk), then syncs the folder.
+Status rename_and_sync(const std::string& tmp, const std::string& path) {
+  if (test_pause_points_enabled()) test_pause_point("before-rename:" + fs::path(path).filename().string());
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) {
     fs::remove(tmp, ec);
     return error_at(path, "cannot move " + tmp + " into place: " + ec.message());
   }
-  return Status::Ok();
+  if (test_pause_points_enabled()) test_pause_point("after-rename:" + fs::path(path).filename().string());
+  return sync_parent_dir(path);
+}
+
+// Writes all of `content` to fd.
+bool write_all(int fd, const std::string& content) {
+  const char* p = content.data();
+  size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    p += n;
+    left -= static_cast<size_t>(n);
+  }
+  return true;
+}
+
+}  // namespace
+
+Status commit_temp(const std::string& tmp, const std::string& path) {
+  const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
+  const bool synced = fd >= 0 && sync_fd(fd);
+  const int err = errno;
+  if (fd >= 0) ::close(fd);
+  if (!synced) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    return error_at(path, "cannot sync " + tmp + ": " + std::strerror(err));
+  }
+  return rename_and_sync(tmp, path);
 }
 
 Status write_file_atomic(const std::string& path, const std::string& content) {
@@ -45,18 +142,18 @@ Status write_file_atomic(const std::string& path, const std::string& content) {
     if (!s) return s;
   }
   const std::string tmp = temp_path_for(path);
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) return error_at(path, "cannot open for writing");
-    out.write(content.data(), static_cast<std::streamsize>(content.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      return error_at(path, "write failed (disk full?)");
-    }
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return error_at(path, std::string("cannot open for writing: ") + std::strerror(errno));
+  std::string failure;  // empty: written, synced and closed
+  if (!write_all(fd, content)) failure = std::string("write failed (disk full?): ") + std::strerror(errno);
+  else if (!sync_fd(fd)) failure = std::string("cannot sync to disk: ") + std::strerror(errno);
+  if (::close(fd) != 0 && failure.empty()) failure = std::string("write failed on close: ") + std::strerror(errno);
+  if (!failure.empty()) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    return error_at(path, failure);
   }
-  return commit_temp(tmp, path);
+  return rename_and_sync(tmp, path);
 }
 
 Result<std::string> read_file(const std::string& path) {

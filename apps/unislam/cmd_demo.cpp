@@ -1,7 +1,10 @@
 // `unislam demo`: the main job on the embedded default. Synthesises small scenes (clean and
 // degraded), runs the SLAM, scores each run under the co-slam protocol with the eval library's
 // pipelines (the functions and JSON writer behind `unislam eval ... --json`, so the metrics files
-// are exactly what a user gets), and writes DIR/report.md with the tables and pictures.
+// are exactly what a user gets), and writes DIR/report.md with the tables and pictures. Every
+// argument is checked before any work; the synthesised data is cached in DIR/data/ under a name
+// made of every option that shapes it; a step that fails (an evaluation, an empty mesh) still
+// leaves the report, and makes the demo exit 1.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -99,11 +102,68 @@ std::string latest_render(const std::string& dir) {
   return best;
 }
 
+// The synthesis options of one variant (every option that shapes the data).
+synth::SequenceOptions sequence_options(const DemoArgs& a, int w, int h, bool degraded) {
+  synth::SequenceOptions so;
+  so.scene = a.scene;
+  so.frames = a.frames;
+  so.width = w;
+  so.height = h;
+  so.seed = a.seed;
+  so.degraded = degraded;
+  return so;
+}
+
+// The cache folder of a variant's data: named by every option that shapes it, so a demo with
+// another --scene, --size, --frames or --seed never reuses it.
+std::string data_folder(const std::string& out, const synth::SequenceOptions& so) {
+  return out + "/data/" + so.scene + "-" + (so.degraded ? "degraded" : "clean") + "-" + std::to_string(so.width) +
+         "x" + std::to_string(so.height) + "-" + std::to_string(so.frames) + "f-seed" + std::to_string(so.seed);
+}
+
+// Whether `dir` holds a complete sequence made with `so`: synth.json (written last) records the
+// same options.
+bool cached_sequence_matches(const std::string& dir, const synth::SequenceOptions& so) {
+  auto text = read_file(dir + "/synth.json");
+  if (!text) return false;
+  try {
+    const auto j = nlohmann::json::parse(*text);
+    return j.at("scene") == so.scene && j.at("seed") == so.seed && j.at("frames") == so.frames &&
+           j.at("width") == so.width && j.at("height") == so.height &&
+           j.at("variant") == (so.degraded ? "degraded" : "clean");
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+// Every argument checked before any work, each error naming its option.
+void check_demo_args(const DemoArgs& a, int* w, int* h) {
+  int n = 0;
+  if (std::sscanf(a.size.c_str(), "%dx%d%n", w, h, &n) != 2 || n != static_cast<int>(a.size.size()) || *w < 32 ||
+      *h < 32)
+    throw InputError("--size: expected WxH with both >= 32, got '" + a.size + "'");
+  if (a.frames < 2) throw InputError("--frames must be >= 2, got " + std::to_string(a.frames));
+  if (a.render_every < 1)
+    throw InputError("--render-every must be >= 1 (the demo scores the renders of every k-th frame), got " +
+                     std::to_string(a.render_every));
+  if (a.depth_views == 0)
+    throw InputError("--depth-views must be > 0 (or negative for the protocol's count), got 0");
+  for (bool degraded : {false, true}) {
+    const Status s = sequence_options(a, *w, *h, degraded).Check();
+    if (!s) throw InputError("--scene/--frames/--size: " + s.message());
+  }
+  // The SLAM options as the runs will build them (the synthetic family), so a bad --preset or
+  // --set stops the demo before the data is made.
+  SlamOptions opt = value_or_throw(preset_options(a.preset, "synthetic"));
+  Config cfg;
+  for (const auto& s : a.sets) ok_or_throw(cfg.set_from_string(s, "--set"));
+  ok_or_throw(apply_config(cfg, &opt));
+}
+
 int demo_command(const DemoArgs& a) {
   const auto t_start = std::chrono::steady_clock::now();
   int w = 0, h = 0;
-  if (std::sscanf(a.size.c_str(), "%dx%d", &w, &h) != 2 || w < 32 || h < 32)
-    throw InputError("--size: expected WxH with both >= 32, got '" + a.size + "'");
+  check_demo_args(a, &w, &h);
   ok_or_throw(ensure_dir(a.out));
   const std::string log_path = a.out + "/eval.log";
   struct Variant {
@@ -112,20 +172,19 @@ int demo_command(const DemoArgs& a) {
   };
   const std::vector<Variant> variants = {{a.scene + "-clean", false}, {a.scene + "-degraded", true}};
   std::vector<RunRecord> records;
+  std::vector<std::string> failed;  // the steps that failed; any makes the demo exit 1
   std::string figures_md;
   for (const auto& v : variants) {
-    const std::string data = a.out + "/data/" + v.name;
+    const synth::SequenceOptions so = sequence_options(a, w, h, v.degraded);
+    const std::string data = data_folder(a.out, so);
     const std::string run = a.out + "/runs/" + v.name;
-    // 1. Synthesise.
-    if (!fs::exists(data + "/traj.txt")) {
+    // 1. Synthesise, unless the folder already holds this very sequence.
+    if (cached_sequence_matches(data, so)) {
+      log_info("demo: reusing " + data);
+    } else {
       log_info("demo: synthesising " + v.name + " (" + a.size + ", " + std::to_string(a.frames) + " frames)");
-      synth::SequenceOptions so;
-      so.scene = a.scene;
-      so.frames = a.frames;
-      so.width = w;
-      so.height = h;
-      so.seed = a.seed;
-      so.degraded = v.degraded;
+      std::error_code ec;
+      fs::remove_all(data, ec);  // a partial sequence: no stale frame may mix into the new one
       ProgressBar bar(a.frames, "synth " + v.name);
       value_or_throw(synth::write_sequence(so, data, [&] { bar.tick(); }));
     }
@@ -141,6 +200,7 @@ int demo_command(const DemoArgs& a) {
     ok_or_throw(apply_config(cfg, &opt));
     ProgressBar bar(static_cast<int64_t>(src->size()), "slam " + v.name);
     RunControl control;
+    control.overwrite = true;  // the demo's own run folder: each demo runs afresh
     control.on_frame = [&](const FrameReport& r) {
       char buf[128];
       std::snprintf(buf, sizeof(buf), "%.2f fps  unc %.1e  %s", r.fps, r.uncertainty, r.events.c_str());
@@ -158,8 +218,18 @@ int demo_command(const DemoArgs& a) {
       const eval::TrajEvalInputs in{data + "/traj.txt", run + "/traj.txt", "replica", "replica"};
       return as_json(eval::evaluate_trajectory_files(in, eval::TrajEvalProtocol{}));
     };
-    eval_to_file("eval traj of " + run + "/traj.txt", traj_json, run + "/metrics/traj.json", log_path);
-    if (fs::exists(run + "/mesh.ply")) {
+    auto step = [&](const std::string& what, const EvalJson& evaluate, const std::string& json_path) {
+      const bool ok = eval_to_file(what, evaluate, json_path, log_path);
+      if (!ok) failed.push_back(what);
+      return ok;
+    };
+    step("eval traj of " + run + "/traj.txt", traj_json, run + "/metrics/traj.json");
+    if (!fs::exists(run + "/mesh.ply")) {
+      const std::string what = "eval mesh of " + run + ": no mesh.ply (the reconstructed mesh is empty)";
+      std::ofstream(log_path, std::ios::app) << "unislam: error: " << what << "\n";
+      log_warning("evaluation failed (see " + log_path + "): " + what);
+      failed.push_back(what);
+    } else {
       // Depth L1 renders the culled meshes (as the reference scripts do): the raw marching-cubes
       // mesh also holds surfaces the cameras never saw.
       const std::string culled = run + "/metrics/culled";
@@ -180,20 +250,19 @@ int demo_command(const DemoArgs& a) {
         auto p = eval::protocol_preset("co-slam");
         if (!p.ok()) return p.status();
         p->seed = a.seed;
-        // As `eval depth-l1 --views N` treats N (negative: the protocol's count), with its
-        // message, which is what eval.log has always said for --depth-views 0.
-        if (a.depth_views == 0) return Status::Error("--views must be > 0");
+        // As `eval depth-l1 --views N` treats N (negative: the protocol's count; 0 was refused
+        // before any work).
         if (a.depth_views > 0) p->depth_l1.views = a.depth_views;
         const eval::DepthEvalInputs in{culled + "/gt_culled.ply", culled + "/rec_culled.ply"};
         return as_json(eval::evaluate_depth_l1(in, *p));
       };
-      if (eval_to_file("eval mesh of " + run + "/mesh.ply", mesh_json, run + "/metrics/mesh.json", log_path))
-        eval_to_file("eval depth-l1 of " + culled, depth_json, run + "/metrics/depth_l1.json", log_path);
+      if (step("eval mesh of " + run + "/mesh.ply", mesh_json, run + "/metrics/mesh.json"))
+        step("eval depth-l1 of " + culled, depth_json, run + "/metrics/depth_l1.json");
     }
     const EvalJson render_json = [&]() -> Result<nlohmann::json> {
       return as_json(eval::evaluate_renders({data + "/results", run + "/renders/color"}));
     };
-    eval_to_file("eval render of " + run + "/renders/color", render_json, run + "/metrics/render.json", log_path);
+    step("eval render of " + run + "/renders/color", render_json, run + "/metrics/render.json");
     records.push_back(value_or_throw(read_run_dir(run)));
     records.back().scene = v.name;
 
@@ -297,6 +366,13 @@ int demo_command(const DemoArgs& a) {
   }
   ok_or_throw(write_file_atomic(a.out + "/report.md", md));
   std::printf("%s\n", (a.out + "/report.md").c_str());
+  if (!failed.empty()) {
+    // The report is written with what there is; the exit status says it is incomplete.
+    std::string list;
+    for (const auto& f : failed) list += "\n  " + f;
+    throw InputError(std::to_string(failed.size()) + " step(s) of the demo failed (details in " + log_path +
+                     "):" + list);
+  }
   return kExitOk;
 }
 
@@ -308,12 +384,12 @@ CommandRegistrar reg({"demo",
                         sub->add_option("--out", a->out, "output folder")->capture_default_str();
                         sub->add_option("--preset", a->preset, "fast|paper")->capture_default_str();
                         sub->add_option("--scene", a->scene, "synthetic scene (unislam synth --list)")->capture_default_str();
-                        sub->add_option("--frames", a->frames, "frames per sequence")->capture_default_str();
-                        sub->add_option("--size", a->size, "image size WxH")->capture_default_str();
+                        sub->add_option("--frames", a->frames, "frames per sequence (>= 2)")->capture_default_str();
+                        sub->add_option("--size", a->size, "image size WxH (both >= 32)")->capture_default_str();
                         sub->add_option("--seed", a->seed, "seed for data, SLAM and evaluation")->capture_default_str();
-                        sub->add_option("--render-every", a->render_every, "render every k-th frame for PSNR/SSIM")
+                        sub->add_option("--render-every", a->render_every, "render every k-th frame for PSNR/SSIM (>= 1)")
                             ->capture_default_str();
-                        sub->add_option("--depth-views", a->depth_views, "virtual views for Depth L1")->capture_default_str();
+                        sub->add_option("--depth-views", a->depth_views, "virtual views for Depth L1 (negative: the protocol's count)")->capture_default_str();
                         sub->add_option("--set", a->sets, "override a SLAM config key (key=value)")->take_all();
                         return [a]() { return demo_command(*a); };
                       },

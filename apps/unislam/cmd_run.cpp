@@ -21,6 +21,7 @@ struct RunArgs {
   int64_t seed = -1;
   int threads = 0;
   bool resume = false;
+  bool overwrite = false;
   bool list_keys = false;
   std::vector<std::string> sets;
 };
@@ -31,6 +32,8 @@ int run_command(const RunArgs& a) {
     return kExitOk;
   }
   if (a.data.empty()) throw InputError("--data is required");
+  if (a.frames < 0) throw InputError("--frames must be >= 0 (0 = all frames), got " + std::to_string(a.frames));
+  if (a.threads < 0) throw InputError("--threads must be >= 0 (0 = all cores), got " + std::to_string(a.threads));
   DatasetOptions dopt;
   dopt.prefetch_frames = 0;
   auto src = value_or_throw(open_dataset(a.data, a.dataset, dopt));
@@ -53,6 +56,7 @@ int run_command(const RunArgs& a) {
   ProgressBar bar(total, "unislam run");
   RunControl control;
   control.resume = a.resume;
+  control.overwrite = a.overwrite;
   control.on_frame = [&](const FrameReport& r) {
     char buf[160];
     std::snprintf(buf, sizeof(buf), "frame %d  %.2f fps  unc %.2e  %s", r.frame, r.fps, r.uncertainty, r.events.c_str());
@@ -77,7 +81,14 @@ CommandRegistrar reg({"run",
                         sub->add_option("--frames", a->frames, "process at most N frames (0 = all)");
                         sub->add_option("--seed", a->seed, "random seed (default: system.seed)");
                         sub->add_option("--threads", a->threads, "worker threads (0 = all cores)");
-                        sub->add_flag("--resume", a->resume, "continue from the run directory's last checkpoint");
+                        auto* resume = sub->add_flag(
+                            "--resume", a->resume,
+                            "continue the run in --out from its last checkpoint (refused, naming the keys, when "
+                            "its options or data differ; from the first frame when it has no checkpoint)");
+                        sub->add_flag("--overwrite", a->overwrite,
+                                      "clear --out first when it holds another run (without --resume or "
+                                      "--overwrite a non-empty --out is refused)")
+                            ->excludes(resume);
                         sub->add_option("--set", a->sets, "override a config key: --set tracking.iterations=10")
                             ->take_all();
                         sub->add_flag("--list-keys", a->list_keys, "print every config key with its meaning");

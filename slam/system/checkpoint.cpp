@@ -73,10 +73,8 @@ Status write_checkpoint(const std::string& dir, const Checkpoint& c, const field
   std::snprintf(tag, sizeof(tag), "%06zu", c.next_frame);
   const std::string field_file = std::string("field_") + tag + ".bin";
   const std::string kf_file = std::string("keyframes_") + tag + ".bin";
-  const std::string tmp = temp_path_for(dir + "/" + field_file);
-  st = field::save_field_state(tmp, field, optimizer);
-  if (!st) return st;
-  if (!(st = commit_temp(tmp, dir + "/" + field_file))) return st;
+  // Each data file is written atomically and durably (write_file_atomic), before the manifest.
+  if (!(st = field::save_field_state(dir + "/" + field_file, field, optimizer))) return st;
   if (!(st = write_file_atomic(dir + "/" + kf_file, kfs.serialize()))) return st;
   json j;
   j["version"] = kCheckpointVersion;
@@ -93,6 +91,7 @@ Status write_checkpoint(const std::string& dir, const Checkpoint& c, const field
   j["totals"] = to_json(c.totals);
   j["field_file"] = field_file;
   j["keyframes_file"] = kf_file;
+  j["fingerprint"] = c.fingerprint;
   // The manifest is the commit point: written last, atomically; older files removed after.
   if (!(st = write_file_atomic(dir + "/state.json", j.dump(1) + "\n"))) return st;
   for (const auto& e : fs::directory_iterator(dir)) {
@@ -136,6 +135,11 @@ Result<Checkpoint> read_checkpoint(const std::string& dir, bool strategy_has_glo
     check(from_json(r.at("totals"), &c.totals));
     c.field_file = r.str("field_file");
     c.keyframes_file = r.str("keyframes_file");
+    if (c.version >= 4) {
+      const json& f = r.at("fingerprint");
+      if (!f.is_object()) fail("fingerprint", "expected an object of key: value");
+      for (const auto& [k, v] : f.items()) c.fingerprint[k] = as_string(v, join("fingerprint", k));
+    }
     r.done();
   });
   if (!s) return error_at(path, "unreadable checkpoint: " + s.message());

@@ -11,9 +11,12 @@
 //      "last_local_ba_frame", "last_llco_frame" (the last three absent in early files)
 //   3  totals.periodic_mappings; totals.global_ba counts only periodic mappings that were global
 //      BA (in 1 and 2 it counted every periodic mapping)
+//   4  "fingerprint": {key: value} of what determines the run (run_dir.h), which --resume
+//      compares (absent in 1 to 3: such a checkpoint resumes unchecked, with a warning)
 // Internal to unislam_system.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,7 +31,7 @@
 
 namespace unislam::detail {
 
-inline constexpr int kCheckpointVersion = 3;
+inline constexpr int kCheckpointVersion = 4;
 
 // state.json.
 struct Checkpoint {
@@ -42,6 +45,7 @@ struct Checkpoint {
   std::vector<SE3d> poses;           // frames [0, next_frame)
   std::vector<FrameStats> frames;    // their records
   RunTotals totals;                  // elapsed_s: up to the checkpoint
+  std::map<std::string, std::string> fingerprint;  // empty: versions 1 to 3
   // The data files, relative to the checkpoint folder (set by write_checkpoint).
   std::string field_file, keyframes_file;
 };

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 namespace unislam {
@@ -200,6 +201,34 @@ struct YamlWriter {
   }
 };
 
+// Text of an option's value: numbers so that they read back exactly, lists in brackets, enums by
+// name (what a checkpoint's fingerprint compares and its messages print).
+std::string value_text(int x) { return std::to_string(x); }
+std::string value_text(uint64_t x) { return std::to_string(x); }
+std::string value_text(bool x) { return x ? "true" : "false"; }
+std::string value_text(const std::string& x) { return x; }
+std::string value_text(double x) {
+  char buf[40];
+  std::snprintf(buf, sizeof(buf), "%.17g", x);
+  return buf;
+}
+std::string value_text(const std::vector<double>& x) {
+  std::string out = "[";
+  for (size_t k = 0; k < x.size(); ++k) out += (k ? ", " : "") + value_text(x[k]);
+  return out + "]";
+}
+std::string value_text(BaStrategy x) { return to_string(x); }
+std::string value_text(RunMode x) { return to_string(x); }
+std::string value_text(FieldOptimizerMode x) { return to_string(x); }
+
+struct ValueLister {
+  std::vector<std::pair<std::string, std::string>> values;
+  template <class T>
+  void operator()(const std::string& k, T& x, const char*) {
+    values.emplace_back(k, value_text(x));
+  }
+};
+
 struct KeyLister {
   std::vector<std::pair<std::string, std::string>> keys;
   template <class T>
@@ -355,6 +384,15 @@ std::string options_to_yaml(const SlamOptions& opt) {
   YAML::Emitter e;
   e << w.root;
   return std::string(e.c_str()) + "\n";
+}
+
+std::vector<std::pair<std::string, std::string>> option_values(const SlamOptions& opt) {
+  SlamOptions copy = opt;
+  ValueLister l;
+  l.values.emplace_back("preset", to_string(copy.preset));
+  l.values.emplace_back("dataset", to_string(copy.family));
+  visit(copy, l);
+  return l.values;
 }
 
 std::vector<std::pair<std::string, std::string>> option_keys() {

@@ -73,6 +73,9 @@ Result<SlamOptions> preset_options(const std::string& preset, const std::string&
 Status apply_config(const Config& cfg, SlamOptions* opt);
 // Writes all options as YAML (config.resolved.yaml).
 std::string options_to_yaml(const SlamOptions& opt);
+// Every option key (and "preset", "dataset") with its value as text: numbers that read back
+// exactly, lists as "[a, b]", enums by name. A checkpoint's fingerprint is made of these.
+std::vector<std::pair<std::string, std::string>> option_values(const SlamOptions& opt);
 // Every option key with its description, for --help-config.
 std::vector<std::pair<std::string, std::string>> option_keys();
 

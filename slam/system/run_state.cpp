@@ -49,12 +49,13 @@ constexpr uint64_t kMapperStreamSalt = 0x6D61707065727273ull;  // "mapperrs"
 
 }  // namespace
 
-RunState::RunState(const SlamOptions& opt, const FrameSource& source, std::string out_dir)
+RunState::RunState(const SlamOptions& opt, const FrameSource& source, std::string out_dir, RunFingerprint fingerprint)
     : opt_(opt),
       source_(source),
       cam_(source.camera()),
       out_dir_(std::move(out_dir)),
       ckpt_dir_(out_dir_ + "/checkpoint"),
+      fingerprint_(std::move(fingerprint)),
       kfs_(opt.mapping.keyframe_pixel_fraction),
       rng_(opt.system.seed),
       mapper_rng_(opt.system.seed ^ kMapperStreamSalt),
@@ -84,9 +85,22 @@ field::SceneFieldConfig RunState::field_config(const std::vector<double>& b) con
 }
 
 Status RunState::load_checkpoint() {
-  if (!has_checkpoint(ckpt_dir_)) return Status::Ok();
   auto c = read_checkpoint(ckpt_dir_, uses_global_ba(opt_.mapping.ba));
   if (!c) return c.status();
+  const std::string state = ckpt_dir_ + "/state.json";
+  if (c->fingerprint.empty()) {
+    log_warning(state + ": checkpoint version " + std::to_string(c->version) +
+                " has no fingerprint; resuming without checking that the options and data are the same");
+  } else if (const auto diff = fingerprint_differences(c->fingerprint, fingerprint_); !diff.empty()) {
+    std::string list;
+    for (const std::string& d : diff) list += (list.empty() ? "" : "; ") + d;
+    return error_at(state, "the checkpoint belongs to a run with other options or data, so --resume would mix two "
+                           "runs: " + list + " (the checkpoint's options are in " + out_dir_ +
+                           "/config.resolved.yaml; pass --overwrite to start again)");
+  }
+  if (c->next_frame > n_frames_)
+    return error_at(state, "the checkpoint is at frame " + std::to_string(c->next_frame) + ", past the " +
+                               std::to_string(n_frames_) + " frames of this run (--frames, system.max_frames)");
   start_ = c->next_frame;
   opt_.system.bounds = c->bounds;
   rng_.set_state(c->rng);
@@ -371,6 +385,7 @@ Status RunState::checkpoint(size_t next_frame) {
   c.frames = frame_stats_;
   c.totals = totals_;
   c.totals.elapsed_s = elapsed_s();
+  c.fingerprint = fingerprint_;
   return write_checkpoint(ckpt_dir_, c, *field_, optimizer_.get(), kfs_);
 }
 

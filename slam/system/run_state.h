@@ -24,6 +24,7 @@
 #include "slam/mapping/schedule.h"
 #include "slam/render/renderer.h"
 #include "slam/system/options.h"
+#include "slam/system/run_dir.h"
 #include "slam/system/run_stats.h"
 #include "slam/tracking/tracker.h"
 
@@ -41,9 +42,11 @@ struct TrackOutcome {
 
 class RunState {
  public:
-  RunState(const SlamOptions& opt, const FrameSource& source, std::string out_dir);
+  // `fingerprint`: what determines the run (run_dir.h), written into every checkpoint.
+  RunState(const SlamOptions& opt, const FrameSource& source, std::string out_dir, RunFingerprint fingerprint);
 
-  // Loads the last complete checkpoint when there is one (resume); else a fresh start.
+  // Loads the run directory's checkpoint (resume). Refused, naming each differing key, when its
+  // fingerprint is not this run's, or when it lies past this run's last frame.
   Status load_checkpoint();
   // Writes config.resolved.yaml (again once bounds are known).
   Status write_config() const;
@@ -107,6 +110,7 @@ class RunState {
   const FrameSource& source_;
   PinholeCamera cam_;
   std::string out_dir_, ckpt_dir_;
+  RunFingerprint fingerprint_;
   size_t n_frames_ = 0, start_ = 0;
 
   KeyframeDatabase kfs_;

@@ -12,6 +12,8 @@
 #include "core/fileutil.h"
 #include "core/parallel.h"
 #include "core/se3.h"
+#include "core/test_hook.h"
+#include "slam/system/run_dir.h"
 #include "slam/system/run_state.h"
 
 namespace unislam {
@@ -68,6 +70,11 @@ bool checkpoint_due(const RunState& st, size_t i) {
   return every > 0 && (i + 1) % static_cast<size_t>(every) == 0 && i + 1 < st.n_frames();
 }
 
+// Test-only pause point (core/test_hook.h): frame i is done, its checkpoint (when due) committed.
+void frame_done_point(size_t i) {
+  if (test_pause_points_enabled()) test_pause_point("frame-done:" + std::to_string(i));
+}
+
 Status stop_requested(const RunControl& control, size_t i) {
   if (control.stop_after_frames > 0 && static_cast<int>(i + 1) >= control.stop_after_frames)
     return Status::Error("stopped after frame " + std::to_string(i) + " on request (stop_after_frames)");
@@ -103,6 +110,7 @@ Status sync_frame(RunState& st, const FrameSource& source, size_t i, const RunCo
     if (!s) return s;
   }
   report_progress(control, st, i, uncertainty, events);
+  frame_done_point(i);
   return stop_requested(control, i);
 }
 
@@ -244,6 +252,7 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
     if (ckpt || !stop) wait_until_mapped(i + 1);  // the mapper is idle until the next request
     if (ckpt && !(result = st.checkpoint(i + 1))) break;
     report_progress(control, st, i, uncertainty, events);
+    frame_done_point(i);
     if (!stop) {
       result = stop;
       break;
@@ -261,10 +270,14 @@ Status run_slam(const SlamOptions& opt_in, const FrameSource& source, const std:
   if (source.size() == 0) return Status::Error(source.summary().root + ": the dataset has no frames");
   const ScopedThreadCount threads(opt_in.system.threads);  // system.threads, for this run only
   ScopedDeterministicFpMode fp_mode;  // this thread's, restored when the run returns
-  Status s = ensure_dir(out_dir);
-  if (!s) return s;
-  RunState st(opt_in, source, out_dir);
-  if (control.resume && !(s = st.load_checkpoint())) return s;
+  auto resuming = detail::prepare_run_dir(out_dir, control.resume, control.overwrite);
+  if (!resuming) return resuming.status();
+  RunState st(opt_in, source, out_dir, run_fingerprint(opt_in, source));
+  Status s;
+  if (*resuming) {
+    if (!(s = st.load_checkpoint())) return s;
+    if (!(s = detail::clean_resumed_run_dir(out_dir))) return s;
+  }
   if (!(s = st.write_config())) return s;
 
   size_t i = st.start();

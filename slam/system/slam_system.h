@@ -24,7 +24,11 @@ struct FrameReport {
 };
 
 struct RunControl {
+  // The run directory (run_dir.h): `resume` continues the checkpoint there (refused when its
+  // fingerprint differs; from the first frame when there is none); `overwrite` empties a folder
+  // holding another run first. With neither, a folder that is not empty is refused.
   bool resume = false;
+  bool overwrite = false;
   // For tests of resume: stop (as if killed) after this many frames, right after any checkpoint
   // of that frame; 0 = run to the end.
   int stop_after_frames = 0;

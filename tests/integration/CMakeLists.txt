@@ -4,3 +4,7 @@ unislam_add_test(test_integration_regression SOURCES test_regression.cpp
                  DEPS unislam_core nlohmann_json::nlohmann_json LABELS integration TIMEOUT 1200)
 target_compile_definitions(test_integration_regression PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
 add_dependencies(test_integration_regression unislam)
+# SIGKILL at named moments of `unislam run`, then --resume: the outputs of an uninterrupted run.
+unislam_add_test(test_integration_kill_resume SOURCES test_kill_resume.cpp LABELS integration TIMEOUT 600)
+target_compile_definitions(test_integration_kill_resume PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
+add_dependencies(test_integration_kill_resume unislam)

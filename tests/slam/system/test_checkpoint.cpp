@@ -1,7 +1,8 @@
 // The checkpoint protocol (slam/system/checkpoint.h): what is written reads back exactly (state,
-// field, keyframes); state.json of versions 1 and 2 read as version 3 (their random stream
-// layout, their absent keys, their global_ba counting); a newer version, a missing key and a
-// renamed key are errors naming the file and the key; the keyframe bytes keep their layout.
+// field, keyframes, fingerprint); state.json of versions 1 and 2 read as version 3 (their random
+// stream layout, their absent keys, their global_ba counting) and without a fingerprint; a newer
+// version, a missing key, a mistyped fingerprint and a renamed key are errors naming the file and
+// the key; the keyframe bytes keep their layout.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -87,6 +88,7 @@ class CheckpointTest : public ::testing::Test {
     c_.totals.skipped_nonfinite_tracking_steps = 1;
     c_.totals.skipped_nonfinite_mapping_steps = 2;
     c_.totals.skipped_nonfinite_retracking_steps = 3;
+    c_.fingerprint = {{"tracking.iterations", "8"}, {"data.path", "/data/room"}};
   }
   void TearDown() override { fs::remove_all(dir_); }
 
@@ -104,10 +106,11 @@ TEST_F(CheckpointTest, WhatIsWrittenReadsBackExactly) {
   EXPECT_FALSE(detail::has_checkpoint(dir_));
   ASSERT_TRUE(detail::write_checkpoint(dir_, c_, field_, &optimizer_, kfs_).ok());
   ASSERT_TRUE(detail::has_checkpoint(dir_));
-  EXPECT_EQ(state().at("version"), 3);
+  EXPECT_EQ(state().at("version"), 4);
   auto r = detail::read_checkpoint(dir_, true);
   ASSERT_TRUE(r.ok()) << r.status().message();
-  EXPECT_EQ(r->version, 3);
+  EXPECT_EQ(r->version, 4);
+  EXPECT_EQ(r->fingerprint, c_.fingerprint);
   EXPECT_EQ(r->next_frame, 6u);
   EXPECT_EQ(r->bounds, c_.bounds);
   expect_same_rng(r->rng, c_.rng);
@@ -149,6 +152,7 @@ TEST_F(CheckpointTest, Version2ReadsAsVersion3) {
   ASSERT_TRUE(detail::write_checkpoint(dir_, c_, field_, &optimizer_, kfs_).ok());
   json j = state();
   j["version"] = 2;
+  j.erase("fingerprint");
   j["totals"].erase("periodic_mappings");
   j.erase("last_local_ba_frame");
   j.erase("last_llco_frame");
@@ -159,6 +163,7 @@ TEST_F(CheckpointTest, Version2ReadsAsVersion3) {
   EXPECT_EQ(with_global->totals.periodic_mappings, 4);
   EXPECT_EQ(with_global->totals.global_ba, 4);
   EXPECT_EQ(with_global->schedule.last_local_ba_frame, -1);
+  EXPECT_TRUE(with_global->fingerprint.empty());
   expect_same_rng(with_global->rng, c_.rng);
   auto without_global = detail::read_checkpoint(dir_, false);  // strategy none or local
   ASSERT_TRUE(without_global.ok());
@@ -176,7 +181,8 @@ TEST_F(CheckpointTest, Version1ReadsItsRandomStreamLayout) {
   j["rng"] = rng["s"];
   j["rng_has_spare"] = rng["has_spare"];
   j["rng_spare"] = rng["spare"];
-  for (const char* k : {"rng_mapper", "last_uncertainty", "last_local_ba_frame", "last_llco_frame"}) j.erase(k);
+  for (const char* k : {"rng_mapper", "last_uncertainty", "last_local_ba_frame", "last_llco_frame", "fingerprint"})
+    j.erase(k);
   j["totals"].erase("periodic_mappings");
   for (const char* k : {"retracking_s", "retracking_iterations", "local_ba_triggers", "llco_triggers", "cooled_down",
                         "periodic_replaced", "max_mapping_iterations_per_frame"})
@@ -210,10 +216,23 @@ TEST_F(CheckpointTest, ErrorsNameTheFileAndTheKey) {
     return r.ok() ? std::string() : r.status().message();
   };
   json j = good;
-  j["version"] = 4;
+  j["version"] = 5;
   std::string m = error_of(j);
   EXPECT_EQ(m.rfind(file, 0), 0u) << m;
-  EXPECT_NE(m.find("key 'version': version 4 (this unislam reads versions 1 to 3)"), std::string::npos) << m;
+  EXPECT_NE(m.find("key 'version': version 5 (this unislam reads versions 1 to 4)"), std::string::npos) << m;
+  j = good;
+  j.erase("fingerprint");
+  EXPECT_NE(error_of(j).find("key 'fingerprint': missing"), std::string::npos);
+  j = good;
+  j["fingerprint"]["tracking.iterations"] = 8;
+  m = error_of(j);
+  EXPECT_NE(m.find("key 'fingerprint.tracking.iterations': expected a string"), std::string::npos) << m;
+  j = good;
+  j["fingerprint"] = json::array();
+  EXPECT_NE(error_of(j).find("key 'fingerprint': expected an object of key: value"), std::string::npos);
+  j = good;  // version 3 had no fingerprint: one there is an unknown key
+  j["version"] = 3;
+  EXPECT_NE(error_of(j).find("key 'fingerprint': unknown key"), std::string::npos);
   j = good;
   j["totals"].erase("mapping_s");
   m = error_of(j);

@@ -1,0 +1,226 @@
+// The run directory's rules through the built tool (slam/system/run_dir.h): `unislam run` refuses
+// a non-empty --out unless it resumes (--resume) or clears it (--overwrite), and --overwrite
+// clears only a folder that holds a run; --resume refuses a checkpoint whose fingerprint differs,
+// naming each key, accepts an unchanged rerun, and starts afresh (with a notice) where there is no
+// checkpoint; no output of an earlier run survives into the next. Also `unislam demo`'s checks of
+// its arguments, made before any work. Each run is 4 frames of 48x36 with a few iterations.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "tests/support/run_tool.h"
+
+#ifndef UNISLAM_BIN
+#error "UNISLAM_BIN must name the unislam executable"
+#endif
+
+namespace unislam {
+namespace {
+namespace fs = std::filesystem;
+using test::Contains;
+using test::read_text_file;
+using test::run_unislam;
+using test::TempDir;
+using test::ToolRun;
+
+// The options of every run here: cheap, and deterministic (the synchronous loop).
+const std::string kCheap =
+    " --preset fast --set system.threads=2 --set tracking.iterations=2 --set tracking.rays=64 --set mapping.iterations=2 "
+    "--set mapping.rays=128 --set mapping.first_frame_iterations=5 --set mapping.every=2 "
+    "--set field.log2_table_geometry=10 --set field.log2_table_appearance=10 --set mesh.voxel_m=0.1 ";
+
+class RunDir : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    tmp_ = std::make_unique<TempDir>();
+    for (const char* seed : {"0", "1"}) {
+      const ToolRun r = run_unislam("--log-level warning synth --scene room --frames 4 --size 48x36 --seed " +
+                                    std::string(seed) + " --out " + data(seed));
+      ASSERT_EQ(r.rc, 0) << r.err;
+    }
+  }
+  static void TearDownTestSuite() { tmp_.reset(); }
+  static std::string data(const std::string& seed = "0") { return tmp_->path() + "/data" + seed; }
+  // `unislam run` on the seed-0 data into `out` with the cheap options and `extra`.
+  static ToolRun run(const std::string& out, const std::string& extra = "") {
+    return run_unislam("run --data " + data() + " --out " + out + kCheap + extra);
+  }
+  static inline std::unique_ptr<TempDir> tmp_;
+};
+
+TEST_F(RunDir, ANonEmptyOutHoldingARunIsRefused) {
+  TempDir dir;
+  const std::string out = dir.file("run");
+  ASSERT_EQ(run(out).rc, 0);
+  const std::string traj = read_text_file(out + "/traj.txt");
+  ASSERT_FALSE(traj.empty());
+  const ToolRun again = run(out);
+  EXPECT_EQ(again.rc, 1);
+  EXPECT_TRUE(Contains(again.err, "unislam: error: " + out +
+                                      ": the folder already holds a run (with a checkpoint): pass --resume to "
+                                      "continue it, --overwrite to clear it first, or choose another --out\n"));
+  EXPECT_EQ(read_text_file(out + "/traj.txt"), traj);  // nothing touched
+  // A run killed before its first checkpoint leaves config.resolved.yaml alone.
+  fs::remove_all(out + "/checkpoint");
+  const ToolRun no_ckpt = run(out);
+  EXPECT_EQ(no_ckpt.rc, 1);
+  EXPECT_TRUE(Contains(no_ckpt.err, out + ": the folder already holds a run (with no checkpoint): pass --resume"));
+}
+
+TEST_F(RunDir, AFolderHoldingNoRunIsNeverCleared) {
+  TempDir dir;
+  const std::string out = dir.file("mine");
+  fs::create_directories(out);
+  std::ofstream(out + "/notes.txt") << "keep me\n";
+  const std::string expected = "unislam: error: " + out +
+                               ": the folder is not empty and holds no unislam run (no config.resolved.yaml or "
+                               "checkpoint/ in it): choose an empty or new --out\n";
+  for (const char* flag : {"", "--overwrite", "--resume"}) {
+    const ToolRun r = run(out, flag);
+    EXPECT_EQ(r.rc, 1) << flag;
+    EXPECT_TRUE(Contains(r.err, expected)) << flag;
+    EXPECT_EQ(read_text_file(out + "/notes.txt"), "keep me\n") << flag;
+  }
+  std::ofstream(dir.file("file")) << "x";
+  const ToolRun file = run(dir.file("file"));
+  EXPECT_EQ(file.rc, 1);
+  EXPECT_TRUE(Contains(file.err, dir.file("file") + ": the run directory is a file, expected a folder"));
+}
+
+TEST_F(RunDir, ResumeRefusesAChangedOptionOrDatasetNamingTheKeys) {
+  TempDir dir;
+  const std::string out = dir.file("run");
+  ASSERT_EQ(run(out).rc, 0);
+  const std::string traj = read_text_file(out + "/traj.txt");
+  const ToolRun changed = run(out, "--resume --set tracking.iterations=3 --set mapping.every=3");
+  EXPECT_EQ(changed.rc, 1);
+  const std::string state = out + "/checkpoint/state.json";
+  EXPECT_TRUE(Contains(changed.err, "unislam: error: " + state +
+                                        ": the checkpoint belongs to a run with other options or data, so --resume "
+                                        "would mix two runs: mapping.every: checkpoint 2, now 3; "
+                                        "tracking.iterations: checkpoint 2, now 3 (the checkpoint's options are in " +
+                                        out + "/config.resolved.yaml; pass --overwrite to start again)\n"));
+  // A refused resume leaves the run as it was.
+  EXPECT_EQ(read_text_file(out + "/traj.txt"), traj);
+  EXPECT_TRUE(Contains(read_text_file(out + "/config.resolved.yaml"), "iterations: 2"));
+  // Another dataset: its path and its frames differ.
+  const ToolRun other = run_unislam("run --data " + data("1") + " --out " + out + kCheap + "--resume");
+  EXPECT_EQ(other.rc, 1);
+  EXPECT_TRUE(Contains(other.err, "data.first_frame: checkpoint "));
+  EXPECT_TRUE(Contains(other.err, "data.path: checkpoint " + fs::weakly_canonical(data("0")).string() + ", now " +
+                                      fs::weakly_canonical(data("1")).string()));
+}
+
+TEST_F(RunDir, AnUnchangedResumeIsAcceptedAndRewritesTheSameOutputs) {
+  TempDir dir;
+  const std::string out = dir.file("run");
+  ASSERT_EQ(run(out, "--set mesh.write=false").rc, 0);
+  const std::string traj = read_text_file(out + "/traj.txt");
+  // A stale mesh.ply (this run writes none) must not survive the resumed run.
+  std::ofstream(out + "/mesh.ply") << "stale";
+  // The thread count and the checkpoint interval cannot change a result: not in the fingerprint.
+  const ToolRun r = run(out, "--set mesh.write=false --resume --threads 1 --set system.checkpoint_every=3");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, "resuming " + out + " at frame 4"));
+  EXPECT_EQ(read_text_file(out + "/traj.txt"), traj);
+  EXPECT_FALSE(fs::exists(out + "/mesh.ply"));
+  EXPECT_TRUE(fs::exists(out + "/stats.json"));
+}
+
+TEST_F(RunDir, ResumeWithoutACheckpointStartsFromTheFirstFrame) {
+  TempDir dir;
+  const std::string out = dir.file("run");
+  ASSERT_EQ(run(out, "--set system.render_every=1").rc, 0);
+  const std::string traj = read_text_file(out + "/traj.txt");
+  // As a run killed before its first checkpoint leaves it, with renders of other options.
+  fs::remove_all(out + "/checkpoint");
+  fs::remove(out + "/traj.txt");
+  ASSERT_TRUE(fs::exists(out + "/renders/color/frame000003.png"));
+  const ToolRun r = run(out, "--resume");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, out + " holds no checkpoint to resume: starting from the first frame (its files are "
+                                    "removed)"));
+  EXPECT_FALSE(fs::exists(out + "/renders"));
+  EXPECT_EQ(read_text_file(out + "/traj.txt"), traj);  // render_every does not change the poses
+  // A folder that does not exist yet: the same notice.
+  const ToolRun fresh = run(dir.file("new"), "--resume");
+  ASSERT_EQ(fresh.rc, 0) << fresh.err;
+  EXPECT_TRUE(Contains(fresh.err, dir.file("new") + " holds no checkpoint to resume: starting from the first frame"));
+  EXPECT_EQ(read_text_file(dir.file("new/traj.txt")), traj);
+}
+
+TEST_F(RunDir, OverwriteClearsEveryStaleFile) {
+  TempDir dir;
+  const std::string out = dir.file("run");
+  ASSERT_EQ(run(out, "--set system.render_every=1").rc, 0);
+  ASSERT_TRUE(fs::exists(out + "/renders/color/frame000000.png"));
+  // An earlier run's mesh (these cheap runs may reconstruct none) and its evaluation.
+  std::ofstream(out + "/mesh.ply") << "ply";
+  fs::create_directories(out + "/metrics");
+  std::ofstream(out + "/metrics/traj.json") << "{}";
+  const ToolRun r = run(out, "--overwrite --set mesh.write=false");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, "clearing " + out + " (--overwrite)"));
+  EXPECT_FALSE(fs::exists(out + "/renders"));
+  EXPECT_FALSE(fs::exists(out + "/mesh.ply"));
+  EXPECT_FALSE(fs::exists(out + "/metrics"));
+  EXPECT_TRUE(fs::exists(out + "/traj.txt"));
+  EXPECT_TRUE(fs::exists(out + "/checkpoint/state.json"));
+}
+
+TEST_F(RunDir, ACheckpointPastTheRunsLastFrameIsRefused) {
+  TempDir dir;
+  const std::string out = dir.file("run");
+  ASSERT_EQ(run(out).rc, 0);
+  const ToolRun r = run(out, "--resume --frames 2");
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_TRUE(Contains(r.err, "unislam: error: " + out +
+                                  "/checkpoint/state.json: the checkpoint is at frame 4, past the 2 frames of this "
+                                  "run (--frames, system.max_frames)\n"));
+}
+
+TEST_F(RunDir, BadRunArgumentsAreRefused) {
+  TempDir dir;
+  const ToolRun both = run(dir.file("a"), "--resume --overwrite");
+  EXPECT_EQ(both.rc, 2);  // a usage error (CLI11)
+  EXPECT_TRUE(Contains(both.err, "--resume excludes --overwrite"));
+  const ToolRun frames = run(dir.file("b"), "--frames -1");
+  EXPECT_EQ(frames.rc, 1);
+  EXPECT_TRUE(Contains(frames.err, "unislam: error: --frames must be >= 0 (0 = all frames), got -1\n"));
+  const ToolRun threads = run(dir.file("c"), "--threads -2");
+  EXPECT_EQ(threads.rc, 1);
+  EXPECT_TRUE(Contains(threads.err, "unislam: error: --threads must be >= 0 (0 = all cores), got -2\n"));
+  for (const char* sub : {"a", "b", "c"}) EXPECT_FALSE(fs::exists(dir.file(sub))) << sub;
+}
+
+// Each bad value stops the demo before anything is made, with a message naming the option.
+TEST(DemoArgs, BadValuesAreRejectedBeforeAnyWork) {
+  TempDir dir;
+  const std::string out = dir.file("demo");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--render-every 0",
+       "--render-every must be >= 1 (the demo scores the renders of every k-th frame), got 0"},
+      {"--render-every -3",
+       "--render-every must be >= 1 (the demo scores the renders of every k-th frame), got -3"},
+      {"--frames 0", "--frames must be >= 2, got 0"},
+      {"--frames -5", "--frames must be >= 2, got -5"},
+      {"--size 320x", "--size: expected WxH with both >= 32, got '320x'"},
+      {"--size 16x240", "--size: expected WxH with both >= 32, got '16x240'"},
+      {"--size 64x48x2", "--size: expected WxH with both >= 32, got '64x48x2'"},
+      {"--depth-views 0", "--depth-views must be > 0 (or negative for the protocol's count), got 0"},
+      {"--scene nowhere", "--scene/--frames/--size: unknown scene 'nowhere' (expected one of: "},
+      {"--preset quick", "unknown preset 'quick' (expected paper, fast)"},
+      {"--set tracking.iteration=3", "--set: unknown config key 'tracking.iteration'"},
+  };
+  for (const auto& [args, message] : cases) {
+    const ToolRun r = run_unislam("demo --out " + out + " " + args);
+    EXPECT_EQ(r.rc, 1) << args;
+    EXPECT_TRUE(Contains(r.err, "unislam: error: " + message)) << args;
+    EXPECT_FALSE(fs::exists(out)) << args << ": work was done";
+  }
+}
+
+}  // namespace
+}  // namespace unislam
