@@ -33,7 +33,9 @@ run() {  # name seed [--set ...]
   shift 2
   local dir="$runs/$name-s$seed"
   if [ -f "$dir/metrics/render.json" ]; then echo "$name seed $seed: done before" >&2; return; fi
-  "$BIN" --log-level warning run --data "$data" --preset "$PRESET" --out "$dir" --seed "$seed" \
+  # --resume: an unfinished run goes on from its checkpoint (the synchronous loop ends exactly
+  # where an uninterrupted run would), or starts afresh where it has none.
+  "$BIN" --log-level warning run --data "$data" --preset "$PRESET" --out "$dir" --seed "$seed" --resume \
     --set system.label="$name" --set system.render_every=10 "$@" > "$dir.log" 2>&1 ||
     { echo "$name seed $seed: run failed, see $dir.log" >&2; return 1; }
   mkdir -p "$dir/metrics"

@@ -8,3 +8,8 @@ add_dependencies(test_integration_regression unislam)
 unislam_add_test(test_integration_kill_resume SOURCES test_kill_resume.cpp LABELS integration TIMEOUT 600)
 target_compile_definitions(test_integration_kill_resume PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
 add_dependencies(test_integration_kill_resume unislam)
+# `unislam demo` on tiny data: the data cache keyed by its options, exit 1 on a failed step.
+unislam_add_test(test_integration_demo SOURCES test_demo.cpp DEPS nlohmann_json::nlohmann_json LABELS integration
+                 TIMEOUT 900)
+target_compile_definitions(test_integration_demo PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
+add_dependencies(test_integration_demo unislam)
