@@ -2,8 +2,10 @@
 // files; file utilities (SHA-256 test vectors from FIPS 180-4, atomic writes leave no temp file).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include "core/fileutil.h"
 #include "core/frame.h"
@@ -269,6 +271,50 @@ TEST(FileUtil, WriteFileAtomicLeavesNoTempFile) {
   EXPECT_TRUE(Contains(folder.status().message(), "folder"));
   EXPECT_FALSE(sha256_file(dir.file("x/y")).ok());
   EXPECT_TRUE(fs::is_directory(dir.file("x/y/z")));
+}
+
+// What temp_path_for names (and an image writer's name with its extension) is a temporary name;
+// remove_temp_files removes those, at any depth, and nothing else (a resumed run calls it).
+TEST(FileUtil, TemporaryFilesAreRecognisedAndRemoved) {
+  const std::string made = fs::path(temp_path_for("/x/state.json")).filename().string();
+  EXPECT_EQ(made.rfind("state.json.tmp.", 0), 0u) << made;
+  EXPECT_TRUE(is_temp_name(made));
+  EXPECT_TRUE(is_temp_name(made + ".png"));
+  EXPECT_TRUE(is_temp_name("traj.txt.tmp.12.0"));
+  for (const char* kept : {"state.json", "render.json.tmp", "a.tmp.12", "a.tmp.12.", "a.tmp..3", "a.tmp.1x.2",
+                           "a.tmp.1.2x", "tmp.1.2"})
+    EXPECT_FALSE(is_temp_name(kept)) << kept;
+  TempDir dir;
+  ASSERT_TRUE(write_file_atomic(dir.file("keep.txt"), "k").ok());
+  ASSERT_TRUE(write_file_atomic(dir.file("render.json.tmp"), "k").ok());
+  ASSERT_TRUE(write_file_atomic(dir.file("a/b/" + made), "partial").ok());
+  ASSERT_TRUE(write_file_atomic(dir.file("a/frame.png.tmp.7.3.png"), "partial").ok());
+  auto removed = remove_temp_files(dir.path());
+  ASSERT_TRUE(removed.ok()) << removed.status().message();
+  EXPECT_EQ(*removed, 2u);
+  std::vector<std::string> left;
+  for (const auto& e : fs::recursive_directory_iterator(dir.path()))
+    if (e.is_regular_file()) left.push_back(fs::relative(e.path(), dir.path()).string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"keep.txt", "render.json.tmp"}));
+  auto none = remove_temp_files(dir.file("absent"));
+  ASSERT_TRUE(none.ok());
+  EXPECT_EQ(*none, 0u);
+}
+
+// commit_temp moves a file another writer made into place (and leaves nothing behind); a
+// missing temporary file is an error naming it.
+TEST(FileUtil, CommitTempMovesTheFileIntoPlace) {
+  TempDir dir;
+  const std::string path = dir.file("out.bin"), tmp = temp_path_for(path);
+  { std::ofstream(tmp) << "payload"; }
+  ASSERT_TRUE(commit_temp(tmp, path).ok());
+  EXPECT_EQ(*read_file(path), "payload");
+  EXPECT_FALSE(fs::exists(tmp));
+  const Status missing = commit_temp(tmp, path);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_TRUE(Contains(missing.message(), "cannot sync " + tmp)) << missing.message();
+  EXPECT_EQ(*read_file(path), "payload");
 }
 
 }  // namespace
