@@ -77,7 +77,8 @@ CommandRegistrar reg({"run",
                         sub->add_option("--dataset", a->dataset, "auto|replica|tum|scannet|synthetic")->capture_default_str();
                         sub->add_option("--config", a->config, "YAML config (inherit_from supported)");
                         sub->add_option("--preset", a->preset, "paper|fast (default: the config's preset, else paper)");
-                        sub->add_option("--out", a->out, "run directory")->capture_default_str();
+                        sub->add_option("--out", a->out, "run directory: new or empty, unless --resume or --overwrite")
+                            ->capture_default_str();
                         sub->add_option("--frames", a->frames, "process at most N frames (0 = all)");
                         sub->add_option("--seed", a->seed, "random seed (default: system.seed)");
                         sub->add_option("--threads", a->threads, "worker threads (0 = all cores)");
@@ -86,8 +87,8 @@ CommandRegistrar reg({"run",
                             "continue the run in --out from its last checkpoint (refused, naming the keys, when "
                             "its options or data differ; from the first frame when it has no checkpoint)");
                         sub->add_flag("--overwrite", a->overwrite,
-                                      "clear --out first when it holds another run (without --resume or "
-                                      "--overwrite a non-empty --out is refused)")
+                                      "empty --out first when it holds another run (never a folder that "
+                                      "holds no run)")
                             ->excludes(resume);
                         sub->add_option("--set", a->sets, "override a config key: --set tracking.iterations=10")
                             ->take_all();
