@@ -284,7 +284,9 @@ int demo_command(const DemoArgs& a) {
     }
     if (!unc_exr.empty()) {
       auto m = read_exr(unc_exr);
-      if (m) {
+      if (!m) {
+        failed.push_back("uncertainty figure of " + v.name + ": " + m.status().message());
+      } else {
         // Log scale: a converged map has (1 - p)^2 far below the 1e-2 confidence threshold.
         ImageF lg = *m;
         float peak = 0;
@@ -302,7 +304,9 @@ int demo_command(const DemoArgs& a) {
     }
     if (!std_exr.empty()) {
       auto m = read_exr(std_exr);
-      if (m) {
+      if (!m) {
+        failed.push_back("depth uncertainty figure of " + v.name + ": " + m.status().message());
+      } else {
         // Colour range from the map itself (5th to 95th percentile), printed in the caption.
         std::vector<float> v2;
         for (float x : m->data)
@@ -323,7 +327,9 @@ int demo_command(const DemoArgs& a) {
     }
     auto gt = read_trajectory(data + "/traj.txt", TrajectoryFormat::kReplica);
     auto est = read_trajectory(run + "/traj.txt", TrajectoryFormat::kReplica);
-    if (gt && est) {
+    if (!gt || !est) {
+      failed.push_back("trajectory figure of " + v.name + ": " + (gt ? est : gt).status().message());
+    } else {
       std::vector<Vec3d> gp, ep;
       for (const auto& p : gt->world_from_cam) gp.push_back(p.translation());
       for (const auto& p : est->world_from_cam) ep.push_back(p.translation());
