@@ -8,6 +8,6 @@ unislam_add_test(test_system_stats_report SOURCES test_stats_report.cpp
 unislam_add_test(test_system_configs SOURCES test_configs.cpp DEPS unislam_system)
 unislam_add_test(test_system_strategy SOURCES test_strategy.cpp DEPS unislam_system LABELS integration TIMEOUT 600)
 # The run directory's rules and `unislam demo`'s argument checks, through the built tool.
-unislam_add_test(test_system_run_dir SOURCES test_run_dir.cpp DEPS unislam_core)
+unislam_add_test(test_system_run_dir SOURCES test_run_dir.cpp DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(test_system_run_dir PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
 add_dependencies(test_system_run_dir unislam)

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "tests/support/run_tool.h"
 
@@ -179,6 +180,34 @@ TEST_F(RunDir, ACheckpointPastTheRunsLastFrameIsRefused) {
   EXPECT_TRUE(Contains(r.err, "unislam: error: " + out +
                                   "/checkpoint/state.json: the checkpoint is at frame 4, past the 2 frames of this "
                                   "run (--frames, system.max_frames)\n"));
+}
+
+// system.max_frames is not in the fingerprint: a finished run extended with more frames ends
+// exactly as a run over all of them.
+TEST_F(RunDir, AFinishedRunCanBeExtended) {
+  TempDir dir;
+  ASSERT_EQ(run(dir.file("all")).rc, 0);
+  ASSERT_EQ(run(dir.file("part"), "--frames 2").rc, 0);
+  const ToolRun r = run(dir.file("part"), "--resume");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, "resuming " + dir.file("part") + " at frame 2"));
+  EXPECT_EQ(read_text_file(dir.file("part/traj.txt")), read_text_file(dir.file("all/traj.txt")));
+}
+
+// A checkpoint written before fingerprints (version 3) cannot be checked: it resumes, saying so.
+TEST_F(RunDir, ACheckpointWithoutFingerprintResumesWithAWarning) {
+  TempDir dir;
+  const std::string out = dir.file("run");
+  ASSERT_EQ(run(out).rc, 0);
+  const std::string state = out + "/checkpoint/state.json";
+  auto j = nlohmann::json::parse(read_text_file(state));
+  j["version"] = 3;
+  j.erase("fingerprint");
+  std::ofstream(state) << j.dump(1);
+  const ToolRun r = run(out, "--resume --set tracking.iterations=3");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, state + ": checkpoint version 3 has no fingerprint; resuming without checking that "
+                                      "the options and data are the same"));
 }
 
 TEST_F(RunDir, BadRunArgumentsAreRefused) {
