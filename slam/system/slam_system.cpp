@@ -91,7 +91,9 @@ Status sync_frame(RunState& st, const FrameSource& source, size_t i, const RunCo
     if (!s) return s;
     events = "init";
   } else {
+    if (control.before_tracking) control.before_tracking(i);
     const TrackOutcome tr = st.track(i, *fr, st.field(), st.renderer(), st.rng(), &fst);
+    if (control.before_mapping) control.before_mapping(i);
     events = event_names(st.map(i, *fr, tr, st.rng(), &fst));
     uncertainty = tr.uncertainty;
   }
@@ -114,6 +116,10 @@ Status sync_frame(RunState& st, const FrameSource& source, size_t i, const RunCo
 // may lead the mapper by at most system.max_lead frames. Checkpoints wait until the mapper has
 // caught up, so they are as complete as in the synchronous loop; the trajectory depends on
 // thread timing, so this mode is not deterministic.
+// Failures: an exception on the mapping thread is caught there and recorded; the tracker stops
+// at its next wait and returns it as an error. An exception on this thread stops the mapper
+// (pending requests dropped) and joins it before it propagates, so a joinable std::thread is
+// never destroyed (which would call std::terminate).
 Status threaded_loop(RunState& st, const FrameSource& source, size_t first, const RunControl& control) {
   struct Request {
     size_t i = 0;
@@ -129,6 +135,7 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
   size_t mapped_until = first;  // frames [0, mapped_until) are fully processed
   bool closing = false;
   std::string last_events;
+  std::string mapper_error;  // set when the mapping thread failed; it has stopped then
 
   // What the mapper publishes: parameters and the trajectory up to the frame it mapped. The
   // tracker swaps the parameter buffer into its own field copy (the buffers trade places).
@@ -145,111 +152,143 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
   uint64_t live_version = 0;  // the version of the live field (mapping thread)
   std::vector<SE3d> history = st.poses_before(st.n_frames());  // the tracker's trajectory
 
-  std::thread mapper([&] {
-    ScopedDeterministicFpMode fp_mode;  // per thread (MXCSR), for the thread's lifetime
-    for (;;) {
-      Request r;
-      {
-        std::unique_lock<std::mutex> lock(mu);
-        cv_request.wait(lock, [&] { return !queue.empty() || closing; });
-        if (queue.empty()) return;
-        r = std::move(queue.front());
-        queue.pop_front();
-      }
-      std::string names;
-      if (r.frame) {
-        const std::vector<MappingEvent> events =
-            st.map(r.i, *r.frame, r.tracked, st.mapper_rng(), &r.fst, /*retrack=*/r.map_version != live_version);
-        names = event_names(events);
-        if (!events.empty()) {
-          std::lock_guard<std::mutex> lock(pub_mu);
-          pub.params = st.live_field().params();
-          pub.poses = st.poses_before(r.i + 1);
-          live_version = ++pub.version;
-        }
-        st.maybe_render(r.i, *r.frame);
-      }
-      r.fst.ms = (now_s() - r.t_start) * 1e3;  // from reading the frame to mapping it
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        st.frame_stats().push_back(std::move(r.fst));
-        mapped_until = r.i + 1;
-        if (!names.empty()) last_events = names;
-      }
-      cv_done.notify_all();
-    }
-  });
-  auto shut_down = [&] {
+  auto mapper_failed = [&](size_t frame, const std::string& what) {
     {
       std::lock_guard<std::mutex> lock(mu);
+      mapper_error = "mapping thread failed on frame " + std::to_string(frame) + ": " + what;
+    }
+    cv_done.notify_all();
+  };
+  std::thread mapper([&] {
+    ScopedDeterministicFpMode fp_mode;  // per thread (MXCSR), for the thread's lifetime
+    size_t current = first;
+    try {
+      for (;;) {
+        Request r;
+        {
+          std::unique_lock<std::mutex> lock(mu);
+          cv_request.wait(lock, [&] { return !queue.empty() || closing; });
+          if (queue.empty()) return;
+          r = std::move(queue.front());
+          queue.pop_front();
+        }
+        current = r.i;
+        std::string names;
+        if (r.frame) {
+          if (control.before_mapping) control.before_mapping(r.i);
+          const std::vector<MappingEvent> events =
+              st.map(r.i, *r.frame, r.tracked, st.mapper_rng(), &r.fst, /*retrack=*/r.map_version != live_version);
+          names = event_names(events);
+          if (!events.empty()) {
+            std::lock_guard<std::mutex> lock(pub_mu);
+            pub.params = st.live_field().params();
+            pub.poses = st.poses_before(r.i + 1);
+            live_version = ++pub.version;
+          }
+          st.maybe_render(r.i, *r.frame);
+        }
+        r.fst.ms = (now_s() - r.t_start) * 1e3;  // from reading the frame to mapping it
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          st.frame_stats().push_back(std::move(r.fst));
+          mapped_until = r.i + 1;
+          if (!names.empty()) last_events = names;
+        }
+        cv_done.notify_all();
+      }
+    } catch (const std::exception& e) {
+      mapper_failed(current, e.what());
+    } catch (...) {
+      mapper_failed(current, "unknown exception");
+    }
+  });
+  // drain: map what is queued first (the normal end); otherwise drop it (a failure).
+  auto shut_down = [&](bool drain) {
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      if (!drain) queue.clear();
       closing = true;
     }
     cv_request.notify_all();
     if (mapper.joinable()) mapper.join();
   };
+  // Waits until frames [0, until) are mapped or the mapper has failed; false on failure.
   auto wait_until_mapped = [&](size_t until) {
     std::unique_lock<std::mutex> lock(mu);
-    cv_done.wait(lock, [&] { return mapped_until >= until; });
+    cv_done.wait(lock, [&] { return mapped_until >= until || !mapper_error.empty(); });
+    return mapper_error.empty();
+  };
+  auto mapper_status = [&] {
+    std::lock_guard<std::mutex> lock(mu);
+    return mapper_error.empty() ? Status::Ok() : Status::Error(mapper_error);
   };
 
   const size_t lead = static_cast<size_t>(st.options().system.max_lead);
   const bool use_cv = st.options().tracking.constant_velocity;
   Status result = Status::Ok();
-  for (size_t i = first; i < st.n_frames(); ++i) {
-    wait_until_mapped(i > lead ? i - lead : 0);
-    {
-      std::lock_guard<std::mutex> lock(pub_mu);
-      if (taken != pub.version) {
-        std::swap(track_field.params(), pub.params);
-        std::copy(pub.poses.begin(), pub.poses.end(), history.begin());
-        taken = pub.version;
+  try {
+    for (size_t i = first; i < st.n_frames(); ++i) {
+      if (!wait_until_mapped(i > lead ? i - lead : 0)) break;
+      {
+        std::lock_guard<std::mutex> lock(pub_mu);
+        if (taken != pub.version) {
+          std::swap(track_field.params(), pub.params);
+          std::copy(pub.poses.begin(), pub.poses.end(), history.begin());
+          taken = pub.version;
+        }
       }
-    }
-    const SE3d predicted = i >= 2 && use_cv ? constant_velocity(history[i - 2], history[i - 1])
-                                                       : history[i - 1];
-    Request r;
-    r.i = i;
-    r.map_version = taken;
-    r.t_start = now_s();
-    r.fst.frame = i;
-    r.fst.timestamp = source.timestamp(i);
-    auto fr = source.frame(i);
-    if (!fr) {
-      st.record_failed_frame(i, fr.status().message(), &r.fst);
-      history[i] = predicted;
-    } else {
-      r.tracked = st.track(i, *fr, track_field, track_renderer, st.rng(), &r.fst, &predicted);
-      history[i] = r.tracked.pose;
-      size_t mapped;
+      const SE3d predicted = i >= 2 && use_cv ? constant_velocity(history[i - 2], history[i - 1]) : history[i - 1];
+      Request r;
+      r.i = i;
+      r.map_version = taken;
+      r.t_start = now_s();
+      r.fst.frame = i;
+      r.fst.timestamp = source.timestamp(i);
+      auto fr = source.frame(i);
+      if (!fr) {
+        st.record_failed_frame(i, fr.status().message(), &r.fst);
+        history[i] = predicted;
+      } else {
+        if (control.before_tracking) control.before_tracking(i);
+        r.tracked = st.track(i, *fr, track_field, track_renderer, st.rng(), &r.fst, &predicted);
+        history[i] = r.tracked.pose;
+        size_t mapped;
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          mapped = mapped_until;
+        }
+        r.fst.lead_frames = i - mapped;  // frames tracked but not yet mapped
+        r.frame = std::move(*fr);
+      }
+      const double uncertainty = r.tracked.uncertainty;
       {
         std::lock_guard<std::mutex> lock(mu);
-        mapped = mapped_until;
+        queue.push_back(std::move(r));
       }
-      r.fst.lead_frames = i - mapped;  // frames tracked but not yet mapped
-      r.frame = std::move(*fr);
+      cv_request.notify_one();
+      std::string events;
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        events = last_events;
+      }
+      const bool ckpt = checkpoint_due(st, i);
+      const Status stop = stop_requested(control, i);
+      // The mapper is idle until the next request.
+      if ((ckpt || !stop) && !wait_until_mapped(i + 1)) break;
+      if (ckpt && !(result = st.checkpoint(i + 1))) break;
+      report_progress(control, st, i, uncertainty, events);
+      if (!stop) {
+        result = stop;
+        break;
+      }
     }
-    const double uncertainty = r.tracked.uncertainty;
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      queue.push_back(std::move(r));
-    }
-    cv_request.notify_one();
-    std::string events;
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      events = last_events;
-    }
-    const bool ckpt = checkpoint_due(st, i);
-    const Status stop = stop_requested(control, i);
-    if (ckpt || !stop) wait_until_mapped(i + 1);  // the mapper is idle until the next request
-    if (ckpt && !(result = st.checkpoint(i + 1))) break;
-    report_progress(control, st, i, uncertainty, events);
-    if (!stop) {
-      result = stop;
-      break;
-    }
+  } catch (...) {
+    shut_down(/*drain=*/false);
+    throw;
   }
-  shut_down();
+  // The mapper's failure first: it is why the loop stopped, or it came while draining.
+  shut_down(/*drain=*/mapper_status().ok() && result.ok());
+  if (Status m = mapper_status(); !m) return m;
   return result;
 }
 

@@ -29,10 +29,19 @@ struct RunControl {
   // of that frame; 0 = run to the end.
   int stop_after_frames = 0;
   std::function<void(const FrameReport&)> on_frame;  // progress callback
+  // Test-only fault injection: called with the frame index right before that frame is tracked
+  // / mapped, on the thread that does the work (the mapping thread in system.mode=threaded).
+  // Tests throw from them to check that a failure on either thread ends the run with its
+  // message; nothing else sets them, and unset they change nothing.
+  std::function<void(size_t)> before_tracking, before_mapping;
 };
 
 // Runs the whole sequence; returns an error for bad configuration or unusable data (before any
-// work where possible). Bad individual frames are reported in stats.json, not fatal.
+// work where possible). Bad individual frames are reported in stats.json, not fatal. In
+// system.mode=threaded an exception on the mapping thread becomes an error naming the thread
+// and the frame, and one on the tracking thread is rethrown after the mapping thread has been
+// stopped and joined (as the synchronous loop lets it through), so neither ends in
+// std::terminate.
 Status run_slam(const SlamOptions& options, const FrameSource& source, const std::string& out_dir,
                 const RunControl& control);
 

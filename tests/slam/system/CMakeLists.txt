@@ -6,4 +6,5 @@ unislam_add_test(test_system_run SOURCES test_run.cpp DEPS unislam_system unisla
 unislam_add_test(test_system_stats_report SOURCES test_stats_report.cpp
                  DEPS unislam_system unislam_synth unislam_reports LABELS integration TIMEOUT 600)
 unislam_add_test(test_system_configs SOURCES test_configs.cpp DEPS unislam_system)
+unislam_add_test(test_system_threads SOURCES test_threads.cpp DEPS unislam_system unislam_synth)
 unislam_add_test(test_system_strategy SOURCES test_strategy.cpp DEPS unislam_system LABELS integration TIMEOUT 600)
