@@ -31,9 +31,13 @@ Result<std::vector<TumListEntry>> parse_tum_list(const std::string& text, const 
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const size_t first = line.find_first_not_of(" \t");
     if (first == std::string::npos || line[first] == '#') continue;
-    std::istringstream fields(line);
-    std::string ts, file;
-    fields >> ts >> file;
+    // The timestamp is the first token; the file name is the rest of the line (trailing blanks
+    // dropped), so that names with spaces work.
+    const size_t ts_end = std::min(line.find_first_of(" \t", first), line.size());
+    const std::string ts = line.substr(first, ts_end - first);
+    const size_t name_begin = line.find_first_not_of(" \t", ts_end);
+    std::string file = name_begin == std::string::npos ? std::string() : line.substr(name_begin);
+    file.erase(file.find_last_not_of(" \t") + 1);
     char* end = nullptr;
     const double t = std::strtod(ts.c_str(), &end);
     if (file.empty() || end == ts.c_str() || *end != '\0')
@@ -132,6 +136,10 @@ Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const Dat
   if (!depth) return depth.status();
   if (rgb->empty()) return error_at(rgb_txt, "no frames listed (expected 'timestamp rgb/NAME.png' lines)");
   if (depth->empty()) return error_at(depth_txt, "no frames listed (expected 'timestamp depth/NAME.png' lines)");
+  // Frames are served in time order whatever the order of rgb.txt (depth and poses are looked
+  // up by time, so their order does not matter).
+  std::stable_sort(rgb->begin(), rgb->end(),
+                   [](const TumListEntry& a, const TumListEntry& b) { return a.timestamp < b.timestamp; });
 
   SequenceSpec spec;
   spec.summary.type = synthetic ? "synthetic" : "tum";
@@ -218,11 +226,11 @@ Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const Dat
     if (is_file(mesh)) spec.summary.mesh_path = mesh;
     if (is_file(bounds)) spec.summary.bounds_path = bounds;
   }
-  if (!known && !options.intrinsics && !has_cam_json) {
-    const std::string w = root + ": no freiburg1/2/3 in the folder name, assuming fr1 intrinsics";
-    spec.summary.warnings.push_back(w);
-    log_warning(w);
-  }
+  // Guessing fr1 for an unknown sequence would run on the wrong camera without a word.
+  if (!known && !options.intrinsics && !has_cam_json)
+    return error_at(root, "the folder name says none of freiburg1, freiburg2, freiburg3 (or fr1, fr2, fr3), so the "
+                          "TUM calibration is unknown; expected a cam.json beside rgb.txt (width, height, fx, fy, "
+                          "cx, cy) or explicit intrinsics");
   if (options.intrinsics) {
     spec.native_camera = *options.intrinsics;
     spec.intrinsics_source = "the intrinsics option";

@@ -19,7 +19,8 @@ struct TumListEntry {
   std::string file;  // relative to the sequence folder
   int line = 0;
 };
-// Parses rgb.txt / depth.txt text ('#' comments, blank lines skipped); `path` names the source.
+// Parses rgb.txt / depth.txt text ('#' comments, blank lines skipped): a timestamp, then the
+// file name as the rest of the line (it may hold spaces); `path` names the source.
 Result<std::vector<TumListEntry>> parse_tum_list(const std::string& text, const std::string& path);
 
 // Standard TUM calibration (ROS default 640x480 intrinsics and OpenCV distortion) for the
@@ -34,6 +35,8 @@ std::vector<long> associate_nearest(const std::vector<double>& query_times,
                                     const std::vector<double>& sorted_times, double max_dt);
 
 // A cam.json beside rgb.txt (see replica.h) overrides the built-in calibration and depth scale.
+// A folder whose name says no freiburg1/2/3 needs cam.json or options.intrinsics (an error
+// otherwise). Frames are served in timestamp order, whatever the order of rgb.txt.
 // `synthetic`: our generator's TUM-layout output; cam.json is required, mesh.ply / bounds.json
 // are recorded, and ground truth stays in the world frame of the mesh (never re-expressed
 // relative to the first frame).

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <sstream>
 
 #include "datasets/dataset.h"
 #include "datasets/tum.h"
@@ -247,19 +248,78 @@ TEST(DatasetsTum, CalibrationFromFolderName) {
   EXPECT_EQ(c.height, 480);
 }
 
-TEST(DatasetsTum, UnknownSequenceWarnsAndUsesFr1) {
+// A folder name that says no freiburg1/2/3 used to get fr1 intrinsics with only a warning;
+// now it needs cam.json or explicit intrinsics, and the error says so.
+TEST(DatasetsTum, UnknownSequenceNeedsCamJsonOrIntrinsics) {
   TempDir dir("mysequence");
   write_tum(dir.path(), true);
   auto src = open_dataset(dir.path(), "tum");
+  ASSERT_FALSE(src.ok());
+  EXPECT_EQ(src.status().message(),
+            dir.path() + ": the folder name says none of freiburg1, freiburg2, freiburg3 (or fr1, fr2, fr3), so "
+                         "the TUM calibration is unknown; expected a cam.json beside rgb.txt (width, height, fx, "
+                         "fy, cx, cy) or explicit intrinsics");
+  DatasetOptions opt;
+  opt.intrinsics = small_camera();
+  auto with_option = open_dataset(dir.path(), "tum", opt);
+  ASSERT_TRUE(with_option.ok()) << with_option.status().message();
+  EXPECT_EQ((*with_option)->camera().fx, 20.0);
+  EXPECT_TRUE((*with_option)->frame(0).ok());
+  test::write_text(dir.file("cam.json"), test::cam_json(kW, kH, 21, 22, 15.5, 11.5, 5000.0));
+  auto with_cam = open_dataset(dir.path(), "tum");
+  ASSERT_TRUE(with_cam.ok()) << with_cam.status().message();
+  EXPECT_EQ((*with_cam)->camera().fy, 22.0);
+  EXPECT_EQ((*with_cam)->summary().intrinsics_source, dir.file("cam.json"));
+}
+
+// rgb.txt need not be sorted (the docs promise it): the frames come in time order, the same
+// frames as from the sorted list; and file names may hold spaces.
+TEST(DatasetsTum, UnsortedListsAndNamesWithSpaces) {
+  TempDir dir("rgbd_dataset_freiburg1_order");
+  write_tum(dir.path(), true);
+  DatasetOptions opt;
+  opt.intrinsics = small_camera();
+  auto sorted = open_dataset(dir.path(), "tum", opt);
+  ASSERT_TRUE(sorted.ok()) << sorted.status().message();
+  std::vector<RgbdFrame> expected;
+  for (size_t i = 0; i < (*sorted)->size(); ++i) {
+    auto f = (*sorted)->frame(i);
+    ASSERT_TRUE(f.ok()) << f.status().message();
+    expected.push_back(std::move(f).value());
+  }
+  // Rewrite rgb.txt with the lines rotated by three (so neither sorted nor reversed), and
+  // rename every RGB file to a name with spaces.
+  auto text = read_file(dir.file("rgb.txt"));
+  ASSERT_TRUE(text.ok());
+  std::vector<std::string> lines;
+  std::istringstream in(*text);
+  for (std::string l; std::getline(in, l);)
+    if (!l.empty() && l[0] != '#') lines.push_back(l);
+  ASSERT_EQ(lines.size(), 8u);
+  std::rotate(lines.begin(), lines.begin() + 3, lines.end());
+  std::string rotated = "# rotated\n";
+  for (const std::string& l : lines) {
+    const size_t sp = l.find(' ');
+    const std::string name = l.substr(sp + 1), spaced = "rgb/my frame " + name.substr(4);
+    std::filesystem::rename(dir.file(name), dir.file(spaced));
+    rotated += l.substr(0, sp) + "  " + spaced + " \t\n";  // extra blanks around the name
+  }
+  test::write_text(dir.file("rgb.txt"), rotated);
+  auto src = open_dataset(dir.path(), "tum", opt);
   ASSERT_TRUE(src.ok()) << src.status().message();
-  EXPECT_EQ((*src)->camera().fx, 517.3);
-  ASSERT_FALSE((*src)->summary().warnings.empty());
-  EXPECT_TRUE(Contains((*src)->summary().warnings.back(), "fr1"));
-  // Built-in 640x480 intrinsics do not fit the 32x24 fixture: the read names the depth file.
-  auto f = (*src)->frame(0);
-  ASSERT_FALSE(f.ok());
-  EXPECT_TRUE(Contains(f.status().message(), "depth/"));
-  EXPECT_TRUE(Contains(f.status().message(), "640x480"));
+  ASSERT_EQ((*src)->size(), expected.size());
+  for (size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ((*src)->timestamp(i), expected[i].timestamp) << i;
+    if (i > 0) {
+      EXPECT_LT((*src)->timestamp(i - 1), (*src)->timestamp(i));
+    }
+    auto a = (*src)->frame(i);
+    ASSERT_TRUE(a.ok()) << a.status().message();
+    EXPECT_TRUE(Contains(a->color_path, "my frame "));
+    EXPECT_EQ(a->color.data, expected[i].color.data) << i;
+    EXPECT_EQ(a->depth_path, expected[i].depth_path) << i;
+    EXPECT_EQ(a->world_from_cam_gt.matrix(), expected[i].world_from_cam_gt.matrix()) << i;
+  }
 }
 
 TEST(DatasetsTum, UndistortResamplesThroughTheDistortionModel) {
@@ -294,10 +354,11 @@ TEST(DatasetsTum, UndistortResamplesThroughTheDistortionModel) {
 }
 
 TEST(DatasetsTum, ParseListRejectsMalformedLine) {
-  auto ok = parse_tum_list("# c\n1.5 rgb/a.png\n\n2.5 rgb/b.png extra\n", "rgb.txt");
+  auto ok = parse_tum_list("# c\n1.5 rgb/a.png\n\n2.5\t rgb/b c.png \r\n", "rgb.txt");
   ASSERT_TRUE(ok.ok());
   ASSERT_EQ(ok->size(), 2u);
-  EXPECT_EQ((*ok)[1].file, "rgb/b.png");
+  EXPECT_EQ((*ok)[0].file, "rgb/a.png");
+  EXPECT_EQ((*ok)[1].file, "rgb/b c.png");  // the rest of the line, blanks at the ends dropped
   EXPECT_EQ((*ok)[1].line, 4);
   auto bad = parse_tum_list("1.0 rgb/a.png\nabc rgb/b.png\n", "rgb.txt");
   ASSERT_FALSE(bad.ok());
