@@ -1,10 +1,12 @@
 // Config loading on yaml-cpp.
 #include "core/config.h"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 #include "core/fileutil.h"
@@ -13,6 +15,85 @@ namespace unislam {
 namespace fs = std::filesystem;
 
 namespace {
+
+// Counts the nodes of a YAML document as they would be once its aliases are expanded, from the
+// parser's events (no tree is built). yaml-cpp shares an aliased node instead of copying it, but
+// reading the tree (flattening maps, emitting lists) visits every expansion, so a few lines of
+// nested aliases ("billion laughs") cost exponential time and memory. An alias inside the node
+// it names makes a cycle, which no reader could finish: refused too.
+class ExpandedSize final : public YAML::EventHandler {
+ public:
+  struct Refused {
+    int line;
+    std::string what;
+  };
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& m, YAML::anchor_t a) override { leaf(m, a); }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t a, const std::string&) override {
+    leaf(m, a);
+  }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t a) override {
+    for (const Open& o : open_)
+      if (o.anchor == a)
+        throw Refused{m.line + 1, "a YAML alias inside the node its anchor names (a cycle); expected an alias to "
+                                  "a finished node"};
+    const auto it = size_.find(a);
+    add(m, it == size_.end() ? 1 : it->second);
+  }
+  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t a, YAML::EmitterStyle::value) override {
+    open(m, a);
+  }
+  void OnSequenceEnd() override { close(); }
+  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t a, YAML::EmitterStyle::value) override {
+    open(m, a);
+  }
+  void OnMapEnd() override { close(); }
+
+ private:
+  void add(const YAML::Mark& m, uint64_t n) {
+    total_ += n;  // n <= kMaxYamlNodes + 1 (sizes are only recorded below the bound): no overflow
+    if (total_ > kMaxYamlNodes)
+      throw Refused{m.line + 1, "YAML aliases expand the document beyond " + std::to_string(kMaxYamlNodes) +
+                                    " nodes (expected a configuration of keys and values; nested aliases that "
+                                    "multiply?)"};
+  }
+  void leaf(const YAML::Mark& m, YAML::anchor_t a) {
+    add(m, 1);
+    if (a) size_[a] = 1;
+  }
+  void open(const YAML::Mark& m, YAML::anchor_t a) {
+    add(m, 1);
+    open_.push_back({a, total_ - 1});
+  }
+  void close() {
+    if (open_.empty()) return;
+    if (open_.back().anchor) size_[open_.back().anchor] = total_ - open_.back().total_before;
+    open_.pop_back();
+  }
+  struct Open {
+    YAML::anchor_t anchor;
+    uint64_t total_before;
+  };
+  std::vector<Open> open_;
+  std::map<YAML::anchor_t, uint64_t> size_;
+  uint64_t total_ = 0;
+};
+
+// YAML::Load with the expansion bound checked first; errors name `name` and the line.
+Result<YAML::Node> load_yaml(const std::string& text, const std::string& name) {
+  try {
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    ExpandedSize counter;
+    parser.HandleNextDocument(counter);
+    return YAML::Load(text);
+  } catch (const ExpandedSize::Refused& e) {
+    return error_at(name, e.line, e.what);
+  } catch (const YAML::Exception& e) {
+    return error_at(name, e.mark.line + 1, "YAML parse error: " + e.msg);
+  }
+}
 
 std::string node_to_text(const YAML::Node& n) {
   if (n.IsScalar()) return n.Scalar();
@@ -49,12 +130,9 @@ Result<Config> load_recursive(const std::string& path, int depth, std::vector<st
   chain->push_back(canon);
   auto text = read_file(path);
   if (!text) return text.status();
-  YAML::Node root;
-  try {
-    root = YAML::Load(*text);
-  } catch (const YAML::Exception& e) {
-    return error_at(path, e.mark.line + 1, "YAML parse error: " + e.msg);
-  }
+  auto loaded = load_yaml(*text, path);
+  if (!loaded) return loaded.status();
+  const YAML::Node root = *loaded;
   if (!root.IsNull() && !root.IsMap()) return error_at(path, 1, "expected a YAML mapping at the top level");
   Config merged;
   if (root["inherit_from"]) {
@@ -88,12 +166,9 @@ Result<Config> load_recursive(const std::string& path, int depth, std::vector<st
 }  // namespace
 
 Result<Config> Config::parse(const std::string& yaml, const std::string& name) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    return error_at(name, e.mark.line + 1, "YAML parse error: " + e.msg);
-  }
+  auto loaded = load_yaml(yaml, name);
+  if (!loaded) return loaded.status();
+  const YAML::Node root = *loaded;
   Config c;
   if (root.IsNull()) return c;
   if (!root.IsMap()) return error_at(name, 1, "expected a YAML mapping at the top level");

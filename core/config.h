@@ -3,6 +3,7 @@
 // asked for) is reported as an error naming the key and its file (house rule 2).
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <set>
 #include <string>
@@ -11,6 +12,12 @@
 #include "core/status.h"
 
 namespace unislam {
+
+// The most nodes a YAML document may have once its aliases are expanded (every scalar, list and
+// map counts one). A configuration has hundreds; the bound stops a document of nested aliases
+// ("billion laughs") from costing hours and gigabytes: such a document is an error naming the
+// file and the line of the alias that crossed it.
+constexpr uint64_t kMaxYamlNodes = 100000;
 
 class Config {
  public:

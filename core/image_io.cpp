@@ -44,11 +44,49 @@ Status imwrite_atomic(const std::string& path, const cv::Mat& m, const std::vect
 }  // namespace
 
 namespace {
+// Offset just past the end-of-image marker (FF D9) of the JPEG stream in `b` (which starts with
+// SOI), or npos when the data ends first. Walks the marker segments by their lengths, so an
+// FF D9 inside a segment (an EXIF thumbnail's) is not taken for the end, and inside the
+// entropy-coded data after SOS a 0xFF byte followed by 0x00 (stuffing), a restart marker or
+// another 0xFF (fill) is data; any other marker ends it. Stray bytes where a marker should
+// start are skipped up to the next 0xFF, as libjpeg does (with a warning).
+size_t jpeg_stream_end(const std::string& b) {
+  auto at = [&](size_t k) { return static_cast<uint8_t>(b[k]); };
+  const size_t n = b.size();
+  size_t i = 2;
+  while (i < n) {
+    while (i < n && at(i) != 0xFF) ++i;
+    while (i < n && at(i) == 0xFF) ++i;
+    if (i >= n) break;
+    const uint8_t code = at(i++);
+    if (code == 0xD9) return i;
+    if (code == 0x01 || (code >= 0xD0 && code <= 0xD7)) continue;  // markers without a length
+    if (i + 2 > n) break;
+    const size_t length = (static_cast<size_t>(at(i)) << 8) | at(i + 1);
+    if (length < 2) break;
+    i += length;
+    if (code != 0xDA) continue;
+    while (i < n) {  // entropy-coded data of the scan
+      if (at(i) == 0xFF && i + 1 < n) {
+        const uint8_t next = at(i + 1);
+        if (next == 0xFF) {
+          ++i;
+          continue;
+        }
+        if (next != 0x00 && !(next >= 0xD0 && next <= 0xD7)) break;  // a marker: the scan ends
+        i += 2;
+        continue;
+      }
+      ++i;
+    }
+  }
+  return std::string::npos;
+}
+
 // Reads the file's bytes and decodes them with OpenCV. Decoding from memory lets us name the
 // file in every message and catch what OpenCV lets through: libjpeg decodes a truncated JPEG
-// with a warning and grey filler, so a JPEG must end with its EOI marker (FF D9). Inside the
-// entropy-coded data a 0xFF byte is always followed by 0x00 or a restart marker, so FF D9 near
-// the end can only be the real EOI.
+// with a warning and grey filler, so a JPEG must hold its end-of-image marker. Bytes after it
+// (padding, vendor trailers) are not part of the image and are not passed to the decoder.
 Result<cv::Mat> decode_image(const std::string& path, int flags, const std::string& expected) {
   auto bytes = read_file(path);
   if (!bytes) return Status::Error(bytes.status().message() + " (expected " + expected + ")");
@@ -56,14 +94,15 @@ Result<cv::Mat> decode_image(const std::string& path, int flags, const std::stri
   if (b.empty()) return error_at(path, "empty file (expected " + expected + ")");
   const bool jpeg = b.size() >= 3 && static_cast<uint8_t>(b[0]) == 0xFF && static_cast<uint8_t>(b[1]) == 0xD8 &&
                     static_cast<uint8_t>(b[2]) == 0xFF;
+  size_t length = b.size();
   if (jpeg) {
-    const size_t eoi = b.rfind("\xFF\xD9");
-    if (eoi == std::string::npos || eoi + 2 + 64 < b.size())  // allow a little trailing padding
+    length = jpeg_stream_end(b);
+    if (length == std::string::npos)
       return error_at(path, "truncated JPEG (no end-of-image marker; expected " + expected + ")");
   }
   cv::Mat m;
   try {
-    const cv::Mat buf(1, static_cast<int>(b.size()), CV_8UC1, const_cast<char*>(b.data()));
+    const cv::Mat buf(1, static_cast<int>(length), CV_8UC1, const_cast<char*>(b.data()));
     m = cv::imdecode(buf, flags);
   } catch (const cv::Exception&) {
     m = cv::Mat();
@@ -91,12 +130,25 @@ Result<ImageU8> read_rgb8(const std::string& path) {
   return rgb_from_bgr_mat(m);
 }
 
+namespace {
+// "8-bit 3-channel" etc., for messages.
+std::string describe_mat(const cv::Mat& m) {
+  const int d = m.depth();
+  const std::string bits = d == CV_8U || d == CV_8S ? "8-bit" : d == CV_16U || d == CV_16S ? "16-bit"
+                           : d == CV_32F                          ? "32-bit float"
+                           : d == CV_64F                          ? "64-bit float"
+                                                                  : "32-bit";
+  return bits + " " + std::to_string(m.channels()) + "-channel";
+}
+}  // namespace
+
 Result<ImageU16> read_u16(const std::string& path) {
-  auto decoded = decode_image(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE, "a 16-bit single-channel depth PNG");
+  // Unchanged: converting a colour or grey-alpha image to grey would read it as made-up depth.
+  auto decoded = decode_image(path, cv::IMREAD_UNCHANGED, "a 16-bit single-channel depth PNG");
   if (!decoded) return decoded.status();
   const cv::Mat& m = *decoded;
   if (m.type() != CV_16UC1)
-    return error_at(path, "expected a 16-bit single-channel depth PNG, got OpenCV type " + std::to_string(m.type()));
+    return error_at(path, "expected a 16-bit single-channel depth PNG, got a " + describe_mat(m) + " image");
   ImageU16 out(m.cols, m.rows, 1);
   for (int y = 0; y < m.rows; ++y) std::memcpy(out.row(y), m.ptr(y), static_cast<size_t>(m.cols) * 2);
   return out;
@@ -183,7 +235,13 @@ Result<ImageF> read_exr(const std::string& path) {
   try {
     Imf::InputFile file(path.c_str());
     const auto dw = file.header().dataWindow();
-    const int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
+    // The header's data window sets the allocation: bound it before trusting it.
+    const int64_t w64 = int64_t{dw.max.x} - dw.min.x + 1, h64 = int64_t{dw.max.y} - dw.min.y + 1;
+    if (w64 < 1 || h64 < 1 || w64 > kMaxImageSide || h64 > kMaxImageSide || w64 * h64 > kMaxImagePixels)
+      return error_at(path, "OpenEXR data window is " + std::to_string(w64) + "x" + std::to_string(h64) +
+                                ", expected at least 1x1, sides of at most " + std::to_string(kMaxImageSide) +
+                                " and at most " + std::to_string(kMaxImagePixels) + " pixels");
+    const int w = static_cast<int>(w64), h = static_cast<int>(h64);
     const auto& ch = file.header().channels();
     const bool rgb = ch.findChannel("R") && ch.findChannel("G") && ch.findChannel("B");
     const bool y = ch.findChannel("Y") != nullptr;

@@ -181,11 +181,15 @@ class BinaryCursor {
 class AsciiCursor {
  public:
   AsciiCursor(const std::string& s, size_t pos, int line) : s_(s), pos_(pos), line_(line) {}
-  bool read(double* out) {
+  // Moves to the next token, so that line() is the line it starts on.
+  void skip_space() {
     while (pos_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[pos_]))) {
       if (s_[pos_] == '\n') ++line_;
       ++pos_;
     }
+  }
+  bool read(double* out) {
+    skip_space();
     if (pos_ >= s_.size()) return false;
     const char* start = s_.c_str() + pos_;
     char* end = nullptr;
@@ -293,6 +297,7 @@ Result<TriangleMesh> read_ply(const std::string& path) {
     size_t min_record = 0;
     for (const auto& p : e.props) min_record += ascii ? 1 : ply_type_size(p.is_list ? p.count_type : p.type);
     if (min_record == 0) return Status::Ok();
+    if (ascii) asc.skip_space();  // messages name the line the element starts on
     const size_t remaining = ascii ? asc.remaining() : bin.remaining();
     if (e.count > remaining / min_record) return truncated(e, 0);
     return Status::Ok();

@@ -61,6 +61,32 @@ bool parse_numbers(const std::string& line, std::vector<double>* out, std::strin
 }
 }  // namespace
 
+namespace {
+std::string num_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+}  // namespace
+
+std::string check_pose_matrix(const Mat4d& m, bool check_last_row) {
+  if (check_last_row) {
+    const Eigen::RowVector4d expected(0, 0, 0, 1);
+    if ((m.row(3) - expected).cwiseAbs().maxCoeff() > kPoseLastRowTolerance)
+      return "the last row is '" + num_text(m(3, 0)) + " " + num_text(m(3, 1)) + " " + num_text(m(3, 2)) + " " +
+             num_text(m(3, 3)) + "', expected '0 0 0 1' (a row-major camera-to-world matrix; is the file "
+             "column-major?)";
+  }
+  const Mat3d r = m.topLeftCorner<3, 3>();
+  const double off = (r.transpose() * r - Mat3d::Identity()).cwiseAbs().maxCoeff();
+  const double det = r.determinant();
+  if (off > kPoseRotationTolerance || !(det > 0))
+    return "the rotation block is not a rotation (max |R^T R - I| = " + num_text(off) + ", det R = " +
+           num_text(det) + "; expected R^T R = I within " + num_text(kPoseRotationTolerance) +
+           " and det R = 1: is the matrix scaled, mirrored or column-major?)";
+  return "";
+}
+
 Result<Trajectory> parse_trajectory(const std::string& text, TrajectoryFormat format,
                                     const std::string& path) {
   Trajectory traj;
@@ -98,8 +124,13 @@ Result<Trajectory> parse_trajectory(const std::string& text, TrajectoryFormat fo
       traj.push_back(v[0], pose);
     } else {
       Mat4d m = Mat4d::Identity();
-      for (int r = 0; r < (format == TrajectoryFormat::kReplica ? 4 : 3); ++r)
+      const bool full = format == TrajectoryFormat::kReplica;
+      for (int r = 0; r < (full ? 4 : 3); ++r)
         for (int c = 0; c < 4; ++c) m(r, c) = v[r * 4 + c];
+      if (is_finite(m)) {
+        const std::string problem = check_pose_matrix(m, full);
+        if (!problem.empty()) return error_at(path, line_no, problem + " (" + to_string(format) + " format)");
+      }
       traj.push_back(static_cast<double>(traj.size()), se3_from_matrix(m));
     }
   }

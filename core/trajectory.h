@@ -3,6 +3,8 @@
 //   replica `traj.txt`, 16 numbers per line: a row-major 4x4 camera-to-world matrix;
 //   kitti   12 numbers per line: the top 3 rows of that matrix.
 // Non-finite poses are data (ScanNet's -inf): they are read, kept and flagged, never an error.
+// A finite replica/kitti matrix must be rigid (check_pose_matrix), so that a column-major,
+// scaled or mirrored file is an error naming the line instead of a silently different path.
 #pragma once
 
 #include <string>
@@ -40,6 +42,16 @@ Result<TrajectoryFormat> detect_trajectory_format(const std::string& path, const
 // The same on text already in memory; `path` only names the source in messages.
 Result<TrajectoryFormat> detect_trajectory_format_text(const std::string& text, const std::string& path,
                                                        const std::string& override_hint = "");
+
+// Tolerances of check_pose_matrix: the last row must be within kPoseLastRowTolerance of
+// 0 0 0 1 (those are constants in the file), and every entry of R^T R - I within
+// kPoseRotationTolerance, with det R > 0. 1e-3 is far above the round-off of poses written with
+// 5 or more significant digits and far below any real scale (a 0.1 % scale gives 2e-3).
+constexpr double kPoseLastRowTolerance = 1e-6;
+constexpr double kPoseRotationTolerance = 1e-3;
+// "" when the finite 4x4 matrix `m` is a rigid transform within the tolerances above, else what
+// is wrong with it (for a message). `check_last_row` false for 3x4 (kitti) rows.
+std::string check_pose_matrix(const Mat4d& m, bool check_last_row);
 
 Result<Trajectory> read_trajectory(const std::string& path, TrajectoryFormat format);
 // Parses text already in memory; `path` only names the source in messages.

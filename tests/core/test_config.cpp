@@ -85,6 +85,52 @@ TEST(Config, UnknownKeyNamesKeyFileAndLine) {
   EXPECT_TRUE(c->check_no_unknown_keys().ok());
 }
 
+// "Billion laughs": nine lines of nested aliases would expand to 10^9 list items (or, with maps,
+// 10^9 keys). The expansion bound (kMaxYamlNodes = 100000) refuses them at the line where the
+// count crosses it, counted by hand: with lists, lines 1-4 hold 12349 nodes (map, keys, lists,
+// items) and each *d on line 5 adds 11111, so the 8th crosses 100000; with maps of ten keys,
+// lines 1-4 hold 24689 and each entry of line 5 adds 22222, so the 4th crosses it.
+TEST(Config, AliasExpansionIsBounded) {
+  TempDir dir;
+  std::string lists = "a: &a [x, x, x, x, x, x, x, x, x, x]\n", maps = "a: &a {";
+  for (int k = 0; k < 10; ++k) maps += (k ? ", k" : "k") + std::to_string(k) + ": 1";
+  maps += "}\n";
+  for (char level = 'b'; level <= 'i'; ++level) {
+    const std::string prev(1, static_cast<char>(level - 1));
+    lists += std::string(1, level) + ": &" + level + " [";
+    maps += std::string(1, level) + ": &" + level + " {";
+    for (int k = 0; k < 10; ++k) {
+      lists += (k ? ", *" : "*") + prev;
+      maps += (k ? ", k" : "k") + std::to_string(k) + ": *" + prev;
+    }
+    lists += "]\n";
+    maps += "}\n";
+  }
+  const std::string what =
+      ": YAML aliases expand the document beyond 100000 nodes (expected a configuration of keys and values; "
+      "nested aliases that multiply?)";
+  write(dir.file("lists.yaml"), lists);
+  write(dir.file("maps.yaml"), maps);
+  auto l = Config::load(dir.file("lists.yaml"));
+  ASSERT_FALSE(l.ok());
+  EXPECT_EQ(l.status().message(), dir.file("lists.yaml") + ":5" + what);
+  auto m = Config::parse(maps, "maps.yaml");
+  ASSERT_FALSE(m.ok());
+  EXPECT_EQ(m.status().message(), "maps.yaml:5" + what);
+  // A node that aliases itself is a cycle no reader could finish.
+  auto cycle = Config::parse("a: 1\nb: &b {c: *b}\n", "cyc.yaml");
+  ASSERT_FALSE(cycle.ok());
+  EXPECT_EQ(cycle.status().message(),
+            "cyc.yaml:2: a YAML alias inside the node its anchor names (a cycle); expected an alias to a finished "
+            "node");
+  // Ordinary aliases still work, flattened like the node they name.
+  auto ok = Config::parse("base: &base {lr: 0.01, iters: 5}\ntracking: *base\nlist: &l [1, 2]\nother: *l\n", "ok.yaml");
+  ASSERT_TRUE(ok.ok()) << ok.status().message();
+  EXPECT_EQ(ok->get_double("tracking.lr", 0).value(), 0.01);
+  EXPECT_EQ(ok->get_int("tracking.iters", 0).value(), 5);
+  EXPECT_EQ(ok->get_doubles("other", {}).value(), (std::vector<double>{1, 2}));
+}
+
 TEST(Config, BadValuesNameKeyFileAndLine) {
   auto c = Config::parse("a: hello\nb: 1.5\nc: maybe\nd: [1, x]\ne: nan\nf: 12abc\n", "cfg.yaml");
   ASSERT_TRUE(c.ok());

@@ -2,8 +2,13 @@
 // files; file utilities (SHA-256 test vectors from FIPS 180-4, atomic writes leave no temp file).
 #include <gtest/gtest.h>
 
+#include <ImfChannelList.h>
+#include <ImfHeader.h>
+#include <ImfOutputFile.h>
+
 #include <cmath>
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/fileutil.h"
 #include "core/frame.h"
@@ -178,6 +183,89 @@ TEST(ImageIo, TruncatedAndCorruptImagesAreErrorsNamingTheFile) {
   auto wrong = read_u16(dir.file("full.png"));
   ASSERT_FALSE(wrong.ok());
   EXPECT_TRUE(Contains(wrong.status().message(), "16-bit"));
+}
+
+// read_u16 used to convert any image to grey: a 16-bit colour PNG read as "depth". Every
+// type but 16-bit single-channel is now an error naming what the file holds (OpenCV writes no
+// 2-channel PNG, so grey with alpha is not among the cases).
+TEST(ImageIo, DepthOfAnyOtherTypeIsAnErrorNotConverted) {
+  TempDir dir;
+  struct Case {
+    int type;
+    const char* holds;
+  };
+  for (const Case& c : {Case{CV_16UC3, "16-bit 3-channel"}, Case{CV_8UC3, "8-bit 3-channel"},
+                        Case{CV_16UC4, "16-bit 4-channel"}, Case{CV_8UC1, "8-bit 1-channel"}}) {
+    const std::string path = dir.file(std::string("d") + std::to_string(c.type) + ".png");
+    ASSERT_TRUE(cv::imwrite(path, cv::Mat(6, 8, c.type, cv::Scalar::all(1000 % 250)))) << c.holds;
+    auto r = read_u16(path);
+    ASSERT_FALSE(r.ok()) << c.holds;
+    EXPECT_EQ(r.status().message(),
+              path + ": expected a 16-bit single-channel depth PNG, got a " + c.holds + " image");
+  }
+  const std::string good = dir.file("good.png");
+  ASSERT_TRUE(cv::imwrite(good, cv::Mat(6, 8, CV_16UC1, cv::Scalar(4321))));
+  auto r = read_u16(good);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->at(7, 5), 4321);
+}
+
+// Bytes after a JPEG's end-of-image marker are not part of the image: the file reads, with the
+// pixels of the file without them. An FF D9 inside a marker segment (an EXIF thumbnail's end)
+// does not count as the end, so the same file cut inside its image data is still refused.
+TEST(ImageIo, JpegTrailingBytesAreAcceptedAndSegmentsAreWalked) {
+  TempDir dir;
+  const ImageU8 img = random_rgb(75, 64, 48);
+  ASSERT_TRUE(write_rgb8(dir.file("plain.jpg"), img).ok());
+  auto plain_bytes = read_file(dir.file("plain.jpg"));
+  ASSERT_TRUE(plain_bytes.ok());
+  auto plain = read_rgb8(dir.file("plain.jpg"));
+  ASSERT_TRUE(plain.ok());
+  std::string trailer(3000, '\0');
+  Rng rng(5);
+  for (auto& ch : trailer) ch = static_cast<char>(rng.uniform_int(256));
+  trailer += "\xFF\xD9\xFF\xD8 vendor trailer";
+  ASSERT_TRUE(write_file_atomic(dir.file("trailer.jpg"), *plain_bytes + trailer).ok());
+  auto t = read_rgb8(dir.file("trailer.jpg"));
+  ASSERT_TRUE(t.ok()) << t.status().message();
+  EXPECT_EQ(t->data, plain->data);
+  // An APP1 segment right after SOI whose payload holds a whole tiny "JPEG" (FF D8 .. FF D9).
+  const std::string payload = std::string("Exif\0\0\xFF\xD8\xFF\xD9", 10) + std::string(200, 'e');
+  const size_t len = payload.size() + 2;
+  const std::string app1 = std::string("\xFF\xE1", 2) + static_cast<char>(len >> 8) + static_cast<char>(len & 0xFF);
+  const std::string with_app1 = plain_bytes->substr(0, 2) + app1 + payload + plain_bytes->substr(2);
+  ASSERT_TRUE(write_file_atomic(dir.file("app1.jpg"), with_app1).ok());
+  auto a = read_rgb8(dir.file("app1.jpg"));
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_EQ(a->data, plain->data);
+  const std::string cut = dir.file("app1_cut.jpg");
+  ASSERT_TRUE(write_file_atomic(cut, with_app1.substr(0, with_app1.size() * 9 / 10)).ok());
+  auto c = read_rgb8(cut);
+  ASSERT_FALSE(c.ok());
+  EXPECT_EQ(c.status().message(), cut + ": truncated JPEG (no end-of-image marker; expected an 8-bit colour image)");
+}
+
+// The data window in an OpenEXR header sets the allocation; one beyond the bound is refused
+// before any pixel is allocated (headers written by OpenEXR itself, without pixel data).
+TEST(ImageIo, ExrDataWindowBeyondTheBoundIsAnError) {
+  TempDir dir;
+  struct Case {
+    int w, h;
+  };
+  for (const Case& c : {Case{40000, 1}, Case{10000, 10000}}) {
+    const std::string path = dir.file("huge" + std::to_string(c.w) + ".exr");
+    {
+      Imf::Header header(c.w, c.h);
+      header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
+      Imf::OutputFile file(path.c_str(), header);
+    }
+    auto r = read_exr(path);
+    ASSERT_FALSE(r.ok()) << c.w;
+    EXPECT_EQ(r.status().message(), path + ": OpenEXR data window is " + std::to_string(c.w) + "x" +
+                                        std::to_string(c.h) +
+                                        ", expected at least 1x1, sides of at most 32768 and at most "
+                                        "67108864 pixels");
+  }
 }
 
 TEST(ImageIo, EmptyImagesAndBadDepthScaleAreErrors) {

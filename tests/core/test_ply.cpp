@@ -316,6 +316,35 @@ TEST(Ply, HeaderThatLiesAboutItsSizeIsAClearError) {
   EXPECT_TRUE(read_ply(path).ok());
 }
 
+// A header claiming 10^12 faces in a file of under 1 kB: refused before the face list is
+// reserved (the reservation is bounded by what the rest of the file can hold), with the exact
+// message, in binary and in ASCII.
+TEST(Ply, TrillionFacesInAKilobyteAreAnErrorNotABadAlloc) {
+  TempDir dir;
+  const std::string bin = dir.file("trillion.ply"), asc = dir.file("trillion_ascii.ply");
+  const std::string head = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                           "property float z\nelement face 1000000000000\nproperty list uchar int vertex_indices\n"
+                           "end_header\n";
+  Bytes b;
+  for (int i = 0; i < 3; ++i) b.put<float>(i).put<float>(i % 2).put<float>(0);
+  for (int f = 0; f < 40; ++f) b.put<uint8_t>(3).put<int32_t>(0).put<int32_t>(1).put<int32_t>(2);
+  ASSERT_LT(head.size() + b.s.size(), 1000u);
+  ASSERT_TRUE(write_file_atomic(bin, head + b.s).ok());
+  auto r = read_ply(bin);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message(), bin + ": file ends inside element 'face' 0 of 1000000000000 the header declares "
+                                        "(truncated, or the header lies about its size)");
+  std::string text = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                     "element face 1000000000000\nproperty list uchar int vertex_indices\nend_header\n"
+                     "0 0 0\n1 0 0\n0 1 0\n";
+  for (int f = 0; f < 40; ++f) text += "3 0 1 2\n";
+  ASSERT_TRUE(write_file_atomic(asc, text).ok());
+  auto a = read_ply(asc);
+  ASSERT_FALSE(a.ok());
+  EXPECT_EQ(a.status().message(), asc + ":13: file ends inside element 'face' 0 of 1000000000000 the header declares "
+                                        "(truncated, or the header lies about its size)");
+}
+
 TEST(Ply, AsciiHeaderThatLiesAboutItsSizeIsAClearError) {
   TempDir dir;
   const std::string path = dir.file("liar_ascii.ply");

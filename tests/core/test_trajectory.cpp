@@ -95,6 +95,34 @@ TEST(Trajectory, ReplicaLineIsTheRowMajorCameraToWorldMatrix) {
   EXPECT_EQ(tum->timestamps[0], 0.5);
 }
 
+// A matrix that is not rigid is an error naming the line: the 90 degree yaw above written
+// column-major (translation in the last row), scaled by 2, mirrored, or as a KITTI row with
+// a scaled rotation. Round-off of 6 significant digits is accepted.
+TEST(Trajectory, NonRigidMatricesAreErrorsNamingTheLine) {
+  const std::string good = "0 -1 0 1 1 0 0 2 0 0 1 3 0 0 0 1\n";
+  auto replica = [&](const std::string& second) {
+    auto r = parse_trajectory(good + second, TrajectoryFormat::kReplica, "traj.txt");
+    return r.ok() ? std::string("ok") : r.status().message();
+  };
+  EXPECT_EQ(replica("0 1 0 0 -1 0 0 0 0 0 1 0 1 2 3 1\n"),
+            "traj.txt:2: the last row is '1 2 3 1', expected '0 0 0 1' (a row-major camera-to-world matrix; "
+            "is the file column-major?) (replica format)");
+  EXPECT_EQ(replica("0 -2 0 1 2 0 0 2 0 0 2 3 0 0 0 1\n"),
+            "traj.txt:2: the rotation block is not a rotation (max |R^T R - I| = 3, det R = 8; expected R^T R = I "
+            "within 0.001 and det R = 1: is the matrix scaled, mirrored or column-major?) (replica format)");
+  EXPECT_EQ(replica("0 -1 0 1 1 0 0 2 0 0 -1 3 0 0 0 1\n"),
+            "traj.txt:2: the rotation block is not a rotation (max |R^T R - I| = 0, det R = -1; expected R^T R = I "
+            "within 0.001 and det R = 1: is the matrix scaled, mirrored or column-major?) (replica format)");
+  // A 30 degree rotation about x, written with 6 significant digits.
+  EXPECT_EQ(replica("1 0 0 0 0 0.866025 -0.5 0 0 0.5 0.866025 0 0 0 0 1\n"), "ok");
+  auto kitti = parse_trajectory("1 0 0 0 0 1 0 0 0 0 1 0\n1.01 0 0 0 0 1.01 0 0 0 0 1.01 0\n",
+                                TrajectoryFormat::kKitti, "k.txt");
+  ASSERT_FALSE(kitti.ok());
+  EXPECT_EQ(kitti.status().message(),
+            "k.txt:2: the rotation block is not a rotation (max |R^T R - I| = 0.0201, det R = 1.0303; expected "
+            "R^T R = I within 0.001 and det R = 1: is the matrix scaled, mirrored or column-major?) (kitti format)");
+}
+
 TEST(Trajectory, CommentsBlankLinesAndCrlfAreSkipped) {
   const std::string text =
       "# timestamp tx ty tz qx qy qz qw\r\n"
