@@ -125,6 +125,10 @@ Result<std::unique_ptr<FrameSource>> open_scannet(const std::string& root, const
     }
     auto m = read_matrix4(p->second);
     if (!m) return m.status();
+    if (is_finite(*m)) {  // -inf marks lost tracking: data, flagged below
+      const std::string problem = check_pose_matrix(*m, /*check_last_row=*/true);
+      if (!problem.empty()) return error_at(p->second, problem);
+    }
     rec.gt.present = true;
     rec.gt.valid = is_finite(*m);
     rec.gt.world_from_cam = se3_from_matrix(*m);

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/fileutil.h"
+#include "slam/system/json_reader.h"
 #include "slam/system/run_stats.h"
 
 namespace unislam {
@@ -15,33 +16,63 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
+namespace jr = json_reader;
 
-Result<json> read_json(const std::string& path) {
+// One metrics file (metrics/*.json, written by `unislam eval ... --json`). A key that is absent
+// is a metric not recorded (std::nullopt), null is how a non-finite number is written (also
+// none); a key of the wrong type is an error naming the key path. Only the keys the report
+// uses are read: the files hold more.
+class MetricsFile {
+ public:
+  explicit MetricsFile(const json& j) : j_(j) {
+    if (!j_.is_object()) jr::fail("(top level)", "expected an object");
+  }
+  // The value at `keys` below `from` (the file's top level by default), or nullptr when a key on
+  // the way is absent; an error when a value on the way is not an object.
+  static const json* find(const json& from, const std::string& from_path, std::initializer_list<const char*> keys,
+                          std::string* path) {
+    const json* p = &from;
+    *path = from_path;
+    for (const char* k : keys) {
+      if (!p->is_object()) jr::fail(*path, "expected an object");
+      *path = jr::join(*path, k);
+      const auto it = p->find(k);
+      if (it == p->end()) return nullptr;
+      p = &*it;
+    }
+    return p;
+  }
+  const json* find(std::initializer_list<const char*> keys, std::string* path) const {
+    return find(j_, "", keys, path);
+  }
+  static std::optional<double> number(const json& from, const std::string& from_path,
+                                      std::initializer_list<const char*> keys) {
+    std::string path;
+    const json* v = find(from, from_path, keys, &path);
+    if (!v) return std::nullopt;
+    const double x = jr::as_double(*v, path);
+    if (!std::isfinite(x)) return std::nullopt;
+    return x;
+  }
+  std::optional<double> number(std::initializer_list<const char*> keys) const { return number(j_, "", keys); }
+
+ private:
+  const json& j_;
+};
+
+// Reads metrics file `path` with `f(MetricsFile&)`; a type error names the file and the key.
+template <class F>
+Status read_metrics(const std::string& path, F&& f) {
   auto text = read_file(path);
   if (!text) return text.status();
-  try {
-    return json::parse(*text);
-  } catch (const std::exception& e) {
-    return error_at(path, std::string("invalid JSON: ") + e.what());
-  }
-}
-
-std::optional<double> num(const json& j, std::initializer_list<const char*> path) {
-  const json* p = &j;
-  for (const char* k : path) {
-    if (!p->is_object() || !p->contains(k)) return std::nullopt;
-    p = &(*p)[k];
-  }
-  if (!p->is_number()) return std::nullopt;
-  const double v = p->get<double>();
-  if (!std::isfinite(v)) return std::nullopt;
-  return v;
-}
-
-// A recorded number, or none when it is not finite (NaN is how stats.json's null reads).
-std::optional<double> finite(double v) {
-  if (!std::isfinite(v)) return std::nullopt;
-  return v;
+  auto j = jr::parse_json(path, *text);
+  if (!j) return j.status();
+  const Status s = jr::decode([&] {
+    MetricsFile file(*j);
+    f(file);
+  });
+  if (!s) return error_at(path, s.message());
+  return Status::Ok();
 }
 
 std::string fmt(double v) {
@@ -50,32 +81,56 @@ std::string fmt(double v) {
   return s.str();
 }
 
+// A string, number or boolean of the protocol object, or `fallback` when absent.
+std::string protocol_string(const json& p, const std::string& path, std::initializer_list<const char*> keys,
+                            const std::string& fallback) {
+  std::string at;
+  const json* v = MetricsFile::find(p, path, keys, &at);
+  return v ? jr::as_string(*v, at) : fallback;
+}
+
 // The protocol settings that bear on one metric file: mesh metrics (culling, samples, ICP, CR
 // thresholds) or Depth L1 (ICP, variant, views); both record the whole protocol, but a caption
-// should name only what produced its numbers.
+// should name only what produced its numbers. `p` is the file's "protocol" object.
 enum class ProtocolPart { kMesh, kDepthL1 };
 
 std::string protocol_text(const json& p, ProtocolPart part) {
-  std::string t = "protocol " + p.value("name", std::string("?"));
+  const std::string pp = "protocol";
+  if (!p.is_object()) jr::fail(pp, "expected an object");
+  std::string t = "protocol " + protocol_string(p, pp, {"name"}, "?");
   const bool mesh = part == ProtocolPart::kMesh;
+  std::string at;
   if (mesh && p.contains("culling")) {
-    const auto& c = p["culling"];
-    t += ": culling " + c.value("mode", std::string("?"));
-    if (c.value("mode", std::string()) == "occlusion" || c.value("mode", std::string()) == "virtual-cams")
-      t += " (every " + fmt(c.value("frame_stride", 1.0)) + " poses, eps " + fmt(100 * c.value("occlusion_eps_m", 0.0)) + " cm)";
+    const std::string mode = protocol_string(p, pp, {"culling", "mode"}, "?");
+    t += ": culling " + mode;
+    if (mode == "occlusion" || mode == "virtual-cams")
+      t += " (every " + fmt(MetricsFile::number(p, pp, {"culling", "frame_stride"}).value_or(1.0)) + " poses, eps " +
+           fmt(100 * MetricsFile::number(p, pp, {"culling", "occlusion_eps_m"}).value_or(0.0)) + " cm)";
   }
-  if (mesh && p.contains("samples")) t += ", " + fmt(p["samples"].get<double>()) + " samples";
-  if (p.contains("icp")) t += std::string(mesh ? ", ICP " : ": ICP ") + (p["icp"].get<bool>() ? "on" : "off");
-  if (mesh && p.contains("completion_ratio_thresholds_m")) {
-    t += ", CR thresholds";
-    for (const auto& x : p["completion_ratio_thresholds_m"]) t += " " + fmt(100 * x.get<double>()) + " cm";
+  if (mesh) {
+    if (auto samples = MetricsFile::number(p, pp, {"samples"})) t += ", " + fmt(*samples) + " samples";
+  }
+  if (const json* icp = MetricsFile::find(p, pp, {"icp"}, &at))
+    t += std::string(mesh ? ", ICP " : ": ICP ") + (jr::as_bool(*icp, at) ? "on" : "off");
+  if (mesh) {
+    if (const json* cr = MetricsFile::find(p, pp, {"completion_ratio_thresholds_m"}, &at)) {
+      t += ", CR thresholds";
+      const json& list = jr::as_array(*cr, at);
+      for (size_t i = 0; i < list.size(); ++i) t += " " + fmt(100 * jr::as_double(list[i], jr::element(at, i))) + " cm";
+    }
   }
   if (!mesh && p.contains("depth_l1")) {
-    const auto& d = p["depth_l1"];
-    t += ", " + d.value("variant", std::string("?")) + " pixels over " + fmt(d.value("views", 0.0)) + " views";
+    t += ", " + protocol_string(p, pp, {"depth_l1", "variant"}, "?") + " pixels over " +
+         fmt(MetricsFile::number(p, pp, {"depth_l1", "views"}).value_or(0.0)) + " views";
   }
-  if (p.contains("seed")) t += ", seed " + fmt(p["seed"].get<double>());
+  if (auto seed = MetricsFile::number(p, pp, {"seed"})) t += ", seed " + fmt(*seed);
   return t;
+}
+
+// A recorded number, or none when it is not finite (NaN is how stats.json's null reads).
+std::optional<double> finite(double v) {
+  if (!std::isfinite(v)) return std::nullopt;
+  return v;
 }
 
 }  // namespace
@@ -102,41 +157,47 @@ Result<RunRecord> read_run_dir(const std::string& dir) {
   r.peak_memory_bytes = static_cast<double>(t.peak_memory_bytes);
   const std::string m = dir + "/metrics/";
   if (fs::exists(m + "traj.json")) {
-    auto j = read_json(m + "traj.json");
-    if (!j) return j.status();
-    r.ate_rmse_m = num(*j, {"result", "ate_m", "rmse"});
+    Status st = read_metrics(m + "traj.json", [&](const MetricsFile& f) { r.ate_rmse_m = f.number({"result", "ate_m", "rmse"}); });
+    if (!st) return st;
   }
   if (fs::exists(m + "mesh.json")) {
-    auto j = read_json(m + "mesh.json");
-    if (!j) return j.status();
-    r.accuracy_m = num(*j, {"result", "sample_to_sample", "accuracy_m"});
-    r.completion_m = num(*j, {"result", "sample_to_sample", "completion_m"});
-    r.accuracy_p2m_m = num(*j, {"result", "point_to_mesh", "accuracy_m"});
-    r.completion_p2m_m = num(*j, {"result", "point_to_mesh", "completion_m"});
-    const json* cr = nullptr;
-    if ((*j).contains("result") && (*j)["result"].contains("sample_to_sample"))
-      cr = &(*j)["result"]["sample_to_sample"]["completion_ratio"];
-    if (cr && cr->is_array())
-      for (const auto& e : *cr)
-        if (e.contains("threshold_m") && e.contains("ratio"))
-          r.completion_ratio[e["threshold_m"].get<double>()] = e["ratio"].get<double>();
-    if ((*j).contains("protocol")) {
-      r.protocol = (*j)["protocol"].value("name", std::string());
-      r.protocol_text = protocol_text((*j)["protocol"], ProtocolPart::kMesh);
-    }
+    Status st = read_metrics(m + "mesh.json", [&](const MetricsFile& f) {
+      r.accuracy_m = f.number({"result", "sample_to_sample", "accuracy_m"});
+      r.completion_m = f.number({"result", "sample_to_sample", "completion_m"});
+      r.accuracy_p2m_m = f.number({"result", "point_to_mesh", "accuracy_m"});
+      r.completion_p2m_m = f.number({"result", "point_to_mesh", "completion_m"});
+      std::string at;
+      if (const json* cr = f.find({"result", "sample_to_sample", "completion_ratio"}, &at)) {
+        const json& list = jr::as_array(*cr, at);
+        for (size_t i = 0; i < list.size(); ++i) {
+          const std::string e = jr::element(at, i);
+          const auto threshold = MetricsFile::number(list[i], e, {"threshold_m"});
+          const auto ratio = MetricsFile::number(list[i], e, {"ratio"});
+          if (threshold && ratio) r.completion_ratio[*threshold] = *ratio;
+        }
+      }
+      if (const json* p = f.find({"protocol"}, &at)) {
+        r.protocol = protocol_string(*p, at, {"name"}, "");
+        r.protocol_text = protocol_text(*p, ProtocolPart::kMesh);
+      }
+    });
+    if (!st) return st;
   }
   if (fs::exists(m + "depth_l1.json")) {
-    auto j = read_json(m + "depth_l1.json");
-    if (!j) return j.status();
-    r.depth_l1_m = num(*j, {"result", "depth_l1_m"});
-    if ((*j).contains("protocol")) r.depth_l1_text = protocol_text((*j)["protocol"], ProtocolPart::kDepthL1);
+    Status st = read_metrics(m + "depth_l1.json", [&](const MetricsFile& f) {
+      r.depth_l1_m = f.number({"result", "depth_l1_m"});
+      std::string at;
+      if (const json* p = f.find({"protocol"}, &at)) r.depth_l1_text = protocol_text(*p, ProtocolPart::kDepthL1);
+    });
+    if (!st) return st;
   }
   if (fs::exists(m + "render.json")) {
-    auto j = read_json(m + "render.json");
-    if (!j) return j.status();
-    r.psnr_db = num(*j, {"result", "psnr_db"});
-    r.ssim = num(*j, {"result", "ssim"});
-    r.ms_ssim = num(*j, {"result", "ms_ssim"});
+    Status st = read_metrics(m + "render.json", [&](const MetricsFile& f) {
+      r.psnr_db = f.number({"result", "psnr_db"});
+      r.ssim = f.number({"result", "ssim"});
+      r.ms_ssim = f.number({"result", "ms_ssim"});
+    });
+    if (!st) return st;
   }
   return r;
 }

@@ -33,8 +33,9 @@ struct RunRecord {
 };
 
 // Errors when stats.json is missing or malformed (naming the file, and the key: it is read
-// through the run's codec, slam/system/run_stats.h); metrics files are optional,
-// but a metrics file that exists and does not parse is an error.
+// through the run's codec, slam/system/run_stats.h); metrics files are optional, and so is each
+// key in them (null reads as not recorded), but a metrics file that exists and does not parse,
+// or holds a key of the wrong type, is an error naming the file and the key path.
 Result<RunRecord> read_run_dir(const std::string& dir);
 
 // The tables for a set of runs (scenes as columns in the order first seen, labels as rows).

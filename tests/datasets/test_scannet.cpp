@@ -102,5 +102,19 @@ TEST(DatasetsScanNet, MatrixReaderErrors) {
   EXPECT_TRUE(Contains(m.status().message(), "c.txt:1"));
 }
 
+// A finite pose that is not rigid (here a rotation scaled by 2) is an error naming the file;
+// -inf poses stay data (LoadsWithInvalidPoseFlagged).
+TEST(DatasetsScanNet, NonRigidPoseIsAnError) {
+  TempDir dir("scene0001_00");
+  test::write_scannet(dir.path(), 3, -1);
+  test::write_text(dir.file("pose/1.txt"), "2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n");
+  auto src = open_dataset(dir.path(), "scannet");
+  ASSERT_FALSE(src.ok());
+  EXPECT_EQ(src.status().message(),
+            dir.file("pose/1.txt") + ": the rotation block is not a rotation (max |R^T R - I| = 3, det R = 8; "
+                                     "expected R^T R = I within 0.001 and det R = 1: is the matrix scaled, mirrored "
+                                     "or column-major?)");
+}
+
 }  // namespace
 }  // namespace unislam

@@ -1,4 +1,7 @@
 unislam_add_test(test_reports_table SOURCES test_table.cpp test_run_report.cpp DEPS unislam_reports nlohmann_json::nlohmann_json)
+# test_run_report.cpp also runs `unislam report` (exit code and message on a bad metrics file).
+target_compile_definitions(test_reports_table PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
+add_dependencies(test_reports_table unislam)
 unislam_add_test(test_reports_pareto SOURCES test_pareto.cpp DEPS unislam_reports nlohmann_json::nlohmann_json)
 # The same test also runs `unislam report --pareto` (exit codes, files).
 target_compile_definitions(test_reports_pareto PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")

@@ -9,6 +9,7 @@
 #include "core/fileutil.h"
 #include "reports/run_report.h"
 #include "slam/system/run_stats.h"
+#include "tests/support/run_tool.h"
 #include "tests/support/temp_dir.h"
 
 namespace unislam {
@@ -125,6 +126,51 @@ TEST_F(RunReport, MissingOrBrokenFilesAreNamed) {
   auto broken = read_run_dir(dir);
   ASSERT_FALSE(broken.ok());
   EXPECT_NE(broken.status().message().find("mesh.json"), std::string::npos);
+}
+
+// A metrics value of the wrong type used to read as "not recorded" (or escape as a bare
+// nlohmann exception): it is an error naming the file and the key path, from the library and
+// from `unislam report` (exit 1).
+TEST_F(RunReport, TypeErrorsInMetricsNameFileAndKey) {
+  struct Case {
+    const char* file;
+    json content;
+    std::string key_and_what;
+  };
+  const json cr_bad = {{"result", {{"sample_to_sample", {{"completion_ratio", {{{"threshold_m", "5cm"}, {"ratio", 0.9}}}}}}}}};
+  const std::vector<Case> cases = {
+      {"traj.json", {{"result", {{"ate_m", {{"rmse", "0.01"}}}}}}, "key 'result.ate_m.rmse': expected a number"},
+      {"traj.json", {{"result", {1, 2}}}, "key 'result': expected an object"},
+      {"traj.json", json::array({1}), "key '(top level)': expected an object"},
+      {"mesh.json", cr_bad, "key 'result.sample_to_sample.completion_ratio[0].threshold_m': expected a number"},
+      {"mesh.json", {{"result", {{"sample_to_sample", {{"completion_ratio", 5}}}}}},
+       "key 'result.sample_to_sample.completion_ratio': expected an array"},
+      {"mesh.json", {{"protocol", {{"name", "co-slam"}, {"icp", "yes"}}}}, "key 'protocol.icp': expected true or false"},
+      {"mesh.json", {{"protocol", {{"culling", {{"mode", 3}}}}}}, "key 'protocol.culling.mode': expected a string"},
+      {"depth_l1.json", {{"protocol", {{"depth_l1", {{"views", "all"}}}}}}, "key 'protocol.depth_l1.views': expected a number"},
+      {"render.json", {{"result", {{"psnr_db", true}}}}, "key 'result.psnr_db': expected a number"},
+  };
+  for (size_t k = 0; k < cases.size(); ++k) {
+    const Case& c = cases[k];
+    const std::string dir = make_run("types" + std::to_string(k), "paper", "room", 0.01, 0.01, 0.9, 25, 2);
+    const std::string file = dir + "/metrics/" + c.file;
+    ASSERT_TRUE(write_file_atomic(file, c.content.dump()).ok());
+    auto r = read_run_dir(dir);
+    ASSERT_FALSE(r.ok()) << c.key_and_what;
+    EXPECT_EQ(r.status().message(), file + ": " + c.key_and_what);
+    if (k == 0) {
+      const test::ToolRun run = test::run_unislam("report --out " + root_ + "/out " + dir);
+      EXPECT_EQ(run.rc, 1);
+      EXPECT_EQ(run.err, "unislam: error: " + file + ": " + c.key_and_what + "\n");
+    }
+  }
+  // null is how a non-finite number is written: not recorded, not an error.
+  const std::string dir = make_run("nulls", "paper", "room", 0.01, 0.01, 0.9, 25, 2);
+  ASSERT_TRUE(write_file_atomic(dir + "/metrics/traj.json", R"({"result": {"ate_m": {"rmse": null}}})").ok());
+  auto r = read_run_dir(dir);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_FALSE(r->ate_rmse_m.has_value());
+  EXPECT_EQ(r->protocol, "co-slam");
 }
 
 }  // namespace
