@@ -35,6 +35,7 @@ struct DatasetSummary {
   size_t dropped_no_pose = 0;      //   ... depth found, but no pose close enough
   size_t truncated_frames = 0;     // frames cut by max_frames
   std::vector<std::string> missing_files;  // expected colour/depth/pose files that do not exist
+  std::vector<std::string> empty_files;    // colour/depth files of frames kept that have 0 bytes
   std::vector<std::string> warnings;       // e.g. no groundtruth.txt, unknown cam.json keys
   PinholeCamera native_camera;     // intrinsics of the files, before undistort/resize/crop
   std::string intrinsics_source;   // where native_camera came from (built-in, cam.json, ...)

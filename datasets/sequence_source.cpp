@@ -226,12 +226,20 @@ Result<std::unique_ptr<FrameSource>> make_sequence_source(SequenceSpec spec,
                          std::to_string((std::min(w, h) + 1) / 2) + ")");
 
   // Missing files: the loader's own (pose files) and every colour/depth file of the frames kept.
+  // Empty ones are listed too (one stat each, as cheap as the existence check); reading such a
+  // frame fails, like any unreadable frame, and `dataset info` reports them as errors.
   auto& missing = spec.missing;
+  auto check_file = [&](const std::string& path, const std::string& what) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) {
+      missing.emplace_back(path, what);
+      return;
+    }
+    if (fs::file_size(path, ec) == 0 && !ec) spec.summary.empty_files.push_back(path);
+  };
   for (size_t i = 0; i < spec.frames.size(); ++i) {
-    if (!is_file(spec.frames[i].color_path))
-      missing.emplace_back(spec.frames[i].color_path, "the colour image of frame " + std::to_string(i));
-    if (!is_file(spec.frames[i].depth_path))
-      missing.emplace_back(spec.frames[i].depth_path, "the depth image of frame " + std::to_string(i));
+    check_file(spec.frames[i].color_path, "the colour image of frame " + std::to_string(i));
+    check_file(spec.frames[i].depth_path, "the depth image of frame " + std::to_string(i));
   }
   for (const auto& [path, what] : missing) spec.summary.missing_files.push_back(path);
   if (!missing.empty() && !options.allow_missing_files)

@@ -33,7 +33,7 @@ struct SequenceSpec {
 };
 
 // Applies max_frames, checks that the files exist (an error naming the first missing one
-// unless options.allow_missing_files), validates resize/crop against the size, counts poses
+// unless options.allow_missing_files) and lists the empty ones (summary.empty_files), validates resize/crop against the size, counts poses
 // and, when options.prefetch_frames > 0, wraps the result in a prefetching source.
 Result<std::unique_ptr<FrameSource>> make_sequence_source(SequenceSpec spec,
                                                           const DatasetOptions& options);

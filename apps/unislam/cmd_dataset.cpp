@@ -14,6 +14,12 @@
 namespace unislam::app {
 namespace {
 
+// Datasets of at most this many frames have every frame decoded by default; larger ones their
+// first and last (--check-all decodes all). Decoding a frame pair costs about 10-30 ms at
+// 640x480-1200x680, so the default stays within seconds; existence and size of every listed
+// file are checked whatever the size.
+constexpr size_t kDecodeAllFramesUpTo = 300;
+
 struct DatasetInfoOptions {
   std::string path;
   std::string dataset = "auto";
@@ -81,8 +87,8 @@ int run_info(const DatasetInfoOptions& opt) {
       if (first.is_null()) first = pose_json(src, i);
       last = pose_json(src, i);
     }
-  // Read the first and last frames (or all with --check-all) so that unreadable, truncated or
-  // mis-sized images show up here rather than mid-run.
+  // Decode every frame of a small dataset (all with --check-all), else the first and last, so
+  // that unreadable, truncated or mis-sized images show up here rather than mid-run.
   nlohmann::json frame_errors = nlohmann::json::array();
   size_t frames_read = 0;
   auto try_read = [&](size_t i) {
@@ -90,7 +96,8 @@ int run_info(const DatasetInfoOptions& opt) {
     ++frames_read;
     if (!f) frame_errors.push_back(f.status().message());
   };
-  if (opt.check_all) {
+  const bool decode_all = opt.check_all || src.size() <= kDecodeAllFramesUpTo;
+  if (decode_all) {
     ProgressBar bar(static_cast<int64_t>(src.size()), "reading frames");
     for (size_t i = 0; i < src.size(); ++i) {
       try_read(i);
@@ -124,6 +131,7 @@ int run_info(const DatasetInfoOptions& opt) {
   j["first_pose"] = first;
   j["last_pose"] = last;
   j["missing_files"] = sum.missing_files;
+  j["empty_files"] = sum.empty_files;
   j["frames_read"] = frames_read;
   j["frame_errors"] = frame_errors;
   j["warnings"] = sum.warnings;
@@ -156,7 +164,11 @@ int run_info(const DatasetInfoOptions& opt) {
     if (!sum.bounds_path.empty()) row("bounds", sum.bounds_path);
     row("missing files", std::to_string(sum.missing_files.size()));
     for (const auto& m : sum.missing_files) row("", m);
-    row("frames read", std::to_string(frames_read) + ", " + std::to_string(frame_errors.size()) + " errors");
+    row("empty files", std::to_string(sum.empty_files.size()));
+    for (const auto& m : sum.empty_files) row("", m);
+    const std::string which = decode_all ? "all" : "the first and last; --check-all reads all " + std::to_string(src.size());
+    row("frames read", std::to_string(frames_read) + " (" + which + "), " + std::to_string(frame_errors.size()) +
+                           " errors");
     for (const auto& e : frame_errors) row("", e.get<std::string>());
     for (const auto& w : sum.warnings) row("warning", w);
   }
@@ -164,6 +176,9 @@ int run_info(const DatasetInfoOptions& opt) {
   if (!sum.missing_files.empty())
     throw InputError(sum.missing_files.front() + ": file not found (" +
                      std::to_string(sum.missing_files.size()) + " missing file(s) in all)");
+  if (!sum.empty_files.empty())
+    throw InputError(sum.empty_files.front() + ": empty file (expected an image; " +
+                     std::to_string(sum.empty_files.size()) + " empty file(s) in all)");
   if (!frame_errors.empty()) throw InputError(frame_errors.front().get<std::string>());
   return kExitOk;
 }
@@ -176,7 +191,11 @@ CommandRegistrar reg({"dataset", [](CLI::App& app) -> std::function<int()> {
   info->add_option("--path", opt->path, "dataset folder")->required();
   info->add_option("--dataset", opt->dataset, "replica|tum|scannet|synthetic|auto")->capture_default_str();
   info->add_flag("--json", opt->json, "print one JSON object to stdout");
-  info->add_flag("--check-all", opt->check_all, "read every frame (default: the first and the last)");
+  info->add_flag("--check-all", opt->check_all,
+                 "decode every frame (default: every frame of datasets of at most " +
+                     std::to_string(kDecodeAllFramesUpTo) +
+                     " frames, else the first and the last; every listed file's existence and size is checked "
+                     "either way)");
   info->add_option("--max-dt", opt->max_dt, "TUM association tolerance in seconds")->capture_default_str();
   return [opt, info]() -> int {
     if (info->parsed()) return run_info(*opt);

@@ -121,6 +121,52 @@ TEST(DatasetsCli, InfoReportsMissingFilesAndExitsOne) {
   EXPECT_TRUE(Contains(j["missing_files"][0].get<std::string>(), "frame000001.jpg"));
 }
 
+// Every listed file's size is checked whatever the dataset's size: a zero-byte colour JPEG is
+// an error (it used to pass as "0 errors" when it was not the first or last frame).
+TEST(DatasetsCli, InfoReportsEmptyFilesAndExitsOne) {
+  TempDir dir;
+  test::write_replica(dir.path(), 3, 32, 24);
+  test::write_text(dir.file("cam.json"), test::cam_json(32, 24, 30, 30, 15.5, 11.5, 1000.0));
+  const std::string empty = dir.file("results/frame000001.jpg");
+  test::write_text(empty, "");
+  const ToolRun r = run_unislam("dataset info --json --path " + dir.path());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: " + empty + ": empty file (expected an image; 1 empty file(s) in all)\n");
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["empty_files"], nlohmann::json::array({empty}));
+  EXPECT_EQ(j["frames_read"], 3);  // a small dataset: every frame decoded
+  ASSERT_EQ(j["frame_errors"].size(), 1u);
+  EXPECT_TRUE(Contains(j["frame_errors"][0].get<std::string>(), empty + ": empty file"));
+  const ToolRun table = run_unislam("dataset info --path " + dir.path());
+  EXPECT_EQ(table.rc, 1);
+  EXPECT_TRUE(Contains(table.out, "empty files          1\n"));
+  EXPECT_TRUE(Contains(table.out, "frames read          3 (all), 1 errors\n"));
+}
+
+// Up to 300 frames every frame is decoded by default; beyond, the first and last, unless
+// --check-all. A corrupt (non-empty) middle frame shows which.
+TEST(DatasetsCli, InfoDecodesSmallDatasetsFullyAndLargeOnesWithCheckAll) {
+  TempDir small, large;
+  for (auto [d, n] : {std::pair<const TempDir*, int>{&small, 300}, {&large, 301}}) {
+    test::write_replica(d->path(), n, 8, 6);
+    test::write_text(d->file("cam.json"), test::cam_json(8, 6, 8, 8, 3.5, 2.5, 1000.0));
+    test::write_text(d->file("results/depth000150.png"), "not a PNG");
+  }
+  ToolRun r = run_unislam("dataset info --json --path " + small.path());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_TRUE(Contains(r.err, small.file("results/depth000150.png")));
+  EXPECT_EQ(nlohmann::json::parse(r.out)["frames_read"], 300);
+  r = run_unislam("dataset info --json --path " + large.path());
+  EXPECT_EQ(r.rc, 0) << r.err;  // only frames 0 and 300 decoded
+  EXPECT_EQ(nlohmann::json::parse(r.out)["frames_read"], 2);
+  const ToolRun table = run_unislam("dataset info --path " + large.path());
+  EXPECT_TRUE(Contains(table.out, "frames read          2 (the first and last; --check-all reads all 301), 0 errors\n"));
+  r = run_unislam("dataset info --json --check-all --path " + large.path());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_TRUE(Contains(r.err, large.file("results/depth000150.png")));
+  EXPECT_EQ(nlohmann::json::parse(r.out)["frames_read"], 301);
+}
+
 TEST(DatasetsCli, BadInputExitsOneNamingTheFolder) {
   TempDir scratch;
   const std::string missing = scratch.file("nope");
