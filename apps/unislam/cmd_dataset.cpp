@@ -1,12 +1,15 @@
 // `unislam dataset info`: what a dataset folder holds as the loaders see it (type, frames,
 // camera, depth scale, ground truth, association drops, missing files), as a table or JSON.
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "apps/unislam/commands.h"
+#include "core/parallel.h"
 #include "core/progress.h"
 #include "core/status.h"
 #include "datasets/dataset.h"
@@ -15,9 +18,9 @@ namespace unislam::app {
 namespace {
 
 // Datasets of at most this many frames have every frame decoded by default; larger ones their
-// first and last (--check-all decodes all). Decoding a frame pair costs about 10-30 ms at
-// 640x480-1200x680, so the default stays within seconds; existence and size of every listed
-// file are checked whatever the size.
+// first and last (--check-all decodes all). A 640x480 frame (JPEG + 16-bit PNG) took 19 ms of
+// CPU (300 frames: 5.6 s CPU, spread over the cores), so the default stays within seconds;
+// existence and size of every listed file are checked whatever the size.
 constexpr size_t kDecodeAllFramesUpTo = 300;
 
 struct DatasetInfoOptions {
@@ -98,10 +101,23 @@ int run_info(const DatasetInfoOptions& opt) {
   };
   const bool decode_all = opt.check_all || src.size() <= kDecodeAllFramesUpTo;
   if (decode_all) {
+    // In blocks decoded in parallel (frame() is thread-safe); errors are kept in frame order
+    // and the progress bar is ticked from this thread only.
+    constexpr size_t kBlock = 32;
     ProgressBar bar(static_cast<int64_t>(src.size()), "reading frames");
-    for (size_t i = 0; i < src.size(); ++i) {
-      try_read(i);
-      bar.tick();
+    std::vector<std::string> errors(kBlock);
+    for (size_t b = 0; b < src.size(); b += kBlock) {
+      const size_t n = std::min(kBlock, src.size() - b);
+      parallel_for(0, static_cast<int64_t>(n), 1, [&](int64_t lo, int64_t hi, int64_t) {
+        for (int64_t k = lo; k < hi; ++k) {
+          auto f = src.frame(b + static_cast<size_t>(k));
+          errors[k] = f ? std::string() : f.status().message();
+        }
+      });
+      for (size_t k = 0; k < n; ++k)
+        if (!errors[k].empty()) frame_errors.push_back(errors[k]);
+      frames_read += n;
+      bar.tick(static_cast<int64_t>(n));
     }
     bar.finish();
   } else if (src.size() > 0) {
