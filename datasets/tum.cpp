@@ -136,6 +136,14 @@ Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const Dat
   if (!depth) return depth.status();
   if (rgb->empty()) return error_at(rgb_txt, "no frames listed (expected 'timestamp rgb/NAME.png' lines)");
   if (depth->empty()) return error_at(depth_txt, "no frames listed (expected 'timestamp depth/NAME.png' lines)");
+  // Guessing fr1 for an unknown sequence would run on the wrong camera without a word.
+  int sequence = 1;
+  bool known = false;
+  (void)tum_camera_for_folder(root, &sequence, &known);
+  if (!synthetic && !known && !options.intrinsics && !is_file(join_path(root, "cam.json")))
+    return error_at(root, "the folder name says none of freiburg1, freiburg2, freiburg3 (or fr1, fr2, fr3), so the "
+                          "TUM calibration is unknown; expected a cam.json beside rgb.txt (width, height, fx, fy, "
+                          "cx, cy) or explicit intrinsics");
   // Frames are served in time order whatever the order of rgb.txt (depth and poses are looked
   // up by time, so their order does not matter).
   std::stable_sort(rgb->begin(), rgb->end(),
@@ -214,23 +222,15 @@ Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const Dat
   }
 
   // Intrinsics: the option, then cam.json, then the calibration named by the folder.
-  int sequence = 1;
-  bool known = false;
   spec.native_camera = tum_camera_for_folder(root, &sequence, &known);
   spec.intrinsics_source = "the built-in TUM fr" + std::to_string(sequence) + " calibration";
   spec.depth_scale = kTumDepthScale;
-  const bool has_cam_json = is_file(join_path(root, "cam.json"));
   if (Status st = apply_cam_json(root, synthetic, &spec); !st) return st;
   if (synthetic) {
     const std::string mesh = join_path(root, "mesh.ply"), bounds = join_path(root, "bounds.json");
     if (is_file(mesh)) spec.summary.mesh_path = mesh;
     if (is_file(bounds)) spec.summary.bounds_path = bounds;
   }
-  // Guessing fr1 for an unknown sequence would run on the wrong camera without a word.
-  if (!known && !options.intrinsics && !has_cam_json)
-    return error_at(root, "the folder name says none of freiburg1, freiburg2, freiburg3 (or fr1, fr2, fr3), so the "
-                          "TUM calibration is unknown; expected a cam.json beside rgb.txt (width, height, fx, fy, "
-                          "cx, cy) or explicit intrinsics");
   if (options.intrinsics) {
     spec.native_camera = *options.intrinsics;
     spec.intrinsics_source = "the intrinsics option";

@@ -167,6 +167,29 @@ TEST(DatasetsCli, InfoDecodesSmallDatasetsFullyAndLargeOnesWithCheckAll) {
   EXPECT_EQ(nlohmann::json::parse(r.out)["frames_read"], 301);
 }
 
+// Inputs that used to be misread are exit 1 with the loader's message: a TUM folder whose name
+// says no sequence (no cam.json), and a column-major traj.txt.
+TEST(DatasetsCli, UnknownTumSequenceAndColumnMajorPosesExitOne) {
+  TempDir tum("my_recording");
+  test::write_text(tum.file("rgb.txt"), "1.0 rgb/a.png\n");
+  test::write_text(tum.file("depth.txt"), "1.0 depth/a.png\n");
+  ToolRun r = run_unislam("dataset info --path " + tum.path());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: " + tum.path() +
+                       ": the folder name says none of freiburg1, freiburg2, freiburg3 (or fr1, fr2, fr3), so the TUM "
+                       "calibration is unknown; expected a cam.json beside rgb.txt (width, height, fx, fy, cx, cy) or "
+                       "explicit intrinsics\n");
+  TempDir replica;
+  test::write_replica(replica.path(), 2, 32, 24);
+  test::write_text(replica.file("cam.json"), test::cam_json(32, 24, 30, 30, 15.5, 11.5, 1000.0));
+  test::write_text(replica.file("traj.txt"), "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n1 0 0 0 0 1 0 0 0 0 1 0 0.5 0 0 1\n");
+  r = run_unislam("dataset info --path " + replica.path());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: " + replica.file("traj.txt") +
+                       ":2: the last row is '0.5 0 0 1', expected '0 0 0 1' (a row-major camera-to-world matrix; is "
+                       "the file column-major?) (replica format)\n");
+}
+
 TEST(DatasetsCli, BadInputExitsOneNamingTheFolder) {
   TempDir scratch;
   const std::string missing = scratch.file("nope");
