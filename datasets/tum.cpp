@@ -139,7 +139,7 @@ Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const Dat
   // Guessing fr1 for an unknown sequence would run on the wrong camera without a word.
   int sequence = 1;
   bool known = false;
-  (void)tum_camera_for_folder(root, &sequence, &known);
+  const PinholeCamera builtin_camera = tum_camera_for_folder(root, &sequence, &known);
   if (!synthetic && !known && !options.intrinsics && !is_file(join_path(root, "cam.json")))
     return error_at(root, "the folder name says none of freiburg1, freiburg2, freiburg3 (or fr1, fr2, fr3), so the "
                           "TUM calibration is unknown; expected a cam.json beside rgb.txt (width, height, fx, fy, "
@@ -222,7 +222,7 @@ Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const Dat
   }
 
   // Intrinsics: the option, then cam.json, then the calibration named by the folder.
-  spec.native_camera = tum_camera_for_folder(root, &sequence, &known);
+  spec.native_camera = builtin_camera;
   spec.intrinsics_source = "the built-in TUM fr" + std::to_string(sequence) + " calibration";
   spec.depth_scale = kTumDepthScale;
   if (Status st = apply_cam_json(root, synthetic, &spec); !st) return st;
