@@ -25,6 +25,10 @@ struct CamJson {
 };
 Result<CamJson> read_cam_json(const std::string& path);
 
+// Bounds as [xmin, xmax, ymin, ymax, zmin, zmax] read from a synthetic dataset's bounds.json
+// ({"bounds": [[xmin, xmax], [ymin, ymax], [zmin, zmax]]} or a bare 3x2 list).
+Result<std::vector<double>> read_bounds_json(const std::string& path);
+
 // Applies ROOT/cam.json to a loader's spec (camera, depth scale, warnings for unknown keys);
 // required when `synthetic`, optional otherwise.
 struct SequenceSpec;

@@ -8,6 +8,7 @@
 #include "core/fileutil.h"
 #include "core/log.h"
 #include "core/parallel.h"
+#include "datasets/replica.h"
 #include "slam/system/checkpoint.h"
 #include "slam/system/run_outputs.h"
 #include "slam/system/slam_system.h"

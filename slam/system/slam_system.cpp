@@ -17,28 +17,6 @@
 namespace unislam {
 using nlohmann::json;
 
-Result<std::vector<double>> read_bounds_json(const std::string& path) {
-  auto text = read_file(path);
-  if (!text) return text.status();
-  try {
-    json j = json::parse(*text);
-    const json& b = j.is_object() ? j.at("bounds") : j;
-    if (!b.is_array() || b.size() != 3) return error_at(path, "expected \"bounds\": [[xmin, xmax], [ymin, ymax], [zmin, zmax]]");
-    std::vector<double> out;
-    for (const auto& axis : b) {
-      if (!axis.is_array() || axis.size() != 2) return error_at(path, "each bounds axis must be [min, max]");
-      out.push_back(axis[0].get<double>());
-      out.push_back(axis[1].get<double>());
-    }
-    for (int a = 0; a < 3; ++a)
-      if (!(out[2 * a] < out[2 * a + 1]) || !std::isfinite(out[2 * a]) || !std::isfinite(out[2 * a + 1]))
-        return error_at(path, "bounds must be finite with min < max");
-    return out;
-  } catch (const std::exception& e) {
-    return error_at(path, std::string("invalid JSON: ") + e.what());
-  }
-}
-
 namespace {
 using detail::now_s;
 using detail::RunState;

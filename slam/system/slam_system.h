@@ -36,8 +36,4 @@ struct RunControl {
 Status run_slam(const SlamOptions& options, const FrameSource& source, const std::string& out_dir,
                 const RunControl& control);
 
-// Bounds as [xmin, xmax, ymin, ymax, zmin, zmax] read from a synthetic dataset's bounds.json
-// ({"bounds": [[xmin, xmax], [ymin, ymax], [zmin, zmax]]} or a bare 3x2 list).
-Result<std::vector<double>> read_bounds_json(const std::string& path);
-
 }  // namespace unislam
