@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs the build and test dependencies from Debian's packages. Idempotent: a machine that
 # already has them all skips apt entirely. Fails loudly (non-zero exit, apt's log on stderr).
+# --fuzz adds the fuzzing toolchain (clang 16, its sanitizer runtimes, libFuzzer and
+# llvm-symbolizer) that only ci/fuzz.sh needs; the other jobs never install it.
 set -euo pipefail
 
 packages=(
@@ -9,6 +11,12 @@ packages=(
   libbenchmark-dev libopenexr-dev libgtest-dev libgmock-dev googletest
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libtbb-dev
 )
+for arg in "$@"; do
+  case "$arg" in
+    --fuzz) packages+=(clang-16 libclang-rt-16-dev libfuzzer-16-dev llvm-16) ;;
+    *) echo "install-deps: unknown argument '$arg' (expected --fuzz or nothing)" >&2; exit 1 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do

@@ -3,7 +3,7 @@
 add_library(unislam_flags INTERFACE)
 target_compile_options(unislam_flags INTERFACE -Wall -Wextra -Wpedantic
                        # GCC 12 false positive on std::string operator+= at -O3 (GCC PR 105329).
-                       -Wno-restrict)
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 if(UNISLAM_WERROR)
   target_compile_options(unislam_flags INTERFACE -Werror)
 endif()
@@ -12,11 +12,23 @@ if(UNISLAM_NATIVE)
                          # GCC 12 warns inside its own avx512fintrin.h when Eigen uses AVX-512:
                          # _mm512_undefined_* return an uninitialised register by design
                          # ("'__Y' is used uninitialized", e.g. in tests/core/test_se3.cpp).
-                         -Wno-maybe-uninitialized -Wno-uninitialized)
+                         $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized> -Wno-uninitialized)
 endif()
 if(UNISLAM_SANITIZE)
   target_compile_options(unislam_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                  -fno-sanitize-recover=undefined)
+  target_link_options(unislam_flags INTERFACE -fsanitize=address,undefined)
+endif()
+# libFuzzer harnesses (fuzz/, ci/fuzz.sh): every library they link is instrumented for coverage
+# and built with ASan + UBSan; only the harness executables link libFuzzer's main
+# (-fsanitize=fuzzer, fuzz/CMakeLists.txt). Any UB report aborts, so the fuzzer records it.
+if(UNISLAM_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "UNISLAM_BUILD_FUZZERS needs clang (libFuzzer), e.g. CXX=clang++-16 in a "
+                        "separate build folder; the compiler is ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  target_compile_options(unislam_flags INTERFACE -fsanitize=fuzzer-no-link,address,undefined -g
+                                                 -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(unislam_flags INTERFACE -fsanitize=address,undefined)
 endif()
 # Eigen must not spawn its own threads: one outer parallel loop (docs/performance.md).
