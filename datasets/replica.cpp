@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "core/fileutil.h"
 #include "core/log.h"
@@ -55,6 +56,13 @@ Result<CamJson> read_cam_json(const std::string& path) {
   }
   if (w != std::floor(w) || h != std::floor(h))
     return error_at(path, "width and height must be integers");
+  // Checked before the cast to int (out of range is undefined behaviour; found by fuzz_cam_json).
+  constexpr double kMaxSide = 100000;
+  if (w < 1 || h < 1 || w > kMaxSide || h > kMaxSide) {
+    std::ostringstream got;
+    got << w << " x " << h;
+    return error_at(path, "width and height must be in [1, 100000] pixels, got " + got.str());
+  }
   c.width = static_cast<int>(w);
   c.height = static_cast<int>(h);
   for (auto [key, dst] : {std::pair<const char*, double*>{"k1", &c.distortion.k1}, {"k2", &c.distortion.k2},

@@ -202,6 +202,22 @@ TEST(DatasetsReplica, CamJsonUnknownKeyIsWarnedAndDistortionRead) {
   EXPECT_EQ(cam->unknown_keys[0], "scene");
 }
 
+// Found by fuzz_cam_json: a size beyond int was cast (undefined behaviour) before any check.
+TEST(DatasetsReplica, CamJsonSizeOutOfRangeIsAnError) {
+  TempDir dir;
+  const std::string rest = ", \"fx\": 525, \"fy\": 525, \"cx\": 319.5, \"cy\": 239.5}";
+  test::write_text(dir.file("huge.json"), "{\"width\": 1e10, \"height\": 480" + rest);
+  auto huge = read_cam_json(dir.file("huge.json"));
+  ASSERT_FALSE(huge.ok());
+  EXPECT_EQ(huge.status().message(),
+            dir.file("huge.json") + ": width and height must be in [1, 100000] pixels, got 1e+10 x 480");
+  test::write_text(dir.file("zero.json"), "{\"width\": 640, \"height\": -3" + rest);
+  auto zero = read_cam_json(dir.file("zero.json"));
+  ASSERT_FALSE(zero.ok());
+  EXPECT_EQ(zero.status().message(),
+            dir.file("zero.json") + ": width and height must be in [1, 100000] pixels, got 640 x -3");
+}
+
 TEST(DatasetsDetect, EachLayout) {
   TempDir tum, scannet, replica, none;
   test::write_text(tum.file("rgb.txt"), "# empty\n");
