@@ -44,6 +44,17 @@ Status imwrite_atomic(const std::string& path, const cv::Mat& m, const std::vect
 }  // namespace
 
 namespace {
+// The datasets and our writers use PNG and JPEG only, so only those reach OpenCV: imdecode
+// would otherwise try every codec it was built with (Debian's includes DICOM through GDCM,
+// which aborts the whole process on a corrupt file; found by fuzz_image).
+bool is_png_or_jpeg(const std::string& b) {
+  static const char kPng[] = "\x89PNG\r\n\x1a\n";
+  const bool png = b.compare(0, sizeof(kPng) - 1, kPng) == 0;
+  const bool jpeg = b.size() >= 3 && static_cast<uint8_t>(b[0]) == 0xFF && static_cast<uint8_t>(b[1]) == 0xD8 &&
+                    static_cast<uint8_t>(b[2]) == 0xFF;
+  return png || jpeg;
+}
+
 // Reads the file's bytes and decodes them with OpenCV. Decoding from memory lets us name the
 // file in every message and catch what OpenCV lets through: libjpeg decodes a truncated JPEG
 // with a warning and grey filler, so a JPEG must end with its EOI marker (FF D9). Inside the
@@ -54,6 +65,7 @@ Result<cv::Mat> decode_image(const std::string& path, int flags, const std::stri
   if (!bytes) return Status::Error(bytes.status().message() + " (expected " + expected + ")");
   const std::string& b = *bytes;
   if (b.empty()) return error_at(path, "empty file (expected " + expected + ")");
+  if (!is_png_or_jpeg(b)) return error_at(path, "not a PNG or JPEG file (expected " + expected + ")");
   const bool jpeg = b.size() >= 3 && static_cast<uint8_t>(b[0]) == 0xFF && static_cast<uint8_t>(b[1]) == 0xD8 &&
                     static_cast<uint8_t>(b[2]) == 0xFF;
   if (jpeg) {

@@ -180,6 +180,24 @@ TEST(ImageIo, TruncatedAndCorruptImagesAreErrorsNamingTheFile) {
   EXPECT_TRUE(Contains(wrong.status().message(), "16-bit"));
 }
 
+// Found by fuzz_image: a DICOM file (128-byte preamble, then "DICM") named like a frame went to
+// OpenCV's GDCM decoder, which aborted the process on it. Only PNG and JPEG are decoded now.
+TEST(ImageIo, FilesThatAreNeitherPngNorJpegAreErrors) {
+  TempDir dir;
+  ASSERT_TRUE(write_file_atomic(dir.file("dicom.png"), std::string(128, '\xFF') + "DICM").ok());
+  // A BMP header, which OpenCV would decode.
+  ASSERT_TRUE(write_file_atomic(dir.file("bmp.jpg"), std::string("BM\x3a\0\0\0\0\0\0\0\x36\0\0\0", 14)).ok());
+  for (const std::string name : {"dicom.png", "bmp.jpg"}) {
+    auto rgb = read_rgb8(dir.file(name));
+    ASSERT_FALSE(rgb.ok());
+    EXPECT_EQ(rgb.status().message(), dir.file(name) + ": not a PNG or JPEG file (expected an 8-bit colour image)");
+    auto depth = read_depth_png(dir.file(name), 1000);
+    ASSERT_FALSE(depth.ok());
+    EXPECT_EQ(depth.status().message(),
+              dir.file(name) + ": not a PNG or JPEG file (expected a 16-bit single-channel depth PNG)");
+  }
+}
+
 TEST(ImageIo, EmptyImagesAndBadDepthScaleAreErrors) {
   TempDir dir;
   EXPECT_FALSE(write_rgb8(dir.file("e.png"), ImageU8(0, 0, 3)).ok());
