@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Fuzzing job (docs/regression.md, Fuzzing): installs clang 16 and libFuzzer (install-deps
+# Fuzzing job (docs/fuzzing.md): installs clang 16 and libFuzzer (install-deps
 # --fuzz), builds the harnesses of fuzz/ with ASan + UBSan into build-fuzz/ (only the libraries
 # they link), then runs each for SECONDS (default 20) on a copy of its seed corpus in libFuzzer's
 # fork mode, which records every crash, leak, out-of-memory and timeout and keeps going.
@@ -45,8 +45,9 @@ for h in $fuzzers; do
   TMPDIR="$dir/tmp" "$bin" -fork="$jobs" -ignore_crashes=1 -ignore_ooms=1 -ignore_timeouts=1 \
     -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_funcs=0 \
     -artifact_prefix="$dir/artifacts/" "$dir/corpus" >"$dir/log" 2>&1 || true
-  # Fork mode's last status line: "#N: cov: C ft: F corp: K exec/s: E oom/timeout/crash: ...".
-  last=$(grep -E '^#[0-9]+: cov: ' "$dir/log" | tail -n 1 || true)
+  # Fork mode's last status "#N: cov: C ft: F corp: K exec/s: E oom/timeout/crash: ..." (it may
+  # follow a NEW_FUNC line without a line break).
+  last=$(grep -oE '#[0-9]+: cov: [0-9]+ ft: [0-9]+ corp: [0-9]+ exec/s: [0-9]+' "$dir/log" | tail -n 1 || true)
   execs=$(sed -nE 's/.* exec\/s: ([0-9]+).*/\1/p' <<<"$last")
   ft=$(sed -nE 's/.* ft: ([0-9]+).*/\1/p' <<<"$last")
   corp=$(sed -nE 's/.* corp: ([0-9]+).*/\1/p' <<<"$last")

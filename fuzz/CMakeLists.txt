@@ -1,4 +1,4 @@
-# libFuzzer harnesses, one per parser (docs/regression.md, Fuzzing; ci/fuzz.sh builds and runs
+# libFuzzer harnesses, one per parser (docs/fuzzing.md; ci/fuzz.sh builds and runs
 # them). Configured only with UNISLAM_BUILD_FUZZERS=ON under clang, which also instruments the
 # libraries (cmake/unislam.cmake). `cmake --build B --target fuzzers` builds the harnesses and
 # only the libraries they link; fuzz_make_seeds writes the binary seeds of fuzz/corpus/.
