@@ -55,6 +55,40 @@ bool is_png_or_jpeg(const std::string& b) {
   return png || jpeg;
 }
 
+// Width and height from a PNG's IHDR chunk (always the first) or a JPEG's first start-of-frame
+// marker, scanning markers as libjpeg does (bytes between markers skipped). False when the
+// header holds no size; the decoder then fails on the file anyway.
+bool header_size(const std::string& b, uint64_t* width, uint64_t* height) {
+  auto byte = [&](size_t i) { return static_cast<uint64_t>(static_cast<uint8_t>(b[i])); };
+  auto be16 = [&](size_t i) { return byte(i) << 8 | byte(i + 1); };
+  if (static_cast<uint8_t>(b[0]) == 0x89) {  // PNG
+    if (b.size() < 24 || b.compare(12, 4, "IHDR") != 0) return false;
+    *width = be16(16) << 16 | be16(18);
+    *height = be16(20) << 16 | be16(22);
+    return true;
+  }
+  for (size_t pos = 2; pos < b.size();) {
+    if (byte(pos) != 0xFF) {
+      ++pos;
+      continue;
+    }
+    while (pos < b.size() && byte(pos) == 0xFF) ++pos;
+    if (pos >= b.size()) return false;
+    const uint64_t marker = byte(pos++);
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD9)) continue;  // no length field
+    if (marker == 0xDA || pos + 2 > b.size()) return false;              // scan data: no frame header
+    const bool start_of_frame = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (start_of_frame) {
+      if (pos + 7 > b.size()) return false;
+      *height = be16(pos + 3);
+      *width = be16(pos + 5);
+      return true;
+    }
+    pos += be16(pos);
+  }
+  return false;
+}
+
 // Reads the file's bytes and decodes them with OpenCV. Decoding from memory lets us name the
 // file in every message and catch what OpenCV lets through: libjpeg decodes a truncated JPEG
 // with a warning and grey filler, so a JPEG must end with its EOI marker (FF D9). Inside the
@@ -66,6 +100,12 @@ Result<cv::Mat> decode_image(const std::string& path, int flags, const std::stri
   const std::string& b = *bytes;
   if (b.empty()) return error_at(path, "empty file (expected " + expected + ")");
   if (!is_png_or_jpeg(b)) return error_at(path, "not a PNG or JPEG file (expected " + expected + ")");
+  // A corrupt header can claim any size and OpenCV would allocate it (2.3 GB for a 222-byte
+  // JPEG found by fuzz_image), so the size is checked before decoding.
+  uint64_t w = 0, h = 0;
+  if (header_size(b, &w, &h) && w * h > kMaxImagePixels)
+    return error_at(path, "header says " + std::to_string(w) + " x " + std::to_string(h) + " pixels, more than the " +
+                              std::to_string(kMaxImagePixels) + " an image may have (expected " + expected + ")");
   const bool jpeg = b.size() >= 3 && static_cast<uint8_t>(b[0]) == 0xFF && static_cast<uint8_t>(b[1]) == 0xD8 &&
                     static_cast<uint8_t>(b[2]) == 0xFF;
   if (jpeg) {

@@ -2,12 +2,17 @@
 // Readers return a Status naming the file on missing, unreadable or truncated images.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "core/image.h"
 #include "core/status.h"
 
 namespace unislam {
+
+// The most pixels a PNG or JPEG may have (8192 x 8192); larger sizes in a file's header are an
+// error before anything is allocated.
+inline constexpr uint64_t kMaxImagePixels = uint64_t{1} << 26;
 
 // 8-bit colour file (JPEG/PNG) as RGB (OpenCV's BGR order is converted).
 Result<ImageU8> read_rgb8(const std::string& path);

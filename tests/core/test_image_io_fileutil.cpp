@@ -198,6 +198,35 @@ TEST(ImageIo, FilesThatAreNeitherPngNorJpegAreErrors) {
   }
 }
 
+// Found by fuzz_image: a 222-byte JPEG whose frame header claimed a huge size made OpenCV
+// allocate 2.3 GB. Headers claiming more than kMaxImagePixels are refused before decoding.
+TEST(ImageIo, HeaderSizeAboveTheLimitIsAnError) {
+  TempDir dir;
+  ASSERT_TRUE(write_rgb8(dir.file("a.jpg"), ImageU8(4, 3, 3, 7)).ok());
+  ASSERT_TRUE(write_u16(dir.file("d.png"), ImageU16(4, 3, 1, 7)).ok());
+  std::string jpg = *read_file(dir.file("a.jpg")), png = *read_file(dir.file("d.png"));
+  // Baseline JPEG frame header: FF C0, length (2), precision (1), height (2), width (2).
+  const size_t sof = jpg.find("\xFF\xC0");
+  ASSERT_NE(sof, std::string::npos);
+  jpg.replace(sof + 5, 4, "\x9C\x40\x9C\x40");  // 40000 x 40000
+  png.replace(16, 8, std::string("\0\x01\x86\xA0\0\0\x27\x10", 8));  // 100000 x 10000
+  ASSERT_TRUE(write_file_atomic(dir.file("big.jpg"), jpg).ok());
+  ASSERT_TRUE(write_file_atomic(dir.file("big.png"), png).ok());
+  auto j = read_rgb8(dir.file("big.jpg"));
+  ASSERT_FALSE(j.ok());
+  EXPECT_EQ(j.status().message(), dir.file("big.jpg") +
+                                      ": header says 40000 x 40000 pixels, more than the 67108864 an image may have "
+                                      "(expected an 8-bit colour image)");
+  auto p = read_depth_png(dir.file("big.png"), 1000);
+  ASSERT_FALSE(p.ok());
+  EXPECT_EQ(p.status().message(), dir.file("big.png") +
+                                      ": header says 100000 x 10000 pixels, more than the 67108864 an image may have "
+                                      "(expected a 16-bit single-channel depth PNG)");
+  // The same files with their real size still read.
+  EXPECT_TRUE(read_rgb8(dir.file("a.jpg")).ok());
+  EXPECT_TRUE(read_depth_png(dir.file("d.png"), 1000).ok());
+}
+
 TEST(ImageIo, EmptyImagesAndBadDepthScaleAreErrors) {
   TempDir dir;
   EXPECT_FALSE(write_rgb8(dir.file("e.png"), ImageU8(0, 0, 3)).ok());
