@@ -4,7 +4,7 @@
 # only the libraries they link; fuzz_make_seeds writes the binary seeds of fuzz/corpus/.
 add_custom_target(fuzzers)
 
-# unislam_add_fuzzer(NAME DEPS lib ...): fuzz/NAME.cpp linked with libFuzzer's main.
+# unislam_add_fuzzer(NAME DEPS lib ...): fuzz/<name>.cpp linked with libFuzzer's main.
 function(unislam_add_fuzzer name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   add_executable(${name} ${name}.cpp)

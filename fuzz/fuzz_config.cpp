@@ -1,4 +1,4 @@
-// Config loader (core/config.h): main.yaml and the files it may inherit from, a.yaml and
+// Config loader (core/config.h): $SCRATCH/main.yaml and the files it may inherit from, a.yaml and
 // b.yaml (input parts 0-2), then `key=value` overrides, one per line (part 3), as --set applies
 // them; every key read back with each typed getter, the unknown-key check and the resolved
 // YAML. Inputs naming a path outside the scratch folder ('/', '\' or "..") are skipped so that
