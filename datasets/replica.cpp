@@ -30,7 +30,7 @@ Result<CamJson> read_cam_json(const std::string& path) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(*text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for 1e400 (fuzz_cam_json)
     return error_at(path, std::string("invalid JSON (expected an object with width, height, fx, fy, "
                                       "cx, cy): ") + e.what());
   }

@@ -218,6 +218,18 @@ TEST(DatasetsReplica, CamJsonSizeOutOfRangeIsAnError) {
             dir.file("zero.json") + ": width and height must be in [1, 100000] pixels, got 640 x -3");
 }
 
+// Found by fuzz_cam_json: a number beyond double threw json's out_of_range, which nothing caught
+// (std::terminate).
+TEST(DatasetsReplica, CamJsonNumberOverflowIsAnError) {
+  TempDir dir;
+  test::write_text(dir.file("cam.json"), "{\"width\": 640, \"height\": 480, \"fx\": 1e400}");
+  auto cam = read_cam_json(dir.file("cam.json"));
+  ASSERT_FALSE(cam.ok());
+  EXPECT_EQ(cam.status().message(), dir.file("cam.json") +
+                                        ": invalid JSON (expected an object with width, height, fx, fy, cx, cy): "
+                                        "[json.exception.out_of_range.406] number overflow parsing '1e400'");
+}
+
 TEST(DatasetsDetect, EachLayout) {
   TempDir tum, scannet, replica, none;
   test::write_text(tum.file("rgb.txt"), "# empty\n");
