@@ -414,7 +414,8 @@ Result<TriangleMesh> read_ply(const std::string& path) {
           const size_t cnt = static_cast<uint8_t>(*bin.data());
           if (bin.remaining() < 1 + 4 * cnt) return truncated(e, i);
           idx.resize(cnt);
-          std::memcpy(idx.data(), bin.data() + 1, 4 * cnt);
+          // An empty idx has no buffer, and memcpy to null is undefined even for 0 bytes (fuzz_ply).
+          if (cnt > 0) std::memcpy(idx.data(), bin.data() + 1, 4 * cnt);
           bin.skip(1 + 4 * cnt);
           if (is_unsigned)
             for (int32_t v : idx)

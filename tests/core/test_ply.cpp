@@ -373,6 +373,23 @@ TEST(Ply, OutOfRangeFaceIndexIsAnError) {
   }
 }
 
+// Found by fuzz_ply: a face with count 0 in the common binary layout copied 0 bytes to a null
+// buffer (undefined behaviour) before the face was refused.
+TEST(Ply, BinaryFaceWithNoIndicesIsAnError) {
+  TempDir dir;
+  const std::string path = dir.file("empty_face.ply");
+  const std::string h =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  Bytes b;
+  for (int i = 0; i < 3; ++i) b.put<float>(i).put<float>(0).put<float>(0);
+  b.put<uint8_t>(0);
+  ASSERT_TRUE(write_file_atomic(path, h + b.s).ok());
+  auto r = read_ply(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message(), path + ": face 0 has fewer than 3 vertices");
+}
+
 TEST(Ply, MalformedHeadersAreNamed) {
   TempDir dir;
   const std::string path = dir.file("bad.ply");
