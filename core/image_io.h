@@ -10,11 +10,12 @@
 
 namespace unislam {
 
-// The largest image read_exr allocates: sides up to 32768 and 2^26 pixels (64 Mi, 768 MiB as
+// The largest image read_exr allocates, and the most pixels a PNG or JPEG header may claim
+// (checked before OpenCV decodes it): sides up to 32768 and 2^26 pixels (64 Mi, 768 MiB as
 // three floats), far beyond any frame or render here, so a corrupt or hostile header is an
 // error rather than a multi-gigabyte allocation.
-constexpr int64_t kMaxImageSide = 32768;
-constexpr int64_t kMaxImagePixels = int64_t{1} << 26;
+inline constexpr int64_t kMaxImageSide = 32768;
+inline constexpr int64_t kMaxImagePixels = int64_t{1} << 26;
 
 // 8-bit colour file (JPEG/PNG) as RGB (OpenCV's BGR order is converted). A JPEG must hold its
 // end-of-image marker (a truncated one is an error); bytes after the marker are ignored.

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "core/fileutil.h"
 #include "core/log.h"
@@ -29,7 +30,7 @@ Result<CamJson> read_cam_json(const std::string& path) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(*text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for 1e400 (fuzz_cam_json)
     return error_at(path, std::string("invalid JSON (expected an object with width, height, fx, fy, "
                                       "cx, cy): ") + e.what());
   }
@@ -55,6 +56,13 @@ Result<CamJson> read_cam_json(const std::string& path) {
   }
   if (w != std::floor(w) || h != std::floor(h))
     return error_at(path, "width and height must be integers");
+  // Checked before the cast to int (out of range is undefined behaviour; found by fuzz_cam_json).
+  constexpr double kMaxSide = 100000;
+  if (w < 1 || h < 1 || w > kMaxSide || h > kMaxSide) {
+    std::ostringstream got;
+    got << w << " x " << h;
+    return error_at(path, "width and height must be in [1, 100000] pixels, got " + got.str());
+  }
   c.width = static_cast<int>(w);
   c.height = static_cast<int>(h);
   for (auto [key, dst] : {std::pair<const char*, double*>{"k1", &c.distortion.k1}, {"k2", &c.distortion.k2},
@@ -79,6 +87,28 @@ Result<CamJson> read_cam_json(const std::string& path) {
     if (!is_known) out.unknown_keys.push_back(it.key());
   }
   return out;
+}
+
+Result<std::vector<double>> read_bounds_json(const std::string& path) {
+  auto text = read_file(path);
+  if (!text) return text.status();
+  try {
+    nlohmann::json j = nlohmann::json::parse(*text);
+    const nlohmann::json& b = j.is_object() ? j.at("bounds") : j;
+    if (!b.is_array() || b.size() != 3) return error_at(path, "expected \"bounds\": [[xmin, xmax], [ymin, ymax], [zmin, zmax]]");
+    std::vector<double> out;
+    for (const auto& axis : b) {
+      if (!axis.is_array() || axis.size() != 2) return error_at(path, "each bounds axis must be [min, max]");
+      out.push_back(axis[0].get<double>());
+      out.push_back(axis[1].get<double>());
+    }
+    for (int a = 0; a < 3; ++a)
+      if (!(out[2 * a] < out[2 * a + 1]) || !std::isfinite(out[2 * a]) || !std::isfinite(out[2 * a + 1]))
+        return error_at(path, "bounds must be finite with min < max");
+    return out;
+  } catch (const std::exception& e) {
+    return error_at(path, std::string("invalid JSON: ") + e.what());
+  }
 }
 
 Status apply_cam_json(const std::string& root, bool synthetic, SequenceSpec* spec) {

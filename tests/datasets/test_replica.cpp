@@ -202,6 +202,34 @@ TEST(DatasetsReplica, CamJsonUnknownKeyIsWarnedAndDistortionRead) {
   EXPECT_EQ(cam->unknown_keys[0], "scene");
 }
 
+// Found by fuzz_cam_json: a size beyond int was cast (undefined behaviour) before any check.
+TEST(DatasetsReplica, CamJsonSizeOutOfRangeIsAnError) {
+  TempDir dir;
+  const std::string rest = ", \"fx\": 525, \"fy\": 525, \"cx\": 319.5, \"cy\": 239.5}";
+  test::write_text(dir.file("huge.json"), "{\"width\": 1e10, \"height\": 480" + rest);
+  auto huge = read_cam_json(dir.file("huge.json"));
+  ASSERT_FALSE(huge.ok());
+  EXPECT_EQ(huge.status().message(),
+            dir.file("huge.json") + ": width and height must be in [1, 100000] pixels, got 1e+10 x 480");
+  test::write_text(dir.file("zero.json"), "{\"width\": 640, \"height\": -3" + rest);
+  auto zero = read_cam_json(dir.file("zero.json"));
+  ASSERT_FALSE(zero.ok());
+  EXPECT_EQ(zero.status().message(),
+            dir.file("zero.json") + ": width and height must be in [1, 100000] pixels, got 640 x -3");
+}
+
+// Found by fuzz_cam_json: a number beyond double threw json's out_of_range, which nothing caught
+// (std::terminate).
+TEST(DatasetsReplica, CamJsonNumberOverflowIsAnError) {
+  TempDir dir;
+  test::write_text(dir.file("cam.json"), "{\"width\": 640, \"height\": 480, \"fx\": 1e400}");
+  auto cam = read_cam_json(dir.file("cam.json"));
+  ASSERT_FALSE(cam.ok());
+  EXPECT_EQ(cam.status().message(), dir.file("cam.json") +
+                                        ": invalid JSON (expected an object with width, height, fx, fy, cx, cy): "
+                                        "[json.exception.out_of_range.406] number overflow parsing '1e400'");
+}
+
 TEST(DatasetsDetect, EachLayout) {
   TempDir tum, scannet, replica, none;
   test::write_text(tum.file("rgb.txt"), "# empty\n");
