@@ -103,6 +103,17 @@ std::string node_to_text(const YAML::Node& n) {
   return e.c_str();
 }
 
+// True when every dot-separated part of `key` is non-empty ("a.b", not "", "a.", ".b", "a..b"):
+// to_yaml nests by those parts, and an empty one has no YAML form (found by fuzz_config).
+struct UnnamedKeyPart {
+  int line;
+  std::string key;
+};
+
+bool key_parts_are_named(const std::string& key) {
+  return !key.empty() && key.front() != '.' && key.back() != '.' && key.find("..") == std::string::npos;
+}
+
 void flatten(const YAML::Node& node, const std::string& prefix, const std::string& file,
              std::map<std::string, Config::Entry>* out) {
   for (auto it = node.begin(); it != node.end(); ++it) {
@@ -113,6 +124,8 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
     const std::string name = key_node.as<std::string>();
     const std::string key = prefix.empty() ? name : prefix + "." + name;
     if (prefix.empty() && key == "inherit_from") continue;
+    if (!key_parts_are_named(key))
+      throw UnnamedKeyPart{key_node.Mark().line + 1, key};
     if (v.IsMap()) {
       flatten(v, key, file, out);
     } else {
@@ -177,6 +190,8 @@ Result<Config> Config::parse(const std::string& yaml, const std::string& name) {
   } catch (const YAML::Exception& e) {
     // e.g. a key that is itself a sequence or map ("? [a, b]").
     return error_at(name, e.mark.line + 1, "expected plain scalar keys: " + e.msg);
+  } catch (const UnnamedKeyPart& k) {
+    return error_at(name, k.line, "key '" + k.key + "' has an empty name part (expected names such as a.b)");
   }
   return c;
 }
@@ -188,8 +203,8 @@ Result<Config> Config::load(const std::string& path) {
 
 Status Config::set_from_string(const std::string& assignment, const std::string& source) {
   const size_t eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0)
-    return Status::Error(source + ": expected key=value, got '" + assignment + "'");
+  if (eq == std::string::npos || eq == 0 || !key_parts_are_named(assignment.substr(0, eq)))
+    return Status::Error(source + ": expected key=value with a key such as a.b, got '" + assignment + "'");
   set(assignment.substr(0, eq), assignment.substr(eq + 1), source);
   return Status::Ok();
 }

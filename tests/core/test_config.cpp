@@ -3,6 +3,10 @@
 // resolved YAML round-tripping through parse.
 #include <gtest/gtest.h>
 
+#include <string>
+#include <utility>
+#include <vector>
+
 #include "core/config.h"
 #include "core/fileutil.h"
 #include "tests/support/temp_dir.h"
@@ -244,6 +248,28 @@ TEST(Config, NonScalarKeysAndBadInheritFromAreErrorsNotExceptions) {
   auto f = Config::load(dir.path());
   ASSERT_FALSE(f.ok());
   EXPECT_TRUE(Contains(f.status().message(), "folder"));
+}
+
+// Found by fuzz_config: an empty key ("": 1) made to_yaml take the last part of an empty list.
+// Every dot-separated part of a key must have a name, in files and in --set.
+TEST(Config, EmptyKeyPartsAreErrorsNamingFileAndLine) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"ok: 1\n\"\": 1\n", "empty.yaml:2"}, {"ok: 1\na:\n  \"\": 1\n", "empty.yaml:3"}, {"ok: 1\n\"a..b\": 1\n", "empty.yaml:2"}};
+  for (const auto& [yaml, where] : cases) {
+    auto c = Config::parse(yaml, "empty.yaml");
+    ASSERT_FALSE(c.ok()) << yaml;
+    EXPECT_TRUE(Contains(c.status().message(), where)) << c.status().message();
+    EXPECT_TRUE(Contains(c.status().message(), "has an empty name part (expected names such as a.b)"))
+        << c.status().message();
+  }
+  Config c;
+  for (const std::string set : {".a=1", "a.=1", "a..b=1"}) {
+    const Status s = c.set_from_string(set, "--set");
+    ASSERT_FALSE(s.ok()) << set;
+    EXPECT_EQ(s.message(), "--set: expected key=value with a key such as a.b, got '" + set + "'");
+  }
+  ASSERT_TRUE(c.set_from_string("a.b=1", "--set").ok());
+  EXPECT_TRUE(Config::parse(c.to_yaml(), "resolved").ok());
 }
 
 TEST(Config, KeyWithoutValueReportsItsOwnLine) {
