@@ -293,6 +293,15 @@ Result<ImageF> read_exr(const std::string& path) {
       return error_at(path, "OpenEXR data window is " + std::to_string(w64) + "x" + std::to_string(h64) +
                                 ", expected at least 1x1, sides of at most " + std::to_string(kMaxImageSide) +
                                 " and at most " + std::to_string(kMaxImagePixels) + " pixels");
+    // A pixel's data must be in the file: even deflate (ZIP), the strongest of OpenEXR's
+    // lossless codecs, stores a float pixel in more than 1/1024 of a byte, so a header that
+    // claims more pixels than that is corrupt. Without this bound a 200-byte file made the
+    // reader allocate and fill ~300 MB for seconds (found by fuzz_exr).
+    const int64_t file_bytes = static_cast<int64_t>(fs::file_size(path, ec));
+    if (!ec && w64 * h64 > kMaxExrPixelsPerFileByte * file_bytes)
+      return error_at(path, "OpenEXR data window is " + std::to_string(w64) + "x" + std::to_string(h64) +
+                                ", more pixels than a " + std::to_string(file_bytes) + "-byte file can hold (at most " +
+                                std::to_string(kMaxExrPixelsPerFileByte) + " per byte)");
     const int w = static_cast<int>(w64), h = static_cast<int>(h64);
     const auto& ch = file.header().channels();
     const bool rgb = ch.findChannel("R") && ch.findChannel("G") && ch.findChannel("B");

@@ -16,6 +16,9 @@ namespace unislam {
 // error rather than a multi-gigabyte allocation.
 inline constexpr int64_t kMaxImageSide = 32768;
 inline constexpr int64_t kMaxImagePixels = int64_t{1} << 26;
+// read_exr also refuses more pixels than 1024 per byte of the file (deflate, OpenEXR's strongest
+// lossless codec, needs more than that).
+inline constexpr int64_t kMaxExrPixelsPerFileByte = 1024;
 
 // 8-bit colour file (JPEG/PNG) as RGB (OpenCV's BGR order is converted). A JPEG must hold its
 // end-of-image marker (a truncated one is an error); bytes after the marker are ignored.

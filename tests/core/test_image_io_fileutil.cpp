@@ -270,6 +270,31 @@ TEST(ImageIo, ExrDataWindowBeyondTheBoundIsAnError) {
   }
 }
 
+// Found by fuzz_exr: a ~200-byte file whose header claimed a large data window made read_exr
+// allocate and fill ~300 MB. A header without its pixels (no writePixels: offsets only) claims
+// more pixels than 1024 per byte of the file; the same size with its pixels written reads.
+TEST(ImageIo, ExrHeaderClaimingMorePixelsThanTheFileCanHoldIsAnError) {
+  TempDir dir;
+  const std::string path = dir.file("hollow.exr");
+  {
+    Imf::Header header(2048, 2048);
+    header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
+    Imf::OutputFile file(path.c_str(), header);
+  }
+  const auto bytes = std::filesystem::file_size(path);
+  ASSERT_LT(bytes * 1024, 2048u * 2048u);
+  auto r = read_exr(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message(), path + ": OpenEXR data window is 2048x2048, more pixels than a " +
+                                      std::to_string(bytes) + "-byte file can hold (at most 1024 per byte)");
+  ImageF full(2048, 2048, 1);
+  for (size_t i = 0; i < full.data.size(); ++i) full.data[i] = 0.25f;  // constant: compresses best
+  ASSERT_TRUE(write_exr(dir.file("full.exr"), full).ok());
+  auto back = read_exr(dir.file("full.exr"));
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->data, full.data);
+}
+
 // Found by fuzz_image: a DICOM file (128-byte preamble, then "DICM") named like a frame went to
 // OpenCV's GDCM decoder, which aborted the process on it. Only PNG and JPEG are decoded now.
 TEST(ImageIo, FilesThatAreNeitherPngNorJpegAreErrors) {
