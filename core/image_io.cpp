@@ -310,7 +310,11 @@ Result<ImageF> read_exr(const std::string& path) {
     ImageF img(w, h, rgb ? 3 : 1);
     Imf::FrameBuffer fb;
     const size_t xs = sizeof(float) * img.channels, ys = xs * w;
-    char* base = (char*)(img.data.data()) - (dw.min.x * xs + dw.min.y * ys);
+    // OpenEXR addresses pixel (x, y) at base + x * xs + y * ys, so base lies before the buffer
+    // by the data window's origin. Computed on integers: pointer arithmetic outside the buffer
+    // is undefined (an unsigned wrap for a negative origin; found by fuzz_exr).
+    const int64_t origin_offset = int64_t{dw.min.x} * static_cast<int64_t>(xs) + int64_t{dw.min.y} * static_cast<int64_t>(ys);
+    char* base = reinterpret_cast<char*>(reinterpret_cast<uintptr_t>(img.data.data()) - static_cast<uintptr_t>(origin_offset));
     if (rgb) {
       fb.insert("R", Imf::Slice(Imf::FLOAT, base, xs, ys));
       fb.insert("G", Imf::Slice(Imf::FLOAT, base + sizeof(float), xs, ys));

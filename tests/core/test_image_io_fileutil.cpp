@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfOutputFile.h>
 
@@ -117,6 +118,34 @@ TEST(ImageIo, ExrRoundTripsAreExact) {
     EXPECT_EQ(back->channels, channels);
     EXPECT_EQ(back->data, img.data);
   }
+}
+
+// A data window whose origin is not (0, 0) (negative here) reads into a buffer whose first pixel
+// is the window's corner. Found by fuzz_exr: the origin offset wrapped as unsigned pointer
+// arithmetic (undefined; shows under ci/sanitize.sh).
+TEST(ImageIo, ExrDataWindowWithANegativeOriginReads) {
+  TempDir dir;
+  const std::string path = dir.file("origin.exr");
+  const int w = 7, h = 4, x0 = -5, y0 = -3;
+  std::vector<float> px(static_cast<size_t>(w) * h);
+  for (size_t i = 0; i < px.size(); ++i) px[i] = static_cast<float>(i) + 0.5f;
+  {
+    Imf::Header header(Imath::Box2i(Imath::V2i(x0, y0), Imath::V2i(x0 + w - 1, y0 + h - 1)),
+                       Imath::Box2i(Imath::V2i(x0, y0), Imath::V2i(x0 + w - 1, y0 + h - 1)));
+    header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
+    Imf::OutputFile file(path.c_str(), header);
+    Imf::FrameBuffer fb;
+    const int64_t offset = int64_t{x0} * 4 + int64_t{y0} * 4 * w;
+    fb.insert("Y", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(reinterpret_cast<uintptr_t>(px.data()) - offset), 4,
+                              4 * w));
+    file.setFrameBuffer(fb);
+    file.writePixels(h);
+  }
+  auto back = read_exr(path);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->width, w);
+  EXPECT_EQ(back->height, h);
+  EXPECT_EQ(back->data, px);
 }
 
 TEST(ImageIo, MissingImagesAreNamed) {
