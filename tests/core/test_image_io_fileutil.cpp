@@ -122,7 +122,7 @@ TEST(ImageIo, ExrRoundTripsAreExact) {
 
 // A data window whose origin is not (0, 0) (negative here) reads into a buffer whose first pixel
 // is the window's corner. Found by fuzz_exr: the origin offset wrapped as unsigned pointer
-// arithmetic (undefined; shows under ci/sanitize.sh).
+// arithmetic (undefined; clang's UBSan in ci/fuzz.sh reports it).
 TEST(ImageIo, ExrDataWindowWithANegativeOriginReads) {
   TempDir dir;
   const std::string path = dir.file("origin.exr");
