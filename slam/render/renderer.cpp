@@ -380,6 +380,9 @@ void Renderer<T>::classify(Plan* pp, StepStats* st) {
     ray_rgb_in_[r] = base_in && (!loss.reweight.rgb || cf);
     ray_depth_in_[r] = valid && keep[r] && (!loss.reweight.depth || cf);
     ray_sdf_in_[r] = valid && keep[r] && (!loss.reweight.sdf || cf);
+    const bool rgb_masked = base_in && loss.reweight.rgb && !cf;
+    const bool geometry_masked = valid && keep[r] && (loss.reweight.depth || loss.reweight.sdf) && !cf;
+    st->masked_rays += rgb_masked || geometry_masked;
     ray_pose_[r] = p.pose && (!p.pose_rays || p.pose_rays[r]) ? 1 : 0;
     st->rgb_rays += ray_rgb_in_[r];
     st->depth_rays += ray_depth_in_[r];

@@ -40,6 +40,9 @@ struct StepStats {
   double loss = 0;                       // weighted total
   double rgb = 0, depth = 0, center = 0, tail = 0, fs = 0;  // unweighted terms
   int64_t rays = 0, valid_depth_rays = 0, confident_rays = 0, dropped_rays = 0;
+  // Rays the uncertainty mask took out of a loss they would otherwise enter (not confident, and
+  // the loss config reweights that term): 0 when every reweight flag is off.
+  int64_t masked_rays = 0;
   int64_t rgb_rays = 0, depth_rays = 0, center_samples = 0, tail_samples = 0, fs_samples = 0;
   double mean_pixel_uncertainty = 0;     // image-level beta: mean beta_m over the batch
   // Work actually done: samples in the batch, samples whose colour was evaluated, samples that

@@ -216,6 +216,7 @@ TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::Scen
     ts.first_loss = tr.first_loss;
     ts.best_loss = tr.best_loss;
     ts.rays = tr.rays_used;
+    ts.masked_fraction = tr.rays_drawn > 0 ? static_cast<double>(tr.masked_rays) / static_cast<double>(tr.rays_drawn) : 0.0;
     ts.ms = dt * 1e3;
     fst->tracking = ts;
   } else {

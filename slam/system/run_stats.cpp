@@ -48,7 +48,7 @@ MappingEvent read_event(const json& j, const std::string& path) {
 json tracking_json(const TrackingStats& t) {
   if (!t.handling.empty()) return {{"iterations", t.iterations}, {"handling", t.handling}};
   return {{"iterations", t.iterations}, {"first_loss", t.first_loss}, {"best_loss", t.best_loss}, {"rays", t.rays},
-          {"ms", t.ms}, {"extra_iterations", t.extra_iterations}};
+          {"ms", t.ms}, {"extra_iterations", t.extra_iterations}, {"masked_fraction", t.masked_fraction}};
 }
 
 TrackingStats read_tracking(const json& j, const std::string& path) {
@@ -65,6 +65,8 @@ TrackingStats read_tracking(const json& j, const std::string& path) {
     t.ms = r.num("ms");
     // Written since uncertain frames can get extra iterations; 0 before.
     t.extra_iterations = r.int64_or("extra_iterations", 0);
+    // Written since the masked fraction is recorded; 0 before.
+    t.masked_fraction = r.num_or("masked_fraction", 0.0);
   }
   r.done();
   return t;

@@ -48,6 +48,9 @@ struct TrackingStats {
   double first_loss = 0, best_loss = 0, ms = 0;
   int64_t rays = 0;
   int64_t extra_iterations = 0;
+  // Fraction of the frame's tracking rays (all iterations) that the pixel-uncertainty mask
+  // excluded from the tracking loss; 0 with the tracking masks off.
+  double masked_fraction = 0;
   bool operator==(const TrackingStats&) const = default;
 };
 

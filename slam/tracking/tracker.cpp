@@ -96,6 +96,8 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
     res.iterations = it + 1;
     res.image_uncertainty = st.mean_pixel_uncertainty;
     res.rays_used = st.rays;
+    res.rays_drawn += st.rays;
+    res.masked_rays += st.masked_rays;
     if (it == 0) res.first_loss = st.loss;
     // An uncertain frame (image uncertainty of the last regular iteration above beta_unc) goes on
     // with the same Adam state, as the release's doubling does (docs/method.md, "Tracking").

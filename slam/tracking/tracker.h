@@ -32,6 +32,10 @@ struct TrackResult {
   double first_loss = 0;
   double image_uncertainty = 0;   // mean beta_m over the last iteration's rays
   int64_t rays_used = 0;          // rays with valid depth in the last iteration
+  // Rays drawn and rays the uncertainty mask excluded from the tracking loss, summed over every
+  // iteration of the frame (StepStats::rays and ::masked_rays): masked_rays / rays_drawn is the
+  // frame's masked fraction in stats.json.
+  int64_t rays_drawn = 0, masked_rays = 0;
   int skipped_nonfinite_steps = 0;  // iterations with a non-finite loss or gradient: no step
 };
 

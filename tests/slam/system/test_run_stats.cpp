@@ -59,7 +59,7 @@ RunStats full_stats() {
   f1.timestamp = 0.033;
   f1.ms = 40.25;
   f1.valid_depth_fraction = 0.75;
-  f1.tracking = TrackingStats{6, "", 0.09, 0.07, 3.5, 512, 3};
+  f1.tracking = TrackingStats{6, "", 0.09, 0.07, 3.5, 512, 3, 0.125};
   f1.uncertainty = 0.0021;
   f1.retracking = RetrackingStats{4, 0.08, 0.06, 2.5, 2};
   f1.uncertainty_at_tracking = 0.0031;
@@ -76,7 +76,7 @@ RunStats full_stats() {
   f2.timestamp = 0.066;
   f2.ms = 3.0;
   f2.valid_depth_fraction = 0.0;
-  f2.tracking = TrackingStats{0, "no valid depth: constant-velocity pose", 0, 0, 0, 0, 0};
+  f2.tracking = TrackingStats{0, "no valid depth: constant-velocity pose", 0, 0, 0, 0, 0, 0};
   f2.uncertainty = 0.0021;
   f2.covisibility_best = 0.0;
   f2.events = std::vector<MappingEvent>{};
@@ -188,7 +188,8 @@ TEST(RunStatsCodec, KeysAreTheDocumentedOnes) {
       "frames[].retracking.ms",
       "frames[].timestamp", "frames[].tracking", "frames[].tracking.best_loss",
       "frames[].tracking.extra_iterations", "frames[].tracking.first_loss",
-      "frames[].tracking.handling", "frames[].tracking.iterations", "frames[].tracking.ms", "frames[].tracking.rays",
+      "frames[].tracking.handling", "frames[].tracking.iterations", "frames[].tracking.masked_fraction",
+      "frames[].tracking.ms", "frames[].tracking.rays",
       "frames[].uncertainty", "frames[].uncertainty_at_tracking", "frames[].valid_depth_fraction", "label", "mode",
       "preset", "seed", "threads", "totals", "totals.cooled_down", "totals.elapsed_s", "totals.failed_frames",
       "totals.fps", "totals.fps_with_outputs", "totals.frames", "totals.global_ba", "totals.keyframe_bytes",
@@ -276,6 +277,13 @@ TEST(RunStatsCodec, OnlyTheKeysOlderFilesLackMayBeAbsent) {
   EXPECT_EQ(out.totals.periodic_mappings, 5);
   EXPECT_EQ(out.totals.global_ba, 5);
   EXPECT_EQ(out.label, "fast");
+  // Before the masked fraction was recorded, a tracked frame had none: it reads as 0.
+  json unmasked = j;
+  ASSERT_EQ(unmasked["frames"][1]["tracking"]["masked_fraction"], 0.125);
+  unmasked["frames"][1]["tracking"].erase("masked_fraction");
+  ASSERT_TRUE(from_json(unmasked, &out).ok());
+  EXPECT_EQ(out.frames[1].tracking->masked_fraction, 0.0);
+  EXPECT_EQ(out.frames[1].tracking->rays, 512);
   // Frames: only frame, timestamp and ms are always there.
   for (const char* key : {"frame", "timestamp", "ms"}) {
     json dropped = j;

@@ -280,6 +280,35 @@ RgbdFrame with_short_depth(const RgbdFrame& frame, bool (*where)(int x, int y)) 
   return f;
 }
 
+// The masked count is the number of drawn rays the uncertainty mask takes out of the tracking
+// loss: on a frame where every third pixel is unexplainable (its depth puts the samples in free
+// space, p ~ 0) about a third of the rays are masked; on the clean frame none is, and with the
+// reweighting off none is either, whatever the frame.
+TEST_F(TrackerOnRoom, CountsTheRaysTheUncertaintyMaskExcludes) {
+  const RgbdFrame third = with_short_depth(frames_[2], [](int x, int y) { return (x + 2 * y) % 3 == 0; });
+  const SE3d start = third.world_from_cam_gt;
+  TrackingOptions c;
+  c.iterations = 4;
+  c.rays = 512;
+  auto track = [&](const RgbdFrame& f, const TrackingOptions& o) {
+    Tracker tracker(o);
+    render::Renderer<float> renderer;
+    Rng rng(5);
+    return tracker.track(*field_, renderer, f, cam_, start, rng);
+  };
+  const TrackResult masked = track(third, c);
+  EXPECT_EQ(masked.rays_drawn, 4 * 512);
+  const double fraction = static_cast<double>(masked.masked_rays) / static_cast<double>(masked.rays_drawn);
+  EXPECT_GT(fraction, 0.25);
+  EXPECT_LT(fraction, 0.42);
+  EXPECT_EQ(track(frames_[2], c).masked_rays, 0);
+  TrackingOptions off = c;
+  off.reweight = {false, false, false};
+  const TrackResult unmasked = track(third, off);
+  EXPECT_EQ(unmasked.rays_drawn, 4 * 512);
+  EXPECT_EQ(unmasked.masked_rays, 0);
+}
+
 // An iteration without a confident ray has loss 0 by construction; it must not win the best-loss
 // selection. Every pixel unconfident: no iteration counts, the frame is not tracked (before, the
 // first iteration's 0 won and the frame counted as tracked).
