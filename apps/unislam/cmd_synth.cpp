@@ -32,7 +32,10 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
   sub->add_option("--out", opt->out, "output folder (created)");
   sub->add_option("--frames", s.frames, "number of frames")->capture_default_str();
   sub->add_option("--size", opt->size, "image size WxH")->capture_default_str();
-  sub->add_option("--variant", opt->variant, "clean | degraded (fast-motion burst, noisy depth with holes)")
+  sub->add_option("--variant", opt->variant,
+                  "clean | degraded (fast-motion burst, noisy depth with holes) | sensor (degraded plus missing depth on "
+                  "dark and glossy parts, a window onto a far backdrop, range and incidence limits, flying pixels, a "
+                  "moving object, exposure drift, colour/depth time offset)")
       ->capture_default_str();
   sub->add_option("--format", opt->format, "replica | tum output layout")->capture_default_str();
   sub->add_option("--seed", s.seed, "seed for layout, path and sensor noise")->capture_default_str();
@@ -69,14 +72,48 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
   sub->add_option("--blur-exposure", s.degrade.blur_exposure, "shutter time as a fraction of the frame interval")
       ->capture_default_str()->group(g);
 
-  // Degradation options only act on the degraded variant: say so when given with a clean one.
-  std::vector<CLI::Option*> degrade_opts;
+  g = "Sensor variant (also uses the degraded options)";
+  synth::SensorOptions& e = s.sensor_options;
+  sub->add_option("--dark-fraction", e.dark_fraction, "share of furniture area made dark / IR-absorbing (no depth)")
+      ->capture_default_str()->group(g);
+  sub->add_option("--glossy-fraction", e.glossy_fraction, "share of furniture area made glossy / glass-like (no depth)")
+      ->capture_default_str()->group(g);
+  sub->add_option("--max-range", e.max_range_m, "z-depth beyond this is invalid (m)")->capture_default_str()->group(g);
+  sub->add_option("--max-incidence", e.max_incidence_deg, "incidence angle beyond this is invalid (degrees)")
+      ->capture_default_str()->group(g);
+  sub->add_option("--opening", e.opening, "a window in one wall onto a far backdrop (true|false)")
+      ->capture_default_str()->group(g);
+  sub->add_option("--edge-shift", e.edge_shift_px, "depth edges: > 0 dilate the foreground by N px, < 0 erode it")
+      ->capture_default_str()->group(g);
+  sub->add_option("--edge-jump", e.edge_jump, "relative neighbour depth jump that makes an edge")
+      ->capture_default_str()->group(g);
+  sub->add_option("--flying-prob", e.flying_prob, "probability that an edge pixel gets a mixed (flying) depth")
+      ->capture_default_str()->group(g);
+  sub->add_option("--mover", e.mover, "a person-sized cylinder walks through the room (true|false)")
+      ->capture_default_str()->group(g);
+  sub->add_option("--mover-start", e.mover_start, "its first frame, fraction of the sequence")->capture_default_str()->group(g);
+  sub->add_option("--mover-duration", e.mover_duration, "its frames, fraction of the sequence")->capture_default_str()->group(g);
+  sub->add_option("--mover-speed", e.mover_speed_mps, "its walking speed (m/s)")->capture_default_str()->group(g);
+  sub->add_option("--exposure-drift", e.exposure_drift, "amplitude of the log exposure gain drift")
+      ->capture_default_str()->group(g);
+  sub->add_option("--wb-drift", e.wb_drift, "amplitude of the log red/blue white-balance drift")
+      ->capture_default_str()->group(g);
+  sub->add_option("--color-offset-ms", e.color_offset_ms, "colour taken this many ms after depth")
+      ->capture_default_str()->group(g);
+
+  // Degradation options only act on the degraded and sensor variants, the sensor options only on
+  // the sensor variant: say so when given with another.
+  std::vector<CLI::Option*> degrade_opts, sensor_opts;
   for (const char* name : {"--burst-frames", "--burst-speed", "--burst-start", "--noise-coeff", "--hole-fraction",
                            "--hole-radius-min", "--hole-radius-max", "--border", "--dropout", "--blur-samples",
                            "--blur-exposure"})
     degrade_opts.push_back(sub->get_option(name));
+  for (const char* name : {"--dark-fraction", "--glossy-fraction", "--max-range", "--max-incidence", "--opening",
+                           "--edge-shift", "--edge-jump", "--flying-prob", "--mover", "--mover-start",
+                           "--mover-duration", "--mover-speed", "--exposure-drift", "--wb-drift", "--color-offset-ms"})
+    sensor_opts.push_back(sub->get_option(name));
 
-  return [opt, degrade_opts]() -> int {
+  return [opt, degrade_opts, sensor_opts]() -> int {
     if (opt->list) {
       if (opt->json) {
         nlohmann::ordered_json j = nlohmann::json::array();
@@ -99,11 +136,15 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
       seq.degraded = false;
       for (const CLI::Option* o : degrade_opts)
         if (o->count() > 0) log_warning("synth: " + o->get_name() + " has no effect on the clean variant");
-    } else if (opt->variant == "degraded") {
+    } else if (opt->variant == "degraded" || opt->variant == "sensor") {
       seq.degraded = true;
+      seq.sensor = opt->variant == "sensor";
     } else {
-      throw InputError("synth: --variant '" + opt->variant + "': expected clean or degraded");
+      throw InputError("synth: --variant '" + opt->variant + "': expected clean, degraded or sensor");
     }
+    if (!seq.sensor)
+      for (const CLI::Option* o : sensor_opts)
+        if (o->count() > 0) log_warning("synth: " + o->get_name() + " has no effect on the " + opt->variant + " variant");
     if (opt->format == "replica") {
       seq.format = synth::OutputFormat::kReplica;
     } else if (opt->format == "tum") {

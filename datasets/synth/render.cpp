@@ -7,7 +7,7 @@
 namespace unislam::synth {
 
 RgbdImage render_rgbd(const SynthScene& scene, const RayCaster& caster, const PinholeCamera& cam,
-                      const SE3d& world_from_cam) {
+                      const SE3d& world_from_cam, Image<int32_t>* prim_id) {
   CameraRenderOptions ro;
   ro.near_m = 0.01f;
   ro.far_m = 20.0f;
@@ -66,6 +66,7 @@ RgbdImage render_rgbd(const SynthScene& scene, const RayCaster& caster, const Pi
       dst[2] = c.z();
     }
   }
+  if (prim_id) *prim_id = std::move(r.prim_id);
   return out;
 }
 

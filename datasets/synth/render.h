@@ -19,9 +19,10 @@ struct RgbdImage {
   DepthImage depth_m;   // z-depth in metres, 0 where nothing was hit
 };
 
-// Renders colour and depth at one pose. `caster` must be built from scene.mesh.
+// Renders colour and depth at one pose. `caster` must be built from scene.mesh. `prim_id`, when
+// given, receives each pixel's face (-1 on a miss).
 RgbdImage render_rgbd(const SynthScene& scene, const RayCaster& caster, const PinholeCamera& cam,
-                      const SE3d& world_from_cam);
+                      const SE3d& world_from_cam, Image<int32_t>* prim_id = nullptr);
 
 // Colour averaged over `samples` poses interpolated on SE(3) from `from` to `to` over the last
 // `exposure` fraction of the interval (a shutter open while the camera moves); depth at `to`.

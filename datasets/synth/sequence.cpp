@@ -17,6 +17,7 @@
 namespace unislam::synth {
 namespace {
 constexpr uint64_t kNoiseStream = 0xD3A7F00Dull;
+constexpr uint64_t kSensorNoiseStream = 0x5E950F1Eull;
 
 std::string frame_name(const char* fmt, int k) {
   char buf[64];
@@ -31,6 +32,60 @@ std::string stamp_name(double t) {
 }
 
 nlohmann::json range(double lo, double hi) { return nlohmann::json::array({lo, hi}); }
+nlohmann::json vec(const Vec3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+// synth.json's "sensor": the options, and what explains and tests the effects: the materials
+// of each surface class (with the box their faces span), the opening, the moving object and the
+// per-frame colour gains.
+nlohmann::ordered_json sensor_json(const SensorWorld& w) {
+  const SensorOptions& o = w.options;
+  nlohmann::ordered_json j;
+  j["dark_fraction"] = o.dark_fraction;
+  j["glossy_fraction"] = o.glossy_fraction;
+  j["max_range_m"] = o.max_range_m;
+  j["max_incidence_deg"] = o.max_incidence_deg;
+  j["opening"] = o.opening;
+  j["edge_shift_px"] = o.edge_shift_px;
+  j["edge_jump"] = o.edge_jump;
+  j["flying_prob"] = o.flying_prob;
+  j["mover"] = o.mover;
+  j["mover_start"] = o.mover_start;
+  j["mover_duration"] = o.mover_duration;
+  j["mover_speed_mps"] = o.mover_speed_mps;
+  j["exposure_drift"] = o.exposure_drift;
+  j["wb_drift"] = o.wb_drift;
+  j["color_offset_ms"] = o.color_offset_ms;
+  j["color_offset_frames"] = w.color_offset_frames;
+  const TriangleMesh& m = w.statics.mesh;
+  std::vector<Vec3d> lo(w.statics.materials.size(), Vec3d::Constant(1e30)), hi(lo.size(), Vec3d::Constant(-1e30));
+  for (size_t f = 0; f < w.gt_faces; ++f)
+    for (int32_t v : m.faces[f]) {
+      const uint16_t id = w.statics.face_material[f];
+      lo[id] = lo[id].cwiseMin(m.vertices[v].cast<double>());
+      hi[id] = hi[id].cwiseMax(m.vertices[v].cast<double>());
+    }
+  nlohmann::ordered_json mats = nlohmann::json::array();
+  for (size_t id = 0; id < w.material_surface.size(); ++id) {
+    const Surface s = w.material_surface[id];
+    if (s != Surface::kDark && s != Surface::kGlossy) continue;
+    mats.push_back({{"material", id}, {"surface", surface_name(s)},
+                    {"bounds", {range(lo[id].x(), hi[id].x()), range(lo[id].y(), hi[id].y()), range(lo[id].z(), hi[id].z())}}});
+  }
+  j["materials"] = mats;
+  if (w.has_opening)
+    j["opening_rect"] = {{"wall", w.opening.wall}, {"lo", vec(w.opening.lo)}, {"hi", vec(w.opening.hi)}};
+  if (w.has_mover) {
+    const Mover& mv = w.mover;
+    j["moving_object"] = {{"shape", "cylinder"},          {"radius_m", mv.radius_m},
+                          {"height_m", mv.height_m},       {"start", vec(mv.start)},
+                          {"end", vec(mv.end)},            {"frames", nlohmann::json::array({mv.frame_begin, mv.frame_end})},
+                          {"frames_in_view", mv.frames_in_view}};
+  }
+  nlohmann::ordered_json gains = nlohmann::json::array();
+  for (const Vec3f& g : w.gains) gains.push_back({g.x(), g.y(), g.z()});
+  j["color_gains"] = gains;
+  return j;
+}
 }  // namespace
 
 Status SequenceOptions::Check() const {
@@ -52,6 +107,9 @@ Status SequenceOptions::Check() const {
   if (!bad.empty()) return Status::Error("path: " + bad);
   bad = degrade.Check().message();
   if (!bad.empty()) return Status::Error("degradation: " + bad);
+  if (sensor && !degraded) return Status::Error("the sensor variant includes the degraded one: set degraded too");
+  bad = sensor_options.Check().message();
+  if (!bad.empty()) return Status::Error("sensor: " + bad);
   return Status::Ok();
 }
 
@@ -93,8 +151,49 @@ Result<SequencePlan> plan_sequence(const SequenceOptions& options) {
   plan.camera = default_camera(options.width, options.height);
   for (int k = 0; k < options.frames; ++k)
     plan.timestamps.push_back(std::round(k / options.fps * 1e6) / 1e6);
+  if (options.sensor) {
+    // Built after the path, which is planned in the clean scene: the same loop as the other variants.
+    auto world = make_sensor_world(plan.scene, plan.path.world_from_cam, plan.camera, options.sensor_options,
+                                   options.seed, options.fps);
+    if (!world) return world.status();
+    plan.sensor = std::make_shared<const SensorWorld>(std::move(world).value());
+  }
   return plan;
 }
+
+namespace {
+// Frame k of the sensor variant: depth at the frame's pose, colour color_offset_ms later (blurred
+// over the shutter after a burst step), both with the moving object where it is at their times.
+RgbdImage render_sensor_frame(const SequencePlan& plan, int k, bool fast) {
+  const SequenceOptions& o = plan.options;
+  const SensorWorld& w = *plan.sensor;
+  const auto& poses = plan.path.world_from_cam;
+  const bool mover = w.mover_in_frame(k);
+  const SensorView depth_view = render_sensor_view(w, plan.camera, poses[k], mover ? k : -1.0);
+  const int samples = fast && o.degrade.blur_samples > 1 ? o.degrade.blur_samples : 1;
+  RgbdImage img;
+  const double t_color = k + w.color_offset_frames;
+  if (samples == 1 && w.color_offset_frames == 0) {
+    img.color = depth_view.rgbd.color;
+  } else {
+    img.color = ImageF(plan.camera.width, plan.camera.height, 3, 0.0f);
+    for (int j = 0; j < samples; ++j) {
+      // Sub-exposures at the colour time and before it, over blur_exposure of the frame interval.
+      const double t = samples > 1 ? t_color - o.degrade.blur_exposure * j / (samples - 1) : t_color;
+      const SensorView v = render_sensor_view(w, plan.camera, pose_at_time(poses, t), mover ? t : -1.0);
+      for (size_t i = 0; i < img.color.data.size(); ++i) img.color.data[i] += v.rgbd.color.data[i];
+    }
+    const float inv = 1.0f / static_cast<float>(samples);
+    for (float& c : img.color.data) c *= inv;
+  }
+  apply_gain(&img.color, w.gains[k]);
+  Rng sensor_rng = Rng(o.seed ^ kSensorNoiseStream).fork(static_cast<uint64_t>(k));
+  img.depth_m = sensor_depth(depth_view, o.sensor_options, &sensor_rng);
+  Rng rng = Rng(o.seed ^ kNoiseStream).fork(static_cast<uint64_t>(k));
+  degrade_depth(&img.depth_m, o.degrade, o.effective_depth_scale(), &rng);
+  return img;
+}
+}  // namespace
 
 RgbdImage render_sequence_frame(const SequencePlan& plan, int k) {
   const SequenceOptions& o = plan.options;
@@ -102,6 +201,7 @@ RgbdImage render_sequence_frame(const SequencePlan& plan, int k) {
   if (!o.degraded) return render_rgbd(plan.scene, *plan.caster, plan.camera, poses[k]);
   // The step into frame k is fast when step k-1 lies in the burst: blur its colour.
   const bool fast = k > 0 && k - 1 >= plan.path.burst_begin && k - 1 < plan.path.burst_end;
+  if (plan.sensor) return render_sensor_frame(plan, k, fast);
   RgbdImage img = fast && o.degrade.blur_samples > 1
                       ? render_rgbd_blurred(plan.scene, *plan.caster, plan.camera, poses[k - 1], poses[k],
                                             o.degrade.blur_samples, o.degrade.blur_exposure)
@@ -184,11 +284,14 @@ Result<SequenceSummary> write_sequence(const SequenceOptions& options, const std
   Status s = write_file_atomic((root / "cam.json").string(), cj.dump(2) + "\n");
   if (!s) return s;
 
-  s = write_ply((root / "mesh.ply").string(), plan.scene.mesh);
+  // The static ground truth: in the sensor variant without the backdrop and the moving object.
+  const TriangleMesh gt = plan.sensor ? plan.sensor->gt_mesh() : TriangleMesh();
+  const TriangleMesh& mesh = plan.sensor ? gt : plan.scene.mesh;
+  s = write_ply((root / "mesh.ply").string(), mesh);
   if (!s) return s;
 
   Vec3f lo, hi;
-  plan.scene.mesh.bounds(&lo, &hi);
+  mesh.bounds(&lo, &hi);
   const double margin = 0.1;
   nlohmann::ordered_json bj;
   bj["bounds"] = nlohmann::json::array({range(lo.x() - margin, hi.x() + margin), range(lo.y() - margin, hi.y() + margin),
@@ -205,7 +308,7 @@ Result<SequenceSummary> write_sequence(const SequenceOptions& options, const std
   sj["generator"] = "unislam synth";
   sj["scene"] = options.scene;
   sj["seed"] = options.seed;
-  sj["variant"] = options.degraded ? "degraded" : "clean";
+  sj["variant"] = options.sensor ? "sensor" : options.degraded ? "degraded" : "clean";
   sj["format"] = tum ? "tum" : "replica";
   sj["frames"] = n;
   sj["width"] = options.width;
@@ -214,7 +317,7 @@ Result<SequenceSummary> write_sequence(const SequenceOptions& options, const std
   sj["depth_scale"] = scale;
   sj["jpeg_quality"] = options.jpeg_quality;
   sj["max_edge_m"] = options.max_edge_m;
-  sj["triangles"] = plan.scene.mesh.faces.size();
+  sj["triangles"] = mesh.faces.size();
   sj["path"] = {{"step_m", options.path.step_m},
                 {"deg_per_frame", options.path.deg_per_frame},
                 {"clearance_m", options.path.clearance_m},
@@ -234,6 +337,7 @@ Result<SequenceSummary> write_sequence(const SequenceOptions& options, const std
                      {"dropout", d.dropout},               {"blur_samples", d.blur_samples},
                      {"blur_exposure", d.blur_exposure}};
   }
+  if (plan.sensor) sj["sensor"] = sensor_json(*plan.sensor);
   nlohmann::ordered_json parts = nlohmann::json::array();
   for (const auto& p : plan.scene.thin_parts)
     parts.push_back({{"name", p.name}, {"a", {p.a.x(), p.a.y(), p.a.z()}}, {"b", {p.b.x(), p.b.y(), p.b.z()}},
@@ -244,7 +348,7 @@ Result<SequenceSummary> write_sequence(const SequenceOptions& options, const std
 
   SequenceSummary sum;
   sum.frames = n;
-  sum.triangles = plan.scene.mesh.faces.size();
+  sum.triangles = mesh.faces.size();
   sum.burst_begin = plan.path.burst_begin;
   sum.burst_end = plan.path.burst_end;
   sum.min_clearance_m = plan.path.min_clearance_m;

@@ -14,6 +14,7 @@
 #include "datasets/synth/path.h"
 #include "datasets/synth/render.h"
 #include "datasets/synth/scene.h"
+#include "datasets/synth/sensor.h"
 
 namespace unislam::synth {
 
@@ -25,6 +26,7 @@ struct SequenceOptions {
   int frames = 300;
   int width = 640, height = 480;
   bool degraded = false;          // --variant degraded: burst + depth degradations + blur
+  bool sensor = false;            // --variant sensor: degraded (must be set too) + the sensor effects
   OutputFormat format = OutputFormat::kReplica;
   double fps = 30.0;              // timestamps (TUM) and nominal motion per frame
   double depth_scale = 0;         // units per metre; 0 = the format's (6553.5 Replica, 5000 TUM)
@@ -32,6 +34,7 @@ struct SequenceOptions {
   double max_edge_m = 0.05;       // mesh subdivision
   PathOptions path;               // frames and seed are taken from above
   DegradeOptions degrade;
+  SensorOptions sensor_options;   // the sensor variant's effects
 
   Status Check() const;
   double effective_depth_scale() const;
@@ -50,11 +53,13 @@ struct SequencePlan {
   SynthPath path;
   PinholeCamera camera;
   std::vector<double> timestamps;  // k / fps rounded to microseconds (TUM file names match)
+  // The sensor variant's world (null otherwise); its gt_mesh() replaces scene.mesh as mesh.ply.
+  std::shared_ptr<const SensorWorld> sensor;
 };
 Result<SequencePlan> plan_sequence(const SequenceOptions& options);
 
-// Renders frame k of a plan (with the degradations when options.degraded), before quantisation
-// of clean depth by the writer.
+// Renders frame k of a plan (with the degradations when options.degraded, and the sensor effects
+// when options.sensor), before quantisation of clean depth by the writer.
 RgbdImage render_sequence_frame(const SequencePlan& plan, int k);
 
 struct SequenceSummary {
