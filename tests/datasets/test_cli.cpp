@@ -200,5 +200,25 @@ TEST(DatasetsCli, BadInputExitsOneNamingTheFolder) {
   EXPECT_EQ(run_unislam("dataset info").rc, 2);  // --path is required
 }
 
+// `unislam synth`: the sensor variant's options are listed, checked and warned about.
+TEST(SynthCli, SensorVariantOptions) {
+  const ToolRun help = run_unislam("synth --help");
+  ASSERT_EQ(help.rc, 0);
+  for (const char* o : {"--dark-fraction", "--glossy-fraction", "--max-range", "--max-incidence", "--opening",
+                        "--edge-shift", "--edge-jump", "--flying-prob", "--mover", "--mover-start", "--mover-duration",
+                        "--mover-speed", "--exposure-drift", "--wb-drift", "--color-offset-ms"})
+    EXPECT_NE(help.out.find(o), std::string::npos) << o;
+  TempDir dir;
+  ToolRun r = run_unislam("synth --out " + dir.path() + " --variant bogus");
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: synth: --variant 'bogus': expected clean, degraded or sensor\n");
+  r = run_unislam("synth --out " + dir.path() + " --variant sensor --max-range 0");
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: synth: sensor: max_range_m must be in (0.1, 20] m\n");
+  r = run_unislam("synth --out " + dir.path() + " --frames 2 --size 32x24 --variant degraded --max-range 3");
+  EXPECT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.err.find("synth: --max-range has no effect on the degraded variant"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace unislam
