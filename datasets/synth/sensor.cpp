@@ -361,18 +361,20 @@ SE3d pose_at_time(const std::vector<SE3d>& poses, double s) {
 }
 
 SensorView render_sensor_view(const SensorWorld& w, const PinholeCamera& cam, const SE3d& world_from_cam,
-                              double mover_time) {
+                              double mover_time, bool classify) {
   SensorView v;
   Image<int32_t> prim;
-  v.rgbd = render_rgbd(w.statics, *w.caster, cam, world_from_cam, &prim);
+  v.rgbd = render_rgbd(w.statics, *w.caster, cam, world_from_cam, classify ? &prim : nullptr);
   const size_t n = v.rgbd.depth_m.pixel_count();
-  v.surface = Image<uint8_t>(cam.width, cam.height, 1, static_cast<uint8_t>(Surface::kNone));
-  v.cos_incidence = ImageF(cam.width, cam.height, 1, 0.0f);
+  if (classify) {
+    v.surface = Image<uint8_t>(cam.width, cam.height, 1, static_cast<uint8_t>(Surface::kNone));
+    v.cos_incidence = ImageF(cam.width, cam.height, 1, 0.0f);
+  }
   const Mat3d r_wc = world_from_cam.linear();
   auto ray_dir = [&](size_t i) {
     return Vec3d(r_wc * cam.pixel_center_ray(static_cast<int>(i % cam.width), static_cast<int>(i / cam.width))).normalized();
   };
-  for (size_t i = 0; i < n; ++i) {
+  for (size_t i = 0; classify && i < n; ++i) {
     const int32_t f = prim.data[i];
     if (f < 0) continue;
     v.surface.data[i] = static_cast<uint8_t>(w.material_surface[w.statics.face_material[f]]);
@@ -388,6 +390,7 @@ SensorView render_sensor_view(const SensorWorld& w, const PinholeCamera& cam, co
     if (f < 0 || (zs > 0 && zs <= m.depth_m.data[i])) continue;
     v.rgbd.depth_m.data[i] = m.depth_m.data[i];
     for (int c = 0; c < 3; ++c) v.rgbd.color.data[3 * i + c] = m.color.data[3 * i + c];
+    if (!classify) continue;
     v.surface.data[i] = static_cast<uint8_t>(Surface::kMover);
     const Vec3d n_world = world_from_mover.linear() * face_normal(w.mover_scene.mesh, f).cast<double>();
     v.cos_incidence.data[i] = static_cast<float>(std::abs(n_world.dot(ray_dir(i))));

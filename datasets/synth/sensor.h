@@ -96,15 +96,16 @@ Result<SensorWorld> make_sensor_world(const SynthScene& scene, const std::vector
                                       double fps);
 
 // A clean render of the sensor world: colour and exact z-depth as render_rgbd, plus what each
-// pixel hit (Surface) and |cos| of its incidence angle (0 on a miss). `mover_time` < 0: no
-// moving object in the view, else its time in frames.
+// pixel hit (Surface) and |cos| of its incidence angle (0 on a miss; both only when `classify`,
+// else left empty: colour-only views). `mover_time` < 0: no moving object in the view, else its
+// time in frames.
 struct SensorView {
   RgbdImage rgbd;
   Image<uint8_t> surface;
   ImageF cos_incidence;
 };
 SensorView render_sensor_view(const SensorWorld& world, const PinholeCamera& cam, const SE3d& world_from_cam,
-                              double mover_time);
+                              double mover_time, bool classify = true);
 
 // The camera pose at time s in frames, interpolated on SE(3) between the two frames around it
 // (extrapolated along the last step past the last frame).

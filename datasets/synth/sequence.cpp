@@ -180,7 +180,7 @@ RgbdImage render_sensor_frame(const SequencePlan& plan, int k, bool fast) {
     for (int j = 0; j < samples; ++j) {
       // Sub-exposures at the colour time and before it, over blur_exposure of the frame interval.
       const double t = samples > 1 ? t_color - o.degrade.blur_exposure * j / (samples - 1) : t_color;
-      const SensorView v = render_sensor_view(w, plan.camera, pose_at_time(poses, t), mover ? t : -1.0);
+      const SensorView v = render_sensor_view(w, plan.camera, pose_at_time(poses, t), mover ? t : -1.0, /*classify=*/false);
       for (size_t i = 0; i < img.color.data.size(); ++i) img.color.data[i] += v.rgbd.color.data[i];
     }
     const float inv = 1.0f / static_cast<float>(samples);
