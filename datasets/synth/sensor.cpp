@@ -272,6 +272,74 @@ struct Drift {
     return 0.5 * f;
   }
 };
+// Whether two valid depths lie across an edge: the farther exceeds the nearer by edge_jump of it.
+bool across_edge(float near, float far, const SensorOptions& o) { return far - near > o.edge_jump * near; }
+
+// What the sensor cannot measure: no IR return (dark), a mirror-like return (glossy), a surface
+// out of range (the backdrop always), too oblique an incidence.
+DepthImage unmeasured_removed(const SensorView& view, const SensorOptions& o) {
+  DepthImage z = view.rgbd.depth_m;
+  const float cos_min = static_cast<float>(std::cos(o.max_incidence_deg * kPi / 180.0));
+  for (size_t i = 0; i < z.data.size(); ++i) {
+    const auto s = static_cast<Surface>(view.surface.data[i]);
+    const bool lost = s == Surface::kNone || s == Surface::kDark || s == Surface::kGlossy || s == Surface::kBackdrop ||
+                      z.data[i] > o.max_range_m || view.cos_incidence.data[i] < cos_min;
+    if (lost) z.data[i] = 0.0f;
+  }
+  return z;
+}
+
+// Edges shifted: each valid pixel with a nearer valid surface within the window takes its depth
+// (dilation), or a valid pixel with a farther one loses its depth (erosion).
+DepthImage edges_shifted(const DepthImage& z, const SensorOptions& o) {
+  const int w = z.width, h = z.height, r = std::abs(o.edge_shift_px);
+  DepthImage out = z;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float zp = z.at(x, y);
+      if (!(zp > 0)) continue;
+      float zmin = zp, zmax = zp;
+      for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy)
+        for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) {
+          const float q = z.at(xx, yy);
+          if (!(q > 0)) continue;
+          zmin = std::min(zmin, q);
+          zmax = std::max(zmax, q);
+        }
+      if (o.edge_shift_px > 0 && across_edge(zmin, zp, o)) out.at(x, y) = zmin;
+      if (o.edge_shift_px < 0 && across_edge(zp, zmax, o)) out.at(x, y) = 0.0f;
+    }
+  return out;
+}
+
+// Flying pixels: a valid pixel with a 4-neighbour across an edge mixes the two depths (with the
+// neighbour of the largest jump), with probability flying_prob; draws in raster order.
+DepthImage with_flying_pixels(const DepthImage& z, const SensorOptions& o, Rng* rng) {
+  const int w = z.width, h = z.height;
+  const int nx[4] = {1, -1, 0, 0}, ny[4] = {0, 0, 1, -1};
+  DepthImage out = z;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float zp = z.at(x, y);
+      if (!(zp > 0)) continue;
+      float other = 0, best = 0;
+      for (int k = 0; k < 4; ++k) {
+        const int xx = x + nx[k], yy = y + ny[k];
+        if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+        const float q = z.at(xx, yy);
+        if (!(q > 0) || !across_edge(std::min(zp, q), std::max(zp, q), o)) continue;
+        if (std::abs(q - zp) > best) {
+          best = std::abs(q - zp);
+          other = q;
+        }
+      }
+      if (!(other > 0)) continue;
+      if (rng->uniform() >= o.flying_prob) continue;
+      const double t = rng->uniform(0.15, 0.85);
+      out.at(x, y) = static_cast<float>(zp + t * (other - zp));
+    }
+  return out;
+}
 }  // namespace
 
 const char* surface_name(Surface s) {
@@ -399,68 +467,9 @@ SensorView render_sensor_view(const SensorWorld& w, const PinholeCamera& cam, co
 }
 
 DepthImage sensor_depth(const SensorView& view, const SensorOptions& o, Rng* rng) {
-  DepthImage z = view.rgbd.depth_m;
-  const int w = z.width, h = z.height;
-  const float cos_min = static_cast<float>(std::cos(o.max_incidence_deg * kPi / 180.0));
-  // 1. What the sensor cannot measure: no IR return (dark), a mirror-like return (glossy), a
-  //    surface out of range (the backdrop always), too oblique an incidence.
-  for (size_t i = 0; i < z.data.size(); ++i) {
-    const auto s = static_cast<Surface>(view.surface.data[i]);
-    const bool lost = s == Surface::kNone || s == Surface::kDark || s == Surface::kGlossy || s == Surface::kBackdrop ||
-                      z.data[i] > o.max_range_m || view.cos_incidence.data[i] < cos_min;
-    if (lost) z.data[i] = 0.0f;
-  }
-  const auto jump = [&](float near, float far) { return far - near > o.edge_jump * near; };
-  // 2. Edges shifted: each valid pixel near a nearer surface (within the window) takes its depth
-  //    (dilation), or a valid pixel near a farther one loses its depth (erosion).
-  if (o.edge_shift_px != 0) {
-    const int r = std::abs(o.edge_shift_px);
-    DepthImage out = z;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        const float zp = z.at(x, y);
-        if (!(zp > 0)) continue;
-        float zmin = zp, zmax = zp;
-        for (int dy = -r; dy <= r; ++dy)
-          for (int dx = -r; dx <= r; ++dx) {
-            const int xx = x + dx, yy = y + dy;
-            if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-            const float q = z.at(xx, yy);
-            if (!(q > 0)) continue;
-            zmin = std::min(zmin, q);
-            zmax = std::max(zmax, q);
-          }
-        if (o.edge_shift_px > 0 && jump(zmin, zp)) out.at(x, y) = zmin;
-        if (o.edge_shift_px < 0 && jump(zp, zmax)) out.at(x, y) = 0.0f;
-      }
-    z = std::move(out);
-  }
-  // 3. Flying pixels: a valid pixel with a 4-neighbour across a depth jump mixes the two depths.
-  if (o.flying_prob > 0) {
-    DepthImage out = z;
-    const int nx[4] = {1, -1, 0, 0}, ny[4] = {0, 0, 1, -1};
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        const float zp = z.at(x, y);
-        if (!(zp > 0)) continue;
-        float other = 0, best = 0;
-        for (int k = 0; k < 4; ++k) {
-          const int xx = x + nx[k], yy = y + ny[k];
-          if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-          const float q = z.at(xx, yy);
-          if (!(q > 0) || !jump(std::min(zp, q), std::max(zp, q))) continue;
-          if (std::abs(q - zp) > best) {
-            best = std::abs(q - zp);
-            other = q;
-          }
-        }
-        if (!(other > 0)) continue;
-        if (rng->uniform() >= o.flying_prob) continue;
-        const double t = rng->uniform(0.15, 0.85);
-        out.at(x, y) = static_cast<float>(zp + t * (other - zp));
-      }
-    z = std::move(out);
-  }
+  DepthImage z = unmeasured_removed(view, o);
+  if (o.edge_shift_px != 0) z = edges_shifted(z, o);
+  if (o.flying_prob > 0) z = with_flying_pixels(z, o, rng);
   return z;
 }
 
