@@ -202,6 +202,7 @@ TEST(Losses, ConfidenceMaskSelectsRaysByUncertainty) {
   ASSERT_GT(conf, 10);
   ASSERT_LT(conf, 60);
   EXPECT_EQ(st.confident_rays, conf);
+  EXPECT_EQ(st.masked_rays, 60 - conf);  // every unconfident ray leaves the tracking loss
   EXPECT_EQ(st.depth_rays, conf);
   EXPECT_EQ(st.rgb_rays, conf);  // tracking reweights colour too
   EXPECT_NEAR(st.depth, dep / conf, 1e-12);
@@ -215,6 +216,11 @@ TEST(Losses, ConfidenceMaskSelectsRaysByUncertainty) {
   const StepStats sm = renderer.evaluate_loss(field, rays, lm, seed, false);
   EXPECT_EQ(sm.rgb_rays, 60);
   EXPECT_EQ(sm.depth_rays, conf);
+  EXPECT_EQ(sm.masked_rays, 60 - conf);  // out of the depth and SDF terms, colour kept
+  // No reweighting: nothing is masked, whatever the confidence.
+  LossConfig none = lc;
+  none.reweight = {false, false, false};
+  EXPECT_EQ(renderer.evaluate_loss(field, rays, none, seed, true).masked_rays, 0);
 }
 
 TEST(Losses, EmptySetsGiveZeroNotNaN) {
