@@ -36,7 +36,7 @@ mapping:
   first_frame_iterations: 200
   lr_grid: 0.05
   lr_decoder: 0.005
-  lr_pose: 0.001
+  lr_pose: 0.0005              # half the paper's 1e-3, measured better here (docs/method.md)
   ba: global+local+llco
   uncertainty_threshold: 0.001 # image-level beta that activates local BA
   local_window: 20

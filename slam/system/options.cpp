@@ -293,8 +293,13 @@ SlamOptions preset_options(Preset preset, DatasetFamily family) {
   o.render.weight_threshold = 1e-3;
   switch (family) {
     case DatasetFamily::kReplica:
+      o.field.log2_table_appearance = 19;
+      break;
     case DatasetFamily::kSynthetic:
       o.field.log2_table_appearance = 19;
+      // Deviation (docs/method.md): half the paper's BA pose step, measured better on the
+      // synthetic room and office (ATE, accuracy and completion); Replica keeps the paper's 1e-3.
+      o.mapping.lr_pose = 5e-4;
       break;
     case DatasetFamily::kScanNet:
       o.field.voxel_m = 0.02;

@@ -47,12 +47,12 @@ TEST(SlamOptions, EveryFamilyHasTheMethodPageValues) {
     int tracking_iterations, tracking_rays, edge_margin_px;
     double lr_translation, lr_rotation;
     int mapping_every, mapping_rays, mapping_iterations;
-    double lr_grid, uncertainty_threshold;
+    double lr_grid, uncertainty_threshold, lr_pose;
   };
-  for (const Family& f : {Family{"replica", 0.01, 19, 32, true, 8, 2000, 0, 2e-3, 1e-3, 4, 4000, 13, 5e-2, 1e-3},
-                          Family{"synthetic", 0.01, 19, 32, true, 8, 2000, 0, 2e-3, 1e-3, 4, 4000, 13, 5e-2, 1e-3},
-                          Family{"scannet", 0.02, 16, 48, true, 20, 2000, 75, 5e-4, 3e-3, 5, 4000, 20, 5e-2, 1e-3},
-                          Family{"tum", 0.01, 16, 48, false, 20, 4000, 20, 1e-2, 5e-3, 4, 4000, 20, 2e-2, 2e-3}}) {
+  for (const Family& f : {Family{"replica", 0.01, 19, 32, true, 8, 2000, 0, 2e-3, 1e-3, 4, 4000, 13, 5e-2, 1e-3, 1e-3},
+                          Family{"synthetic", 0.01, 19, 32, true, 8, 2000, 0, 2e-3, 1e-3, 4, 4000, 13, 5e-2, 1e-3, 5e-4},
+                          Family{"scannet", 0.02, 16, 48, true, 20, 2000, 75, 5e-4, 3e-3, 5, 4000, 20, 5e-2, 1e-3, 1e-3},
+                          Family{"tum", 0.01, 16, 48, false, 20, 4000, 20, 1e-2, 5e-3, 4, 4000, 20, 2e-2, 2e-3, 1e-3}}) {
     SCOPED_TRACE(f.name);
     const SlamOptions o = preset_options("paper", f.name).value();
     EXPECT_TRUE(o.Check().ok()) << o.Check().message();
@@ -84,7 +84,7 @@ TEST(SlamOptions, EveryFamilyHasTheMethodPageValues) {
     EXPECT_EQ(o.mapping.first_frame_iterations, 200);
     EXPECT_DOUBLE_EQ(o.mapping.lr_grid, f.lr_grid);
     EXPECT_DOUBLE_EQ(o.mapping.lr_decoder, 5e-3);
-    EXPECT_DOUBLE_EQ(o.mapping.lr_pose, 1e-3);
+    EXPECT_DOUBLE_EQ(o.mapping.lr_pose, f.lr_pose);
     EXPECT_DOUBLE_EQ(o.mapping.uncertainty_threshold, f.uncertainty_threshold);
     EXPECT_EQ(o.mapping.local_window, 20);
     EXPECT_DOUBLE_EQ(o.mapping.loop_threshold, 0.95);
