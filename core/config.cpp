@@ -4,6 +4,7 @@
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -81,7 +82,41 @@ class ExpandedSize final : public YAML::EventHandler {
 };
 
 // YAML::Load with the expansion bound checked first; errors name `name` and the line.
+// Offset of the first byte that does not belong to a well-formed UTF-8 sequence (no overlong
+// forms, no surrogates, nothing above U+10FFFF), or npos. YAML text is Unicode; yaml-cpp does not
+// check, and its emitter writes such bytes back raw, so a quoted key "\xfe\xff..." came back as a
+// UTF-16 byte-order mark and the resolved YAML no longer loaded (found by fuzz_config).
+size_t first_invalid_utf8(const std::string& text) {
+  const auto* b = reinterpret_cast<const unsigned char*>(text.data());
+  const size_t n = text.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned c = b[i];
+    size_t len = 0;
+    unsigned lo = 0x80, hi = 0xBF;  // allowed range of the second byte
+    if (c < 0x80) len = 1;
+    else if (c >= 0xC2 && c <= 0xDF) len = 2;
+    else if (c == 0xE0) len = 3, lo = 0xA0;
+    else if (c == 0xED) len = 3, hi = 0x9F;
+    else if (c >= 0xE1 && c <= 0xEF) len = 3;
+    else if (c == 0xF0) len = 4, lo = 0x90;
+    else if (c >= 0xF1 && c <= 0xF3) len = 4;
+    else if (c == 0xF4) len = 4, hi = 0x8F;
+    else return i;
+    if (i + len > n) return i;
+    for (size_t k = 1; k < len; ++k) {
+      const unsigned lo_k = k == 1 ? lo : 0x80, hi_k = k == 1 ? hi : 0xBF;
+      if (b[i + k] < lo_k || b[i + k] > hi_k) return i;
+    }
+    i += len;
+  }
+  return std::string::npos;
+}
+
 Result<YAML::Node> load_yaml(const std::string& text, const std::string& name) {
+  if (const size_t bad = first_invalid_utf8(text); bad != std::string::npos) {
+    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(bad), '\n'));
+    return error_at(name, line, "byte " + std::to_string(bad) + " is not valid UTF-8 (expected UTF-8 text)");
+  }
   try {
     std::istringstream in(text);
     YAML::Parser parser(in);
@@ -205,6 +240,8 @@ Status Config::set_from_string(const std::string& assignment, const std::string&
   const size_t eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0 || !key_parts_are_named(assignment.substr(0, eq)))
     return Status::Error(source + ": expected key=value with a key such as a.b, got '" + assignment + "'");
+  if (const size_t bad = first_invalid_utf8(assignment); bad != std::string::npos)
+    return Status::Error(source + ": byte " + std::to_string(bad) + " of the assignment is not valid UTF-8 (expected UTF-8 text)");
   set(assignment.substr(0, eq), assignment.substr(eq + 1), source);
   return Status::Ok();
 }

@@ -272,6 +272,35 @@ TEST(Config, EmptyKeyPartsAreErrorsNamingFileAndLine) {
   EXPECT_TRUE(Config::parse(c.to_yaml(), "resolved").ok());
 }
 
+// YAML text is UTF-8: a byte outside a well-formed sequence is an error naming the file, the line
+// and the byte, before yaml-cpp sees it (its emitter wrote such a key back raw, and a key starting
+// with 0xFE 0xFF then read as a UTF-16 byte-order mark; found by fuzz_config).
+TEST(Config, InvalidUtf8IsAnErrorNamingFileLineAndByte) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"ok: 1\n'\xfe\xff\xff\xff':\n", "bad.yaml:2: byte 7 is not valid UTF-8 (expected UTF-8 text)"},
+      {"'\xfe\xff\xff\xff':", "bad.yaml:1: byte 1 is not valid UTF-8 (expected UTF-8 text)"},   // the fuzz input
+      {"a: 1\nb: 2\nc: \xc0\xaf\n", "bad.yaml:3: byte 13 is not valid UTF-8 (expected UTF-8 text)"},  // overlong '/'
+      {"a: \xed\xa0\x80\n", "bad.yaml:1: byte 3 is not valid UTF-8 (expected UTF-8 text)"},          // surrogate
+      {"a: \xf4\x90\x80\x80\n", "bad.yaml:1: byte 3 is not valid UTF-8 (expected UTF-8 text)"},      // > U+10FFFF
+      {"a: x\xe2\x82", "bad.yaml:1: byte 4 is not valid UTF-8 (expected UTF-8 text)"},                // cut short
+      {"field\xff\xff: 1\n", "bad.yaml:1: byte 5 is not valid UTF-8 (expected UTF-8 text)"}};
+  for (const auto& [yaml, message] : cases) {
+    auto c = Config::parse(yaml, "bad.yaml");
+    ASSERT_FALSE(c.ok()) << message;
+    EXPECT_EQ(c.status().message(), message);
+  }
+  // Well-formed sequences of two, three and four bytes load and survive the resolved YAML.
+  auto c = Config::parse("name: \"caf\xc3\xa9 \xe2\x82\xac \xf0\x9d\x84\x9e\"\n", "ok.yaml");
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  auto again = Config::parse(c->to_yaml(), "resolved");
+  ASSERT_TRUE(again.ok()) << again.status().message();
+  EXPECT_EQ(again->entries().at("name").value, "caf\xc3\xa9 \xe2\x82\xac \xf0\x9d\x84\x9e");
+  Config set;
+  const Status s = set.set_from_string("a.b=x\xff", "--set");
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), "--set: byte 5 of the assignment is not valid UTF-8 (expected UTF-8 text)");
+}
+
 TEST(Config, KeyWithoutValueReportsItsOwnLine) {
   auto c = Config::parse("first: 1\nempty_one:\nlast: 2\n", "n.yaml");
   ASSERT_TRUE(c.ok());
