@@ -361,6 +361,22 @@ std::vector<std::string> Config::keys_with_prefix(const std::string& prefix) con
   return out;
 }
 
+namespace {
+// True when every map inside `n` has scalar keys: only then can the resolved YAML hold `n` as a
+// node and load again (flatten reads scalar keys only). A --set value such as '[0, 1]: x' loads as
+// a map with a sequence key and is kept as a string instead (found by fuzz_config).
+bool map_keys_are_scalars(const YAML::Node& n) {
+  if (n.IsSequence()) {
+    for (const auto& e : n)
+      if (!map_keys_are_scalars(e)) return false;
+  } else if (n.IsMap()) {
+    for (auto it = n.begin(); it != n.end(); ++it)
+      if (!it->first.IsScalar() || !map_keys_are_scalars(it->second)) return false;
+  }
+  return true;
+}
+}  // namespace
+
 std::string Config::to_yaml() const {
   // Build a nested YAML node from the dotted keys: explicit values and the defaults used.
   std::map<std::string, std::string> all = defaults_used_;
@@ -385,9 +401,11 @@ std::string Config::to_yaml() const {
     YAML::Node value(v);
     if (!v.empty() && (v.front() == '[' || v.front() == '{')) {
       try {
-        value = YAML::Load(v);
+        const YAML::Node parsed = YAML::Load(v);
+        if (((v.front() == '[' && parsed.IsSequence()) || (v.front() == '{' && parsed.IsMap())) &&
+            map_keys_are_scalars(parsed))
+          value = parsed;
       } catch (...) {
-        value = YAML::Node(v);
       }
     }
     chain.back()[parts.back()] = value;

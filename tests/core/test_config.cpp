@@ -301,6 +301,18 @@ TEST(Config, InvalidUtf8IsAnErrorNamingFileLineAndByte) {
   EXPECT_EQ(s.message(), "--set: byte 5 of the assignment is not valid UTF-8 (expected UTF-8 text)");
 }
 
+// A --set value that loads as a map with a sequence key stays a string in the resolved YAML, which
+// then loads again (found by fuzz_config).
+TEST(Config, SetValueWithAComplexKeyStaysAStringInTheResolvedYaml) {
+  Config complex;
+  ASSERT_TRUE(complex.set_from_string("render.bounds=[0, 1, 0, 1]: 4", "--set").ok());
+  ASSERT_TRUE(complex.set_from_string("system.bounds=[0, 1, 0, 1, 0, 1]", "--set").ok());
+  auto reread = Config::parse(complex.to_yaml(), "resolved");
+  ASSERT_TRUE(reread.ok()) << reread.status().message() << "\n" << complex.to_yaml();
+  EXPECT_EQ(reread->entries().at("render.bounds").value, "[0, 1, 0, 1]: 4");
+  EXPECT_EQ(reread->entries().at("system.bounds").value, "[0, 1, 0, 1, 0, 1]");
+}
+
 TEST(Config, KeyWithoutValueReportsItsOwnLine) {
   auto c = Config::parse("first: 1\nempty_one:\nlast: 2\n", "n.yaml");
   ASSERT_TRUE(c.ok());
