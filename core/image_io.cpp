@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -281,9 +282,57 @@ Status write_exr(const std::string& path, const ImageF& img) {
   return commit_temp(tmp, path);
 }
 
+namespace {
+// Walks the OpenEXR header's attributes (name, type, 32-bit size, value; a part ends with an
+// empty name, a multi-part file with an empty part) and checks that each value fits in the file
+// before OpenEXR reads it: a 184-byte file whose attribute claimed 1.6 GB kept OpenEXR busy for
+// seconds and ~300 MB (found by fuzz_exr). Empty when the walk reaches the end of the header.
+Status check_exr_attribute_sizes(const std::string& path, int64_t file_bytes) {
+  std::ifstream in(path, std::ios::binary);
+  char magic_version[8];
+  if (!in.read(magic_version, 8)) return error_at(path, "unreadable OpenEXR: shorter than its 8-byte preamble");
+  const uint32_t flags = static_cast<unsigned char>(magic_version[5]) | static_cast<unsigned char>(magic_version[6]) << 8 |
+                         static_cast<uint32_t>(static_cast<unsigned char>(magic_version[7])) << 16;
+  const bool multipart = (flags & 0x10u) != 0;  // bit 12 of the version field
+  // A zero-terminated string of at most 255 characters (long names) at the current position.
+  auto read_name = [&](std::string* out) {
+    out->clear();
+    for (char c; in.get(c);) {
+      if (c == '\0') return true;
+      if (out->size() == 255) return false;
+      out->push_back(c);
+    }
+    return false;
+  };
+  for (int part = 0;; ++part) {
+    std::string name, type;
+    int attributes = 0;
+    for (;; ++attributes) {
+      if (!read_name(&name)) return error_at(path, "unreadable OpenEXR: the header is cut short or holds a name over 255 characters");
+      if (name.empty()) break;
+      if (!read_name(&type))
+        return error_at(path, "unreadable OpenEXR: the type of header attribute '" + name + "' is cut short");
+      unsigned char sz[4];
+      if (!in.read(reinterpret_cast<char*>(sz), 4))
+        return error_at(path, "unreadable OpenEXR: the size of header attribute '" + name + "' is cut short");
+      const int64_t size = static_cast<int32_t>(sz[0] | sz[1] << 8 | sz[2] << 16 | static_cast<uint32_t>(sz[3]) << 24);
+      const int64_t left = file_bytes - static_cast<int64_t>(in.tellg());
+      if (size < 0 || size > left)
+        return error_at(path, "OpenEXR header attribute '" + name + "' claims " + std::to_string(size) +
+                                  " bytes, expected at most the " + std::to_string(left) + " left in the file");
+      in.seekg(size, std::ios::cur);
+    }
+    // Single-part: one header. Multi-part: headers until an empty one (no attributes).
+    if (!multipart || attributes == 0) return Status::Ok();
+  }
+}
+}  // namespace
+
 Result<ImageF> read_exr(const std::string& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) return error_at(path, "file not found (expected an OpenEXR image)");
+  if (const auto bytes = fs::file_size(path, ec); !ec)
+    if (Status s = check_exr_attribute_sizes(path, static_cast<int64_t>(bytes)); !s.ok()) return s;
   try {
     Imf::InputFile file(path.c_str());
     const auto dw = file.header().dataWindow();

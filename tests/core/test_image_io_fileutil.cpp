@@ -324,6 +324,52 @@ TEST(ImageIo, ExrHeaderClaimingMorePixelsThanTheFileCanHoldIsAnError) {
   EXPECT_EQ(back->data, full.data);
 }
 
+// Found by fuzz_exr: a 184-byte file whose header attribute claimed 1.6 GB kept OpenEXR busy for
+// seconds and ~300 MB. Every attribute's size is checked against the bytes left in the file first.
+TEST(ImageIo, ExrAttributeLargerThanTheFileIsAnError) {
+  TempDir dir;
+  ImageF img(4, 3, 1);
+  for (size_t i = 0; i < img.data.size(); ++i) img.data[i] = static_cast<float>(i);
+  ASSERT_TRUE(write_exr(dir.file("ok.exr"), img).ok());
+  std::string bytes;
+  {
+    std::ifstream in(dir.file("ok.exr"), std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::string attr("compression\0compression\0", 24);
+  const size_t at = bytes.find(attr);
+  ASSERT_NE(at, std::string::npos);
+  const size_t size_at = at + attr.size(), left = bytes.size() - (size_at + 4);
+  auto with_size = [&](uint32_t v) {
+    std::string b = bytes;
+    for (int k = 0; k < 4; ++k) b[size_at + k] = static_cast<char>((v >> (8 * k)) & 0xFF);
+    return b;
+  };
+  const std::string path = dir.file("bad.exr");
+  ASSERT_TRUE(write_file_atomic(path, with_size(0x7FFFFFFF)).ok());
+  auto r = read_exr(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message(), path + ": OpenEXR header attribute 'compression' claims 2147483647 bytes, expected at most the " +
+                                      std::to_string(left) + " left in the file");
+  ASSERT_TRUE(write_file_atomic(path, with_size(0xFFFFFFFF)).ok());
+  r = read_exr(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message(), path + ": OpenEXR header attribute 'compression' claims -1 bytes, expected at most the " +
+                                      std::to_string(left) + " left in the file");
+  // One byte more than is left fails, exactly what is left passes the walk (OpenEXR then decides).
+  ASSERT_TRUE(write_file_atomic(path, with_size(static_cast<uint32_t>(left + 1))).ok());
+  EXPECT_FALSE(read_exr(path).ok());
+  // Cut inside the attribute names: the walk reports it.
+  ASSERT_TRUE(write_file_atomic(path, bytes.substr(0, at + 5)).ok());
+  r = read_exr(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message(), path + ": unreadable OpenEXR: the header is cut short or holds a name over 255 characters");
+  // The untouched file still reads back exactly.
+  auto back = read_exr(dir.file("ok.exr"));
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->data, img.data);
+}
+
 // Found by fuzz_image: a DICOM file (128-byte preamble, then "DICM") named like a frame went to
 // OpenCV's GDCM decoder, which aborted the process on it. Only PNG and JPEG are decoded now.
 TEST(ImageIo, FilesThatAreNeitherPngNorJpegAreErrors) {
