@@ -7,6 +7,10 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/ci/install-deps.sh"
 export BUILD_DIR=${BUILD_DIR:-$root/build-asan}
+# With debug information ccache hashes the build folder's absolute path by default, so a fresh
+# clone elsewhere missed every object; without it (line tables may then name the first clone's
+# folder as the compile directory) a clone anywhere reuses the cache.
+export CCACHE_NOHASHDIR=${CCACHE_NOHASHDIR:-1}
 BUILD_TYPE=RelWithDebInfo "$root/ci/build.sh" -DUNISLAM_SANITIZE=ON -DUNISLAM_BUILD_TESTS=ON \
   -DUNISLAM_BUILD_BENCHMARKS=OFF -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
 cd "$BUILD_DIR"
