@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <sstream>
@@ -82,11 +83,18 @@ class ExpandedSize final : public YAML::EventHandler {
 };
 
 // YAML::Load with the expansion bound checked first; errors name `name` and the line.
-// Offset of the first byte that does not belong to a well-formed UTF-8 sequence (no overlong
-// forms, no surrogates, nothing above U+10FFFF), or npos. YAML text is Unicode; yaml-cpp does not
-// check, and its emitter writes such bytes back raw, so a quoted key "\xfe\xff..." came back as a
-// UTF-16 byte-order mark and the resolved YAML no longer loaded (found by fuzz_config).
-size_t first_invalid_utf8(const std::string& text) {
+// The first byte of `text` that YAML cannot take, and why: one that does not belong to a
+// well-formed UTF-8 sequence (no overlong forms, no surrogates, nothing above U+10FFFF), or a
+// character outside YAML's printable set (control characters other than tab and line breaks,
+// DEL, C1 controls other than NEL, U+FFFE and U+FFFF). yaml-cpp checks neither, and its emitter
+// wrote such bytes back raw or unquoted, so the resolved YAML no longer loaded (a quoted key
+// "\xfe\xff..." came back as a UTF-16 byte-order mark, a NUL as a stray byte; found by fuzz_config).
+struct BadText {
+  size_t at = std::string::npos;
+  std::string why;
+};
+
+BadText first_bad_yaml_char(const std::string& text) {
   const auto* b = reinterpret_cast<const unsigned char*>(text.data());
   const size_t n = text.size();
   for (size_t i = 0; i < n;) {
@@ -101,21 +109,30 @@ size_t first_invalid_utf8(const std::string& text) {
     else if (c == 0xF0) len = 4, lo = 0x90;
     else if (c >= 0xF1 && c <= 0xF3) len = 4;
     else if (c == 0xF4) len = 4, hi = 0x8F;
-    else return i;
-    if (i + len > n) return i;
+    const BadText not_utf8{i, "is not valid UTF-8 (expected UTF-8 text)"};
+    if (len == 0 || i + len > n) return not_utf8;
+    uint32_t cp = len == 1 ? c : c & (0xFFu >> (len + 1));
     for (size_t k = 1; k < len; ++k) {
       const unsigned lo_k = k == 1 ? lo : 0x80, hi_k = k == 1 ? hi : 0xBF;
-      if (b[i + k] < lo_k || b[i + k] > hi_k) return i;
+      if (b[i + k] < lo_k || b[i + k] > hi_k) return not_utf8;
+      cp = cp << 6 | (b[i + k] & 0x3Fu);
+    }
+    const bool printable = cp == 0x09 || cp == 0x0A || cp == 0x0D || (cp >= 0x20 && cp <= 0x7E) || cp == 0x85 ||
+                           (cp >= 0xA0 && cp != 0xFFFE && cp != 0xFFFF);
+    if (!printable) {
+      char hex[16];
+      std::snprintf(hex, sizeof hex, "U+%04X", cp);
+      return {i, std::string("is the control character ") + hex + ", which YAML does not allow"};
     }
     i += len;
   }
-  return std::string::npos;
+  return {};
 }
 
 Result<YAML::Node> load_yaml(const std::string& text, const std::string& name) {
-  if (const size_t bad = first_invalid_utf8(text); bad != std::string::npos) {
-    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(bad), '\n'));
-    return error_at(name, line, "byte " + std::to_string(bad) + " is not valid UTF-8 (expected UTF-8 text)");
+  if (const BadText bad = first_bad_yaml_char(text); bad.at != std::string::npos) {
+    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(bad.at), '\n'));
+    return error_at(name, line, "byte " + std::to_string(bad.at) + " " + bad.why);
   }
   try {
     std::istringstream in(text);
@@ -240,8 +257,8 @@ Status Config::set_from_string(const std::string& assignment, const std::string&
   const size_t eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0 || !key_parts_are_named(assignment.substr(0, eq)))
     return Status::Error(source + ": expected key=value with a key such as a.b, got '" + assignment + "'");
-  if (const size_t bad = first_invalid_utf8(assignment); bad != std::string::npos)
-    return Status::Error(source + ": byte " + std::to_string(bad) + " of the assignment is not valid UTF-8 (expected UTF-8 text)");
+  if (const BadText bad = first_bad_yaml_char(assignment); bad.at != std::string::npos)
+    return Status::Error(source + ": byte " + std::to_string(bad.at) + " of the assignment " + bad.why);
   set(assignment.substr(0, eq), assignment.substr(eq + 1), source);
   return Status::Ok();
 }
@@ -365,6 +382,30 @@ namespace {
 // True when every map inside `n` has scalar keys: only then can the resolved YAML hold `n` as a
 // node and load again (flatten reads scalar keys only). A --set value such as '[0, 1]: x' loads as
 // a map with a sequence key and is kept as a string instead (found by fuzz_config).
+bool map_keys_are_scalars(const YAML::Node& n);
+
+// A value as to_yaml writes it: the flow text of a sequence or map it holds, else itself.
+std::string canonical_value(const std::string& v) {
+  if (v.empty() || (v.front() != '[' && v.front() != '{')) return v;
+  try {
+    const YAML::Node parsed = YAML::Load(v);
+    if (((v.front() == '[' && parsed.IsSequence()) || (v.front() == '{' && parsed.IsMap())) && map_keys_are_scalars(parsed))
+      return node_to_text(parsed);
+  } catch (...) {
+  }
+  return v;
+}
+
+// True when `entries` hold exactly the keys of `values` and the same values as to_yaml writes them.
+bool same_values(const std::map<std::string, Config::Entry>& entries, const std::map<std::string, std::string>& values) {
+  if (entries.size() != values.size()) return false;
+  for (const auto& [k, v] : values) {
+    const auto it = entries.find(k);
+    if (it == entries.end() || it->second.value != canonical_value(v)) return false;
+  }
+  return true;
+}
+
 bool map_keys_are_scalars(const YAML::Node& n) {
   if (n.IsSequence()) {
     for (const auto& e : n)
@@ -410,9 +451,17 @@ std::string Config::to_yaml() const {
     }
     chain.back()[parts.back()] = value;
   }
-  YAML::Emitter e;
-  e << root;
-  return std::string(e.c_str()) + "\n";
+  // yaml-cpp's plain style does not quote every scalar that needs it (a value 'a:\r' came back
+  // as a map; found by fuzz_config): if the plain text does not load back to the same entries,
+  // write every string double-quoted, which escapes what it must.
+  YAML::Emitter plain;
+  plain << root;
+  const std::string text = std::string(plain.c_str()) + "\n";
+  auto back = Config::parse(text, "resolved");
+  if (back.ok() && same_values(back->entries(), all)) return text;
+  YAML::Emitter quoted;
+  quoted << YAML::DoubleQuoted << root;
+  return std::string(quoted.c_str()) + "\n";
 }
 
 }  // namespace unislam

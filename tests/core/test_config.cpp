@@ -283,7 +283,11 @@ TEST(Config, InvalidUtf8IsAnErrorNamingFileLineAndByte) {
       {"a: \xed\xa0\x80\n", "bad.yaml:1: byte 3 is not valid UTF-8 (expected UTF-8 text)"},          // surrogate
       {"a: \xf4\x90\x80\x80\n", "bad.yaml:1: byte 3 is not valid UTF-8 (expected UTF-8 text)"},      // > U+10FFFF
       {"a: x\xe2\x82", "bad.yaml:1: byte 4 is not valid UTF-8 (expected UTF-8 text)"},                // cut short
-      {"field\xff\xff: 1\n", "bad.yaml:1: byte 5 is not valid UTF-8 (expected UTF-8 text)"}};
+      {"field\xff\xff: 1\n", "bad.yaml:1: byte 5 is not valid UTF-8 (expected UTF-8 text)"},
+      {std::string("a: 1\nb\0: 2\n", 11), "bad.yaml:2: byte 6 is the control character U+0000, which YAML does not allow"},
+      {"a: \x1b[0m\n", "bad.yaml:1: byte 3 is the control character U+001B, which YAML does not allow"},
+      {"a: x\xc2\x90\n", "bad.yaml:1: byte 4 is the control character U+0090, which YAML does not allow"},
+      {"a: \xef\xbf\xbe\n", "bad.yaml:1: byte 3 is the control character U+FFFE, which YAML does not allow"}};
   for (const auto& [yaml, message] : cases) {
     auto c = Config::parse(yaml, "bad.yaml");
     ASSERT_FALSE(c.ok()) << message;
@@ -311,6 +315,23 @@ TEST(Config, SetValueWithAComplexKeyStaysAStringInTheResolvedYaml) {
   ASSERT_TRUE(reread.ok()) << reread.status().message() << "\n" << complex.to_yaml();
   EXPECT_EQ(reread->entries().at("render.bounds").value, "[0, 1, 0, 1]: 4");
   EXPECT_EQ(reread->entries().at("system.bounds").value, "[0, 1, 0, 1, 0, 1]");
+}
+
+// yaml-cpp's plain style left 'levebase:\r' unquoted, which then read back as a map (found by
+// fuzz_config): the resolved YAML falls back to double quotes when the plain text does not load
+// back to the same values, and otherwise stays plain.
+TEST(Config, ResolvedYamlLoadsBackToTheSameValues) {
+  auto c = Config::parse("preset: paper\nld:\n  levebase:\r", "cr.yaml");
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  const std::string value = c->entries().at("ld").value;
+  auto back = Config::parse(c->to_yaml(), "resolved");
+  ASSERT_TRUE(back.ok()) << back.status().message() << "\n" << c->to_yaml();
+  EXPECT_EQ(back->entries().at("ld").value, value);
+  EXPECT_EQ(back->entries().at("preset").value, "paper");
+  // Ordinary values, a list without spaces included, stay plain.
+  auto plain = Config::parse("tracking:\n  iterations: 3\nsystem:\n  bounds: [0,1,0,1,0,1]\n", "plain.yaml");
+  ASSERT_TRUE(plain.ok());
+  EXPECT_EQ(plain->to_yaml(), "system:\n  bounds: [0, 1, 0, 1, 0, 1]\ntracking:\n  iterations: 3\n");
 }
 
 TEST(Config, KeyWithoutValueReportsItsOwnLine) {
