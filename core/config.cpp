@@ -384,16 +384,26 @@ namespace {
 // a map with a sequence key and is kept as a string instead (found by fuzz_config).
 bool map_keys_are_scalars(const YAML::Node& n);
 
-// A value as to_yaml writes it: the flow text of a sequence or map it holds, else itself.
-std::string canonical_value(const std::string& v) {
-  if (v.empty() || (v.front() != '[' && v.front() != '{')) return v;
-  try {
-    const YAML::Node parsed = YAML::Load(v);
-    if (((v.front() == '[' && parsed.IsSequence()) || (v.front() == '{' && parsed.IsMap())) && map_keys_are_scalars(parsed))
-      return node_to_text(parsed);
-  } catch (...) {
+// The YAML node to_yaml writes for an entry's text: the sequence or map that flow text such as
+// node_to_text makes loads to (when every key in it is a scalar), else the text as a string
+// scalar (the emitter quotes it where needed), so text such as 'a: b # c' is not re-read as a map.
+YAML::Node value_node(const std::string& v) {
+  if (!v.empty() && (v.front() == '[' || v.front() == '{')) {
+    try {
+      const YAML::Node parsed = YAML::Load(v);
+      if (((v.front() == '[' && parsed.IsSequence()) || (v.front() == '{' && parsed.IsMap())) && map_keys_are_scalars(parsed))
+        return parsed;
+    } catch (...) {
+    }
   }
-  return v;
+  return YAML::Node(v);
+}
+
+// A value as to_yaml writes it and the loader reads it back: the flow text of a sequence or map,
+// else the text itself.
+std::string canonical_value(const std::string& v) {
+  const YAML::Node n = value_node(v);
+  return n.IsScalar() ? v : node_to_text(n);
 }
 
 // True when `entries` hold exactly the keys of `values` and the same values as to_yaml writes them.
@@ -436,20 +446,7 @@ std::string Config::to_yaml() const {
       chain.back()[parts[i]] = child;
       chain.push_back(child);
     }
-    // Entries hold scalar text or, for sequences and maps, the flow text node_to_text made of
-    // them; only the latter is parsed back into a node. A scalar stays a string scalar (the
-    // emitter quotes it where needed), so text such as 'a: b # c' is not re-read as a map.
-    YAML::Node value(v);
-    if (!v.empty() && (v.front() == '[' || v.front() == '{')) {
-      try {
-        const YAML::Node parsed = YAML::Load(v);
-        if (((v.front() == '[' && parsed.IsSequence()) || (v.front() == '{' && parsed.IsMap())) &&
-            map_keys_are_scalars(parsed))
-          value = parsed;
-      } catch (...) {
-      }
-    }
-    chain.back()[parts.back()] = value;
+    chain.back()[parts.back()] = value_node(v);
   }
   // yaml-cpp's plain style does not quote every scalar that needs it (a value 'a:\r' came back
   // as a map; found by fuzz_config): if the plain text does not load back to the same entries,
