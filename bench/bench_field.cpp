@@ -7,7 +7,9 @@
 #include <utility>
 #include <vector>
 
+#include "core/parallel.h"
 #include "core/rng.h"
+#include "slam/field/adam.h"
 #include "slam/field/hash_grid.h"
 #include "slam/field/mlp.h"
 
@@ -96,6 +98,38 @@ void BM_HashGridBackward(benchmark::State& state) {
   state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kBatch) * state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_HashGridBackward)->Args({16, 1})->Args({19, 1})->Args({16, 0})->Args({19, 0})->Unit(benchmark::kMillisecond);
+
+// The sparse Adam step over the rows one mapping batch touches (4 x 1024 rays of 42 samples, the
+// paper's 4000 mapping rays): arg 0 is the log2 table size. The touched set is recorded once and
+// copied back before each step (outside the timing); the counter is touched rows per second.
+void BM_SparseAdamStep(benchmark::State& state) {
+  set_num_threads(1);
+  HashGrid<float> grid(replica_grid(static_cast<int>(state.range(0))));
+  const int64_t n = 4 * kBatch;
+  std::vector<float> px, py, pz;
+  make_positions(n, &px, &py, &pz);
+  std::vector<float> d_feats(grid.feature_dim() * kTile, 1.0f);
+  std::vector<float> params(grid.num_params(), 0.0f), grad(grid.num_params(), 0.0f);
+  TouchedRows touched = grid.make_touched();
+  for (int l = 0; l < grid.num_levels(); ++l)
+    for (int64_t s = 0; s + kTile <= n; s += kTile)
+      grid.backward(px.data() + s, py.data() + s, pz.data() + s, kTile, d_feats.data(), kTile, l, l + 1,
+                    grad.data(), &touched);
+  const std::vector<uint64_t> bits = touched.bits;
+  const int64_t rows = touched.count();
+  SparseAdam<float> adam(0, grid.num_rows(), grid.config().features_per_level, AdamGroupConfig{5e-2, 0.9, 0.99, 1e-15});
+  for (auto _ : state) {
+    state.PauseTiming();
+    touched.bits = bits;
+    state.ResumeTiming();
+    adam.step(params.data(), grad.data(), &touched);
+    benchmark::DoNotOptimize(params.data());
+  }
+  state.counters["touched_rows"] = static_cast<double>(rows);
+  state.counters["rows_per_s"] = benchmark::Counter(static_cast<double>(rows) * state.iterations(), benchmark::Counter::kIsRate);
+  set_num_threads(0);
+}
+BENCHMARK(BM_SparseAdamStep)->Arg(16)->Arg(19)->Unit(benchmark::kMillisecond);
 
 // Cache locality by sample order: the batch sorted by a Morton code of its cell at a coarse
 // level (2^bits cells per axis) before the level-by-level gather. Arg 1: 0 = the renderer's

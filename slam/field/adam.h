@@ -66,6 +66,10 @@ class SparseAdam {
   AdamGroupConfig cfg_;
   std::vector<T> mv_;  // per row: m0 v0 m1 v1 ... (interleaved: one miss per row, not two)
   std::vector<uint32_t> steps_;
+  uint32_t max_row_steps_ = 0;  // >= every row's step count (each call adds at most one)
+  // Fills the bias-correction tables for step counts 1..max_step (and again after a change of
+  // lr or betas).
+  void ensure_bias_tables(uint32_t max_step);
   // lr / (1 - beta1^k) and 1 / sqrt(1 - beta2^k) by step count k (cached).
   std::vector<T> bias_lr_, bias_v_;
   double bias_lr_cfg_lr_ = -1, bias_b1_ = -1, bias_b2_ = -1;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 #include <vector>
 
 #include "core/rng.h"
@@ -68,6 +69,90 @@ TEST(Adam, SparseEqualsDenseOnTouchedRowsAndSkipsOthers) {
   // Row 7 saw constant gradient 1 five times: Adam with bias correction moves lr each step.
   EXPECT_NEAR(ps[7 * rs], 0.1 - 5 * 0.05, 1e-9);
   EXPECT_EQ(ps[7 * rs + 1], 0.1);  // zero gradient component: m = 0, no move
+}
+
+// Float rows of two values take a vector path on AVX-512 (8 rows per vector, masked by the
+// touched bits): against a per-row scalar reference of lazy Adam on a table of three levels
+// with dense words (every row touched), sparse words, empty words and rows whose step counts
+// differ, every parameter, gradient and step count is the same bit for bit (the same operations,
+// fused multiply-adds written out, in the same order).
+TEST(Adam, SparseFloatRowsOfTwoMatchScalarReference) {
+  const AdamGroupConfig cfg{0.05, 0.9, 0.99, 1e-15};
+  const int rs = 2;
+  const std::vector<int64_t> level_begin = {0, 128, 320, 1024};
+  const int64_t rows = level_begin.back();
+  std::vector<float> p(rows * rs), g(rows * rs, 0.0f);
+  Rng rng(11);
+  for (float& x : p) x = static_cast<float>(rng.uniform(-1e-2, 1e-2));
+  std::vector<float> rp = p, rm(rows * rs, 0.0f), rv(rows * rs, 0.0f);
+  std::vector<uint32_t> rk(rows, 0);
+  SparseAdam<float> adam(0, rows, rs, cfg);
+  TouchedRows touched;
+  touched.reset(rows, level_begin);
+  const float b1 = 0.9f, b2 = 0.99f, eps = 1e-15f;
+  for (int step = 0; step < 12; ++step) {
+    std::vector<char> mark(rows, 0);
+    for (int64_t r = 0; r < 128; ++r) mark[r] = 1;                            // dense level
+    for (int64_t r = 128; r < 320; ++r) mark[r] = rng.uniform(0, 1) < 0.3;   // sparse level
+    for (int64_t r = 320 + 64 * (step % 3); r < 320 + 64 * (step % 3) + 64; ++r) mark[r] = 1;
+    mark[1023] = step % 2;  // the last row of the table
+    std::vector<float> gg(rows * rs, 0.0f);
+    for (int64_t r = 0; r < rows; ++r) {
+      if (!mark[r]) continue;
+      touched.mark(static_cast<uint32_t>(r));
+      for (int f = 0; f < rs; ++f) g[r * rs + f] = gg[r * rs + f] = static_cast<float>(rng.normal());
+    }
+    adam.step(p.data(), g.data(), &touched);
+    for (int64_t r = 0; r < rows; ++r) {
+      if (!mark[r]) continue;
+      const uint32_t k = ++rk[r];
+      const float lr_k = static_cast<float>(0.05 / (1.0 - std::pow(0.9, k)));
+      const float iv_k = static_cast<float>(1.0 / std::sqrt(1.0 - std::pow(0.99, k)));
+      for (int f = 0; f < rs; ++f) {
+        const int64_t i = r * rs + f;
+        // Written with explicit fused multiply-adds, as the optimiser documents.
+        rm[i] = std::fma(b1, rm[i], (1.0f - b1) * gg[i]);
+        rv[i] = std::fma(b2, rv[i], ((1.0f - b2) * gg[i]) * gg[i]);
+        rp[i] = rp[i] - (lr_k * rm[i]) / std::fma(std::sqrt(rv[i]), iv_k, eps);
+      }
+    }
+    for (int64_t i = 0; i < rows * rs; ++i) {
+      ASSERT_EQ(p[i], rp[i]) << "step " << step << " value " << i;
+      ASSERT_EQ(g[i], 0.0f) << "step " << step << " value " << i;
+    }
+    for (int64_t r = 0; r < rows; ++r) ASSERT_EQ(adam.row_steps(r), rk[r]) << "row " << r;
+    EXPECT_EQ(touched.count(), 0);
+  }
+}
+
+// The bias-correction tables are sized from a bound on the step counts (each call adds at most
+// one); a state read back from a stream continues with the counts it holds.
+TEST(Adam, SparseStateRoundTripContinuesTheCounts) {
+  const AdamGroupConfig cfg{0.05, 0.9, 0.99, 1e-15};
+  const int64_t rows = 64;
+  std::vector<float> pa(rows * 2, 0.1f), ga(rows * 2, 0.0f);
+  SparseAdam<float> a(0, rows, 2, cfg);
+  TouchedRows touched;
+  touched.reset(rows);
+  for (int step = 0; step < 30; ++step) {
+    ga[0] = 1.0f;
+    touched.mark(0);
+    a.step(pa.data(), ga.data(), &touched);
+  }
+  std::stringstream ss;
+  a.write(ss);
+  SparseAdam<float> b(0, rows, 2, cfg);
+  ASSERT_TRUE(b.read(ss));
+  std::vector<float> pb = pa, gb = ga;
+  for (int step = 0; step < 5; ++step) {
+    ga[0] = gb[0] = -0.5f;
+    touched.mark(0);
+    a.step(pa.data(), ga.data(), &touched);
+    touched.mark(0);
+    b.step(pb.data(), gb.data(), &touched);
+    ASSERT_EQ(pa[0], pb[0]);
+  }
+  EXPECT_EQ(b.row_steps(0), 35u);
 }
 
 TEST(Adam, ConfigValidation) {
