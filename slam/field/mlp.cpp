@@ -96,16 +96,37 @@ constexpr int block_samples() {
 }
 }  // namespace
 
+// The last n % block samples of a call (compact sample lists have any length) are copied into a
+// zero-padded block and run through the same vector code: a scalar loop over them cost up to 16
+// times a vector sample each (one dependent multiply-add chain per output), about a quarter of
+// a decoder call on a list of ~600 samples. Dimensions above this bound keep the scalar tail.
+constexpr int kMaxPaddedDim = 128;
+
 template <class T>
 void dense_forward(const T* w, int64_t w_so, int64_t w_si, const T* b, const T* x, int in,
                    int out, int64_t n, T* y) {
   constexpr int NB = block_samples<T>();
   const int64_t full = n - n % NB;
-  for (int64_t s0 = 0; s0 < full; s0 += NB) {
+  auto blocks = [&](const T* xs, int64_t ns, int64_t s0, T* ys) {
     int o0 = 0;
-    for (; o0 + 8 <= out; o0 += 8) dense_block<T, 8>(w, w_so, w_si, b, x, in, o0, n, s0, y);
-    for (; o0 + 3 <= out; o0 += 3) dense_block<T, 3>(w, w_so, w_si, b, x, in, o0, n, s0, y);
-    for (; o0 < out; ++o0) dense_block<T, 1>(w, w_so, w_si, b, x, in, o0, n, s0, y);
+    for (; o0 + 8 <= out; o0 += 8) dense_block<T, 8>(w, w_so, w_si, b, xs, in, o0, ns, s0, ys);
+    for (; o0 + 3 <= out; o0 += 3) dense_block<T, 3>(w, w_so, w_si, b, xs, in, o0, ns, s0, ys);
+    for (; o0 < out; ++o0) dense_block<T, 1>(w, w_so, w_si, b, xs, in, o0, ns, s0, ys);
+  };
+  for (int64_t s0 = 0; s0 < full; s0 += NB) blocks(x, n, s0, y);
+  const int64_t rem = n - full;
+  if (rem == 0) return;
+  if (in <= kMaxPaddedDim && out <= kMaxPaddedDim) {
+    alignas(64) T xt[kMaxPaddedDim * NB];
+    alignas(64) T yt[kMaxPaddedDim * NB];
+    for (int i = 0; i < in; ++i) {
+      std::memcpy(xt + i * NB, x + i * n + full, static_cast<size_t>(rem) * sizeof(T));
+      std::fill(xt + i * NB + rem, xt + (i + 1) * NB, T(0));
+    }
+    blocks(xt, NB, 0, yt);
+    for (int o = 0; o < out; ++o)
+      std::memcpy(y + o * n + full, yt + o * NB, static_cast<size_t>(rem) * sizeof(T));
+    return;
   }
   for (int64_t s = full; s < n; ++s) {
     for (int o = 0; o < out; ++o) {
@@ -121,13 +142,29 @@ void dense_weight_grad(const T* dy, const T* x, int in, int out, int64_t n, T* d
   using S = Simd<T>;
   using V = typename S::V;
   constexpr int VL = S::kLanes;
-  const int64_t full = n - n % VL;
+  const int64_t full = n - n % VL, rem = n - full;
+  // The tail as one zero-padded vector per row (zeros add nothing to the sums).
+  const bool padded = rem > 0 && in <= kMaxPaddedDim && out <= kMaxPaddedDim;
+  alignas(64) T dyt[kMaxPaddedDim * VL];
+  alignas(64) T xt[kMaxPaddedDim * VL];
+  if (padded) {
+    for (int o = 0; o < out; ++o) {
+      std::memcpy(dyt + o * VL, dy + o * n + full, static_cast<size_t>(rem) * sizeof(T));
+      std::fill(dyt + o * VL + rem, dyt + (o + 1) * VL, T(0));
+    }
+    for (int i = 0; i < in; ++i) {
+      std::memcpy(xt + i * VL, x + i * n + full, static_cast<size_t>(rem) * sizeof(T));
+      std::fill(xt + i * VL + rem, xt + (i + 1) * VL, T(0));
+    }
+  }
+  const int64_t scalar_from = padded ? n : full;  // where a scalar tail starts (n: none)
   if (db) {
     for (int o = 0; o < out; ++o) {
       V acc = S::splat(T(0));
       for (int64_t s0 = 0; s0 < full; s0 += VL) acc += S::load(dy + o * n + s0);
+      if (padded) acc += S::load(dyt + o * VL);
       T sum = S::sum(acc);
-      for (int64_t s = full; s < n; ++s) sum += dy[o * n + s];
+      for (int64_t s = scalar_from; s < n; ++s) sum += dy[o * n + s];
       db[o] += sum;
     }
   }
@@ -139,17 +176,19 @@ void dense_weight_grad(const T* dy, const T* x, int in, int out, int64_t n, T* d
       V acc[4][4];
       for (int a = 0; a < 4; ++a)
         for (int c = 0; c < 4; ++c) acc[a][c] = S::splat(T(0));
-      for (int64_t s0 = 0; s0 < full; s0 += VL) {
+      auto step = [&](const T* dys, const T* xs, int64_t ns, int64_t s0) {
         V d[4], xv[4];
-        for (int a = 0; a < 4; ++a) d[a] = S::load(dy + (o0 + a) * n + s0);
-        for (int c = 0; c < 4; ++c) xv[c] = S::load(x + (i0 + c) * n + s0);
+        for (int a = 0; a < 4; ++a) d[a] = S::load(dys + (o0 + a) * ns + s0);
+        for (int c = 0; c < 4; ++c) xv[c] = S::load(xs + (i0 + c) * ns + s0);
         for (int a = 0; a < 4; ++a)
           for (int c = 0; c < 4; ++c) acc[a][c] += d[a] * xv[c];
-      }
+      };
+      for (int64_t s0 = 0; s0 < full; s0 += VL) step(dy, x, n, s0);
+      if (padded) step(dyt, xt, VL, 0);
       for (int a = 0; a < 4; ++a)
         for (int c = 0; c < 4; ++c) {
           T sum = S::sum(acc[a][c]);
-          for (int64_t s = full; s < n; ++s) sum += dy[(o0 + a) * n + s] * x[(i0 + c) * n + s];
+          for (int64_t s = scalar_from; s < n; ++s) sum += dy[(o0 + a) * n + s] * x[(i0 + c) * n + s];
           dw[(o0 + a) * in + i0 + c] += sum;
         }
     }
@@ -161,23 +200,24 @@ void dense_weight_grad(const T* dy, const T* x, int in, int out, int64_t n, T* d
       }
   }
   for (; o0 < out; ++o0) {
-    const T* dyo = dy + o0 * n;
     int i0 = 0;
     for (; i0 + 4 <= in; i0 += 4) {
       V acc[4] = {S::splat(T(0)), S::splat(T(0)), S::splat(T(0)), S::splat(T(0))};
-      for (int64_t s0 = 0; s0 < full; s0 += VL) {
-        const V d = S::load(dyo + s0);
-        for (int c = 0; c < 4; ++c) acc[c] += d * S::load(x + (i0 + c) * n + s0);
-      }
+      auto step = [&](const T* dys, const T* xs, int64_t ns, int64_t s0) {
+        const V d = S::load(dys + o0 * ns + s0);
+        for (int c = 0; c < 4; ++c) acc[c] += d * S::load(xs + (i0 + c) * ns + s0);
+      };
+      for (int64_t s0 = 0; s0 < full; s0 += VL) step(dy, x, n, s0);
+      if (padded) step(dyt, xt, VL, 0);
       for (int c = 0; c < 4; ++c) {
         T sum = S::sum(acc[c]);
-        for (int64_t s = full; s < n; ++s) sum += dyo[s] * x[(i0 + c) * n + s];
+        for (int64_t s = scalar_from; s < n; ++s) sum += dy[o0 * n + s] * x[(i0 + c) * n + s];
         dw[o0 * in + i0 + c] += sum;
       }
     }
     for (; i0 < in; ++i0) {
       T sum = 0;
-      for (int64_t s = 0; s < n; ++s) sum += dyo[s] * x[i0 * n + s];
+      for (int64_t s = 0; s < n; ++s) sum += dy[o0 * n + s] * x[i0 * n + s];
       dw[o0 * in + i0] += sum;
     }
   }

@@ -2,6 +2,7 @@
 #include "slam/field/scene_field.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -363,25 +364,54 @@ void for_each_touched(const TouchedRows& touched, Fn fn) {
   for (size_t w = 0; w < touched.bits.size(); ++w)
     for (uint64_t b = touched.bits[w]; b; b &= b - 1) fn(static_cast<int64_t>(w * 64 + __builtin_ctzll(b)));
 }
+
+// Sum of v - v over n contiguous values in 16 independent lanes (the compiler vectorises it; the
+// result is 0 or NaN whatever the order, so the lanes change nothing but the speed).
+template <class T>
+T nonfinite_sum(const T* x, int64_t n) {
+  T lane[16] = {};
+  int64_t i = 0;
+  for (; i + 16 <= n; i += 16)
+    for (int k = 0; k < 16; ++k) lane[k] += x[i + k] - x[i + k];
+  T acc = T(0);
+  for (int k = 0; k < 16; ++k) acc += lane[k];
+  for (; i < n; ++i) acc += x[i] - x[i];
+  return acc;
+}
 }  // namespace
 
 template <class T>
 bool FieldOptimizer<T>::gradients_finite(const SceneField<T>& f) const {
   // v - v is 0 for a finite v and NaN for NaN or an infinity: one test at the end, no branch per
-  // entry. The grids' entries are read only where the step would read them (the touched rows).
+  // entry. The grids' entries are read only where the step would read them (the touched rows); a
+  // word of the touched set with all 64 rows marked (coarse levels, saturated tables) is one
+  // contiguous run. Chunks of words run in parallel and only raise a shared flag.
   const T* g = f.grads().data();
   const int F = f.config().features_per_level;
-  T acc = T(0);
+  std::atomic<bool> bad{false};
   for (const auto& [offset, touched] : {std::pair<int64_t, const TouchedRows*>{f.geometry_grid_offset(),
                                                                                &f.geometry_touched()},
                                         {f.appearance_grid_offset(), &f.appearance_touched()}}) {
     const T* grid = g + offset;
-    for_each_touched(*touched, [&](int64_t r) {
-      for (int k = 0; k < F; ++k) acc += grid[r * F + k] - grid[r * F + k];
+    const std::vector<uint64_t>& bits = touched->bits;
+    parallel_for(0, static_cast<int64_t>(bits.size()), 4096, [&](int64_t w0, int64_t w1, int64_t) {
+      T acc = T(0);
+      for (int64_t w = w0; w < w1; ++w) {
+        const uint64_t b = bits[w];
+        if (b == ~uint64_t{0}) {
+          acc += nonfinite_sum(grid + w * 64 * F, int64_t{64} * F);
+          continue;
+        }
+        for (uint64_t m = b; m; m &= m - 1) {
+          const int64_t r = w * 64 + __builtin_ctzll(m);
+          for (int k = 0; k < F; ++k) acc += grid[r * F + k] - grid[r * F + k];
+        }
+      }
+      if (!(acc == T(0))) bad.store(true, std::memory_order_relaxed);
     });
   }
-  for (int64_t i = f.geometry_mlp_offset(); i < f.num_params(); ++i) acc += g[i] - g[i];
-  return acc == T(0);
+  if (bad.load()) return false;
+  return nonfinite_sum(g + f.geometry_mlp_offset(), f.num_params() - f.geometry_mlp_offset()) == T(0);
 }
 
 template <class T>

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "core/rng.h"
@@ -112,6 +113,46 @@ TEST(Mlp, FloatForwardAgreesWithDouble) {
     for (int j = 0; j < 32; ++j) s += W2[j] * h2[j];
     EXPECT_NEAR(od[i], std::tanh(s), 1e-12);
     EXPECT_NEAR(of[i], od[i], 1e-5);
+  }
+}
+
+// The dense kernels against brute-force sums, at lengths that leave every tail (0 to 31 samples
+// past the last vector block), widths that take the padded tail (<= 128) and one that keeps the
+// scalar tail (130), and output counts that take each register block (8, 3, 1 rows).
+TEST(Mlp, DenseKernelsMatchBruteForceAtEveryTail) {
+  Rng rng(5);
+  for (const auto& [in, out] : std::vector<std::pair<int, int>>{{32, 32}, {32, 3}, {12, 17}, {130, 5}, {8, 130}}) {
+    for (const int64_t n : {1, 15, 16, 17, 31, 32, 33, 47, 63, 600}) {
+      std::vector<float> w(out * in), b(out), x(in * n), dy(out * n);
+      for (auto& v : w) v = static_cast<float>(rng.normal());
+      for (auto& v : b) v = static_cast<float>(rng.normal());
+      for (auto& v : x) v = static_cast<float>(rng.normal());
+      for (auto& v : dy) v = static_cast<float>(rng.normal());
+      std::vector<float> y(out * n), dw(out * in, 0.5f), db(out, -0.25f);
+      dense_forward<float>(w.data(), in, 1, b.data(), x.data(), in, out, n, y.data());
+      dense_weight_grad<float>(dy.data(), x.data(), in, out, n, dw.data(), db.data());
+      for (int o = 0; o < out; ++o) {
+        for (int64_t s = 0; s < n; ++s) {
+          double acc = b[o], mag = std::abs(b[o]);
+          for (int i = 0; i < in; ++i) {
+            acc += double{w[o * in + i]} * x[i * n + s];
+            mag += std::abs(double{w[o * in + i]} * x[i * n + s]);
+          }
+          ASSERT_NEAR(y[o * n + s], acc, 1e-6 * mag + 1e-6) << in << "x" << out << " n " << n << " o " << o << " s " << s;
+        }
+        double sb = -0.25, mb = 0.25;
+        for (int64_t s = 0; s < n; ++s) sb += dy[o * n + s], mb += std::abs(dy[o * n + s]);
+        ASSERT_NEAR(db[o], sb, 1e-6 * mb) << in << "x" << out << " n " << n << " bias " << o;
+        for (int i = 0; i < in; ++i) {
+          double sw = 0.5, mw = 0.5;
+          for (int64_t s = 0; s < n; ++s) {
+            sw += double{dy[o * n + s]} * x[i * n + s];
+            mw += std::abs(double{dy[o * n + s]} * x[i * n + s]);
+          }
+          ASSERT_NEAR(dw[o * in + i], sw, 1e-6 * mw) << in << "x" << out << " n " << n << " w " << o << "," << i;
+        }
+      }
+    }
   }
 }
 

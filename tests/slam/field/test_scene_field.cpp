@@ -132,6 +132,22 @@ TEST(SceneField, NonFiniteGradientsAreDetectedWhereTheStepReadsAndDiscarded) {
       EXPECT_EQ(f.grads()[offset + 9 * F + F - 1], 0.f);
       EXPECT_TRUE(opt.gradients_finite(f));
     }
+    // A word of the touched set with every row marked is read as one run: a NaN in any of its
+    // rows counts, one just past it (row 128, unmarked) does not.
+    for (const bool geometry : {true, false}) {
+      const int64_t offset = geometry ? f.geometry_grid_offset() : f.appearance_grid_offset();
+      TouchedRows& touched = geometry ? f.geometry_touched() : f.appearance_touched();
+      for (uint32_t r = 64; r < 128; ++r) touched.mark(r);
+      f.grads()[offset + 128 * F] = bad;
+      EXPECT_TRUE(opt.gradients_finite(f)) << bad << (geometry ? " geometry" : " appearance");
+      for (const int64_t r : {64, 100, 127}) {
+        f.grads()[offset + r * F + F - 1] = bad;
+        EXPECT_FALSE(opt.gradients_finite(f)) << bad << " row " << r;
+        f.grads()[offset + r * F + F - 1] = 0.f;
+      }
+      f.grads()[offset + 128 * F] = 0.f;
+      opt.discard(&f);
+    }
     // A decoder weight and beta.
     for (const int64_t i : {f.geometry_mlp_offset() + 2, f.appearance_mlp_offset(), f.beta_offset()}) {
       f.grads()[i] = bad;
