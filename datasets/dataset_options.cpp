@@ -42,6 +42,7 @@ Status DatasetOptions::Check() const {
   if (!(std::isfinite(tum_max_time_diff_s) && tum_max_time_diff_s > 0))
     return bad("tum_max_time_diff_s", "expected a positive number of seconds, got " +
                                           std::to_string(tum_max_time_diff_s));
+  if (stride < 1) return bad("stride", "expected >= 1 (1 = every frame), got " + std::to_string(stride));
   if (max_frames < 0) return bad("max_frames", "expected >= 0 (0 = all), got " + std::to_string(max_frames));
   if (prefetch_frames < 0 || prefetch_frames > 64)
     return bad("prefetch_frames", "expected 0 (off) to 64, got " + std::to_string(prefetch_frames));

@@ -1,5 +1,6 @@
 // Dataset kinds and the options every loader shares (depth scale, intrinsics override, resize,
-// edge crop, TUM association tolerance, undistortion, frame limit), with defaults and validation.
+// edge crop, TUM association tolerance, undistortion, frame stride, frame limit), with defaults
+// and validation. The `dataset.*` config keys that set them: datasets/dataset_config.h.
 #pragma once
 
 #include <optional>
@@ -37,7 +38,9 @@ struct DatasetOptions {
   // Remove lens distortion (colour bilinear, depth nearest) with the native intrinsics; the
   // returned camera then has zero distortion. Off: images untouched, camera keeps distortion.
   bool undistort = false;
-  // Keep at most this many frames (after association); 0 = all.
+  // Keep every stride-th frame (0, s, 2s, ... after association, before max_frames); 1 = all.
+  int stride = 1;
+  // Keep at most this many frames (after association and stride); 0 = all.
   int max_frames = 0;
   // Missing colour/depth files are an error at open time unless this is set; then they are
   // listed in the summary and frame(i) of such a frame returns an error (dataset info uses it).

@@ -33,6 +33,7 @@ struct DatasetSummary {
   size_t dropped_frames = 0;       // TUM: RGB frames without depth or pose within tolerance
   size_t dropped_no_depth = 0;     //   ... no depth image close enough
   size_t dropped_no_pose = 0;      //   ... depth found, but no pose close enough
+  size_t strided_frames = 0;       // frames skipped by the stride option
   size_t truncated_frames = 0;     // frames cut by max_frames
   std::vector<std::string> missing_files;  // expected colour/depth/pose files that do not exist
   std::vector<std::string> empty_files;    // colour/depth files of frames kept that have 0 bytes

@@ -28,9 +28,19 @@ Result<CamJson> read_cam_json(const std::string& path) {
   auto text = read_file(path);
   if (!text) return text.status();
   nlohmann::json j;
+  // The last top-level key read, so that a value JSON cannot hold (1e400) is reported by key.
+  std::string last_key;
+  auto track_key = [&](int depth, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+    if (event == nlohmann::json::parse_event_t::key && depth == 1 && parsed.is_string())
+      last_key = parsed.get<std::string>();
+    return true;
+  };
   try {
-    j = nlohmann::json::parse(*text);
-  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for 1e400 (fuzz_cam_json)
+    j = nlohmann::json::parse(*text, track_key);
+  } catch (const nlohmann::json::out_of_range& e) {  // 1e400 (fuzz_cam_json)
+    return error_at(path, (last_key.empty() ? std::string() : "key '" + last_key + "': ") +
+                              "number out of range (expected a finite number): " + e.what());
+  } catch (const nlohmann::json::exception& e) {
     return error_at(path, std::string("invalid JSON (expected an object with width, height, fx, fy, "
                                       "cx, cy): ") + e.what());
   }

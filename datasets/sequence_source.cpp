@@ -69,6 +69,37 @@ namespace {
 
 std::string size_str(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
+bool has_exr_extension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return ext == ".exr";
+}
+
+// Raw depth units as 32-bit floats, one channel: a 16-bit PNG as stored, or a single-channel
+// OpenEXR in the same raw units (depth_scale 1 for metres). Non-finite and negative EXR values
+// become 0, the "no depth" value of the PNGs, so that no NaN reaches the SLAM.
+Result<cv::Mat> read_raw_depth(const std::string& path) {
+  cv::Mat out;
+  if (has_exr_extension(path)) {
+    auto img = read_exr(path);
+    if (!img) return img.status();
+    if (img->channels != 1)
+      return error_at(path, "depth EXR has " + std::to_string(img->channels) +
+                                " channels, expected 1 (channel Y, depth in raw units)");
+    out.create(img->height, img->width, CV_32FC1);
+    for (int y = 0; y < img->height; ++y) {
+      const float* src = img->row(y);
+      float* dst = out.ptr<float>(y);
+      for (int x = 0; x < img->width; ++x) dst[x] = std::isfinite(src[x]) && src[x] > 0 ? src[x] : 0.0f;
+    }
+    return out;
+  }
+  auto raw = read_u16(path);
+  if (!raw) return raw.status();
+  cv::Mat(raw->height, raw->width, CV_16UC1, raw->data.data()).convertTo(out, CV_32F);
+  return out;
+}
+
 class SequenceSource final : public FrameSource {
  public:
   SequenceSource(SequenceSpec spec, const DatasetOptions& options)
@@ -122,19 +153,19 @@ class SequenceSource final : public FrameSource {
     const FrameRecord& rec = frames_[i];
     auto color8 = read_rgb8(rec.color_path);
     if (!color8) return color8.status();
-    auto raw = read_u16(rec.depth_path);
+    auto raw = read_raw_depth(rec.depth_path);
     if (!raw) return raw.status();
-    if (raw->width != native_.width || raw->height != native_.height)
-      return error_at(rec.depth_path, "depth image is " + size_str(raw->width, raw->height) +
+    cv::Mat depth = *raw;
+    if (depth.cols != native_.width || depth.rows != native_.height)
+      return error_at(rec.depth_path, "depth image is " + size_str(depth.cols, depth.rows) +
                                           ", expected " + size_str(native_.width, native_.height) +
-                                          " (the camera size from " + intrinsics_source_ + ")");
-    if (!resize_color_to_depth_ && (color8->width != raw->width || color8->height != raw->height))
+                                          " (width and height of " + intrinsics_source_ + ")");
+    if (!resize_color_to_depth_ && (color8->width != depth.cols || color8->height != depth.rows))
       return error_at(rec.color_path, "colour image is " + size_str(color8->width, color8->height) +
                                           " but its depth image " + rec.depth_path + " is " +
-                                          size_str(raw->width, raw->height) +
+                                          size_str(depth.cols, depth.rows) +
                                           " (expected equal sizes)");
     cv::Mat color(color8->height, color8->width, CV_8UC3, color8->data.data());
-    cv::Mat depth(raw->height, raw->width, CV_16UC1, raw->data.data());
     if (resize_color_to_depth_ && color.size() != depth.size()) {
       cv::Mat resized;
       cv::resize(color, resized, depth.size(), 0, 0, cv::INTER_LINEAR);
@@ -175,7 +206,7 @@ class SequenceSource final : public FrameSource {
       const uint8_t* c = color.ptr<uint8_t>(y);
       float* out = f.color.row(y);
       for (int x = 0; x < color.cols * 3; ++x) out[x] = c[x] * (1.0f / 255.0f);
-      const uint16_t* d = depth.ptr<uint16_t>(y);
+      const float* d = depth.ptr<float>(y);
       float* dm = f.depth_m.row(y);
       for (int x = 0; x < depth.cols; ++x) dm[x] = d[x] * inv_scale;
     }
@@ -212,6 +243,14 @@ Result<std::unique_ptr<FrameSource>> make_sequence_source(SequenceSpec spec,
     return error_at(spec.summary.root, "no frames found (expected a " + spec.summary.type + " dataset)");
 
   spec.summary.listed_frames = std::max(spec.summary.listed_frames, spec.frames.size());
+  if (options.stride > 1) {
+    // Frames keep their own timestamps and poses; only the served index is renumbered.
+    std::vector<FrameRecord> kept;
+    for (size_t i = 0; i < spec.frames.size(); i += static_cast<size_t>(options.stride))
+      kept.push_back(std::move(spec.frames[i]));
+    spec.summary.strided_frames = spec.frames.size() - kept.size();
+    spec.frames = std::move(kept);
+  }
   if (options.max_frames > 0 && spec.frames.size() > static_cast<size_t>(options.max_frames)) {
     spec.summary.truncated_frames = spec.frames.size() - options.max_frames;
     spec.frames.resize(options.max_frames);

@@ -226,11 +226,11 @@ Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const Dat
   spec.intrinsics_source = "the built-in TUM fr" + std::to_string(sequence) + " calibration";
   spec.depth_scale = kTumDepthScale;
   if (Status st = apply_cam_json(root, synthetic, &spec); !st) return st;
-  if (synthetic) {
-    const std::string mesh = join_path(root, "mesh.ply"), bounds = join_path(root, "bounds.json");
-    if (is_file(mesh)) spec.summary.mesh_path = mesh;
-    if (is_file(bounds)) spec.summary.bounds_path = bounds;
-  }
+  // bounds.json is read for any TUM-layout folder, so that a user's own recording can carry
+  // its scene box (docs/own-data.md); the mesh only for our generator's output.
+  const std::string mesh = join_path(root, "mesh.ply"), bounds = join_path(root, "bounds.json");
+  if (synthetic && is_file(mesh)) spec.summary.mesh_path = mesh;
+  if (is_file(bounds)) spec.summary.bounds_path = bounds;
   if (options.intrinsics) {
     spec.native_camera = *options.intrinsics;
     spec.intrinsics_source = "the intrinsics option";

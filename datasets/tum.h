@@ -36,9 +36,11 @@ std::vector<long> associate_nearest(const std::vector<double>& query_times,
 
 // A cam.json beside rgb.txt (see replica.h) overrides the built-in calibration and depth scale.
 // A folder whose name says no freiburg1/2/3 needs cam.json or options.intrinsics (an error
-// otherwise). Frames are served in timestamp order, whatever the order of rgb.txt.
-// `synthetic`: our generator's TUM-layout output; cam.json is required, mesh.ply / bounds.json
-// are recorded, and ground truth stays in the world frame of the mesh (never re-expressed
+// otherwise). Frames are served in timestamp order, whatever the order of rgb.txt. A bounds.json
+// beside rgb.txt (read_bounds_json) is recorded as the scene box, in the frame the served poses
+// are in (relative to the first frame unless tum_first_pose_identity is off).
+// `synthetic`: our generator's TUM-layout output; cam.json is required, mesh.ply is recorded,
+// and ground truth stays in the world frame of the mesh (never re-expressed
 // relative to the first frame).
 Result<std::unique_ptr<FrameSource>> open_tum(const std::string& root, const DatasetOptions& options,
                                               bool synthetic = false);

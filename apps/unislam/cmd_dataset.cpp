@@ -1,5 +1,7 @@
 // `unislam dataset info`: what a dataset folder holds as the loaders see it (type, frames,
-// camera, depth scale, ground truth, association drops, missing files), as a table or JSON.
+// camera, depth scale, ground truth, association drops, missing files), as a table or JSON,
+// after the dataset.* options of --config / --set. `unislam dataset init`: writes a user's
+// folder's cam.json (and its frame lists when missing), docs/own-data.md.
 #include <algorithm>
 #include <cstdio>
 #include <memory>
@@ -9,10 +11,13 @@
 #include <vector>
 
 #include "apps/unislam/commands.h"
+#include "core/config.h"
 #include "core/parallel.h"
 #include "core/progress.h"
 #include "core/status.h"
 #include "datasets/dataset.h"
+#include "datasets/dataset_config.h"
+#include "datasets/dataset_init.h"
 
 namespace unislam::app {
 namespace {
@@ -29,6 +34,8 @@ struct DatasetInfoOptions {
   bool json = false;
   bool check_all = false;
   double max_dt = 0.08;
+  std::string config;
+  std::vector<std::string> sets;
 };
 
 nlohmann::json camera_json(const PinholeCamera& c) {
@@ -78,6 +85,16 @@ int run_info(const DatasetInfoOptions& opt) {
   DatasetOptions options;
   options.allow_missing_files = true;  // list them instead of stopping at the first
   options.tum_max_time_diff_s = opt.max_dt;
+  // The dataset.* keys as `run` reads them, so that the camera shown is the one a run gets. A
+  // run's --config may be given whole: only its dataset.* keys concern the data.
+  Config cfg;
+  if (!opt.config.empty()) cfg = value_or_throw(Config::load(opt.config));
+  for (const auto& s : opt.sets) {
+    if (s.rfind("dataset.", 0) != 0)
+      throw InputError("--set " + s + ": dataset info takes dataset.* keys only (e.g. --set dataset.stride=2)");
+    ok_or_throw(cfg.set_from_string(s, "--set"));
+  }
+  ok_or_throw(apply_dataset_config(cfg, &options));
   auto opened = open_dataset(opt.path, opt.dataset, options);
   if (!opened) throw InputError(opened.status());
   const FrameSource& src = **opened;
@@ -142,6 +159,8 @@ int run_info(const DatasetInfoOptions& opt) {
   j["dropped_frames"] = sum.dropped_frames;
   j["dropped_no_depth"] = sum.dropped_no_depth;
   j["dropped_no_pose"] = sum.dropped_no_pose;
+  j["strided_frames"] = sum.strided_frames;
+  j["truncated_frames"] = sum.truncated_frames;
   j["first_timestamp"] = src.size() ? src.timestamp(0) : 0.0;
   j["last_timestamp"] = src.size() ? src.timestamp(src.size() - 1) : 0.0;
   j["first_pose"] = first;
@@ -172,7 +191,9 @@ int run_info(const DatasetInfoOptions& opt) {
       row("dropped frames", std::to_string(sum.dropped_frames) + " (no depth " +
                                 std::to_string(sum.dropped_no_depth) + ", no pose " +
                                 std::to_string(sum.dropped_no_pose) + ", within " +
-                                fmt("%g", opt.max_dt) + " s)");
+                                fmt("%g", options.tum_max_time_diff_s) + " s)");
+    if (sum.strided_frames > 0)
+      row("stride", std::to_string(options.stride) + " (" + std::to_string(sum.strided_frames) + " frames skipped)");
     row("time span", fmt("%.3f", j["first_timestamp"]) + " .. " + fmt("%.3f", j["last_timestamp"]) + " s");
     row("first pose", pose_text(first));
     row("last pose", pose_text(last));
@@ -199,8 +220,30 @@ int run_info(const DatasetInfoOptions& opt) {
   return kExitOk;
 }
 
+struct DatasetInitArgs {
+  DatasetInitOptions init;
+  bool json = false;
+};
+
+int run_init(const DatasetInitArgs& a) {
+  const DatasetInitResult r = value_or_throw(init_dataset(a.init));
+  if (a.json) {
+    nlohmann::json j = nlohmann::json::parse(r.cam_json_text);
+    std::printf("%s\n", nlohmann::json{{"cam_json", r.cam_json}, {"camera", j}, {"wrote_lists", r.wrote_lists},
+                                        {"frames", r.frames}, {"first_depth", r.first_depth}}
+                            .dump(2)
+                            .c_str());
+  } else {
+    std::printf("wrote %s (%zu frames, size checked against %s)\n%s", r.cam_json.c_str(), r.frames,
+                r.first_depth.c_str(), r.cam_json_text.c_str());
+    if (r.wrote_lists) std::printf("wrote rgb.txt and depth.txt (images paired in name order)\n");
+    std::printf("next: unislam dataset info --path %s\n", a.init.root.c_str());
+  }
+  return kExitOk;
+}
+
 CommandRegistrar reg({"dataset", [](CLI::App& app) -> std::function<int()> {
-  auto* sub = app.add_subcommand("dataset", "inspect dataset folders (replica, tum, scannet, synthetic)");
+  auto* sub = app.add_subcommand("dataset", "inspect dataset folders (replica, tum, scannet, synthetic) or set up your own");
   sub->require_subcommand(1);
   auto* info = sub->add_subcommand("info", "summarise a dataset folder as the loaders see it");
   auto opt = std::make_shared<DatasetInfoOptions>();
@@ -213,8 +256,34 @@ CommandRegistrar reg({"dataset", [](CLI::App& app) -> std::function<int()> {
                      " frames, else the first and the last; every listed file's existence and size is checked "
                      "either way)");
   info->add_option("--max-dt", opt->max_dt, "TUM association tolerance in seconds")->capture_default_str();
-  return [opt, info]() -> int {
+  info->add_option("--config", opt->config, "YAML config whose dataset.* keys apply (a run's config may be given)");
+  info->add_option("--set", opt->sets, "dataset option: --set dataset.stride=2 (dataset.* keys only)")->take_all();
+
+  auto* init = sub->add_subcommand(
+      "init", "write cam.json for your own RGB-D folder (rgb/ + depth/, or rgb.txt + depth.txt); docs/own-data.md");
+  auto ia = std::make_shared<DatasetInitArgs>();
+  PinholeCamera& c = ia->init.camera;
+  init->add_option("--path", ia->init.root, "dataset folder")->required();
+  init->add_option("--fx", c.fx, "focal length x in pixels")->required();
+  init->add_option("--fy", c.fy, "focal length y in pixels")->required();
+  init->add_option("--cx", c.cx, "principal point x in pixels")->required();
+  init->add_option("--cy", c.cy, "principal point y in pixels")->required();
+  init->add_option("--depth-scale", ia->init.depth_scale, "raw depth units per metre (RealSense 1000, TUM 5000)")
+      ->required();
+  init->add_option("--width", c.width, "image width (default: the first depth image's)");
+  init->add_option("--height", c.height, "image height (default: the first depth image's)");
+  init->add_option("--k1", c.distortion.k1, "radial distortion (OpenCV k1 k2 p1 p2 k3)")->capture_default_str();
+  init->add_option("--k2", c.distortion.k2, "radial distortion k2")->capture_default_str();
+  init->add_option("--p1", c.distortion.p1, "tangential distortion p1")->capture_default_str();
+  init->add_option("--p2", c.distortion.p2, "tangential distortion p2")->capture_default_str();
+  init->add_option("--k3", c.distortion.k3, "radial distortion k3")->capture_default_str();
+  init->add_option("--fps", ia->init.fps, "frame rate for the timestamps of generated rgb.txt / depth.txt")
+      ->capture_default_str();
+  init->add_flag("--force", ia->init.force, "overwrite an existing cam.json");
+  init->add_flag("--json", ia->json, "print one JSON object to stdout");
+  return [opt, info, ia, init]() -> int {
     if (info->parsed()) return run_info(*opt);
+    if (init->parsed()) return run_init(*ia);
     return kExitUsage;
   };
 }, /*order=*/40});

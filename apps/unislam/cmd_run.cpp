@@ -8,6 +8,7 @@
 #include "core/progress.h"
 #include "core/status.h"
 #include "datasets/dataset.h"
+#include "datasets/dataset_config.h"
 #include "datasets/prefetch.h"
 #include "slam/system/options.h"
 #include "slam/system/slam_system.h"
@@ -29,17 +30,20 @@ struct RunArgs {
 int run_command(const RunArgs& a) {
   if (a.list_keys) {
     for (const auto& [k, doc] : option_keys()) std::printf("%-40s %s\n", k.c_str(), doc.c_str());
+    for (const auto& [k, doc] : dataset_option_keys()) std::printf("%-40s %s\n", k.c_str(), doc.c_str());
     return kExitOk;
   }
   if (a.data.empty()) throw InputError("--data is required");
   if (a.frames < 0) throw InputError("--frames must be >= 0 (0 = all frames), got " + std::to_string(a.frames));
   if (a.threads < 0) throw InputError("--threads must be >= 0 (0 = all cores), got " + std::to_string(a.threads));
-  DatasetOptions dopt;
-  dopt.prefetch_frames = 0;
-  auto src = value_or_throw(open_dataset(a.data, a.dataset, dopt));
   Config cfg;
   if (!a.config.empty()) cfg = value_or_throw(Config::load(a.config));
   for (const auto& s : a.sets) ok_or_throw(cfg.set_from_string(s, "--set"));
+  // The dataset.* keys act on the frames before the SLAM sees them (datasets/dataset_config.h).
+  DatasetOptions dopt;
+  dopt.prefetch_frames = 0;
+  ok_or_throw(apply_dataset_config(cfg, &dopt));
+  auto src = value_or_throw(open_dataset(a.data, a.dataset, dopt));
   // The preset: --preset, else the config's `preset`, else paper. The family whose paper values
   // apply: the config's `dataset`, else the dataset's loader type.
   const std::string preset = !a.preset.empty() ? a.preset : value_or_throw(cfg.get_string("preset", "paper"));
@@ -90,7 +94,7 @@ CommandRegistrar reg({"run",
                                       "empty --out first when it holds another run (never a folder that "
                                       "holds no run)")
                             ->excludes(resume);
-                        sub->add_option("--set", a->sets, "override a config key: --set tracking.iterations=10")
+                        sub->add_option("--set", a->sets, "override a config key: --set tracking.iterations=10, --set dataset.stride=2")
                             ->take_all();
                         sub->add_flag("--list-keys", a->list_keys, "print every config key with its meaning");
                         return [a]() { return run_command(*a); };

@@ -225,8 +225,9 @@ TEST(DatasetsReplica, CamJsonNumberOverflowIsAnError) {
   test::write_text(dir.file("cam.json"), "{\"width\": 640, \"height\": 480, \"fx\": 1e400}");
   auto cam = read_cam_json(dir.file("cam.json"));
   ASSERT_FALSE(cam.ok());
+  // The key is named (issue 16: a non-finite value names the file and the key).
   EXPECT_EQ(cam.status().message(), dir.file("cam.json") +
-                                        ": invalid JSON (expected an object with width, height, fx, fy, cx, cy): "
+                                        ": key 'fx': number out of range (expected a finite number): "
                                         "[json.exception.out_of_range.406] number overflow parsing '1e400'");
 }
 
