@@ -55,9 +55,12 @@ std::string list_text(const std::string& what, const std::string& folder, const 
 }
 
 Status check_value(const char* option, double v, bool positive) {
-  if (!std::isfinite(v) || (positive && !(v > 0)))
+  if (!std::isfinite(v) || (positive && !(v > 0))) {
+    char got[32];
+    std::snprintf(got, sizeof(got), "%g", v);
     return Status::Error(std::string("option ") + option + ": expected a " + (positive ? "positive " : "") +
-                         "finite number, got " + std::to_string(v));
+                         "finite number, got " + got);
+  }
   return Status::Ok();
 }
 
