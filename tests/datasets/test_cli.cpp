@@ -2,6 +2,7 @@
 // fixtures hold, and exit code 1 with a message naming the file on bad input.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "tests/datasets/fixtures.h"
@@ -201,6 +202,107 @@ TEST(DatasetsCli, BadInputExitsOneNamingTheFolder) {
 }
 
 // `unislam synth`: the sensor variant's options are listed, checked and warned about.
+// A TUM-style folder named without "freiburg" (docs/own-data.md): colour and depth PNGs of the
+// coded fixture, rgb.txt / depth.txt, no cam.json.
+void write_own_folder(const std::string& root, int w, int h) {
+  std::filesystem::create_directories(root + "/rgb");
+  std::filesystem::create_directories(root + "/depth");
+  std::string rgb, depth;
+  for (int i = 0; i < 3; ++i) {
+    const std::string name = std::to_string(i) + ".png", t = std::to_string(i / 30.0);
+    ASSERT_TRUE(write_rgb8(root + "/rgb/" + name, test::uniform_rgb(w, h, i)).ok());
+    ASSERT_TRUE(write_u16(root + "/depth/" + name, test::coded_depth(w, h, i)).ok());
+    rgb += t + " rgb/" + name + "\n";
+    depth += t + " depth/" + name + "\n";
+  }
+  test::write_text(root + "/rgb.txt", rgb);
+  test::write_text(root + "/depth.txt", depth);
+}
+
+TEST(DatasetsCli, InitWritesCamJsonAndRefusesToOverwrite) {
+  TempDir dir("my_recording");
+  write_own_folder(dir.path(), 32, 24);
+  const std::string init = "dataset init --path " + dir.path() + " --fx 30 --fy 31 --cx 15.5 --cy 11.5 --depth-scale 1000";
+  ToolRun r = run_unislam(init + " --k1 0.05 --json");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["cam_json"], dir.file("cam.json"));
+  EXPECT_EQ(j["camera"]["width"], 32);
+  EXPECT_EQ(j["camera"]["k1"], 0.05);
+  EXPECT_EQ(j["frames"], 3);
+  r = run_unislam(init);
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: " + dir.file("cam.json") + ": already exists (pass --force to overwrite it)\n");
+  EXPECT_EQ(run_unislam(init + " --force").rc, 0);
+  // A required value missing is a usage error; a bad one, bad input.
+  EXPECT_EQ(run_unislam("dataset init --path " + dir.path() + " --fx 30 --fy 31 --cx 15.5 --cy 11.5").rc, 2);
+  r = run_unislam("dataset init --path " + dir.path() + " --fx 30 --fy -3 --cx 15.5 --cy 11.5 --depth-scale 1000 --force");
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: option --fy: expected a positive finite number, got -3\n");
+  // dataset info sees the folder through cam.json: type tum, its intrinsics and depth scale.
+  r = run_unislam("dataset info --json --path " + dir.path());
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto info = nlohmann::json::parse(r.out);
+  EXPECT_EQ(info["type"], "tum");
+  EXPECT_EQ(info["intrinsics_source"], dir.file("cam.json"));
+  EXPECT_EQ(info["intrinsics"]["fy"], 31.0);
+  EXPECT_EQ(info["depth_scale"], 1000.0);
+}
+
+TEST(DatasetsCli, InfoAppliesDatasetKeysFromSetAndConfig) {
+  TempDir dir("my_recording");
+  write_own_folder(dir.path(), 32, 24);
+  test::write_text(dir.file("cam.json"),
+                   "{\"width\": 32, \"height\": 24, \"fx\": 30, \"fy\": 30, \"cx\": 15.5, \"cy\": 11.5, "
+                   "\"k1\": 0.1, \"depth_scale\": 1000}\n");
+  test::write_text(dir.file("run.yaml"), "tracking:\n  iterations: 3\ndataset:\n  stride: 2\n");
+  ToolRun r = run_unislam("dataset info --json --path " + dir.path() + " --config " + dir.file("run.yaml") +
+                          " --set dataset.undistort=true --set dataset.resize_width=16 --set dataset.resize_height=12"
+                          " --set dataset.crop_edge=1 --set dataset.depth_scale=2000");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["frames"], 2);  // 0 and 2 of 3
+  EXPECT_EQ(j["strided_frames"], 1);
+  EXPECT_EQ(j["native_intrinsics"]["k1"], 0.1);
+  EXPECT_EQ(j["intrinsics"]["k1"], 0.0);  // undistorted
+  EXPECT_EQ(j["width"], 14);               // 16 - 2 x 1
+  EXPECT_EQ(j["intrinsics"]["fx"], 15.0);
+  EXPECT_EQ(j["intrinsics"]["cx"], (15.5 + 0.5) / 2 - 0.5 - 1);
+  EXPECT_EQ(j["depth_scale"], 2000.0);
+  r = run_unislam("dataset info --path " + dir.path() + " --set tracking.iterations=3");
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: --set tracking.iterations=3: dataset info takes dataset.* keys only (e.g. --set "
+                   "dataset.stride=2)\n");
+  r = run_unislam("dataset info --path " + dir.path() + " --set dataset.stride=-1");
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: --set: key 'dataset.stride' expected an integer >= 1 (1 = every frame), got '-1'\n");
+  // run reads the same keys: a typo stops it before any work.
+  r = run_unislam("run --data " + dir.path() + " --out " + dir.file("run") + " --set dataset.strde=2");
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_TRUE(Contains(r.err, "--set: unknown key 'dataset.strde' (expected one of dataset.width,")) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("run")));
+}
+
+TEST(DatasetsCli, OwnFolderBadCamJsonOrDepthSizeExitsOneNamingFileAndKey) {
+  TempDir dir("my_recording");
+  write_own_folder(dir.path(), 32, 24);
+  test::write_text(dir.file("cam.json"), "{\"width\": 32, \"height\": 24, \"fx\": 30, \"fy\": 30, \"cx\": 15.5}\n");
+  ToolRun r = run_unislam("--log-level warning dataset info --path " + dir.path());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: " + dir.file("cam.json") + ": missing key 'cy' (expected a number)\n");
+  test::write_text(dir.file("cam.json"),
+                   "{\"width\": 32, \"height\": 24, \"fx\": 30, \"fy\": 1e999, \"cx\": 15.5, \"cy\": 11.5}\n");
+  r = run_unislam("--log-level warning dataset info --path " + dir.path());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_TRUE(Contains(r.err, dir.file("cam.json") + ": key 'fy': number out of range (expected a finite number)"))
+      << r.err;
+  test::write_text(dir.file("cam.json"), test::cam_json(40, 24, 30, 30, 15.5, 11.5, 1000));
+  r = run_unislam("--log-level warning dataset info --path " + dir.path());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: " + dir.file("depth/0.png") + ": depth image is 32x24, expected 40x24 (width "
+                   "and height of " + dir.file("cam.json") + ")\n");
+}
+
 TEST(SynthCli, SensorVariantOptions) {
   const ToolRun help = run_unislam("synth --help");
   ASSERT_EQ(help.rc, 0);
