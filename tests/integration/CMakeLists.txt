@@ -13,3 +13,9 @@ unislam_add_test(test_integration_demo SOURCES test_demo.cpp DEPS nlohmann_json:
                  TIMEOUT 900)
 target_compile_definitions(test_integration_demo PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
 add_dependencies(test_integration_demo unislam)
+# docs/own-data.md's commands on a TUM-style folder without "freiburg" in its name: dataset init,
+# dataset info, run, eval traj, eval mesh, report.
+unislam_add_test(test_integration_own_data SOURCES test_own_data.cpp DEPS nlohmann_json::nlohmann_json
+                 LABELS integration TIMEOUT 600)
+target_compile_definitions(test_integration_own_data PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
+add_dependencies(test_integration_own_data unislam)
