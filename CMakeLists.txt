@@ -51,6 +51,9 @@ foreach(dir core datasets datasets/synth slam/field slam/render slam/tracking sl
   add_subdirectory(${dir})
 endforeach()
 
+# cmake --install: the tool, the libraries, their headers and find_package(unislam).
+include(cmake/install.cmake)
+
 if(UNISLAM_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

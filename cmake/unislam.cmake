@@ -36,11 +36,21 @@ target_compile_definitions(unislam_flags INTERFACE EIGEN_DONT_PARALLELIZE
                            UNISLAM_VERSION="${PROJECT_VERSION}")
 
 # unislam_add_library(NAME SOURCES a.cpp ... DEPS lib ... [PRIVATE_DEPS lib ...])
+# unislam_flags (warnings, -Werror, -march=native, sanitizers, EIGEN_DONT_PARALLELIZE) reaches
+# whatever links the library inside this build only: the installed targets carry none of it
+# (cmake/install.cmake, docs/architecture.md "Using the installed library"). Installed headers
+# keep their paths under include/unislam, so the headers' own includes ("core/status.h") and a
+# consumer's <unislam/core/status.h> both resolve.
 function(unislam_add_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(${name} STATIC ${ARG_SOURCES})
-  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(${name} PUBLIC unislam_flags ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                             $<INSTALL_INTERFACE:include> $<INSTALL_INTERFACE:include/unislam>)
+  target_link_libraries(${name} PUBLIC $<BUILD_INTERFACE:unislam_flags> ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  # For cmake/install.cmake: the library and the folder whose headers it owns.
+  file(RELATIVE_PATH folder "${PROJECT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}")
+  set_property(GLOBAL APPEND PROPERTY UNISLAM_LIBRARIES ${name})
+  set_property(GLOBAL APPEND PROPERTY UNISLAM_HEADER_FOLDERS ${folder})
 endfunction()
 
 # unislam_add_test(NAME SOURCES a.cpp ... DEPS lib ... [LABELS l ...] [TIMEOUT s])
