@@ -1,6 +1,6 @@
 # `cmake --install`: the unislam tool, every library made by unislam_add_library, their headers
-# under include/unislam/<folder>/, and a CMake package (unislamConfig.cmake, its version file and
-# the exported targets unislam::<library>) so that find_package(unislam) works. The build's own
+# under include/unislam/<folder>/, and a CMake package (the config file from
+# cmake/unislamConfig.cmake.in, its version file and the exported targets unislam::<library>) so that find_package(unislam) works. The build's own
 # flags stay out of the exported targets (cmake/unislam.cmake); docs/architecture.md, "Using the
 # installed library", shows a consumer.
 include(GNUInstallDirs)
