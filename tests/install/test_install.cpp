@@ -59,7 +59,7 @@ TEST_F(Install, InstallsToolLibrariesHeadersAndPackage) {
     EXPECT_EQ(find_files(prefix_, lib, "").size(), 1u) << lib;
   EXPECT_EQ(find_files(prefix_, "unislamConfig.cmake", "").size(), 1u);
   EXPECT_EQ(find_files(prefix_, "unislamConfigVersion.cmake", "").size(), 1u);
-  EXPECT_EQ(find_files(prefix_, "unislamTargets", ".cmake").size() >= 2, true);  // targets + per-config file
+  EXPECT_GE(find_files(prefix_, "unislamTargets", ".cmake").size(), 2u);  // targets + per-configuration file
   // The installed tool runs from the prefix.
   const ToolRun v = run_command(prefix_ + "/bin/unislam", "--version");
   EXPECT_EQ(v.rc, 0) << v.err;
