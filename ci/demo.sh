@@ -12,5 +12,5 @@ args=("$@")
 has_out=0
 for a in "${args[@]}"; do [ "$a" = "--out" ] && has_out=1; done
 if [ $has_out -eq 0 ]; then args=(--out "$root/demo-out" "${args[@]}"); fi
-report=$("$bin" demo "${args[@]}" | tail -n 1)
+report=$("$bin" demo "${args[@]}" | tail -n 1)  # the last line names report.html (report.md beside it)
 echo "demo report: $report"

@@ -2,7 +2,9 @@
 # Installs the build and test dependencies from Debian's packages. Idempotent: a machine that
 # already has them all skips apt entirely. Fails loudly (non-zero exit, apt's log on stderr).
 # --fuzz adds the fuzzing toolchain (clang 16, its sanitizer runtimes, libFuzzer and
-# llvm-symbolizer) that only ci/fuzz.sh needs; the other jobs never install it.
+# llvm-symbolizer) that only ci/fuzz.sh needs; the other jobs never install it. --browser adds
+# Debian's chromium and a font for the browser test of report.html (tests/integration/
+# test_browser.cpp); ci/test.sh passes it, ci/demo.sh does not.
 set -euo pipefail
 
 packages=(
@@ -14,7 +16,8 @@ packages=(
 for arg in "$@"; do
   case "$arg" in
     --fuzz) packages+=(clang-16 libclang-rt-16-dev libfuzzer-16-dev llvm-16) ;;
-    *) echo "install-deps: unknown argument '$arg' (expected --fuzz or nothing)" >&2; exit 1 ;;
+    --browser) packages+=(chromium fonts-dejavu-core) ;;
+    *) echo "install-deps: unknown argument '$arg' (expected --fuzz, --browser or nothing)" >&2; exit 1 ;;
   esac
 done
 

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The README's test command: installs dependencies, builds (tests and benchmarks, warnings as
-# errors) and runs the whole ctest suite, unit and integration.
+# errors) and runs the whole ctest suite, unit and integration. Chromium comes in only here
+# (install-deps.sh --browser), for the browser test of report.html.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-"$root/ci/install-deps.sh"
+"$root/ci/install-deps.sh" --browser
 "$root/ci/check-doc-citations.sh" --self-test  # before the build: a bad citation fails fast
 "$root/ci/check-doc-citations.sh"
 export BUILD_DIR=${BUILD_DIR:-$root/build}

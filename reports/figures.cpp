@@ -111,5 +111,19 @@ ImageU8 side_by_side(const std::vector<ImageU8>& images, int gap_px) {
   return image_from_bgr(out);
 }
 
+Result<LogColouredMap> colorize_log(const ImageF& map) {
+  std::vector<float> logs;
+  logs.reserve(map.data.size());
+  for (float x : map.data)
+    if (std::isfinite(x) && x > 0) logs.push_back(std::log10(x));
+  if (logs.empty()) return Status::Error("no positive finite value in the map");
+  std::sort(logs.begin(), logs.end());
+  float lo = logs[logs.size() / 100], hi = logs[logs.size() - 1 - logs.size() / 100];
+  if (!(hi > lo)) hi = lo + 1e-3f;  // a constant map: one colour, a valid range
+  ImageF lg = map;
+  for (float& x : lg.data) x = std::isfinite(x) && x > 0 ? std::log10(x) : lo;
+  return LogColouredMap{colorize(lg, lo, hi), std::pow(10.0, static_cast<double>(lo)),
+                        std::pow(10.0, static_cast<double>(hi))};
+}
 
 }  // namespace unislam

@@ -7,6 +7,7 @@
 #include "core/image.h"
 #include "core/image_io.h"
 #include "core/se3.h"
+#include "core/status.h"
 
 namespace unislam {
 
@@ -20,5 +21,15 @@ ImageU8 plot_trajectories_topdown(const std::vector<Vec3d>& gt_positions, const 
 ImageU8 side_by_side(const std::vector<ImageU8>& images, int gap_px = 4);
 
 // colorize() (a float map as a jet-coloured image) lives in core/image_io.h.
+
+// A float map (pixel or depth uncertainty) coloured on a log10 scale whose range is the data's
+// own: the 1st to the 99th percentile of its positive finite values (a fixed range shows a
+// converged map as one colour). Pixels <= 0 or non-finite take the low end. `scale` receives the
+// range (for the colour bar, reports/svg_plot.h). Error when no pixel is positive and finite.
+struct LogColouredMap {
+  ImageU8 image;
+  double lo = 0, hi = 0;  // the value range of the colours (lo > 0)
+};
+Result<LogColouredMap> colorize_log(const ImageF& map);
 
 }  // namespace unislam

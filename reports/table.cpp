@@ -1,6 +1,8 @@
 // ResultTable aggregation and writers.
 #include "reports/table.h"
 
+#include "reports/svg_plot.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -172,6 +174,33 @@ std::string ResultTable::to_latex() const {
   out += "\\bottomrule\n\\end{tabular}\n\\caption{" + latex_escape(caption_) + "}\n\\label{tab:" + id_ +
          "}\n\\end{table}\n";
   return out;
+}
+
+std::string ResultTable::to_html() const {
+  const auto cols = columns();
+  std::string out = "<table id=\"table-" + svg::escape(id_) + "\">\n<caption>" + svg::escape(caption_) +
+                    "</caption>\n<thead><tr><th></th>";
+  for (const auto& c : cols) out += "<th>" + svg::escape(c.name) + (c.lower_is_better ? " ↓" : " ↑") + "</th>";
+  out += "</tr></thead>\n<tbody>\n";
+  for (size_t r = 0; r < rows_.size(); ++r) {
+    out += "<tr><th>" + (rows_[r].reference ? "<i>" + svg::escape(rows_[r].label) + "</i> (paper)" : svg::escape(rows_[r].label)) +
+           "</th>";
+    for (size_t c = 0; c < cols.size(); ++c) {
+      const auto s = cell(r, c);
+      if (!s) {
+        out += "<td>-</td>";
+        continue;
+      }
+      std::string v = format(s->median, cols[c].decimals);
+      if (is_best(r, c)) v = "<b>" + v + "</b>";
+      if (s->count > 1)
+        v += " <sub>[" + format(s->min, cols[c].decimals) + ", " + format(s->max, cols[c].decimals) + "] n=" +
+             std::to_string(s->count) + "</sub>";
+      out += "<td>" + v + "</td>";
+    }
+    out += "</tr>\n";
+  }
+  return out + "</tbody>\n</table>\n";
 }
 
 std::string ResultTable::to_csv() const {

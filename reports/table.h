@@ -1,7 +1,7 @@
 // Result tables like the paper's: rows are methods or configurations, columns scenes (plus the
 // average) or metrics. Repeated runs of one cell are aggregated by their median, with the run
 // count and min-max kept (the paper reports the median of 5 runs); the best value of each
-// column is marked. Writers: Markdown, LaTeX (booktabs), CSV and JSON.
+// column is marked. Writers: Markdown, LaTeX (booktabs), HTML, CSV and JSON.
 #pragma once
 
 #include <optional>
@@ -53,6 +53,8 @@ class ResultTable {
 
   std::string to_markdown() const;
   std::string to_latex() const;
+  // A <table> (id "table-<id>", the caption as <caption>, best values bold), text escaped.
+  std::string to_html() const;
   std::string to_csv() const;
   std::string to_json() const;  // one JSON object
 

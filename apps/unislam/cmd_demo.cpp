@@ -1,9 +1,10 @@
 // `unislam demo`: the main job on the embedded default. Synthesises small scenes (clean and
 // degraded), runs the SLAM, scores each run under the co-slam protocol with the eval library's
 // pipelines (the functions and JSON writer behind `unislam eval ... --json`, so the metrics files
-// are exactly what a user gets), and writes DIR/report.md with the tables and pictures. Every
-// argument is checked before any work; the synthesised data is cached in DIR/data/ under a name
-// made of every option that shapes it; a step that fails (an evaluation, an empty mesh) still
+// are exactly what a user gets), and writes DIR/report.md with the tables and pictures and
+// DIR/report.html with the tables and the per-run plots (reports/html_report.h). Every argument
+// is checked before any work; the synthesised data is cached in DIR/data/ under a name made of
+// every option that shapes it; a step that fails (an evaluation, an empty mesh) still
 // leaves the report, and makes the demo exit 1.
 #include <algorithm>
 #include <chrono>
@@ -36,6 +37,7 @@
 #include "eval/result_json.h"
 #include "eval/traj_pipeline.h"
 #include "reports/figures.h"
+#include "reports/html_report.h"
 #include "reports/reference.h"
 #include "reports/run_report.h"
 #include "slam/system/options.h"
@@ -282,49 +284,32 @@ int demo_command(const DemoArgs& a) {
       if (n.find("_uncertainty.exr") != std::string::npos && n > unc_exr) unc_exr = n;
       if (n.find("_depth_std.exr") != std::string::npos && n > std_exr) std_exr = n;
     }
-    if (!unc_exr.empty()) {
-      auto m = read_exr(unc_exr);
+    // Both maps on a log scale over their own range (reports/figures.h colorize_log): a fixed
+    // range shows a converged map as one colour.
+    auto log_map = [&](const std::string& exr, const std::string& png, const std::string& what, double scale,
+                       const std::string& unit, const std::string& caption) {
+      if (exr.empty()) return;
+      auto m = read_exr(exr);
       if (!m) {
-        failed.push_back("uncertainty figure of " + v.name + ": " + m.status().message());
-      } else {
-        // Log scale: a converged map has (1 - p)^2 far below the 1e-2 confidence threshold.
-        ImageF lg = *m;
-        float peak = 0;
-        for (float& x : lg.data) {
-          peak = std::max(peak, x);
-          x = std::log10(std::max(x, 1e-8f));
-        }
-        ok_or_throw(write_rgb8(fig + "/" + v.name + "_uncertainty.png", colorize(lg, -8.0f, 0.0f)));
-        char note[96];
-        std::snprintf(note, sizeof(note), " (largest value here %.1e)", peak);
-        figures_md += "Pixel uncertainty (1 - p)^2 at the same frame, log scale from 1e-8 (blue) to 1 (red); the "
-                      "confidence mask drops pixels above 1e-2" + std::string(note) +
-                      ":\n\n![uncertainty](figures/" + v.name + "_uncertainty.png)\n\n";
+        failed.push_back(what + " figure of " + v.name + ": " + m.status().message());
+        return;
       }
-    }
-    if (!std_exr.empty()) {
-      auto m = read_exr(std_exr);
-      if (!m) {
-        failed.push_back("depth uncertainty figure of " + v.name + ": " + m.status().message());
-      } else {
-        // Colour range from the map itself (5th to 95th percentile), printed in the caption.
-        std::vector<float> v2;
-        for (float x : m->data)
-          if (std::isfinite(x)) v2.push_back(x);
-        float lo = 0, hi = 1;
-        if (!v2.empty()) {
-          std::sort(v2.begin(), v2.end());
-          lo = v2[v2.size() / 20];
-          hi = std::max(v2[v2.size() * 19 / 20], lo + 1e-4f);
-        }
-        ok_or_throw(write_rgb8(fig + "/" + v.name + "_depth_uncertainty.png", colorize(*m, lo, hi)));
-        char range[96];
-        std::snprintf(range, sizeof(range), "%.1f cm (blue) to %.1f cm (red)", 100 * lo, 100 * hi);
-        figures_md += "Depth uncertainty sqrt(sum w (d - t)^2) (supp. eq.) rendered from the model alone, " +
-                      std::string(range) + ":\n\n![depth uncertainty](figures/" + v.name +
-                      "_depth_uncertainty.png)\n\n";
+      for (float& x : m->data) x = static_cast<float>(x * scale);
+      auto c = colorize_log(*m);
+      if (!c) {
+        failed.push_back(what + " figure of " + v.name + ": " + exr + ": " + c.status().message());
+        return;
       }
-    }
+      ok_or_throw(write_rgb8(fig + "/" + v.name + png, c->image));
+      char range[96];
+      std::snprintf(range, sizeof(range), "%.1e%s (blue) to %.1e%s (red)", c->lo, unit.c_str(), c->hi, unit.c_str());
+      figures_md += caption + ", log scale over the map's 1st-99th percentile, " + std::string(range) + ":\n\n![" +
+                    what + "](figures/" + v.name + png + ")\n\n";
+    };
+    log_map(unc_exr, "_uncertainty.png", "uncertainty", 1.0, "",
+            "Pixel uncertainty (1 - p)^2 at the same frame (the confidence mask drops pixels above 1e-2)");
+    log_map(std_exr, "_depth_uncertainty.png", "depth uncertainty", 100.0, " cm",
+            "Depth uncertainty sqrt(sum w (d - t)^2) (supp. eq.) rendered from the model alone");
     auto gt = read_trajectory(data + "/traj.txt", TrajectoryFormat::kReplica);
     auto est = read_trajectory(run + "/traj.txt", TrajectoryFormat::kReplica);
     if (!gt || !est) {
@@ -371,7 +356,15 @@ int demo_command(const DemoArgs& a) {
       if (t.id() == "ref_replica_ate" || t.id() == "ref_replica_runtime") md += t.to_markdown() + "\n";
   }
   ok_or_throw(write_file_atomic(a.out + "/report.md", md));
-  std::printf("%s\n", (a.out + "/report.md").c_str());
+  // The same tables and the per-run plots as one page (reports/html_report.h).
+  HtmlReportOptions html;
+  html.title = "unislam demo report";
+  html.intro.push_back("Generated " + std::string(when) + " by `unislam demo --preset " + a.preset + "` (unislam " +
+                       UNISLAM_VERSION + "): the synthetic scene `" + a.scene + "` at " + a.size + ", " +
+                       std::to_string(a.frames) + " frames, seed " + std::to_string(a.seed) +
+                       ", clean and degraded. report.md holds the same tables with notes on the protocol.");
+  ok_or_throw(write_html_report(records, tables, a.out, html));
+  std::printf("%s\n%s\n", (a.out + "/report.md").c_str(), (a.out + "/report.html").c_str());
   if (!failed.empty()) {
     // The report is written with what there is; the exit status says it is incomplete.
     std::string list;
@@ -385,7 +378,7 @@ int demo_command(const DemoArgs& a) {
 CommandRegistrar reg({"demo",
                       [](CLI::App& app) -> std::function<int()> {
                         auto* sub = app.add_subcommand(
-                            "demo", "the main job: synthesise, run, evaluate (co-slam protocol) and write report.md");
+                            "demo", "the main job: synthesise, run, evaluate (co-slam protocol) and write report.md and report.html");
                         auto a = std::make_shared<DemoArgs>();
                         sub->add_option("--out", a->out, "output folder")->capture_default_str();
                         sub->add_option("--preset", a->preset, "fast|paper")->capture_default_str();

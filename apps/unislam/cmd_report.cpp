@@ -1,5 +1,6 @@
 // `unislam report`: tables like the paper's from run directories (stats.json + metrics/*.json),
 // or with --pareto the accuracy-against-speed study of a preset's configurations (reports/pareto.h).
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <sstream>
@@ -7,6 +8,7 @@
 #include "apps/unislam/commands.h"
 #include "core/fileutil.h"
 #include "core/status.h"
+#include "reports/html_report.h"
 #include "reports/pareto.h"
 #include "reports/reference.h"
 #include "reports/run_report.h"
@@ -46,8 +48,24 @@ int report_command(const ReportArgs& a) {
     auto ref = value_or_throw(reference_tables(a.reference));
     tables.insert(tables.end(), ref.begin(), ref.end());
   }
-  ok_or_throw(write_report_tables(tables, a.out, split_commas(a.formats)));
-  std::printf("%zu runs, %zu tables written to %s\n", runs.size(), tables.size(), a.out.c_str());
+  // html is the page (reports/html_report.h); the other formats are table files.
+  std::vector<std::string> formats = split_commas(a.formats);
+  for (const auto& f : formats)
+    if (f != "md" && f != "tex" && f != "csv" && f != "json" && f != "html")
+      throw InputError("--formats: unknown report format '" + f + "' (expected md, tex, csv, json or html)");
+  const auto html = std::find(formats.begin(), formats.end(), "html");
+  const bool want_html = html != formats.end();
+  formats.erase(std::remove(formats.begin(), formats.end(), "html"), formats.end());
+  ok_or_throw(write_report_tables(tables, a.out, formats));
+  if (want_html) {
+    HtmlReportOptions options;
+    options.intro.push_back(std::to_string(runs.size()) + " run(s) reported by `unislam report` (unislam " +
+                            UNISLAM_VERSION + "). Plots are drawn from each run's stats.json, metrics/traj.json and "
+                            "renders/ (docs/evaluation.md, \"report.html\").");
+    ok_or_throw(write_html_report(runs, tables, a.out, options));
+  }
+  std::printf("%zu runs, %zu tables written to %s%s\n", runs.size(), tables.size(), a.out.c_str(),
+              want_html ? " (with report.html)" : "");
   return kExitOk;
 }
 
@@ -63,12 +81,19 @@ CommandRegistrar reg({"report",
                             "completion ratio < 5 cm, then the conservative aggregate over scenes (minimum FPS and\n"
                             "CR, maximum ATE, accuracy and completion) and whether the label is on the ATE/FPS and\n"
                             "accuracy/FPS fronts (non-dominated). Every run needs stats.json totals.fps and\n"
-                            "metrics/traj.json (exit 1 naming the directory otherwise). ci/pareto.sh runs the sweep.");
+                            "metrics/traj.json (exit 1 naming the directory otherwise). ci/pareto.sh runs the sweep.\n\n"
+                            "With --formats html: report.html, one self-contained page (pictures in OUT/figures/)\n"
+                            "with every table and per run: the top-down trajectory aligned to ground truth and\n"
+                            "coloured by per-frame ATE, ATE over frames, image uncertainty over frames with local BA,\n"
+                            "LLCO and global BA marked beside the camera speed, tracking and mapping ms per frame,\n"
+                            "the rendered and input images, the uncertainty maps on a log scale, and the Pareto\n"
+                            "front when the runs have several labels. A plot whose data a run lacks is replaced by\n"
+                            "a note naming what is missing.");
                         auto a = std::make_shared<ReportArgs>();
                         sub->add_option("runs", a->runs, "run directories (stats.json, metrics/*.json)")->required();
                         sub->add_option("--out", a->out, "output folder")->capture_default_str();
                         auto* formats =
-                            sub->add_option("--formats", a->formats, "comma list of md, tex, csv, json")->capture_default_str();
+                            sub->add_option("--formats", a->formats, "comma list of md, tex, csv, json, html (report.html: the tables and per-run plots)")->capture_default_str();
                         auto* reference = sub->add_option("--reference", a->reference,
                                                           "append the paper's published tables for a dataset (replica)");
                         sub->add_flag("--pareto", a->pareto,

@@ -13,3 +13,9 @@ unislam_add_test(test_integration_demo SOURCES test_demo.cpp DEPS nlohmann_json:
                  TIMEOUT 900)
 target_compile_definitions(test_integration_demo PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
 add_dependencies(test_integration_demo unislam)
+# report.html of a tiny demo in headless chromium (ci/install-deps.sh --browser installs it):
+# no console errors, every image and SVG drawn, a screenshot that is not blank.
+unislam_add_test(test_integration_browser SOURCES test_browser.cpp DEPS unislam_core nlohmann_json::nlohmann_json
+                 LABELS integration TIMEOUT 600)
+target_compile_definitions(test_integration_browser PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
+add_dependencies(test_integration_browser unislam)

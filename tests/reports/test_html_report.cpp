@@ -1,0 +1,207 @@
+// report.html on small fake run directories: every table and each plot's <svg> is on the page,
+// the pictures are written beside it and referenced relatively, the per-frame ATE is the
+// trajectory evaluation's, data a run lacks is named in place of its plot, text is escaped, and
+// `unislam report --formats html` writes the page (and rejects an unknown format by name).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "core/fileutil.h"
+#include "core/image_io.h"
+#include "core/trajectory.h"
+#include "eval/result_json.h"
+#include "eval/traj_pipeline.h"
+#include "reports/html_report.h"
+#include "reports/run_report.h"
+#include "reports/svg_plot.h"
+#include "slam/system/run_stats.h"
+#include "tests/support/run_tool.h"
+#include "tests/support/temp_dir.h"
+
+namespace unislam {
+namespace {
+namespace fs = std::filesystem;
+
+size_t count(const std::string& s, const std::string& what) {
+  size_t n = 0;
+  for (size_t i = 0; (i = s.find(what, i)) != std::string::npos; i += what.size()) ++n;
+  return n;
+}
+
+class HtmlReport : public ::testing::Test {
+ protected:
+  // A run of `frames` frames: stats.json with per-frame uncertainty, times and BA events; with
+  // `full`, also ground truth, the estimate, metrics/traj.json from the trajectory evaluation
+  // and the renders (compare PNG, uncertainty EXRs).
+  std::string make_run(const std::string& name, const std::string& label, bool full) {
+    const std::string dir = root_ + "/" + name;
+    RunStats stats;
+    stats.label = label;
+    stats.dataset.root = "/data/" + name;
+    stats.summary.fps = 2.0;
+    for (int i = 0; i < kFrames; ++i) {
+      FrameStats f;
+      f.frame = static_cast<uint64_t>(i);
+      f.uncertainty = std::pow(10.0, -1.0 - i);
+      if (i > 0) f.tracking = TrackingStats{10, "", 1.0, 0.5, 20.0 + i, 100, 0, 0.0};
+      std::vector<MappingEvent> ev;
+      MappingEvent e;
+      e.ms = 30;
+      e.type = i == 0 ? MappingEventType::kInit : i == 2 ? MappingEventType::kLocalBa
+                                              : i == 3   ? MappingEventType::kLlco
+                                                         : MappingEventType::kGlobalBa;
+      if (i != 1) ev.push_back(e);
+      f.events = ev;
+      stats.frames.push_back(f);
+    }
+    EXPECT_TRUE(write_run_stats(dir + "/stats.json", stats).ok());
+    if (!full) return dir;
+    // Ground truth on a line along x, 0.1 m a frame; the estimate the same, rotated and shifted
+    // (the alignment undoes it), with frame 3 off by 5 cm in y (its ATE, before alignment spreads it).
+    Trajectory gt, est;
+    const SE3d offset = se3_from_quat_trans(Quatd(Eigen::AngleAxisd(0.3, Vec3d::UnitZ())), Vec3d(1, 2, 0.5));
+    for (int i = 0; i < kFrames; ++i) {
+      const SE3d g = se3_from_quat_trans(Quatd::Identity(), Vec3d(0.1 * i, 0.02 * i * i, 0.01 * i));
+      gt.world_from_cam.push_back(g);
+      gt.timestamps.push_back(i);
+      SE3d e = offset * g;
+      if (i == 3) e = offset * se3_from_quat_trans(Quatd::Identity(), g.translation() + Vec3d(0, 0.05, 0));
+      est.world_from_cam.push_back(e);
+      est.timestamps.push_back(i);
+    }
+    EXPECT_TRUE(write_trajectory(dir + "/gt.txt", gt, TrajectoryFormat::kReplica).ok());
+    EXPECT_TRUE(write_trajectory(dir + "/traj.txt", est, TrajectoryFormat::kReplica).ok());
+    auto r = eval::evaluate_trajectory_files({dir + "/gt.txt", dir + "/traj.txt", "replica", "replica"},
+                                             eval::TrajEvalProtocol{});
+    EXPECT_TRUE(r.ok()) << r.status().message();
+    ate_errors_ = r->evaluation.ate_errors_m;
+    EXPECT_TRUE(eval::write_result_json(dir + "/metrics/traj.json", eval::to_json(*r)).ok());
+    ImageU8 cmp(8, 4, 3, 100);
+    EXPECT_TRUE(ensure_dir(dir + "/renders/compare").ok());
+    EXPECT_TRUE(write_rgb8(dir + "/renders/compare/000004.png", cmp).ok());
+    EXPECT_TRUE(ensure_dir(dir + "/renders/exr").ok());
+    ImageF unc(4, 4, 1), dstd(4, 4, 1);
+    for (int p = 0; p < 16; ++p) {
+      unc.data[p] = static_cast<float>(std::pow(10.0, -8.0 + p * 0.4));
+      dstd.data[p] = 0.001f * static_cast<float>(p + 1);
+    }
+    EXPECT_TRUE(write_exr(dir + "/renders/exr/000004_uncertainty.exr", unc).ok());
+    EXPECT_TRUE(write_exr(dir + "/renders/exr/000004_depth_std.exr", dstd).ok());
+    return dir;
+  }
+  static constexpr int kFrames = 6;
+  const test::TempDir tmp_;
+  const std::string root_ = tmp_.path();
+  std::vector<double> ate_errors_;
+};
+
+TEST_F(HtmlReport, HoldsEveryTableAndEachPlot) {
+  std::vector<RunRecord> runs = {read_run_dir(make_run("full", "paper", true)).value(),
+                                 read_run_dir(make_run("bare", "fast <b>", false)).value()};
+  const auto tables = build_report_tables(runs);
+  ASSERT_GE(tables.size(), 2u);
+  const std::string out = root_ + "/out";
+  HtmlReportOptions opt;
+  opt.title = "test & report";
+  ASSERT_TRUE(write_html_report(runs, tables, out, opt).ok());
+  const std::string h = test::read_text_file(out + "/report.html");
+  EXPECT_EQ(h.rfind("<!DOCTYPE html>", 0), 0u);
+  EXPECT_NE(h.find("<title>test &amp; report</title>"), std::string::npos);
+  for (const auto& t : tables) EXPECT_NE(h.find("<table id=\"table-" + t.id() + "\">"), std::string::npos) << t.id();
+  // Full run: trajectory, ATE, uncertainty, speed, timing, two map colour bars; bare run:
+  // uncertainty and timing (it has stats.json only).
+  EXPECT_EQ(count(h, "<svg "), 7u + 2u);
+  for (const char* title : {"Trajectory, top-down", "ATE over frames", "Image uncertainty and mapping events",
+                            "Camera speed (ground truth)", "Time per frame"})
+    EXPECT_EQ(count(h, std::string(">") + title), std::string(title) == "Time per frame" ||
+                                                          std::string(title) == "Image uncertainty and mapping events"
+                                                      ? 2u
+                                                      : 1u)
+        << title;
+  for (const char* legend : {">local BA</text>", ">LLCO</text>", ">global BA</text>", ">tracking</text>",
+                             ">mapping</text>", ">ground truth</text>"})
+    EXPECT_NE(h.find(legend), std::string::npos) << legend;
+  // Pictures beside the page, referenced relatively.
+  for (const char* f : {"run1-full-paper_render.png", "run1-full-paper_uncertainty.png",
+                        "run1-full-paper_depth_std.png"}) {
+    EXPECT_TRUE(fs::exists(out + "/figures/" + f)) << f;
+    EXPECT_NE(h.find(std::string("<img src=\"figures/") + f + "\""), std::string::npos) << f;
+  }
+  // The maps' log scales span their data's 1st-99th percentile: 1e-8 .. 1e-2 for the
+  // uncertainty (16 values, 10^(-8 + 0.4 p)), 0.1 .. 1.6 cm for the depth.
+  EXPECT_NE(h.find("(1e-08 to 0.01 )"), std::string::npos);
+  EXPECT_NE(h.find("(0.1 to 1.6 cm)"), std::string::npos);
+  // The bare run says what it lacks, in place of each plot.
+  EXPECT_NE(h.find("Not shown: trajectory and ATE plots: no " + root_ + "/bare/metrics/traj.json"),
+            std::string::npos);
+  EXPECT_NE(h.find("Not shown: camera speed: needs the ground truth of metrics/traj.json"), std::string::npos);
+  EXPECT_NE(h.find("Not shown: rendered and input images: no PNG in " + root_ + "/bare/renders/compare"),
+            std::string::npos);
+  EXPECT_NE(h.find("Not shown: Pixel uncertainty (1 - p)^2: no *_uncertainty.exr in " + root_ + "/bare/renders/exr"),
+            std::string::npos);
+  // Two labels, but the bare run has no ATE: no Pareto study, said so.
+  EXPECT_NE(h.find("Not shown: the runs do not form a Pareto study: "), std::string::npos);
+  // The label is escaped wherever it appears.
+  EXPECT_EQ(h.find("fast <b>"), std::string::npos);
+  EXPECT_NE(h.find("fast &lt;b&gt;"), std::string::npos);
+}
+
+TEST_F(HtmlReport, PerFrameAteIsTheTrajectoryEvaluations) {
+  std::vector<RunRecord> runs = {read_run_dir(make_run("full", "paper", true)).value()};
+  const std::string out = root_ + "/out";
+  auto h = html_report(runs, build_report_tables(runs), out, {});
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  ASSERT_EQ(ate_errors_.size(), static_cast<size_t>(kFrames));
+  // The largest error is frame 3's (the perturbed pose); the page names it and the RMSE as the
+  // evaluation computed them.
+  const auto worst = std::max_element(ate_errors_.begin(), ate_errors_.end());
+  EXPECT_EQ(worst - ate_errors_.begin(), 3);
+  EXPECT_GT(*worst, 0.02);
+  double sq = 0;
+  for (double e : ate_errors_) sq += e * e;
+  const std::string expected = "(RMSE " + svg::tick_label(100 * std::sqrt(sq / kFrames)) + " cm, largest " +
+                               svg::tick_label(100 * *worst) + " cm at frame 3)";
+  EXPECT_NE(h->find(expected), std::string::npos) << expected;
+  EXPECT_NE(h->find(">ATE [cm]</text>"), std::string::npos);
+}
+
+TEST_F(HtmlReport, AnUnusableTrajectoryFileIsNamedInPlaceOfThePlot) {
+  const std::string dir = make_run("full", "paper", true);
+  // metrics/traj.json as an older tool wrote it: the result only, no inputs or options.
+  ASSERT_TRUE(write_file_atomic(dir + "/metrics/traj.json", R"({"result": {"ate_m": {"rmse": 0.01}}})").ok());
+  std::vector<RunRecord> runs = {read_run_dir(dir).value()};
+  auto h = html_report(runs, build_report_tables(runs), root_ + "/out", {});
+  ASSERT_TRUE(h.ok());
+  EXPECT_NE(h->find("Not shown: trajectory and ATE plots: " + dir +
+                    "/metrics/traj.json: expected inputs (gt, est) and options of `unislam eval traj --json`"),
+            std::string::npos);
+  // The ground-truth file gone: the evaluation's own error, naming it.
+  make_run("full", "paper", true);
+  fs::remove(dir + "/gt.txt");
+  auto h2 = html_report(runs, build_report_tables(runs), root_ + "/out", {});
+  ASSERT_TRUE(h2.ok());
+  EXPECT_NE(h2->find("Not shown: trajectory and ATE plots: "), std::string::npos);
+  EXPECT_NE(h2->find(dir + "/gt.txt"), std::string::npos);
+  // The other plots are still drawn.
+  EXPECT_NE(h2->find(">Time per frame</text>"), std::string::npos);
+}
+
+TEST_F(HtmlReport, ReportCommandWritesThePage) {
+  const std::string run = make_run("full", "paper", true);
+  const std::string out = root_ + "/out";
+  const auto r = test::run_unislam("report " + run + " --out " + out + " --formats md,html");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(fs::exists(out + "/tables.md"));
+  EXPECT_FALSE(fs::exists(out + "/tables.csv"));
+  EXPECT_TRUE(fs::exists(out + "/report.html"));
+  EXPECT_NE(r.out.find("(with report.html)"), std::string::npos);
+  const auto bad = test::run_unislam("report " + run + " --out " + out + " --formats md,pdf");
+  EXPECT_EQ(bad.rc, 1);
+  EXPECT_NE(bad.err.find("--formats: unknown report format 'pdf' (expected md, tex, csv, json or html)"),
+            std::string::npos)
+      << bad.err;
+}
+
+}  // namespace
+}  // namespace unislam
