@@ -26,6 +26,9 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const Rgb kBlue{31, 119, 180}, kOrange{255, 127, 14}, kGreen{44, 160, 44}, kRed{214, 39, 40}, kPurple{148, 103, 189},
     kGrey{110, 110, 110}, kBlack{20, 20, 20};
 
+// Display height of the map and render pictures (any image size reads at the same scale).
+constexpr int kMapHeightPx = 240;
+
 std::string missing(const std::string& what) { return "<p class=\"missing\">Not shown: " + escape(what) + "</p>\n"; }
 
 std::string figure(const std::string& body, const std::string& caption) {
@@ -281,11 +284,12 @@ std::string map_figure(const RunRecord& r, const std::string& out_dir, const std
   const std::string rel = "figures/" + name + "_" + stem + ".png";
   const Status s = write_rgb8(out_dir + "/" + rel, c->image);
   if (!s) return missing(what + ": " + s.message());
-  const int h = std::max(120, c->image.height);
-  const std::string bar = svg::colour_bar(svg::ColourScale{c->lo, c->hi, true}, unit, h);
+  // Shown kMapHeightPx tall (CSS), the colour bar as tall.
+  const std::string bar = svg::colour_bar(svg::ColourScale{c->lo, c->hi, true}, unit, kMapHeightPx + 26);
   return figure("<div class=\"map\">" + img(rel, what) + bar + "</div>\n",
                 what + " at " + fs::path(exr).stem().string() + ", log scale over the map's 1st-99th percentile (" +
-                    svg::tick_label(c->lo) + " to " + svg::tick_label(c->hi) + " " + unit + ").");
+                    svg::tick_label(c->lo) + " to " + svg::tick_label(c->hi) + (unit.empty() ? "" : " " + unit) +
+                    ").");
 }
 
 std::string run_section(size_t index, const RunRecord& r, const std::string& out_dir) {
@@ -315,7 +319,8 @@ std::string run_section(size_t index, const RunRecord& r, const std::string& out
     h += figure("<div class=\"stack\">" + pair + "</div>\n",
                 "Image uncertainty per frame (the schedule's value) with local BA, LLCO and global BA marked, "
                 "beside the ground-truth camera speed.");
-    h += figure(timing_plot(f), "Tracking and mapping time per frame, stacked (stats.json frames).");
+    h += figure(timing_plot(f), "Tracking and mapping time per frame, stacked (stats.json frames; the first "
+                                "frame's mapping is the map's initialisation).");
   } else {
     h += missing("per-frame plots: " + stats.status().message());
   }
@@ -365,13 +370,15 @@ std::string pareto_section(const std::vector<RunRecord>& runs) {
          names + "</ul>\n</section>\n";
 }
 
-const char* kStyle =
+const std::string kStyle =
     "body{font-family:sans-serif;margin:1.5em auto;max-width:1250px;color:#222}"
     "table{border-collapse:collapse;margin:0.8em 0 1.6em}caption{text-align:left;font-weight:bold;padding:0.3em 0}"
     "td,th{border:1px solid #ccc;padding:0.25em 0.6em}td{text-align:right}thead th{background:#f0f0f0}"
     "figure{display:inline-block;vertical-align:top;margin:0.4em}figcaption{font-size:0.85em;max-width:560px}"
     ".stack{display:flex;flex-direction:column}.map{display:flex;align-items:flex-start}"
-    "img{max-width:640px;image-rendering:pixelated;min-width:240px}"
+    "img{height:" + std::to_string(kMapHeightPx) + "px;width:auto;image-rendering:pixelated}"
+    ".map img{margin-top:18px}"
+    ".caption{font-weight:bold;margin:1em 0 0.2em}table{margin-top:0}"
     ".missing{color:#a33;font-style:italic}small{color:#666;font-weight:normal}";
 
 }  // namespace

@@ -156,15 +156,23 @@ std::vector<double> linear_ticks(double lo, double hi, int target) {
 std::vector<double> log_ticks(double lo, double hi) {
   std::vector<double> out;
   if (!(lo > 0) || !(hi > lo) || !std::isfinite(hi)) return out;
-  for (int e = static_cast<int>(std::ceil(std::log10(lo) - 1e-9)); e <= std::floor(std::log10(hi) + 1e-9); ++e)
-    out.push_back(std::pow(10.0, e));
-  if (out.empty()) out = {lo, hi};
+  const int first = static_cast<int>(std::ceil(std::log10(lo) - 1e-9));
+  const int last = static_cast<int>(std::floor(std::log10(hi) + 1e-9));
+  if (last - first + 1 < 2) {
+    // Less than two decades inside: round linear values (all positive) label the range instead.
+    for (double t : linear_ticks(lo, hi, 4))
+      if (t > 0) out.push_back(t);
+    return out;
+  }
+  // At most about 7 labels: every k-th power of ten over a wide range.
+  const int step = (last - first) / 7 + 1;
+  for (int e = first; e <= last; e += step) out.push_back(std::pow(10.0, e));
   return out;
 }
 
 std::string tick_label(double v) {
   char b[32];
-  std::snprintf(b, sizeof(b), "%.3g", v);
+  std::snprintf(b, sizeof(b), "%.4g", v);
   return b;
 }
 

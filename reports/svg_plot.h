@@ -30,11 +30,11 @@ struct ColourScale {
 };
 
 // Round tick values covering [lo, hi] (steps 1, 2 or 5 times a power of ten, about `target`
-// of them); for a log axis the powers of ten inside [lo, hi] (lo > 0), or the range ends when
-// none lies inside.
+// of them); for a log axis the powers of ten inside [lo, hi] (lo > 0), every k-th one when
+// there are more than 7, or round linear values when fewer than two lie inside.
 std::vector<double> linear_ticks(double lo, double hi, int target = 5);
 std::vector<double> log_ticks(double lo, double hi);
-// A tick label: "%g" with 3 significant digits (log axes: "1e-05" style for small and large).
+// A tick label: "%g" with 4 significant digits ("0.0001", "5000", "1e-05", "1.235e+04").
 std::string tick_label(double v);
 
 // The drawing area of a plot in pixels: x grows right, y grows down (SVG).

@@ -178,8 +178,10 @@ std::string ResultTable::to_latex() const {
 
 std::string ResultTable::to_html() const {
   const auto cols = columns();
-  std::string out = "<table id=\"table-" + svg::escape(id_) + "\">\n<caption>" + svg::escape(caption_) +
-                    "</caption>\n<thead><tr><th></th>";
+  // The caption as a paragraph before the table: a <caption> wraps at the table's width, which
+  // for a one-column table is a narrow strip.
+  std::string out = "<p class=\"caption\">" + svg::escape(caption_) + "</p>\n<table id=\"table-" + svg::escape(id_) +
+                    "\">\n<thead><tr><th></th>";
   for (const auto& c : cols) out += "<th>" + svg::escape(c.name) + (c.lower_is_better ? " ↓" : " ↑") + "</th>";
   out += "</tr></thead>\n<tbody>\n";
   for (size_t r = 0; r < rows_.size(); ++r) {

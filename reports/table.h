@@ -53,7 +53,8 @@ class ResultTable {
 
   std::string to_markdown() const;
   std::string to_latex() const;
-  // A <table> (id "table-<id>", the caption as <caption>, best values bold), text escaped.
+  // A paragraph with the caption (class "caption") and a <table> (id "table-<id>", best values
+  // bold), text escaped.
   std::string to_html() const;
   std::string to_csv() const;
   std::string to_json() const;  // one JSON object

@@ -130,7 +130,7 @@ TEST_F(HtmlReport, HoldsEveryTableAndEachPlot) {
   }
   // The maps' log scales span their data's 1st-99th percentile: 1e-8 .. 1e-2 for the
   // uncertainty (16 values, 10^(-8 + 0.4 p)), 0.1 .. 1.6 cm for the depth.
-  EXPECT_NE(h.find("(1e-08 to 0.01 )"), std::string::npos);
+  EXPECT_NE(h.find("(1e-08 to 0.01)"), std::string::npos);
   EXPECT_NE(h.find("(0.1 to 1.6 cm)"), std::string::npos);
   // The bare run says what it lacks, in place of each plot.
   EXPECT_NE(h.find("Not shown: trajectory and ATE plots: no " + root_ + "/bare/metrics/traj.json"),

@@ -164,10 +164,15 @@ TEST(SvgPlot, TicksAreRoundAndCoverTheRange) {
   for (size_t i = 0; i < t.size(); ++i) EXPECT_NEAR(t[i], 0.2 * static_cast<double>(i), 1e-12);
   EXPECT_EQ(svg::linear_ticks(-3, 27, 5), (std::vector<double>{0, 5, 10, 15, 20, 25}));
   EXPECT_EQ(svg::log_ticks(2e-5, 0.5), (std::vector<double>{1e-4, 1e-3, 1e-2, 1e-1}));
-  EXPECT_EQ(svg::log_ticks(2, 3), (std::vector<double>{2, 3}));  // no power of ten inside: the ends
+  // Fewer than two powers of ten inside: round linear values; many decades: every k-th.
+  const std::vector<double> within = svg::log_ticks(7.9, 17.7);
+  ASSERT_EQ(within.size(), 5u);
+  for (size_t i = 0; i < within.size(); ++i) EXPECT_NEAR(within[i], 8.0 + 2.0 * static_cast<double>(i), 1e-12);
+  EXPECT_EQ(svg::log_ticks(1e-14, 0.1), (std::vector<double>{1e-14, 1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-2}));
   EXPECT_TRUE(svg::linear_ticks(1, 1).empty());
   EXPECT_EQ(svg::tick_label(0.0001), "0.0001");
-  EXPECT_EQ(svg::tick_label(12345), "1.23e+04");
+  EXPECT_EQ(svg::tick_label(12345), "1.234e+04");
+  EXPECT_EQ(svg::tick_label(5000), "5000");
 }
 
 TEST(SvgPlot, TextIsEscaped) {
