@@ -3,8 +3,8 @@
 # already has them all skips apt entirely. Fails loudly (non-zero exit, apt's log on stderr).
 # --fuzz adds the fuzzing toolchain (clang 16, its sanitizer runtimes, libFuzzer and
 # llvm-symbolizer) that only ci/fuzz.sh needs; the other jobs never install it. --browser adds
-# Debian's chromium and a font for the browser test of report.html (tests/integration/
-# test_browser.cpp); ci/test.sh passes it, ci/demo.sh does not.
+# Debian's chromium and a font for the browser test of report.html
+# (tests/integration/test_browser.cpp); ci/test.sh passes it, ci/demo.sh does not.
 set -euo pipefail
 
 packages=(
