@@ -68,8 +68,12 @@ window.addEventListener('load', function () {
 </script>
 )";
 
+// UNISLAM_CHROMIUM when set (checked to be an executable file), else chromium on the PATH, else "".
 std::string chromium_binary() {
-  if (const char* e = std::getenv("UNISLAM_CHROMIUM"); e && *e) return e;
+  if (const char* e = std::getenv("UNISLAM_CHROMIUM"); e && *e) {
+    const test::ToolRun r = test::run_command("/bin/sh", std::string("-c 'test -f \"$0\" -a -x \"$0\"' '") + e + "'");
+    return r.rc == 0 ? e : "";
+  }
   const test::ToolRun r = test::run_command("/bin/sh", "-c 'command -v chromium'");
   std::string path = r.out;
   while (!path.empty() && (path.back() == '\n' || path.back() == ' ')) path.pop_back();
@@ -99,7 +103,7 @@ size_t count(const std::string& s, const std::string& what) {
 
 TEST(Browser, DemoReportRendersInChromium) {
   const std::string bin = chromium_binary();
-  ASSERT_FALSE(bin.empty()) << "chromium not found: the browser test of report.html needs Debian's chromium. "
+  ASSERT_FALSE(bin.empty()) << "chromium not found (nor an executable UNISLAM_CHROMIUM): the browser test of report.html needs Debian's chromium. "
                                "Install it with `apt-get install -y chromium` (or `ci/install-deps.sh --browser`, "
                                "as ci/test.sh does), or set UNISLAM_CHROMIUM to a chromium binary.";
   test::TempDir dir;

@@ -187,6 +187,25 @@ TEST_F(HtmlReport, AnUnusableTrajectoryFileIsNamedInPlaceOfThePlot) {
   EXPECT_NE(h2->find(">Time per frame</text>"), std::string::npos);
 }
 
+TEST_F(HtmlReport, RunsOfSeveralLabelsGetTheParetoFront) {
+  // Same data, two labels: equal points do not dominate each other, so both are on the front.
+  std::vector<RunRecord> runs = {read_run_dir(make_run("a", "paper", true)).value(),
+                                 read_run_dir(make_run("b", "fast", true)).value()};
+  for (auto& r : runs) r.scene = "room";  // one scene, as the demo names its runs
+  auto h = html_report(runs, build_report_tables(runs), root_ + "/out", {});
+  ASSERT_TRUE(h.ok());
+  const size_t pareto = h->find("<section id=\"pareto\">");
+  ASSERT_NE(pareto, std::string::npos);
+  const std::string section = h->substr(pareto);
+  EXPECT_EQ(count(section, "<svg "), 1u);
+  EXPECT_NE(section.find(">ATE against FPS (conservative over scenes)</text>"), std::string::npos);
+  EXPECT_EQ(count(section, "(on the front)"), 2u);
+  EXPECT_NE(section.find("<li>paper: 2 FPS, "), std::string::npos);
+  // One section per run, each with its own pictures.
+  EXPECT_TRUE(fs::exists(root_ + "/out/figures/run1-room-paper_render.png"));
+  EXPECT_TRUE(fs::exists(root_ + "/out/figures/run2-room-fast_render.png"));
+}
+
 TEST_F(HtmlReport, ReportCommandWritesThePage) {
   const std::string run = make_run("full", "paper", true);
   const std::string out = root_ + "/out";
