@@ -424,7 +424,8 @@ std::string Plot::svg() const {
       const double y = ly + 14 + 16.0 * static_cast<double>(i);
       const std::string c = hex(e.colour);
       if (e.kind == 1) {
-        s += "<rect x=\"" + num(lx + 6) + "\" y=\"" + num(y - 8) + "\" width=\"18\" height=\"9\" fill=\"" + c + "\"/>\n";
+        s += "<rect x=\"" + num(lx + 6) + "\" y=\"" + num(y - 8) + "\" width=\"18\" height=\"9\" fill=\"" + c +
+             "\"/>\n";
       } else if (e.kind == 2) {
         s += "<circle cx=\"" + num(lx + 15) + "\" cy=\"" + num(y - 4) + "\" r=\"4\" fill=\"" + c + "\"/>\n";
       } else {

@@ -180,13 +180,13 @@ std::string ResultTable::to_html() const {
   const auto cols = columns();
   // The caption as a paragraph before the table: a <caption> wraps at the table's width, which
   // for a one-column table is a narrow strip.
-  std::string out = "<p class=\"caption\">" + svg::escape(caption_) + "</p>\n<table id=\"table-" + svg::escape(id_) +
-                    "\">\n<thead><tr><th></th>";
+  std::string out = "<p class=\"caption\">" + svg::escape(caption_) + "</p>\n<table id=\"table-" +
+                    svg::escape(id_) + "\">\n<thead><tr><th></th>";
   for (const auto& c : cols) out += "<th>" + svg::escape(c.name) + (c.lower_is_better ? " ↓" : " ↑") + "</th>";
   out += "</tr></thead>\n<tbody>\n";
   for (size_t r = 0; r < rows_.size(); ++r) {
-    out += "<tr><th>" + (rows_[r].reference ? "<i>" + svg::escape(rows_[r].label) + "</i> (paper)" : svg::escape(rows_[r].label)) +
-           "</th>";
+    const std::string label = svg::escape(rows_[r].label);
+    out += "<tr><th>" + (rows_[r].reference ? "<i>" + label + "</i> (paper)" : label) + "</th>";
     for (size_t c = 0; c < cols.size(); ++c) {
       const auto s = cell(r, c);
       if (!s) {

@@ -378,7 +378,9 @@ int demo_command(const DemoArgs& a) {
 CommandRegistrar reg({"demo",
                       [](CLI::App& app) -> std::function<int()> {
                         auto* sub = app.add_subcommand(
-                            "demo", "the main job: synthesise, run, evaluate (co-slam protocol) and write report.md and report.html");
+                            "demo",
+                            "the main job: synthesise, run, evaluate (co-slam protocol) and write report.md and "
+                            "report.html");
                         auto a = std::make_shared<DemoArgs>();
                         sub->add_option("--out", a->out, "output folder")->capture_default_str();
                         sub->add_option("--preset", a->preset, "fast|paper")->capture_default_str();

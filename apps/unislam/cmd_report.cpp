@@ -93,7 +93,10 @@ CommandRegistrar reg({"report",
                         sub->add_option("runs", a->runs, "run directories (stats.json, metrics/*.json)")->required();
                         sub->add_option("--out", a->out, "output folder")->capture_default_str();
                         auto* formats =
-                            sub->add_option("--formats", a->formats, "comma list of md, tex, csv, json, html (report.html: the tables and per-run plots)")->capture_default_str();
+                            sub->add_option("--formats", a->formats,
+                                            "comma list of md, tex, csv, json, html (report.html: the tables and "
+                                            "per-run plots)")
+                                ->capture_default_str();
                         auto* reference = sub->add_option("--reference", a->reference,
                                                           "append the paper's published tables for a dataset (replica)");
                         sub->add_flag("--pareto", a->pareto,

@@ -103,7 +103,8 @@ size_t count(const std::string& s, const std::string& what) {
 
 TEST(Browser, DemoReportRendersInChromium) {
   const std::string bin = chromium_binary();
-  ASSERT_FALSE(bin.empty()) << "chromium not found (nor an executable UNISLAM_CHROMIUM): the browser test of report.html needs Debian's chromium. "
+  ASSERT_FALSE(bin.empty()) << "chromium not found (nor an executable UNISLAM_CHROMIUM): the browser test of "
+                               "report.html needs Debian's chromium. "
                                "Install it with `apt-get install -y chromium` (or `ci/install-deps.sh --browser`, "
                                "as ci/test.sh does), or set UNISLAM_CHROMIUM to a chromium binary.";
   test::TempDir dir;
