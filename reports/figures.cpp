@@ -123,7 +123,7 @@ Result<LogColouredMap> colorize_log(const ImageF& map) {
   ImageF lg = map;
   for (float& x : lg.data) x = std::isfinite(x) && x > 0 ? std::log10(x) : lo;
   return LogColouredMap{colorize(lg, lo, hi), std::pow(10.0, static_cast<double>(lo)),
-                        std::pow(10.0, static_cast<double>(hi))};
+                        std::pow(10.0, static_cast<double>(hi)), map.data.size() - logs.size()};
 }
 
 }  // namespace unislam

@@ -29,6 +29,9 @@ ImageU8 side_by_side(const std::vector<ImageU8>& images, int gap_px = 4);
 struct LogColouredMap {
   ImageU8 image;
   double lo = 0, hi = 0;  // the value range of the colours (lo > 0)
+  // Pixels <= 0 or non-finite (drawn at the low end): a converged uncertainty map is mostly
+  // exact zeros, which a caption should say rather than let the colour suggest a value.
+  size_t not_positive = 0;
 };
 Result<LogColouredMap> colorize_log(const ImageF& map);
 

@@ -218,6 +218,11 @@ std::string speed_plot(const AlignedTrajectory& t, double x_lo, double x_hi) {
   p.set_x_label("frame");
   p.set_y_label("speed [" + t.speed_unit + "]");
   p.set_x_range(x_lo, x_hi);
+  // From zero: a near-constant speed should read as constant, not as noise blown up.
+  double top = 0;
+  for (double v : t.speed)
+    if (std::isfinite(v)) top = std::max(top, v);
+  if (top > 0) p.set_y_range(0, 1.08 * top);
   p.add_line(t.frame, t.speed, kOrange, "");
   return p.svg();
 }
@@ -269,6 +274,17 @@ std::string render_figure(const RunRecord& r, const std::string& out_dir, const 
                 "Rendered colour (left) beside the input frame (right), " + fs::path(cmp).stem().string() + ".");
 }
 
+// "; N % of the pixels are 0 ..." when the map has pixels outside the log scale.
+std::string zeros_note(const LogColouredMap& c) {
+  if (c.not_positive == 0) return "";
+  const size_t n = static_cast<size_t>(c.image.width) * static_cast<size_t>(c.image.height);
+  char b[160];
+  std::snprintf(b, sizeof(b), "; %zu of %zu pixels (%.1f %%) are 0 or not finite, drawn in the lowest colour",
+                c.not_positive, n,
+                100.0 * static_cast<double>(c.not_positive) / static_cast<double>(std::max<size_t>(n, 1)));
+  return b;
+}
+
 // An uncertainty map (renders/exr/*<suffix>) on a log colour scale with its colour bar.
 std::string map_figure(const RunRecord& r, const std::string& out_dir, const std::string& name,
                        const std::string& suffix, const std::string& what, const std::string& unit, double unit_scale) {
@@ -289,7 +305,7 @@ std::string map_figure(const RunRecord& r, const std::string& out_dir, const std
   return figure("<div class=\"map\">" + img(rel, what) + bar + "</div>\n",
                 what + " at " + fs::path(exr).stem().string() + ", log scale over the map's 1st-99th percentile (" +
                     svg::tick_label(c->lo) + " to " + svg::tick_label(c->hi) + (unit.empty() ? "" : " " + unit) +
-                    ").");
+                    ")" + zeros_note(*c) + ".");
 }
 
 std::string run_section(size_t index, const RunRecord& r, const std::string& out_dir) {

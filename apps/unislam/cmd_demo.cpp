@@ -303,7 +303,12 @@ int demo_command(const DemoArgs& a) {
       ok_or_throw(write_rgb8(fig + "/" + v.name + png, c->image));
       char range[96];
       std::snprintf(range, sizeof(range), "%.1e%s (blue) to %.1e%s (red)", c->lo, unit.c_str(), c->hi, unit.c_str());
-      figures_md += caption + ", log scale over the map's 1st-99th percentile, " + std::string(range) + ":\n\n![" +
+      char zeros[96] = "";
+      if (c->not_positive > 0)
+        std::snprintf(zeros, sizeof(zeros), "; %.1f %% of the pixels are 0, drawn blue",
+                      100.0 * static_cast<double>(c->not_positive) / static_cast<double>(m->data.size()));
+      figures_md += caption + ", log scale over the map's 1st-99th percentile, " + std::string(range) + zeros +
+                    ":\n\n![" +
                     what + "](figures/" + v.name + png + ")\n\n";
     };
     log_map(unc_exr, "_uncertainty.png", "uncertainty", 1.0, "",

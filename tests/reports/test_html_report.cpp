@@ -12,6 +12,7 @@
 #include "core/trajectory.h"
 #include "eval/result_json.h"
 #include "eval/traj_pipeline.h"
+#include "reports/figures.h"
 #include "reports/html_report.h"
 #include "reports/run_report.h"
 #include "reports/svg_plot.h"
@@ -204,6 +205,28 @@ TEST_F(HtmlReport, RunsOfSeveralLabelsGetTheParetoFront) {
   // One section per run, each with its own pictures.
   EXPECT_TRUE(fs::exists(root_ + "/out/figures/run1-room-paper_render.png"));
   EXPECT_TRUE(fs::exists(root_ + "/out/figures/run2-room-fast_render.png"));
+}
+
+TEST(ColorizeLog, RangeIsTheDataPercentilesAndZerosAreCounted) {
+  // 200 pixels: 100 zeros, then 10^-10 .. 10^-1 ten times each (sorted logs: 10 of each decade).
+  ImageF m(20, 10, 1);
+  for (int p = 100; p < 200; ++p) m.data[p] = static_cast<float>(std::pow(10.0, -10 + (p - 100) / 10));
+  auto c = colorize_log(m);
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c->not_positive, 100u);
+  // 1st percentile of the 100 positive values is element 1 (1e-10), the 99th element 98 (0.1).
+  EXPECT_NEAR(std::log10(c->lo), -10, 1e-5);
+  EXPECT_NEAR(std::log10(c->hi), -1, 1e-5);
+  // Zeros take the low end, the largest value the high end of the jet map.
+  const svg::Rgb low = svg::jet(0), high = svg::jet(1);
+  EXPECT_EQ(c->image.at(0, 0, 0), low.r);
+  EXPECT_EQ(c->image.at(0, 0, 2), low.b);
+  EXPECT_EQ(c->image.at(19, 9, 0), high.r);
+  EXPECT_EQ(c->image.at(19, 9, 2), high.b);
+  ImageF zeros(4, 4, 1);
+  auto none = colorize_log(zeros);
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.status().message(), "no positive finite value in the map");
 }
 
 TEST_F(HtmlReport, ReportCommandWritesThePage) {
