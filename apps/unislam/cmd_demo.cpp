@@ -348,7 +348,8 @@ int demo_command(const DemoArgs& a) {
         "th frame from the model alone. Depth L1 renders the culled meshes from random virtual views, "
         "so on a short sequence it mostly measures where the two meshes' unobserved holes differ, not the "
         "surface error (docs/evaluation.md). Raw metrics: `runs/*/metrics/*.json`; the same tables as LaTeX, CSV and "
-        "JSON: `tables.tex`, `tables.csv`, `tables.json`.\n\n";
+        "JSON: `tables.tex`, `tables.csv`, `tables.json`; with per-run plots (trajectory coloured by ATE, ATE, "
+        "uncertainty and events against camera speed, time per frame): `report.html`.\n\n";
   md += "## Tables\n\n";
   for (const auto& t : tables) md += t.to_markdown() + "\n";
   md += "## Pictures\n\n" + figures_md;
