@@ -3,12 +3,14 @@
 // every <img> decoded (naturalWidth > 0) and every <svg> drew something (non-empty bounding box
 // of the element and of its content), and that a screenshot of the page is not blank. The
 // checks run from a copy of the page with a script added (the page itself carries no script);
-// the script writes its verdict into the DOM, which --dump-dom prints.
+// the script writes its verdict into the DOM, which --dump-dom prints. A first test shows the
+// checks catch a broken page (a missing picture, an empty SVG, a console error).
 //
 // Chromium comes from `ci/install-deps.sh --browser` (ci/test.sh passes it); UNISLAM_CHROMIUM
 // names another binary. Without one the test fails, saying how to install it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -95,10 +97,60 @@ std::string unescape_text(std::string s) {
   return s;
 }
 
+// `html` with the checking script at the top of <head>, written to `path`, opened in chromium;
+// the verdict JSON and chromium's stderr. Fails the test (and returns an empty verdict) when the
+// page has no <head> or no verdict came back.
+struct Verdict {
+  nlohmann::json json;
+  std::string chromium_stderr;
+};
+Verdict check_page(const std::string& bin, const std::string& profile, std::string html, const std::string& path) {
+  const size_t head = html.find("<head>");
+  EXPECT_NE(head, std::string::npos) << path;
+  if (head == std::string::npos) return {};
+  html.insert(head + 6, kCheckScript);
+  EXPECT_TRUE(write_file_atomic(path, html).ok());
+  const test::ToolRun dom = chromium(bin, profile, "--enable-logging=stderr --v=0 --dump-dom --virtual-time-budget=10000",
+                                     "file://" + fs::absolute(path).string());
+  EXPECT_EQ(dom.rc, 0) << dom.err;
+  const std::string open = "<pre id=\"unislam-verdict\">";
+  const size_t v = dom.out.find(open);
+  const size_t end = v == std::string::npos ? v : dom.out.find("</pre>", v);
+  EXPECT_NE(end, std::string::npos) << "no verdict in the dumped DOM (the page did not finish loading):\n"
+                                    << dom.out.substr(0, 2000) << "\n" << dom.err;
+  if (end == std::string::npos) return {};
+  return {nlohmann::json::parse(unescape_text(dom.out.substr(v + open.size(), end - v - open.size()))), dom.err};
+}
+
 size_t count(const std::string& s, const std::string& what) {
   size_t n = 0;
   for (size_t i = 0; (i = s.find(what, i)) != std::string::npos; i += what.size()) ++n;
   return n;
+}
+
+// The checks can fail: a page with a missing picture, an empty SVG and a console error gets each
+// named in the verdict, and chromium logs the console message.
+TEST(Browser, TheCheckCatchesABrokenPage) {
+  const std::string bin = chromium_binary();
+  ASSERT_FALSE(bin.empty()) << "chromium not found (see Browser.DemoReportRendersInChromium)";
+  test::TempDir dir;
+  const std::string broken =
+      "<!DOCTYPE html><html><head><title>t</title></head><body><img src=\"figures/none.png\" alt=\"x\">"
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"50\" height=\"50\"></svg>"
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"50\" height=\"50\"><rect width=\"50\" height=\"50\"/></svg>"
+      "<script>console.error('boom')</script></body></html>";
+  const Verdict v = check_page(bin, dir.file("profile"), broken, dir.file("broken.html"));
+  ASSERT_TRUE(v.json.is_object());
+  EXPECT_EQ(v.json.at("images"), 1);
+  EXPECT_EQ(v.json.at("svgs"), 2);
+  EXPECT_EQ(v.json.at("bad"), nlohmann::json::parse(R"(["img figures/none.png", "svg 0"])"));
+  // Both errors, in whichever order the load failure and the script came.
+  std::vector<std::string> errors = v.json.at("errors").get<std::vector<std::string>>();
+  std::sort(errors.begin(), errors.end());
+  ASSERT_EQ(errors.size(), 2u) << v.json.dump();
+  EXPECT_EQ(errors[0], "console.error: boom");
+  EXPECT_EQ(errors[1], "load failed: file://" + fs::absolute(dir.file("figures/none.png")).string());
+  EXPECT_NE(v.chromium_stderr.find(":CONSOLE"), std::string::npos);
 }
 
 TEST(Browser, DemoReportRendersInChromium) {
@@ -122,23 +174,9 @@ TEST(Browser, DemoReportRendersInChromium) {
   EXPECT_EQ(count(html, "http"), count(html, "xmlns=\"http://www.w3.org/2000/svg\""));
 
   // The checking copy, beside the page so that relative pictures resolve the same way.
-  const std::string check = out + "/report.check.html";
-  std::string copy = html;
-  const size_t head = copy.find("<head>");
-  ASSERT_NE(head, std::string::npos);
-  copy.insert(head + 6, kCheckScript);
-  ASSERT_TRUE(write_file_atomic(check, copy).ok());
-  const test::ToolRun dom = chromium(bin, dir.file("profile"),
-                                     "--enable-logging=stderr --v=0 --dump-dom --virtual-time-budget=10000",
-                                     "file://" + fs::absolute(check).string());
-  ASSERT_EQ(dom.rc, 0) << dom.err;
-  const std::string open = "<pre id=\"unislam-verdict\">";
-  const size_t v = dom.out.find(open);
-  ASSERT_NE(v, std::string::npos) << "no verdict in the dumped DOM (the page did not finish loading):\n"
-                                  << dom.out.substr(0, 2000) << "\n" << dom.err;
-  const size_t end = dom.out.find("</pre>", v);
-  ASSERT_NE(end, std::string::npos);
-  const auto verdict = nlohmann::json::parse(unescape_text(dom.out.substr(v + open.size(), end - v - open.size())));
+  const Verdict checked = check_page(bin, dir.file("profile"), html, out + "/report.check.html");
+  const nlohmann::json& verdict = checked.json;
+  ASSERT_TRUE(verdict.is_object());
   std::cout << "verdict: " << verdict.dump() << "\n";
   EXPECT_EQ(verdict.at("images").get<size_t>(), count(html, "<img "));
   EXPECT_EQ(verdict.at("svgs").get<size_t>(), count(html, "<svg "));
@@ -148,7 +186,7 @@ TEST(Browser, DemoReportRendersInChromium) {
   EXPECT_TRUE(verdict.at("bad").empty()) << verdict.at("bad").dump();
   EXPECT_TRUE(verdict.at("errors").empty()) << verdict.at("errors").dump();
   // Chromium logs every console message of the page to stderr ("CONSOLE"): there must be none.
-  EXPECT_EQ(dom.err.find(":CONSOLE"), std::string::npos) << dom.err;
+  EXPECT_EQ(checked.chromium_stderr.find(":CONSOLE"), std::string::npos) << checked.chromium_stderr;
 
   // The screenshot of the page itself is not blank: its pixels vary, and a good part is not
   // the white background.
