@@ -544,9 +544,8 @@ void HashGrid<T>::backward(const T* px, const T* py, const T* pz, int64_t n, con
 }
 
 template <class T>
-void HashGrid<T>::spatial_backward(const T* jac, const T* d_feats, int64_t n, int64_t ld, T* d_px,
-                                   T* d_py, T* d_pz, bool accumulate) const {
-  const int K = feature_dim();
+void contract_spatial_jacobian(int K, const T* jac, const T* d_feats, int64_t n, int64_t ld, T* d_px,
+                               T* d_py, T* d_pz, bool accumulate) {
   T* outs[3] = {d_px, d_py, d_pz};
   for (int a = 0; a < 3; ++a) {
     T* o = outs[a];
@@ -561,6 +560,16 @@ void HashGrid<T>::spatial_backward(const T* jac, const T* d_feats, int64_t n, in
   }
 }
 
+template <class T>
+void HashGrid<T>::spatial_backward(const T* jac, const T* d_feats, int64_t n, int64_t ld, T* d_px,
+                                   T* d_py, T* d_pz, bool accumulate) const {
+  contract_spatial_jacobian(feature_dim(), jac, d_feats, n, ld, d_px, d_py, d_pz, accumulate);
+}
+
+template void contract_spatial_jacobian<float>(int, const float*, const float*, int64_t, int64_t, float*,
+                                               float*, float*, bool);
+template void contract_spatial_jacobian<double>(int, const double*, const double*, int64_t, int64_t,
+                                                double*, double*, double*, bool);
 template class HashGrid<float>;
 template class HashGrid<double>;
 

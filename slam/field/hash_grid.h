@@ -45,6 +45,12 @@ struct TouchedRows {
   int64_t level_word_end(int l) const { return (level_begin[l + 1] + 63) / 64; }
 };
 
+// d loss / d p = sum_k jac[a][k] d loss / d feats[k] for K feature rows of the layouts above
+// (writes, or adds when accumulate); every encoding's spatial_backward.
+template <class T>
+void contract_spatial_jacobian(int K, const T* jac, const T* d_feats, int64_t n, int64_t ld, T* d_px,
+                               T* d_py, T* d_pz, bool accumulate);
+
 template <class T>
 class HashGrid {
  public:

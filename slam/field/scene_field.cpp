@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <sstream>
+#include <type_traits>
 #include <utility>
 
 #include "core/fileutil.h"
@@ -13,6 +14,14 @@
 namespace unislam::field {
 
 Status FieldOptions::Check() const {
+  for (const auto& [kind, key] : {std::pair{geometry_encoding, "field.geometry_encoding"},
+                                  std::pair{appearance_encoding, "field.appearance_encoding"}})
+    if (kind != EncodingKind::kHash && kind != EncodingKind::kTriPlane)
+      return Status::Error(std::string("option '") + key + "' must be hash or triplane");
+  if (!decoupled && geometry_encoding != appearance_encoding)
+    return Status::Error(std::string("field.decoupled is false (one encoding for both decoders), so "
+                                     "field.appearance_encoding must equal field.geometry_encoding (") +
+                         to_string(geometry_encoding) + "), got " + to_string(appearance_encoding));
   if (!(voxel_m > 0) || !std::isfinite(voxel_m)) return Status::Error("field.voxel_m must be > 0");
   if (hidden_width < 1) return Status::Error("field.hidden_width must be >= 1");
   if (hidden_layers < 0 || hidden_layers > 8) return Status::Error("field.hidden_layers must be in [0, 8]");
@@ -28,6 +37,15 @@ Status FieldOptions::Check() const {
   g.finest_resolution = base_resolution;
   g.init_range = init_range;
   if (Status s = g.Check(); !s.ok()) return Status::Error("field." + s.message());
+  TriPlaneConfig t;
+  t.channels = triplane_channels;
+  t.coarse_m = triplane_coarse_m;
+  t.fine_m = triplane_fine_m;
+  t.init_range = init_range;
+  // The box is the scene's (SceneFieldConfig::Check checks the size): a box of a micrometre (one
+  // cell per plane axis) checks the members alone.
+  t.extent_m.fill(1e-6);
+  if (Status s = t.Check(); !s.ok()) return Status::Error("field." + s.message());
   return Status::Ok();
 }
 
@@ -39,18 +57,38 @@ Status SceneFieldConfig::Check() const {
   }
   if (!(truncation_m > 0)) return Status::Error("render.truncation_m must be > 0");
   if (!(beta_init > 0)) return Status::Error("render.beta_init must be > 0");
-  return FieldOptions::Check();
+  if (Status s = FieldOptions::Check(); !s.ok()) return s;
+  // The tri-plane's size depends on the box: checked here, before anything is allocated.
+  if (geometry_encoding == EncodingKind::kTriPlane || appearance_encoding == EncodingKind::kTriPlane) {
+    TriPlaneConfig t;
+    t.channels = triplane_channels;
+    t.coarse_m = triplane_coarse_m;
+    t.fine_m = triplane_fine_m;
+    t.init_range = init_range;
+    for (int a = 0; a < 3; ++a) t.extent_m[a] = bounds_max_m[a] - bounds_min_m[a];
+    if (Status s = t.Check(); !s.ok()) return Status::Error("field." + s.message());
+  }
+  return Status::Ok();
 }
 
+namespace {
+// One encoding of the field: a hash grid with `log2_table` rows per level, or a tri-plane.
 template <class T>
-SceneField<T>::SceneField(const SceneFieldConfig& cfg, uint64_t seed) : cfg_(cfg) {
-  const Status s = cfg.Check();
-  UNISLAM_CHECK(s.ok(), "SceneFieldConfig: " + s.message());
+Encoding<T> make_encoding(const SceneFieldConfig& cfg, EncodingKind kind, int log2_table) {
   double max_side = 0;
+  std::array<double, 3> extent{};
   for (int a = 0; a < 3; ++a) {
-    max_side = std::max(max_side, cfg.bounds_max_m[a] - cfg.bounds_min_m[a]);
-    lo_[a] = static_cast<T>(cfg.bounds_min_m[a]);
-    inv_extent_[a] = static_cast<T>(1.0 / (cfg.bounds_max_m[a] - cfg.bounds_min_m[a]));
+    extent[a] = cfg.bounds_max_m[a] - cfg.bounds_min_m[a];
+    max_side = std::max(max_side, extent[a]);
+  }
+  if (kind == EncodingKind::kTriPlane) {
+    TriPlaneConfig t;
+    t.channels = cfg.triplane_channels;
+    t.coarse_m = cfg.triplane_coarse_m;
+    t.fine_m = cfg.triplane_fine_m;
+    t.extent_m = extent;
+    t.init_range = cfg.init_range;
+    return Encoding<T>(TriPlane<T>(t));
   }
   HashGridConfig g;
   g.levels = cfg.levels;
@@ -58,10 +96,22 @@ SceneField<T>::SceneField(const SceneFieldConfig& cfg, uint64_t seed) : cfg_(cfg
   g.base_resolution = cfg.base_resolution;
   g.finest_resolution = finest_resolution_for(max_side, cfg.voxel_m, cfg.base_resolution);
   g.init_range = cfg.init_range;
-  g.log2_table_size = cfg.log2_table_geometry;
-  geo_grid_ = HashGrid<T>(g);
-  g.log2_table_size = cfg.log2_table_appearance;
-  app_grid_ = HashGrid<T>(g);
+  g.log2_table_size = log2_table;
+  return Encoding<T>(HashGrid<T>(g));
+}
+}  // namespace
+
+template <class T>
+SceneField<T>::SceneField(const SceneFieldConfig& cfg, uint64_t seed) : cfg_(cfg) {
+  const Status s = cfg.Check();
+  UNISLAM_CHECK(s.ok(), "SceneFieldConfig: " + s.message());
+  for (int a = 0; a < 3; ++a) {
+    lo_[a] = static_cast<T>(cfg.bounds_min_m[a]);
+    inv_extent_[a] = static_cast<T>(1.0 / (cfg.bounds_max_m[a] - cfg.bounds_min_m[a]));
+  }
+  shared_ = !cfg.decoupled;
+  geo_grid_ = make_encoding<T>(cfg, cfg.geometry_encoding, cfg.log2_table_geometry);
+  if (!shared_) app_grid_ = make_encoding<T>(cfg, cfg.appearance_encoding, cfg.log2_table_appearance);
   MlpConfig m;
   m.input_dim = geo_grid_.feature_dim();
   m.hidden_width = cfg.hidden_width;
@@ -69,6 +119,7 @@ SceneField<T>::SceneField(const SceneFieldConfig& cfg, uint64_t seed) : cfg_(cfg
   m.output_dim = 1;
   m.output_activation = Activation::kTanh;  // SDF in truncation units
   geo_mlp_ = Mlp<T>(m);
+  m.input_dim = appearance_grid().feature_dim();
   m.output_dim = 3;
   m.output_activation = Activation::kSigmoid;  // RGB in [0,1]
   app_mlp_ = Mlp<T>(m);
@@ -78,12 +129,12 @@ SceneField<T>::SceneField(const SceneFieldConfig& cfg, uint64_t seed) : cfg_(cfg
   Rng rng(seed);
   Rng r_geo = rng.fork(0), r_app = rng.fork(1), r_gm = rng.fork(2), r_am = rng.fork(3);
   geo_grid_.init_params(params_.data() + geometry_grid_offset(), r_geo);
-  app_grid_.init_params(params_.data() + appearance_grid_offset(), r_app);
+  if (!shared_) app_grid_.init_params(params_.data() + appearance_grid_offset(), r_app);
   geo_mlp_.init_params(params_.data() + geometry_mlp_offset(), r_gm);
   app_mlp_.init_params(params_.data() + appearance_mlp_offset(), r_am);
   params_[beta_offset()] = static_cast<T>(cfg.beta_init);
   geo_touched_ = geo_grid_.make_touched();
-  app_touched_ = app_grid_.make_touched();
+  if (!shared_) app_touched_ = app_grid_.make_touched();
 }
 
 template <class T>
@@ -123,7 +174,8 @@ template <class T>
 void SceneField<T>::query_color(const T* x, const T* y, const T* z, int64_t n, T* rgb) const {
   parallel_for(0, n, kQueryChunk, [&](int64_t b, int64_t e, int64_t) {
     const int64_t m = e - b;
-    const int K = app_grid_.feature_dim();
+    const Encoding<T>& enc = appearance_grid();
+    const int K = enc.feature_dim();
     std::vector<T> buf(3 * m + K * m + app_mlp_.workspace_size(m) + 3 * m);
     T* px = buf.data();
     T* py = px + m;
@@ -132,7 +184,7 @@ void SceneField<T>::query_color(const T* x, const T* y, const T* z, int64_t n, T
     T* work = feats + K * m;
     T* out = work + app_mlp_.workspace_size(m);
     normalise(x + b, y + b, z + b, m, px, py, pz);
-    app_grid_.forward(params_.data() + appearance_grid_offset(), px, py, pz, m, feats, m);
+    enc.forward(params_.data() + appearance_grid_offset(), px, py, pz, m, feats, m);
     app_mlp_.forward(params_.data() + appearance_mlp_offset(), feats, m, work, out);
     for (int c = 0; c < 3; ++c)
       for (int64_t i = 0; i < m; ++i) rgb[c * n + b + i] = out[c * m + i];
@@ -142,7 +194,8 @@ void SceneField<T>::query_color(const T* x, const T* y, const T* z, int64_t n, T
 // ---- serialisation ----------------------------------------------------------------------------
 namespace {
 constexpr char kMagic[8] = {'U', 'S', 'L', 'M', 'F', 'L', 'D', '1'};
-constexpr uint32_t kVersion = 1;
+// 2: the encoding kinds, decoupled and the tri-plane sizes follow the version-1 configuration.
+constexpr uint32_t kVersion = 2;
 
 template <class V>
 void put(std::ostream& os, const V& v) {
@@ -172,9 +225,20 @@ void write_config(std::ostream& os, const SceneFieldConfig& c) {
   put(os, c.init_range);
   put(os, c.truncation_m);
   put(os, c.beta_init);
+  const uint8_t kinds[3] = {static_cast<uint8_t>(c.geometry_encoding), static_cast<uint8_t>(c.appearance_encoding),
+                            static_cast<uint8_t>(c.decoupled ? 1 : 0)};
+  for (uint8_t v : kinds) put(os, v);
+  put(os, static_cast<int32_t>(c.triplane_channels));
+  put(os, c.triplane_coarse_m);
+  put(os, c.triplane_fine_m);
 }
 
-bool read_config(std::istream& is, SceneFieldConfig* c) {
+std::string encoding_summary(const SceneFieldConfig& c) {
+  return std::string("geometry_encoding ") + to_string(c.geometry_encoding) + ", appearance_encoding " +
+         to_string(c.appearance_encoding) + ", decoupled " + (c.decoupled ? "true" : "false");
+}
+
+bool read_config(std::istream& is, uint32_t version, SceneFieldConfig* c) {
   bool ok = true;
   for (int a = 0; a < 3; ++a) ok = ok && get(is, &c->bounds_min_m[a]);
   for (int a = 0; a < 3; ++a) ok = ok && get(is, &c->bounds_max_m[a]);
@@ -189,6 +253,15 @@ bool read_config(std::istream& is, SceneFieldConfig* c) {
   c->hidden_width = ints[5];
   c->hidden_layers = ints[6];
   ok = ok && get(is, &c->init_range) && get(is, &c->truncation_m) && get(is, &c->beta_init);
+  if (version < 2) return ok;  // hash, hash, decoupled: the defaults
+  uint8_t kinds[3] = {};
+  for (uint8_t& v : kinds) ok = ok && get(is, &v);
+  c->geometry_encoding = static_cast<EncodingKind>(kinds[0]);  // Check() rejects other values
+  c->appearance_encoding = static_cast<EncodingKind>(kinds[1]);
+  c->decoupled = kinds[2] != 0;
+  int32_t channels = 0;
+  ok = ok && get(is, &channels) && get(is, &c->triplane_coarse_m) && get(is, &c->triplane_fine_m);
+  c->triplane_channels = channels;
   return ok;
 }
 }  // namespace
@@ -202,9 +275,9 @@ void SceneField<T>::write(std::ostream& os) const {
 }
 
 template <class T>
-Result<SceneField<T>> SceneField<T>::read(std::istream& is, const std::string& name) {
+Result<SceneField<T>> SceneField<T>::read(std::istream& is, const std::string& name, uint32_t version) {
   SceneFieldConfig cfg;
-  if (!read_config(is, &cfg)) return error_at(name, "truncated field configuration");
+  if (!read_config(is, version, &cfg)) return error_at(name, "truncated field configuration");
   if (Status s = cfg.Check(); !s.ok()) return error_at(name, "invalid field configuration: " + s.message());
   SceneField<T> field(cfg, 0);
   uint64_t n = 0;
@@ -255,9 +328,9 @@ Status load_field_state(const std::string& path, SceneField<T>* field,
   std::memcpy(&scalar, s.data() + 12, 4);
   std::memcpy(&size, s.data() + 16, 8);
   std::memcpy(&checksum, s.data() + 24, 8);
-  if (version != kVersion)
+  if (version != kVersion && version != 1)
     return error_at(path, "unsupported field state version " + std::to_string(version) +
-                              " (expected " + std::to_string(kVersion) + ")");
+                              " (expected 1 or " + std::to_string(kVersion) + ")");
   if (scalar != sizeof(T)) return error_at(path, "scalar size mismatch (float vs double state)");
   if (s.size() != kHeader + size)
     return error_at(path, "file size " + std::to_string(s.size()) + " does not match the header (" +
@@ -265,8 +338,20 @@ Status load_field_state(const std::string& path, SceneField<T>* field,
   const std::string body = s.substr(kHeader);
   if (fnv1a(body) != checksum) return error_at(path, "checksum mismatch (corrupted file)");
   std::istringstream is(body, std::ios::binary);
-  Result<SceneField<T>> loaded = SceneField<T>::read(is, path);
+  Result<SceneField<T>> loaded = SceneField<T>::read(is, path, version);
   if (!loaded.ok()) return loaded.status();
+  // A field with a layout (a run's) takes only a state of the same encodings: the parameters of
+  // one kind mean nothing to another.
+  if (!field->params().empty()) {
+    const SceneFieldConfig& a = loaded.value().config();
+    const SceneFieldConfig& b = field->config();
+    if (a.geometry_encoding != b.geometry_encoding || a.appearance_encoding != b.appearance_encoding ||
+        a.decoupled != b.decoupled)
+      return error_at(path, "the field state has " + encoding_summary(a) + ", but this field has " +
+                                encoding_summary(b) +
+                                " (field.geometry_encoding, field.appearance_encoding and field.decoupled must "
+                                "match the state's)");
+  }
   uint32_t has_opt = 0;
   if (!get(is, &has_opt)) return error_at(path, "truncated optimiser flag");
   *field = std::move(loaded).value();
@@ -319,8 +404,10 @@ void FieldOptimizer<T>::begin_call() {
 template <class T>
 FieldOptimizer<T>::FieldOptimizer(const SceneField<T>& f, const FieldOptimizerConfig& cfg)
     : cfg_(cfg),
-      geo_grid_(f.geometry_grid_offset(), f.geometry_grid().num_rows(), f.config().features_per_level, cfg.grids),
-      app_grid_(f.appearance_grid_offset(), f.appearance_grid().num_rows(), f.config().features_per_level, cfg.grids),
+      geo_grid_(f.geometry_grid_offset(), f.geometry_grid().num_rows(), f.geometry_grid().row_size(), cfg.grids),
+      // A shared encoding has one group (the geometry one); the appearance group is empty.
+      app_grid_(f.appearance_grid_offset(), f.shares_encoding() ? 0 : f.appearance_grid().num_rows(),
+                f.appearance_grid().row_size(), cfg.grids),
       geo_mlp_(f.geometry_mlp_offset(), f.appearance_mlp_offset(), cfg.decoders),
       app_mlp_(f.appearance_mlp_offset(), f.beta_offset(), cfg.decoders),
       beta_(f.beta_offset(), f.beta_offset() + 1, cfg.beta) {}
@@ -344,7 +431,7 @@ void FieldOptimizer<T>::step(SceneField<T>* f) {
   T* p = f->params().data();
   T* g = f->grads().data();
   geo_grid_.step(p, g, &f->geometry_touched());
-  app_grid_.step(p, g, &f->appearance_touched());
+  if (!f->shares_encoding()) app_grid_.step(p, g, &f->appearance_touched());
   geo_mlp_.step(p, g);
   app_mlp_.step(p, g);
   if (cfg_.learn_beta) {
@@ -363,6 +450,23 @@ void for_each_touched(const TouchedRows& touched, Fn fn) {
   for (size_t w = 0; w < touched.bits.size(); ++w)
     for (uint64_t b = touched.bits[w]; b; b &= b - 1) fn(static_cast<int64_t>(w * 64 + __builtin_ctzll(b)));
 }
+
+// The sparse groups of a field: each encoding's offset, row size and touched rows (one when the
+// encoding is shared).
+template <class Field>
+struct EncodingGroup {
+  int64_t offset;
+  int row_size;
+  std::conditional_t<std::is_const_v<Field>, const TouchedRows*, TouchedRows*> touched;
+};
+template <class Field>
+std::vector<EncodingGroup<Field>> encoding_groups(Field& f) {
+  std::vector<EncodingGroup<Field>> groups = {
+      {f.geometry_grid_offset(), f.geometry_grid().row_size(), &f.geometry_touched()}};
+  if (!f.shares_encoding())
+    groups.push_back({f.appearance_grid_offset(), f.appearance_grid().row_size(), &f.appearance_touched()});
+  return groups;
+}
 }  // namespace
 
 template <class T>
@@ -370,13 +474,11 @@ bool FieldOptimizer<T>::gradients_finite(const SceneField<T>& f) const {
   // v - v is 0 for a finite v and NaN for NaN or an infinity: one test at the end, no branch per
   // entry. The grids' entries are read only where the step would read them (the touched rows).
   const T* g = f.grads().data();
-  const int F = f.config().features_per_level;
   T acc = T(0);
-  for (const auto& [offset, touched] : {std::pair<int64_t, const TouchedRows*>{f.geometry_grid_offset(),
-                                                                               &f.geometry_touched()},
-                                        {f.appearance_grid_offset(), &f.appearance_touched()}}) {
-    const T* grid = g + offset;
-    for_each_touched(*touched, [&](int64_t r) {
+  for (const EncodingGroup<const SceneField<T>>& e : encoding_groups(f)) {
+    const T* grid = g + e.offset;
+    const int F = e.row_size;
+    for_each_touched(*e.touched, [&](int64_t r) {
       for (int k = 0; k < F; ++k) acc += grid[r * F + k] - grid[r * F + k];
     });
   }
@@ -387,13 +489,11 @@ bool FieldOptimizer<T>::gradients_finite(const SceneField<T>& f) const {
 template <class T>
 void FieldOptimizer<T>::discard(SceneField<T>* f) const {
   T* g = f->grads().data();
-  const int F = f->config().features_per_level;
-  for (const auto& [offset, touched] : {std::pair<int64_t, TouchedRows*>{f->geometry_grid_offset(),
-                                                                         &f->geometry_touched()},
-                                        {f->appearance_grid_offset(), &f->appearance_touched()}}) {
-    T* grid = g + offset;
-    for_each_touched(*touched, [&](int64_t r) { std::fill(grid + r * F, grid + (r + 1) * F, T(0)); });
-    touched->clear();
+  for (const EncodingGroup<SceneField<T>>& e : encoding_groups(*f)) {
+    T* grid = g + e.offset;
+    const int F = e.row_size;
+    for_each_touched(*e.touched, [&](int64_t r) { std::fill(grid + r * F, grid + (r + 1) * F, T(0)); });
+    e.touched->clear();
   }
   std::fill(g + f->geometry_mlp_offset(), g + f->num_params(), T(0));
 }

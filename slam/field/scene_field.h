@@ -1,7 +1,9 @@
-// The decoupled scene field of Uni-SLAM (paper eq. 1, supp. A.1): geometry grid + SDF decoder,
-// appearance grid + colour decoder, learnable sharpness beta; one flat parameter buffer
-// [geometry grid | appearance grid | geometry MLP | appearance MLP | beta] and a matching
-// gradient buffer that the optimiser views; save/load of the whole state.
+// The decoupled scene field of Uni-SLAM (paper eq. 1, supp. A.1): geometry encoding + SDF decoder,
+// appearance encoding + colour decoder, learnable sharpness beta; one flat parameter buffer
+// [geometry encoding | appearance encoding | geometry MLP | appearance MLP | beta] and a matching
+// gradient buffer that the optimiser views; save/load of the whole state. Each encoding is a hash
+// grid (the method) or a tri-plane (field.*_encoding); with field.decoupled false the colour
+// decoder reads the geometry encoding and the appearance encoding is empty (docs/field.md).
 #pragma once
 
 #include <array>
@@ -12,6 +14,7 @@
 
 #include "core/status.h"
 #include "slam/field/adam.h"
+#include "slam/field/encoding.h"
 #include "slam/field/field_options.h"
 #include "slam/field/hash_grid.h"
 #include "slam/field/mlp.h"
@@ -37,8 +40,11 @@ class SceneField {
   SceneField(const SceneFieldConfig& cfg, uint64_t seed);
 
   const SceneFieldConfig& config() const { return cfg_; }
-  const HashGrid<T>& geometry_grid() const { return geo_grid_; }
-  const HashGrid<T>& appearance_grid() const { return app_grid_; }
+  // The encodings ("grids": hash grids in the method). With a shared encoding (decoupled false)
+  // appearance_grid() is the geometry one, at the same offset, with the same touched rows.
+  const Encoding<T>& geometry_grid() const { return geo_grid_; }
+  const Encoding<T>& appearance_grid() const { return shared_ ? geo_grid_ : app_grid_; }
+  bool shares_encoding() const { return shared_; }
   const Mlp<T>& geometry_mlp() const { return geo_mlp_; }
   const Mlp<T>& appearance_mlp() const { return app_mlp_; }
 
@@ -48,8 +54,8 @@ class SceneField {
   std::vector<T>& grads() { return grads_; }
   const std::vector<T>& grads() const { return grads_; }
   int64_t geometry_grid_offset() const { return 0; }
-  int64_t appearance_grid_offset() const { return geo_grid_.num_params(); }
-  int64_t geometry_mlp_offset() const { return appearance_grid_offset() + app_grid_.num_params(); }
+  int64_t appearance_grid_offset() const { return shared_ ? 0 : geo_grid_.num_params(); }
+  int64_t geometry_mlp_offset() const { return geo_grid_.num_params() + app_grid_.num_params(); }
   int64_t appearance_mlp_offset() const { return geometry_mlp_offset() + geo_mlp_.num_params(); }
   int64_t beta_offset() const { return appearance_mlp_offset() + app_mlp_.num_params(); }
   int64_t num_params() const { return beta_offset() + 1; }
@@ -57,9 +63,9 @@ class SceneField {
   T tau() const { return static_cast<T>(cfg_.truncation_m); }
   // Rows of the grids' gradients written since the last optimiser step.
   TouchedRows& geometry_touched() { return geo_touched_; }
-  TouchedRows& appearance_touched() { return app_touched_; }
+  TouchedRows& appearance_touched() { return shared_ ? geo_touched_ : app_touched_; }
   const TouchedRows& geometry_touched() const { return geo_touched_; }
-  const TouchedRows& appearance_touched() const { return app_touched_; }
+  const TouchedRows& appearance_touched() const { return shared_ ? geo_touched_ : app_touched_; }
 
   // World metres -> [0,1] per axis (grid input) and the scale d p_norm / d x per axis.
   void normalise(const T* x, const T* y, const T* z, int64_t n, T* px, T* py, T* pz) const;
@@ -75,11 +81,13 @@ class SceneField {
   Status save(const std::string& path) const;
   static Result<SceneField> load(const std::string& path);
   void write(std::ostream& os) const;
-  static Result<SceneField> read(std::istream& is, const std::string& name);
+  // `version`: the state file's (1: before the encoding kinds, which then are hash, hash, decoupled).
+  static Result<SceneField> read(std::istream& is, const std::string& name, uint32_t version = 2);
 
  private:
   SceneFieldConfig cfg_;
-  HashGrid<T> geo_grid_, app_grid_;
+  Encoding<T> geo_grid_, app_grid_;  // app_grid_ is empty when shared_
+  bool shared_ = false;
   Mlp<T> geo_mlp_, app_mlp_;
   std::vector<T> params_, grads_;
   TouchedRows geo_touched_, app_touched_;
@@ -101,7 +109,8 @@ struct FieldOptimizerConfig {
   Status Check() const;
 };
 
-// Sparse Adam on the two grids (touched rows), dense Adam on the decoders and beta.
+// Sparse Adam on the two encodings (touched rows; one when shared), dense Adam on the decoders
+// and beta.
 template <class T>
 class FieldOptimizer {
  public:

@@ -12,7 +12,8 @@
 //  appearance  per thread block: appearance grid level by level on the colour list only.
 //  losses      per tile: colour decoder, compositing, losses; in steps the backward through
 //              compositing and both decoders on the compact lists (weight gradients per chunk).
-//  tables      per (grid, level): scatter the feature gradients into the table gradient.
+//  tables      per (encoding, level): scatter the feature gradients into the table gradient
+//              (one task per level scatters both lists when the encoding is shared).
 //  rays        per tile with a ray whose pose moves: the encodings' spatial Jacobians (geometry
 //              at every sample, appearance on the colour list only) contracted with d loss /
 //              d encodings, summed into d loss / d origin and direction of those rays.
@@ -696,28 +697,37 @@ void Renderer<T>::losses_and_backward(const Plan& p, StepStats* st) {
              loss.weights.tail * st->tail + loss.weights.free_space * st->fs;
 }
 
-// ---- tables: feature gradients into the table gradients, one (grid, level) per task ------------
+// ---- tables: feature gradients into the table gradients, one (encoding, level) per task ---------
+// A shared encoding (field.decoupled false) gets one task per level that scatters both lists (the
+// backward list's geometry gradients, then the colour list's), so no two tasks write one level.
 template <class T>
 void Renderer<T>::table_backward(const Plan& p) {
   const auto& geo = p.field->geometry_grid();
   const auto& app = p.field->appearance_grid();
-  const int L = geo.num_levels();
+  const bool shared = p.field->shares_encoding();
+  const int Lg = geo.num_levels(), La = shared ? 0 : app.num_levels();
   T* grads = p.grads_field->grads().data();
-  parallel_for(0, 2 * L, 1, [&](int64_t j0, int64_t j1, int64_t) {
+  T* g_geo = grads + p.field->geometry_grid_offset();
+  T* g_app = grads + p.field->appearance_grid_offset();
+  field::TouchedRows* t_geo = &p.grads_field->geometry_touched();
+  field::TouchedRows* t_app = &p.grads_field->appearance_touched();
+  auto scatter = [&](const field::Encoding<T>& grid, const SampleList& list, int K, int l, T* g,
+                     field::TouchedRows* touched) {
+    for (int64_t tile = 0; tile < p.num_tiles; ++tile) {
+      const int64_t b0 = list.begin[tile], m = list.begin[tile + 1] - b0;
+      if (m == 0) continue;
+      grid.backward(list.px.data() + b0, list.py.data() + b0, list.pz.data() + b0, m,
+                    list.d_feats.data() + b0 * K, m, l, l + 1, g, touched);
+    }
+  };
+  parallel_for(0, Lg + La, 1, [&](int64_t j0, int64_t j1, int64_t) {
     for (int64_t j = j0; j < j1; ++j) {
-      const bool is_geo = j < L;
-      const auto& grid = is_geo ? geo : app;
-      const SampleList& list = is_geo ? bwd_ : color_;
-      const int l = static_cast<int>(is_geo ? j : j - L);
-      const int K = is_geo ? p.Kg : p.Ka;
-      T* g = grads + (is_geo ? p.field->geometry_grid_offset() : p.field->appearance_grid_offset());
-      field::TouchedRows* touched =
-          is_geo ? &p.grads_field->geometry_touched() : &p.grads_field->appearance_touched();
-      for (int64_t tile = 0; tile < p.num_tiles; ++tile) {
-        const int64_t b0 = list.begin[tile], m = list.begin[tile + 1] - b0;
-        if (m == 0) continue;
-        grid.backward(list.px.data() + b0, list.py.data() + b0, list.pz.data() + b0, m,
-                      list.d_feats.data() + b0 * K, m, l, l + 1, g, touched);
+      if (j < Lg) {
+        const int l = static_cast<int>(j);
+        scatter(geo, bwd_, p.Kg, l, g_geo, t_geo);
+        if (shared) scatter(geo, color_, p.Ka, l, g_geo, t_geo);
+      } else {
+        scatter(app, color_, p.Ka, static_cast<int>(j - Lg), g_app, t_app);
       }
     }
   });

@@ -30,12 +30,24 @@ void visit_reweight(const std::string& p, render::Reweighting& r, V& v) {
 template <class V>
 void visit(SlamOptions& o, V& v) {
   auto& f = o.field;
+  v("field.geometry_encoding", f.geometry_encoding,
+    "encoding of the SDF decoder: hash (multiresolution hash grid, the method) | triplane (ESLAM-style "
+    "xy/xz/yz feature planes at two resolutions, the model-design ablation; docs/field.md)");
+  v("field.appearance_encoding", f.appearance_encoding,
+    "encoding of the colour decoder: hash | triplane (as field.geometry_encoding)");
+  v("field.decoupled", f.decoupled,
+    "separate geometry and appearance encodings (true: the method); false: the colour decoder reads the "
+    "geometry encoding and there is no appearance encoding (needs equal *_encoding kinds)");
   v("field.levels", f.levels, "hash grid levels L");
   v("field.features_per_level", f.features_per_level, "features per level F");
   v("field.base_resolution", f.base_resolution, "coarsest grid resolution");
   v("field.voxel_m", f.voxel_m, "finest grid cell in metres (finest resolution = ceil(max side / voxel))");
   v("field.log2_table_geometry", f.log2_table_geometry, "log2 hash table size of the geometry grid");
   v("field.log2_table_appearance", f.log2_table_appearance, "log2 hash table size of the appearance grid");
+  v("field.triplane_channels", f.triplane_channels,
+    "tri-plane features per plane and resolution (the decoder input is 2 x this: 16 matches the hash grid's 32)");
+  v("field.triplane_coarse_m", f.triplane_coarse_m, "tri-plane coarse plane cell in metres (ESLAM: 0.24)");
+  v("field.triplane_fine_m", f.triplane_fine_m, "tri-plane fine plane cell in metres (ESLAM: 0.06)");
   v("field.hidden_width", f.hidden_width, "decoder hidden width");
   v("field.hidden_layers", f.hidden_layers, "decoder hidden layers");
   v("field.init_range", f.init_range, "table entries initialised uniformly in [-r, r]");
@@ -165,6 +177,9 @@ struct Reader {
   void operator()(const std::string& k, FieldOptimizerMode& x, const char*) {
     read_enum(k, x, parse_field_optimizer_mode);
   }
+  void operator()(const std::string& k, field::EncodingKind& x, const char*) {
+    read_enum(k, x, [&](const std::string& name) { return field::parse_encoding_kind(name, k); });
+  }
 };
 
 // YAML value of an option: enums by name.
@@ -175,6 +190,7 @@ const T& yaml_value(const T& x) {
 std::string yaml_value(BaStrategy x) { return to_string(x); }
 std::string yaml_value(RunMode x) { return to_string(x); }
 std::string yaml_value(FieldOptimizerMode x) { return to_string(x); }
+std::string yaml_value(field::EncodingKind x) { return field::to_string(x); }
 
 struct YamlWriter {
   YAML::Node root{YAML::NodeType::Map};
@@ -220,6 +236,7 @@ std::string value_text(const std::vector<double>& x) {
 std::string value_text(BaStrategy x) { return to_string(x); }
 std::string value_text(RunMode x) { return to_string(x); }
 std::string value_text(FieldOptimizerMode x) { return to_string(x); }
+std::string value_text(field::EncodingKind x) { return field::to_string(x); }
 
 struct ValueLister {
   std::vector<std::pair<std::string, std::string>> values;
@@ -366,10 +383,6 @@ Status apply_config(const Config& cfg, SlamOptions* opt) {
   for (const auto& [old_key, new_key] : kRenamedKeys)
     if (cfg.has(old_key))
       return Status::Error(where(old_key) + ": key '" + old_key + "' is now '" + new_key + "'");
-  if (cfg.has("field.decoupled"))
-    return Status::Error(where("field.decoupled") +
-                         ": key 'field.decoupled' was removed (the field always has separate geometry and "
-                         "appearance grids)");
   Reader r{cfg};
   cfg.mark_known("preset");
   cfg.mark_known("dataset");

@@ -26,9 +26,10 @@ SceneFieldConfig small_config() {
 
 TEST(SceneField, LayoutAndInit) {
   SceneField<float> f(small_config(), 1);
-  EXPECT_EQ(f.geometry_grid().config().finest_resolution, 40);  // ceil(2.0 / 0.05)
-  EXPECT_EQ(f.geometry_grid().config().log2_table_size, 12);
-  EXPECT_EQ(f.appearance_grid().config().log2_table_size, 13);
+  EXPECT_EQ(f.geometry_grid().hash().config().finest_resolution, 40);  // ceil(2.0 / 0.05)
+  EXPECT_EQ(f.geometry_grid().hash().config().log2_table_size, 12);
+  EXPECT_EQ(f.appearance_grid().hash().config().log2_table_size, 13);
+  EXPECT_FALSE(f.shares_encoding());
   EXPECT_EQ(f.geometry_mlp().config().output_dim, 1);
   EXPECT_EQ(f.appearance_mlp().config().output_dim, 3);
   EXPECT_EQ(f.appearance_grid_offset(), f.geometry_grid().num_params());
@@ -251,6 +252,134 @@ TEST(SceneField, BadFilesGiveErrors) {
   EXPECT_FALSE(SceneField<float>::load(dir + "/d.bin").ok());
 }
 
+// The four encoding pairs of the model-design ablation: layout, decoder widths, and queries that
+// equal the composed parts.
+TEST(SceneField, EncodingKindsSetTheLayoutAndQueries) {
+  const EncodingKind H = EncodingKind::kHash, T = EncodingKind::kTriPlane;
+  for (const auto& [geo, app] : {std::pair{H, H}, std::pair{H, T}, std::pair{T, H}, std::pair{T, T}}) {
+    SCOPED_TRACE(std::string(to_string(geo)) + "-" + to_string(app));
+    SceneFieldConfig c = small_config();
+    c.geometry_encoding = geo;
+    c.appearance_encoding = app;
+    SceneField<double> f(c, 3);
+    EXPECT_EQ(f.geometry_grid().kind(), geo);
+    EXPECT_EQ(f.appearance_grid().kind(), app);
+    // Default sizes: 16 levels x 2 features and 2 resolutions x 16 channels, both 32 wide.
+    EXPECT_EQ(f.geometry_grid().feature_dim(), 32);
+    EXPECT_EQ(f.appearance_grid().feature_dim(), 32);
+    EXPECT_EQ(f.geometry_mlp().config().input_dim, 32);
+    EXPECT_EQ(f.appearance_mlp().config().input_dim, 32);
+    EXPECT_EQ(f.appearance_grid_offset(), f.geometry_grid().num_params());
+    EXPECT_EQ(f.geometry_mlp_offset(), f.appearance_grid_offset() + f.appearance_grid().num_params());
+    EXPECT_EQ(f.num_params(), f.geometry_grid().num_params() + f.appearance_grid().num_params() +
+                                  f.geometry_mlp().num_params() + f.appearance_mlp().num_params() + 1);
+    if (geo == T) {
+      // Box 2 x 1 x 2 m: coarse 0.24 m -> 9 x 5 x 9 cells, fine 0.06 m -> 34 x 17 x 34.
+      EXPECT_EQ(f.geometry_grid().triplane().cells(0, 1), 5);
+      EXPECT_EQ(f.geometry_grid().triplane().cells(1, 0), 34);
+      EXPECT_EQ(f.geometry_grid().row_size(), 16);
+    }
+    const int n = 20;
+    std::vector<double> x(n), y(n), z(n), sdf(n), rgb(3 * n);
+    Rng rng(2);
+    for (int i = 0; i < n; ++i) x[i] = rng.uniform(-1, 1), y[i] = rng.uniform(-0.5, 0.5), z[i] = rng.uniform(0, 2);
+    f.query_sdf(x.data(), y.data(), z.data(), n, sdf.data());
+    f.query_color(x.data(), y.data(), z.data(), n, rgb.data());
+    for (int i = 0; i < n; ++i) {
+      double p[3] = {(x[i] + 1) / 2, (y[i] + 0.5) / 1, z[i] / 2};
+      std::vector<double> feats(32), work(64), out(3);
+      f.geometry_grid().forward(f.params().data(), &p[0], &p[1], &p[2], 1, feats.data(), 1);
+      f.geometry_mlp().forward(f.params().data() + f.geometry_mlp_offset(), feats.data(), 1, work.data(), out.data());
+      EXPECT_NEAR(sdf[i], out[0] * 0.06, 1e-12);
+      f.appearance_grid().forward(f.params().data() + f.appearance_grid_offset(), &p[0], &p[1], &p[2], 1,
+                                  feats.data(), 1);
+      f.appearance_mlp().forward(f.params().data() + f.appearance_mlp_offset(), feats.data(), 1, work.data(),
+                                 out.data());
+      for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(rgb[ch * n + i], out[ch], 1e-12);
+    }
+  }
+}
+
+// field.decoupled false: one encoding feeds both decoders. The appearance grid is gone (the
+// parameter count drops by exactly its size), the geometry part is the decoupled field's, and
+// the optimiser has one sparse group.
+TEST(SceneField, SharedEncodingDropsTheAppearanceGrid) {
+  for (const EncodingKind kind : {EncodingKind::kHash, EncodingKind::kTriPlane}) {
+    SCOPED_TRACE(to_string(kind));
+    SceneFieldConfig c = small_config();
+    c.geometry_encoding = c.appearance_encoding = kind;
+    const SceneField<float> two(c, 6);
+    c.decoupled = false;
+    SceneField<float> one(c, 6);
+    EXPECT_TRUE(one.shares_encoding());
+    EXPECT_EQ(one.num_params(), two.num_params() - two.appearance_grid().num_params());
+    EXPECT_EQ(one.appearance_grid_offset(), one.geometry_grid_offset());
+    EXPECT_EQ(&one.appearance_grid(), &one.geometry_grid());
+    EXPECT_EQ(&one.appearance_touched(), &one.geometry_touched());
+    EXPECT_EQ(one.geometry_mlp_offset(), two.geometry_grid().num_params());
+    const int64_t G = two.geometry_grid().num_params();
+    for (int64_t i = 0; i < G; i += 97) ASSERT_EQ(one.params()[i], two.params()[i]) << i;  // same geometry init
+    // One step: the touched row moves, nothing else in the grid does.
+    FieldOptimizer<float> opt(one, FieldOptimizerConfig());
+    const int F = one.geometry_grid().row_size();
+    const std::vector<float> before = one.params();
+    one.grads()[5 * F] = 1.0f;
+    one.appearance_touched().mark(5);  // the colour decoder's gradients land in the same rows
+    ASSERT_TRUE(opt.gradients_finite(one));
+    opt.step(&one);
+    EXPECT_NE(one.params()[5 * F], before[5 * F]);
+    for (int64_t i = 0; i < G; ++i)
+      if (i / F != 5) {
+        ASSERT_EQ(one.params()[i], before[i]) << i;
+      }
+    EXPECT_EQ(one.geometry_touched().count(), 0);
+  }
+}
+
+// The state file carries the encoding kinds; a state of one kind refuses to load into a field of
+// another (a run's resume), naming both.
+TEST(SceneField, StateCarriesTheEncodingKinds) {
+  const test::TempDir tmp;
+  SceneFieldConfig c = small_config();
+  c.geometry_encoding = EncodingKind::kTriPlane;
+  c.triplane_channels = 8;
+  c.triplane_fine_m = 0.1;
+  SceneField<float> f(c, 4);
+  FieldOptimizer<float> opt(f, FieldOptimizerConfig());
+  f.grads()[3] = 0.5f;
+  f.geometry_touched().mark(0);
+  opt.step(&f);
+  const std::string path = tmp.path() + "/t.bin";
+  ASSERT_TRUE(save_field_state(path, f, &opt).ok());
+  SceneField<float> g;
+  FieldOptimizer<float> opt2;
+  ASSERT_TRUE(load_field_state(path, &g, &opt2).ok());
+  EXPECT_EQ(g.config().geometry_encoding, EncodingKind::kTriPlane);
+  EXPECT_EQ(g.config().appearance_encoding, EncodingKind::kHash);
+  EXPECT_EQ(g.config().triplane_channels, 8);
+  EXPECT_EQ(g.config().triplane_fine_m, 0.1);
+  EXPECT_EQ(g.params(), f.params());
+  // Into a field of the default kinds: refused, the field left as it was.
+  SceneField<float> h(small_config(), 4);
+  FieldOptimizer<float> opt3(h, FieldOptimizerConfig());
+  const std::vector<float> h_params = h.params();
+  const Status s = load_field_state(path, &h, &opt3);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), path +
+                             ": the field state has geometry_encoding triplane, appearance_encoding hash, decoupled "
+                             "true, but this field has geometry_encoding hash, appearance_encoding hash, decoupled "
+                             "true (field.geometry_encoding, field.appearance_encoding and field.decoupled must "
+                             "match the state's)");
+  EXPECT_EQ(h.params(), h_params);
+  // A shared field's state into a decoupled one: refused too.
+  SceneFieldConfig sc = small_config();
+  sc.decoupled = false;
+  ASSERT_TRUE(SceneField<float>(sc, 1).save(tmp.path() + "/s.bin").ok());
+  const Status s2 = load_field_state<float>(tmp.path() + "/s.bin", &h, nullptr);
+  ASSERT_FALSE(s2.ok());
+  EXPECT_NE(s2.message().find("decoupled false, but this field has"), std::string::npos) << s2.message();
+}
+
 TEST(SceneField, ConfigValidationNamesTheKey) {
   SceneFieldConfig c = small_config();
   c.bounds_max_m[1] = c.bounds_min_m[1];
@@ -261,6 +390,25 @@ TEST(SceneField, ConfigValidationNamesTheKey) {
   c = small_config();
   c.log2_table_geometry = 40;
   EXPECT_FALSE(c.Check().ok());
+  c = small_config();
+  c.decoupled = false;
+  c.appearance_encoding = EncodingKind::kTriPlane;
+  EXPECT_EQ(c.Check().message(),
+            "field.decoupled is false (one encoding for both decoders), so field.appearance_encoding must equal "
+            "field.geometry_encoding (hash), got triplane");
+  c = small_config();
+  c.appearance_encoding = static_cast<EncodingKind>(7);
+  EXPECT_EQ(c.Check().message(), "option 'field.appearance_encoding' must be hash or triplane");
+  c = small_config();
+  c.triplane_channels = 100;
+  EXPECT_EQ(c.Check().message(), "field.triplane_channels must be in [1, 64]");
+  c = small_config();
+  c.geometry_encoding = EncodingKind::kTriPlane;
+  c.triplane_fine_m = 1e-4;  // 20000 x 10000 vertices in the xy plane alone
+  EXPECT_NE(c.Check().message().find("field.triplane_fine_m is too small for this scene box"), std::string::npos)
+      << c.Check().message();
+  c.geometry_encoding = EncodingKind::kHash;  // no tri-plane: the box does not limit the plane cell
+  EXPECT_TRUE(c.Check().ok()) << c.Check().message();
   EXPECT_TRUE(small_config().Check().ok());
 }
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "core/parallel.h"
@@ -93,16 +94,13 @@ LossConfig only(int term) {
   return c;
 }
 
-class LossTermGrad : public ::testing::TestWithParam<int> {};
-
-TEST_P(LossTermGrad, ParametersMatchFiniteDifferences) {
-  const int term = GetParam();
-  SceneField<double> field(test_field_config(), 21);
+// Central differences of the mapping loss `lc` w.r.t. decoder weights, beta and touched rows of
+// both encodings (one when shared) against the mapping step's gradients.
+void expect_parameter_gradients_match(SceneField<double> field, const LossConfig& lc, const std::string& what) {
   Rng rng(8);
   const Pixels px = make_pixels(40, rng);
   const RayBatch<double> rays = make_rays(test_pose(), px);
   Renderer<double> renderer;
-  const LossConfig lc = only(term);
   const uint64_t seed = 99;
   const StepStats st = renderer.mapping_step(&field, rays, lc, seed);
   ASSERT_GT(st.loss, 0.0);
@@ -112,12 +110,16 @@ TEST_P(LossTermGrad, ParametersMatchFiniteDifferences) {
   for (int k = 0; k < 40; ++k) idx.push_back(field.geometry_mlp_offset() + rng.uniform_int(field.geometry_mlp().num_params()));
   for (int k = 0; k < 40; ++k) idx.push_back(field.appearance_mlp_offset() + rng.uniform_int(field.appearance_mlp().num_params()));
   idx.push_back(field.beta_offset());
-  for (auto* touched : {&field.geometry_touched(), &field.appearance_touched()}) {
-    const int64_t off = touched == &field.geometry_touched() ? field.geometry_grid_offset() : field.appearance_grid_offset();
-    for (int l = 0; l < touched->num_levels(); ++l) {
-      const std::vector<uint32_t> level = touched->level_rows(l);
+  const int groups = field.shares_encoding() ? 1 : 2;
+  for (int gi = 0; gi < groups; ++gi) {
+    const bool geo = gi == 0;
+    const field::TouchedRows& touched = geo ? field.geometry_touched() : field.appearance_touched();
+    const int64_t off = geo ? field.geometry_grid_offset() : field.appearance_grid_offset();
+    const int row = (geo ? field.geometry_grid() : field.appearance_grid()).row_size();
+    for (int l = 0; l < touched.num_levels(); ++l) {
+      const std::vector<uint32_t> level = touched.level_rows(l);
       for (size_t j = 0; j < level.size(); j += std::max<size_t>(1, level.size() / 3))
-        idx.push_back(off + int64_t{level[j]} * field.config().features_per_level);
+        idx.push_back(off + int64_t{level[j]} * row);
     }
   }
   double max_abs = 0;
@@ -140,11 +142,85 @@ TEST_P(LossTermGrad, ParametersMatchFiniteDifferences) {
         return renderer.evaluate_loss(f, rays, lc, seed, false).loss;
       },
       [&](int64_t k) { return grads[k]; }, fd, field.params().data());
-  EXPECT_TRUE(test::GradientMatches(check)) << "term " << term << " param " << check.worst_index;
+  EXPECT_TRUE(test::GradientMatches(check)) << what << " param " << check.worst_index;
   EXPECT_EQ(check.checked, static_cast<int64_t>(idx.size()));
 }
 
+class LossTermGrad : public ::testing::TestWithParam<int> {};
+
+TEST_P(LossTermGrad, ParametersMatchFiniteDifferences) {
+  const int term = GetParam();
+  expect_parameter_gradients_match(SceneField<double>(test_field_config(), 21), only(term),
+                                   "term " + std::to_string(term));
+}
+
 INSTANTIATE_TEST_SUITE_P(Terms, LossTermGrad, ::testing::Values(0, 1, 2, 3, 4));
+
+// The model-design ablation's fields (docs/field.md, "Encodings"): a tri-plane for either decoder
+// or both, and one hash grid shared by both decoders (field.decoupled false), where the colour
+// term's gradient reaches the geometry grid through the colour decoder too. The colour term
+// (through the colour decoder and the weights) and the centre SDF term (geometry only).
+struct FieldVariant {
+  const char* name;
+  field::EncodingKind geo, app;
+  bool decoupled;
+};
+constexpr field::EncodingKind kH = field::EncodingKind::kHash, kT = field::EncodingKind::kTriPlane;
+constexpr FieldVariant kVariants[] = {
+    {"h-t", kH, kT, true}, {"t-h", kT, kH, true}, {"t-t", kT, kT, true}, {"shared hash", kH, kH, false}};
+
+SceneFieldConfig variant_config(const FieldVariant& v) {
+  SceneFieldConfig c = test_field_config();
+  c.geometry_encoding = v.geo;
+  c.appearance_encoding = v.app;
+  c.decoupled = v.decoupled;
+  c.triplane_channels = 8;  // 2 x 8 = 16 decoder inputs, as the 8-level hash grid's
+  c.triplane_coarse_m = 0.5;
+  c.triplane_fine_m = 0.2;
+  return c;
+}
+
+TEST(Losses, EncodingVariantsParametersMatchFiniteDifferences) {
+  for (const FieldVariant& v : kVariants)
+    for (int term : {0, 2}) {
+      SCOPED_TRACE(std::string(v.name) + ", term " + std::to_string(term));
+      const SceneFieldConfig c = variant_config(v);
+      SceneField<double> f(c, 21);
+      EXPECT_EQ(f.geometry_grid().feature_dim(), 16);
+      EXPECT_EQ(f.appearance_grid().feature_dim(), 16);
+      expect_parameter_gradients_match(f, only(term), v.name);
+    }
+}
+
+// With one shared grid the colour decoder's gradient lands in the geometry grid too: against a
+// decoupled field whose appearance grid holds the same values, the shared grid's gradient of the
+// colour term is the sum of the decoupled geometry and appearance grids' gradients.
+TEST(Losses, SharedGridTakesTheColourDecodersGradient) {
+  FieldVariant shared = kVariants[3];
+  SceneField<double> one(variant_config(shared), 21);
+  shared.decoupled = true;
+  SceneField<double> two(variant_config(shared), 21);
+  // The decoupled field's appearance grid (same layout) holds its geometry grid's values: both
+  // fields then compute the same function.
+  const int64_t G = two.geometry_grid().num_params();
+  ASSERT_EQ(two.appearance_grid().num_params(), G);
+  std::copy_n(two.params().begin(), G, two.params().begin() + two.appearance_grid_offset());
+  Rng rng(8);
+  const RayBatch<double> rays = make_rays(test_pose(), make_pixels(40, rng));
+  Renderer<double> renderer;
+  renderer.mapping_step(&one, rays, only(0), 99);
+  renderer.mapping_step(&two, rays, only(0), 99);
+  // The decoupled field: colour gradients split between its geometry grid (weights) and its
+  // appearance grid (colour decoder); the shared grid carries both: their sum, entry by entry.
+  double max_diff = 0, max_abs = 0;
+  for (int64_t i = 0; i < G; ++i) {
+    const double want = two.grads()[i] + two.grads()[two.appearance_grid_offset() + i];
+    max_diff = std::max(max_diff, std::abs(one.grads()[i] - want));
+    max_abs = std::max(max_abs, std::abs(want));
+  }
+  ASSERT_GT(max_abs, 0.0);
+  EXPECT_LE(max_diff, 1e-12 * max_abs);
+}
 
 TEST(Losses, TotalMatchesWeightedTermsAndSetDefinitions) {
   SceneField<double> field(test_field_config(), 3);
