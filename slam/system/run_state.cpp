@@ -112,7 +112,10 @@ Status RunState::load_checkpoint() {
   std::copy_n(c->poses.begin(), std::min(c->poses.size(), poses_.size()), poses_.begin());
   frame_stats_ = std::move(c->frames);
   totals_ = c->totals;
-  field_ = std::make_unique<field::SceneField<float>>(field_config(opt_.system.bounds), opt_.system.seed);
+  const field::SceneFieldConfig fc = field_config(opt_.system.bounds);
+  // What depends on the box (the tri-plane's size) is checked only now that the box is known.
+  if (Status s = fc.Check(); !s) return Status::Error("the field of this scene box (system.bounds) cannot be built: " + s.message());
+  field_ = std::make_unique<field::SceneField<float>>(fc, opt_.system.seed);
   optimizer_ = std::make_unique<field::FieldOptimizer<float>>(*field_, oc_);
   Status s = read_checkpoint_data(ckpt_dir_, *c, field_.get(), optimizer_.get(), &kfs_);
   if (!s) return s;
@@ -168,7 +171,10 @@ Status RunState::initialise(size_t i, const RgbdFrame& frame, FrameStats* fst) {
     Status s = write_config();
     if (!s) return s;
   }
-  field_ = std::make_unique<field::SceneField<float>>(field_config(opt_.system.bounds), opt_.system.seed);
+  const field::SceneFieldConfig fc = field_config(opt_.system.bounds);
+  // What depends on the box (the tri-plane's size) is checked only now that the box is known.
+  if (Status s = fc.Check(); !s) return Status::Error("the field of this scene box (system.bounds) cannot be built: " + s.message());
+  field_ = std::make_unique<field::SceneField<float>>(fc, opt_.system.seed);
   optimizer_ = std::make_unique<field::FieldOptimizer<float>>(*field_, oc_);
   const double t0 = now_s();
   const MapResult mr = map_only_.run(field_.get(), optimizer_.get(), renderer_, &kfs_, {}, &frame, &pose0, true, cam_,

@@ -134,12 +134,14 @@ void expect_parameter_gradients_match(SceneField<double> field, const LossConfig
   fd.relative_step = true;  // h = 1e-6 max(1, |param|)
   fd.abs_tol = 1e-6 * max_abs;
   fd.rel_tol = 1e-5;
+  SceneField<double> f = field;  // moved one entry at a time and put back
   const test::GradientCheckResult check = test::check_partials(
       field.num_params(),
       [&](int64_t k, double delta) {
-        SceneField<double> f = field;
-        f.params()[k] += delta;
-        return renderer.evaluate_loss(f, rays, lc, seed, false).loss;
+        f.params()[k] = field.params()[k] + delta;
+        const double loss = renderer.evaluate_loss(f, rays, lc, seed, false).loss;
+        f.params()[k] = field.params()[k];
+        return loss;
       },
       [&](int64_t k) { return grads[k]; }, fd, field.params().data());
   EXPECT_TRUE(test::GradientMatches(check)) << what << " param " << check.worst_index;
@@ -346,52 +348,57 @@ TEST(Losses, TrackingDropsDepthOutliers) {
   EXPECT_EQ(st.depth_rays, 29);
 }
 
+// Also through the tri-plane's spatial Jacobian (t-t) and a shared grid.
 TEST(Losses, PoseChainMatchesFiniteDifferences) {
-  SceneField<double> field(test_field_config(), 7);
-  Rng rng(5);
-  const Pixels px = make_pixels(50, rng);
-  const PoseParams pose = test_pose();
-  Renderer<double> renderer;
-  LossConfig lc = LossConfig::tracking();
-  lc.pixel_uncertainty_threshold = 1.0;
-  const uint64_t seed = 17;
-  RayBatch<double> rays = make_rays(pose, px);
-  RayGrads<double> rg;
-  const StepStats st = renderer.tracking_step(field, rays, lc, seed, &rg);
-  ASSERT_GT(st.loss, 0.0);
-  std::array<double, 4> dq;
-  std::array<double, 3> dt;
-  pose_backward(pose, px.dcx.data(), px.dcy.data(), px.dcz.data(), rg, 0, rays.size(), &dq, &dt);
-  auto loss_at = [&](const PoseParams& p) {
-    return renderer.evaluate_loss(field, make_rays(p, px), lc, seed, true).loss;
-  };
-  double scale = 0;
-  for (double v : dq) scale = std::max(scale, std::abs(v));
-  for (double v : dt) scale = std::max(scale, std::abs(v));
-  ASSERT_GT(scale, 0.0);
-  // Entries 0-3: q, 4-6: t.
-  test::GradientCheckOptions fd;
-  fd.step = 1e-6;
-  fd.abs_tol = 2e-3 * scale;
-  const test::GradientCheckResult check = test::check_partials(
-      7,
-      [&](int64_t k, double delta) {
-        PoseParams p = pose;
-        (k < 4 ? p.q[k] : p.t[k - 4]) += delta;
-        return loss_at(p);
-      },
-      [&](int64_t k) { return k < 4 ? dq[k] : dt[k - 4]; }, fd);
-  EXPECT_TRUE(test::GradientMatches(check)) << (check.worst_index < 4 ? "q " : "t ") << check.worst_index % 4;
-  // The normalisation makes the loss invariant to the quaternion's scale: d L / d q . q = 0.
-  EXPECT_NEAR(dq[0] * pose.q[0] + dq[1] * pose.q[1] + dq[2] * pose.q[2] + dq[3] * pose.q[3], 0.0, 1e-9 * scale);
-  // The mapping step's ray gradients (bundle adjustment) equal the tracking ones for the same
-  // loss configuration.
-  RayGrads<double> rg_map;
-  SceneField<double> f2 = field;
-  LossConfig lm = lc;
-  renderer.mapping_step(&f2, rays, lm, seed, &rg_map);
-  // Mapping counts invalid-depth rays for colour, tracking does not; all rays are valid here.
-  for (int64_t i = 0; i < rays.size(); ++i) EXPECT_NEAR(rg_map.d_dx[i], rg.d_dx[i], 1e-12 * (1 + std::abs(rg.d_dx[i])));
+  for (const auto& [name, cfg] : {std::pair{"h-h", test_field_config()}, std::pair{"t-t", variant_config(kVariants[2])},
+                                  std::pair{"shared hash", variant_config(kVariants[3])}}) {
+    SCOPED_TRACE(name);
+    SceneField<double> field(cfg, 7);
+    Rng rng(5);
+    const Pixels px = make_pixels(50, rng);
+    const PoseParams pose = test_pose();
+    Renderer<double> renderer;
+    LossConfig lc = LossConfig::tracking();
+    lc.pixel_uncertainty_threshold = 1.0;
+    const uint64_t seed = 17;
+    RayBatch<double> rays = make_rays(pose, px);
+    RayGrads<double> rg;
+    const StepStats st = renderer.tracking_step(field, rays, lc, seed, &rg);
+    ASSERT_GT(st.loss, 0.0);
+    std::array<double, 4> dq;
+    std::array<double, 3> dt;
+    pose_backward(pose, px.dcx.data(), px.dcy.data(), px.dcz.data(), rg, 0, rays.size(), &dq, &dt);
+    auto loss_at = [&](const PoseParams& p) {
+      return renderer.evaluate_loss(field, make_rays(p, px), lc, seed, true).loss;
+    };
+    double scale = 0;
+    for (double v : dq) scale = std::max(scale, std::abs(v));
+    for (double v : dt) scale = std::max(scale, std::abs(v));
+    ASSERT_GT(scale, 0.0);
+    // Entries 0-3: q, 4-6: t.
+    test::GradientCheckOptions fd;
+    fd.step = 1e-6;
+    fd.abs_tol = 2e-3 * scale;
+    const test::GradientCheckResult check = test::check_partials(
+        7,
+        [&](int64_t k, double delta) {
+          PoseParams p = pose;
+          (k < 4 ? p.q[k] : p.t[k - 4]) += delta;
+          return loss_at(p);
+        },
+        [&](int64_t k) { return k < 4 ? dq[k] : dt[k - 4]; }, fd);
+    EXPECT_TRUE(test::GradientMatches(check)) << (check.worst_index < 4 ? "q " : "t ") << check.worst_index % 4;
+    // The normalisation makes the loss invariant to the quaternion's scale: d L / d q . q = 0.
+    EXPECT_NEAR(dq[0] * pose.q[0] + dq[1] * pose.q[1] + dq[2] * pose.q[2] + dq[3] * pose.q[3], 0.0, 1e-9 * scale);
+    // The mapping step's ray gradients (bundle adjustment) equal the tracking ones for the same
+    // loss configuration.
+    RayGrads<double> rg_map;
+    SceneField<double> f2 = field;
+    LossConfig lm = lc;
+    renderer.mapping_step(&f2, rays, lm, seed, &rg_map);
+    // Mapping counts invalid-depth rays for colour, tracking does not; all rays are valid here.
+    for (int64_t i = 0; i < rays.size(); ++i) EXPECT_NEAR(rg_map.d_dx[i], rg.d_dx[i], 1e-12 * (1 + std::abs(rg.d_dx[i])));
+  }
 }
 
 // Bundle adjustment with some poses fixed: rays not flagged in pose_rays get zero gradients,

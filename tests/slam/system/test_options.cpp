@@ -173,10 +173,11 @@ TEST(SlamOptions, RenamedAndRemovedKeysAreErrors) {
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("mapping.covisibility.pixels"), std::string::npos) << s.message();
   EXPECT_NE(s.message().find("old.yaml:2"), std::string::npos) << s.message();
-  auto removed = Config::parse("field:\n  decoupled: false\n", "d.yaml");
-  s = apply_config(*removed, &*o);
-  ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("field.decoupled"), std::string::npos) << s.message();
+  // field.decoupled was removed while it was ignored, and is back with its meaning.
+  auto decoupled = Config::parse("field:\n  decoupled: false\n", "d.yaml");
+  ASSERT_TRUE(apply_config(*decoupled, &*o).ok());
+  EXPECT_FALSE(o->field.decoupled);
+  o->field.decoupled = true;
   auto now = Config::parse("mapping:\n  covisibility:\n    pixels: 40\n    points_per_ray: 5\n", "new.yaml");
   ASSERT_TRUE(apply_config(*now, &*o).ok());
   EXPECT_EQ(o->mapping.covisibility.pixels, 40);
@@ -216,6 +217,26 @@ TEST(SlamOptions, EnumKeysRoundTripByName) {
   const Status s5 = apply_config(*bad_fo, &*o4);
   ASSERT_FALSE(s5.ok());
   EXPECT_NE(s5.message().find("mapping.field_optimizer"), std::string::npos) << s5.message();
+  for (const char* key : {"geometry_encoding", "appearance_encoding"})
+    for (const char* kind : {"hash", "triplane"}) {
+      auto o5 = preset_options("paper", "replica");
+      auto cfg = Config::parse(std::string("field:\n  ") + key + ": " + kind + "\n", "e.yaml");
+      ASSERT_TRUE(apply_config(*cfg, &*o5).ok()) << key << " " << kind;
+      const field::EncodingKind k = std::string(key) == "geometry_encoding" ? o5->field.geometry_encoding
+                                                                            : o5->field.appearance_encoding;
+      EXPECT_STREQ(field::to_string(k), kind);
+      EXPECT_NE(options_to_yaml(*o5).find(std::string(key) + ": " + kind + "\n"), std::string::npos) << key;
+    }
+  EXPECT_EQ(preset_options("paper", "replica")->field.appearance_encoding, field::EncodingKind::kHash);
+  auto bad_enc = Config::parse("field:\n  appearance_encoding: planes\n", "e.yaml");
+  auto o6 = preset_options("paper", "replica");
+  EXPECT_EQ(apply_config(*bad_enc, &*o6).message(),
+            "option 'field.appearance_encoding' must be hash or triplane; got 'planes'");
+  // One shared encoding needs both decoders on the same kind.
+  auto mixed = Config::parse("field:\n  decoupled: false\n  appearance_encoding: triplane\n", "e.yaml");
+  EXPECT_EQ(apply_config(*mixed, &*o6).message(),
+            "field.decoupled is false (one encoding for both decoders), so field.appearance_encoding must equal "
+            "field.geometry_encoding (hash), got triplane");
   for (const auto& f : dataset_families()) EXPECT_EQ(to_string(parse_dataset_family(f).value()), f);
   EXPECT_EQ(parse_preset("fast").value(), Preset::kFast);
   EXPECT_FALSE(parse_preset("slow").ok());
