@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The paper's two ablations on a degraded synthetic sequence (docs/ablation.md): reweighting
-# (confidence mask off / tracking only / mapping only / both / all terms) and BA strategy (none, global,
-# local, global+local, global+local+llco). Builds the tool if needed, synthesises the data,
+# The paper's ablations on a degraded synthetic sequence (docs/ablation.md): reweighting
+# (confidence mask off / tracking only / mapping only / both / all terms), BA strategy (none, global,
+# local, global+local, global+local+llco) and model design (encodings of the geometry and the
+# appearance decoder: hash-hash is the method, hash-triplane, triplane-hash, and one hash grid
+# shared by both decoders; docs/field.md, "Encodings"). Builds the tool if needed, synthesises the data,
 # runs every variant for every seed (synchronous mode: each run is a pure function of its seed),
 # scores each with `unislam eval` (co-slam protocol) and writes the tables with `unislam report`.
 # Finished runs are kept and skipped, so an interrupted job resumes where it stopped.
@@ -59,6 +61,9 @@ for seed in $SEEDS; do
   run ba-global "$seed" --set mapping.ba=global
   run ba-local "$seed" --set mapping.ba=local
   run ba-global+local "$seed" --set mapping.ba=global+local
+  run design-h-t "$seed" --set field.appearance_encoding=triplane  # model design; h-h is `full`
+  run design-t-h "$seed" --set field.geometry_encoding=triplane
+  run design-shared "$seed" --set field.decoupled=false  # one hash grid for both decoders
 done
 "$BIN" report "$runs"/*-s*/ --out "$OUT/report" >&2
 echo "$OUT/report/tables.md"
