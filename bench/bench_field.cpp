@@ -1,4 +1,4 @@
-// Hash grid and decoder throughput (docs/performance.md targets: forward >= 10 / 7 M samples/s per
+// Hash grid, tri-plane and decoder throughput (docs/performance.md targets: forward >= 10 / 7 M samples/s per
 // core at 2^16 / 2^19, backward >= 6 M/s, MLP forward+backward >= 3 M samples/s per core).
 // Single-threaded kernels: the counters are per core.
 #include <benchmark/benchmark.h>
@@ -10,6 +10,7 @@
 #include "core/rng.h"
 #include "slam/field/hash_grid.h"
 #include "slam/field/mlp.h"
+#include "slam/field/triplane.h"
 
 namespace unislam::field {
 namespace {
@@ -96,6 +97,41 @@ void BM_HashGridBackward(benchmark::State& state) {
   state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kBatch) * state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_HashGridBackward)->Args({16, 1})->Args({19, 1})->Args({16, 0})->Args({19, 0})->Unit(benchmark::kMillisecond);
+
+// Tri-plane (the model-design ablation's encoding) with the defaults (16 channels, 0.24 / 0.06 m
+// planes) on the same 3.2 m box: arg 0 = forward (0), forward with the Jacobian (1), backward
+// with touched rows (2), all as the renderer calls them.
+void BM_TriPlane(benchmark::State& state) {
+  TriPlaneConfig c;
+  c.extent_m = {3.2, 3.2, 3.2};
+  TriPlane<float> planes(c);
+  Rng rng(2);
+  std::vector<float> params(planes.num_params()), grad(planes.num_params(), 0.0f);
+  planes.init_params(params.data(), rng);
+  std::vector<float> px, py, pz;
+  make_positions(kBatch, &px, &py, &pz);
+  const int K = planes.feature_dim();
+  std::vector<float> feats(K * kBatch), jac(3 * K * kBatch), d_feats(K * kBatch);
+  for (auto& v : d_feats) v = rng.uniformf() - 0.5f;
+  TouchedRows touched = planes.make_touched();
+  const int mode = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    if (mode < 2) {
+      planes.forward_tiled(params.data(), px.data(), py.data(), pz.data(), kBatch, kTile, feats.data(),
+                           mode == 1 ? jac.data() : nullptr);
+    } else {
+      for (int l = 0; l < planes.num_levels(); ++l)
+        for (int64_t s = 0; s < kBatch; s += kTile)
+          planes.backward(px.data() + s, py.data() + s, pz.data() + s, kTile, d_feats.data() + s * K, kTile, l, l + 1,
+                          grad.data(), &touched);
+      touched.clear();
+    }
+    benchmark::DoNotOptimize(feats.data());
+    benchmark::DoNotOptimize(grad.data());
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kBatch) * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_TriPlane)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // Cache locality by sample order: the batch sorted by a Morton code of its cell at a coarse
 // level (2^bits cells per axis) before the level-by-level gather. Arg 1: 0 = the renderer's

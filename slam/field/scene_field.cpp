@@ -13,6 +13,24 @@
 
 namespace unislam::field {
 
+namespace {
+// The tri-plane the options describe, on a box with these sides.
+TriPlaneConfig triplane_config(const FieldOptions& o, const std::array<double, 3>& extent) {
+  TriPlaneConfig t;
+  t.channels = o.triplane_channels;
+  t.coarse_m = o.triplane_coarse_m;
+  t.fine_m = o.triplane_fine_m;
+  t.extent_m = extent;
+  t.init_range = o.init_range;
+  return t;
+}
+
+std::array<double, 3> box_sides(const SceneFieldConfig& c) {
+  return {c.bounds_max_m[0] - c.bounds_min_m[0], c.bounds_max_m[1] - c.bounds_min_m[1],
+          c.bounds_max_m[2] - c.bounds_min_m[2]};
+}
+}  // namespace
+
 Status FieldOptions::Check() const {
   for (const auto& [kind, key] : {std::pair{geometry_encoding, "field.geometry_encoding"},
                                   std::pair{appearance_encoding, "field.appearance_encoding"}})
@@ -37,15 +55,10 @@ Status FieldOptions::Check() const {
   g.finest_resolution = base_resolution;
   g.init_range = init_range;
   if (Status s = g.Check(); !s.ok()) return Status::Error("field." + s.message());
-  TriPlaneConfig t;
-  t.channels = triplane_channels;
-  t.coarse_m = triplane_coarse_m;
-  t.fine_m = triplane_fine_m;
-  t.init_range = init_range;
   // The box is the scene's (SceneFieldConfig::Check checks the size): a box of a micrometre (one
   // cell per plane axis) checks the members alone.
-  t.extent_m.fill(1e-6);
-  if (Status s = t.Check(); !s.ok()) return Status::Error("field." + s.message());
+  if (Status s = triplane_config(*this, {1e-6, 1e-6, 1e-6}).Check(); !s.ok())
+    return Status::Error("field." + s.message());
   return Status::Ok();
 }
 
@@ -60,13 +73,8 @@ Status SceneFieldConfig::Check() const {
   if (Status s = FieldOptions::Check(); !s.ok()) return s;
   // The tri-plane's size depends on the box: checked here, before anything is allocated.
   if (geometry_encoding == EncodingKind::kTriPlane || appearance_encoding == EncodingKind::kTriPlane) {
-    TriPlaneConfig t;
-    t.channels = triplane_channels;
-    t.coarse_m = triplane_coarse_m;
-    t.fine_m = triplane_fine_m;
-    t.init_range = init_range;
-    for (int a = 0; a < 3; ++a) t.extent_m[a] = bounds_max_m[a] - bounds_min_m[a];
-    if (Status s = t.Check(); !s.ok()) return Status::Error("field." + s.message());
+    if (Status s = triplane_config(*this, box_sides(*this)).Check(); !s.ok())
+      return Status::Error("field." + s.message());
   }
   return Status::Ok();
 }
@@ -75,21 +83,9 @@ namespace {
 // One encoding of the field: a hash grid with `log2_table` rows per level, or a tri-plane.
 template <class T>
 Encoding<T> make_encoding(const SceneFieldConfig& cfg, EncodingKind kind, int log2_table) {
-  double max_side = 0;
-  std::array<double, 3> extent{};
-  for (int a = 0; a < 3; ++a) {
-    extent[a] = cfg.bounds_max_m[a] - cfg.bounds_min_m[a];
-    max_side = std::max(max_side, extent[a]);
-  }
-  if (kind == EncodingKind::kTriPlane) {
-    TriPlaneConfig t;
-    t.channels = cfg.triplane_channels;
-    t.coarse_m = cfg.triplane_coarse_m;
-    t.fine_m = cfg.triplane_fine_m;
-    t.extent_m = extent;
-    t.init_range = cfg.init_range;
-    return Encoding<T>(TriPlane<T>(t));
-  }
+  const std::array<double, 3> sides = box_sides(cfg);
+  if (kind == EncodingKind::kTriPlane) return Encoding<T>(TriPlane<T>(triplane_config(cfg, sides)));
+  const double max_side = std::max({sides[0], sides[1], sides[2]});
   HashGridConfig g;
   g.levels = cfg.levels;
   g.features_per_level = cfg.features_per_level;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -41,9 +42,9 @@ TEST(SceneField, LayoutAndInit) {
   EXPECT_NE(f.params(), h.params());
 }
 
-TEST(SceneField, QueriesMatchComposedParts) {
-  SceneField<double> f(small_config(), 3);
-  const int n = 50;
+// query_sdf and query_color at random points of small_config()'s box equal the encoding and
+// decoder of each, composed here.
+void expect_queries_match_parts(const SceneField<double>& f, int n) {
   std::vector<double> x(n), y(n), z(n), sdf(n), rgb(3 * n);
   Rng rng(2);
   for (int i = 0; i < n; ++i) x[i] = rng.uniform(-1, 1), y[i] = rng.uniform(-0.5, 0.5), z[i] = rng.uniform(0, 2);
@@ -64,6 +65,8 @@ TEST(SceneField, QueriesMatchComposedParts) {
     }
   }
 }
+
+TEST(SceneField, QueriesMatchComposedParts) { expect_queries_match_parts(SceneField<double>(small_config(), 3), 50); }
 
 TEST(SceneField, SaveLoadRoundTripWithOptimizer) {
   const test::TempDir tmp;
@@ -279,24 +282,7 @@ TEST(SceneField, EncodingKindsSetTheLayoutAndQueries) {
       EXPECT_EQ(f.geometry_grid().triplane().cells(1, 0), 34);
       EXPECT_EQ(f.geometry_grid().row_size(), 16);
     }
-    const int n = 20;
-    std::vector<double> x(n), y(n), z(n), sdf(n), rgb(3 * n);
-    Rng rng(2);
-    for (int i = 0; i < n; ++i) x[i] = rng.uniform(-1, 1), y[i] = rng.uniform(-0.5, 0.5), z[i] = rng.uniform(0, 2);
-    f.query_sdf(x.data(), y.data(), z.data(), n, sdf.data());
-    f.query_color(x.data(), y.data(), z.data(), n, rgb.data());
-    for (int i = 0; i < n; ++i) {
-      double p[3] = {(x[i] + 1) / 2, (y[i] + 0.5) / 1, z[i] / 2};
-      std::vector<double> feats(32), work(64), out(3);
-      f.geometry_grid().forward(f.params().data(), &p[0], &p[1], &p[2], 1, feats.data(), 1);
-      f.geometry_mlp().forward(f.params().data() + f.geometry_mlp_offset(), feats.data(), 1, work.data(), out.data());
-      EXPECT_NEAR(sdf[i], out[0] * 0.06, 1e-12);
-      f.appearance_grid().forward(f.params().data() + f.appearance_grid_offset(), &p[0], &p[1], &p[2], 1,
-                                  feats.data(), 1);
-      f.appearance_mlp().forward(f.params().data() + f.appearance_mlp_offset(), feats.data(), 1, work.data(),
-                                 out.data());
-      for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(rgb[ch * n + i], out[ch], 1e-12);
-    }
+    expect_queries_match_parts(f, 20);
   }
 }
 
@@ -333,6 +319,7 @@ TEST(SceneField, SharedEncodingDropsTheAppearanceGrid) {
         ASSERT_EQ(one.params()[i], before[i]) << i;
       }
     EXPECT_EQ(one.geometry_touched().count(), 0);
+    expect_queries_match_parts(SceneField<double>(c, 6), 10);  // the colour decoder reads the geometry grid
   }
 }
 
@@ -378,6 +365,33 @@ TEST(SceneField, StateCarriesTheEncodingKinds) {
   const Status s2 = load_field_state<float>(tmp.path() + "/s.bin", &h, nullptr);
   ASSERT_FALSE(s2.ok());
   EXPECT_NE(s2.message().find("decoupled false, but this field has"), std::string::npos) << s2.message();
+}
+
+// A version-1 state file (before the encoding kinds: the same file without the 23 bytes of kinds,
+// decoupled flag and tri-plane sizes after the configuration) loads as hash, hash, decoupled.
+TEST(SceneField, VersionOneStateLoadsAsTheMethodsField) {
+  const test::TempDir tmp;
+  const SceneField<float> f(small_config(), 8);
+  const std::string path = tmp.path() + "/v2.bin";
+  ASSERT_TRUE(f.save(path).ok());
+  const std::string v2 = read_file(path).value();
+  constexpr size_t kHeader = 32, kConfigV1 = 6 * 8 + 8 + 7 * 4 + 3 * 8, kAdded = 3 + 4 + 8 + 8;
+  const std::string body = v2.substr(kHeader, kConfigV1) + v2.substr(kHeader + kConfigV1 + kAdded);
+  uint64_t h = 1469598103934665603ull;  // FNV-1a 64, as the file format
+  for (unsigned char ch : body) h = (h ^ ch) * 1099511628211ull;
+  std::string v1 = v2.substr(0, kHeader) + body;
+  const uint32_t version = 1;
+  const uint64_t size = body.size();
+  std::memcpy(&v1[8], &version, 4);
+  std::memcpy(&v1[16], &size, 8);
+  std::memcpy(&v1[24], &h, 8);
+  ASSERT_TRUE(write_file_atomic(tmp.path() + "/v1.bin", v1).ok());
+  Result<SceneField<float>> g = SceneField<float>::load(tmp.path() + "/v1.bin");
+  ASSERT_TRUE(g.ok()) << g.status().message();
+  EXPECT_EQ(g->config().geometry_encoding, EncodingKind::kHash);
+  EXPECT_EQ(g->config().appearance_encoding, EncodingKind::kHash);
+  EXPECT_TRUE(g->config().decoupled);
+  EXPECT_EQ(g->params(), f.params());
 }
 
 TEST(SceneField, ConfigValidationNamesTheKey) {
