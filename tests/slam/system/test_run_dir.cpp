@@ -3,13 +3,18 @@
 // clears only a folder that holds a run; --resume refuses a checkpoint whose fingerprint differs,
 // naming each key, accepts an unchanged rerun, and starts afresh (with a notice) where there is no
 // checkpoint; no output of an earlier run survives into the next. Also `unislam demo`'s checks of
-// its arguments, made before any work. Each run is 4 frames of 48x36 with a few iterations.
+// its arguments, made before any work; the model-design encodings end to end. Each run is 4
+// frames of 48x36 with a few iterations.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "tests/support/run_tool.h"
 
@@ -112,6 +117,41 @@ TEST_F(RunDir, ResumeRefusesAChangedOptionOrDatasetNamingTheKeys) {
   EXPECT_TRUE(Contains(other.err, "data.first_frame: checkpoint "));
   EXPECT_TRUE(Contains(other.err, "data.path: checkpoint " + fs::weakly_canonical(data("0")).string() + ", now " +
                                       fs::weakly_canonical(data("1")).string()));
+}
+
+// The model-design ablation's fields run end to end (docs/field.md, "Encodings"), and their
+// parameter counts keep the layout's relations: with equal table sizes (both 2^10 here) one
+// shared grid drops exactly one grid, whichever the geometry encoding (h-h minus shared hash =
+// t-h minus shared tri-plane = one hash grid), and h-t and t-h hold the same parts. A checkpoint
+// of one kind does not resume as another.
+TEST_F(RunDir, EncodingVariantsRunAndKeepTheirParameterCounts) {
+  TempDir dir;
+  std::map<std::string, int64_t> params;
+  for (const auto& [name, extra] : std::vector<std::pair<std::string, std::string>>{
+           {"h-h", ""},
+           {"h-t", "--set field.appearance_encoding=triplane"},
+           {"t-h", "--set field.geometry_encoding=triplane"},
+           {"shared-h", "--set field.decoupled=false"},
+           {"shared-t", "--set field.decoupled=false --set field.geometry_encoding=triplane "
+                        "--set field.appearance_encoding=triplane"}}) {
+    const std::string out = dir.file(name);
+    const ToolRun r = run(out, extra);
+    ASSERT_EQ(r.rc, 0) << name << ": " << r.err;
+    EXPECT_FALSE(read_text_file(out + "/traj.txt").empty()) << name;
+    const nlohmann::json stats = nlohmann::json::parse(read_text_file(out + "/stats.json"));
+    params[name] = stats.at("totals").at("parameter_count").get<int64_t>();
+  }
+  const int64_t hash_grid = params["h-h"] - params["shared-h"];
+  EXPECT_GT(hash_grid, 0);
+  EXPECT_EQ(params["t-h"] - params["shared-t"], hash_grid);
+  EXPECT_EQ(params["h-t"], params["t-h"]);
+  const ToolRun back = run(dir.file("h-t"), "--resume");
+  EXPECT_EQ(back.rc, 1);
+  EXPECT_TRUE(Contains(back.err, "field.appearance_encoding: checkpoint triplane, now hash")) << back.err;
+  const ToolRun bad = run(dir.file("bad"), "--set field.geometry_encoding=planes");
+  EXPECT_EQ(bad.rc, 1);
+  EXPECT_TRUE(Contains(bad.err, "unislam: error: option 'field.geometry_encoding' must be hash or triplane; got "
+                                "'planes'\n")) << bad.err;
 }
 
 TEST_F(RunDir, AnUnchangedResumeIsAcceptedAndRewritesTheSameOutputs) {
