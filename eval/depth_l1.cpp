@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/progress.h"
 #include "core/raycaster.h"
 #include "core/rng.h"
 #include "eval/mesh_ops.h"
@@ -100,7 +101,10 @@ Result<DepthL1Result> depth_l1(const TriangleMesh& gt, const TriangleMesh& rec, 
   DepthL1Result r;
   r.variant = to_string(opt.variant);
   std::vector<double> per_view;
+  // Per view on a terminal (silent when stderr is not one: logs, CI).
+  ProgressBar bar(static_cast<int64_t>(views.size()), "eval depth-l1 views");
   for (size_t v = 0; v < views.size(); ++v) {
+    bar.tick(v == 0 ? 0 : 1);
     if (!is_finite(views[v])) return Status::Error("depth-l1: view pose " + std::to_string(v) + " is not finite");
     const CameraRender dg = rc_gt.render(k, views[v], ro);
     const CameraRender dr = rc_rec.render(k, views[v], ro);
@@ -119,6 +123,8 @@ Result<DepthL1Result> depth_l1(const TriangleMesh& gt, const TriangleMesh& rec, 
     }
     per_view.push_back(n ? sum / n : 0.0);
   }
+  bar.tick(1);
+  bar.finish();
   r.views_used = per_view.size();
   if (per_view.empty())
     return Status::Error("depth-l1: all " + std::to_string(views.size()) + " views were skipped (<= " +

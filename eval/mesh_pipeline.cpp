@@ -7,6 +7,7 @@
 #include "core/fileutil.h"
 #include "core/log.h"
 #include "core/mesh.h"
+#include "core/progress.h"
 #include "eval/mesh_ops.h"
 #include "eval/result_json.h"
 #include "eval/surface_sampling.h"
@@ -26,10 +27,14 @@ Result<MeshEvalResult> evaluate_mesh(const MeshEvalInputs& in, const EvalProtoco
     r.inputs.push_back(std::move(f).value());
   }
   r.inputs.insert(r.inputs.end(), in.cameras.inputs.begin(), in.cameras.inputs.end());
+  // The stages on a terminal (silent when stderr is not one: logs, CI).
+  ProgressBar bar(6, "eval mesh");
+  bar.tick(0, "reading the meshes");
   auto gt = read_eval_mesh(in.gt_path);
   if (!gt.ok()) return gt.status();
   auto rec = read_eval_mesh(in.rec_path);
   if (!rec.ok()) return rec.status();
+  bar.tick(1, "culling the ground truth");
 
   const CullingCameras& cams = in.cameras.cameras;
   r.cameras_from = in.cameras.from;
@@ -58,7 +63,9 @@ Result<MeshEvalResult> evaluate_mesh(const MeshEvalInputs& in, const EvalProtoco
     return Status::Ok();
   };
   if (Status s = cull(*gt, in.gt_path, &r.gt_culled); !s.ok()) return s;
+  bar.tick(1, "culling the reconstruction");
   if (Status s = cull(*rec, in.rec_path, &r.rec_culled); !s.ok()) return s;
+  bar.tick(1, p.icp ? "ICP" : "");
   if (!in.save_culled_dir.empty()) {
     namespace fs = std::filesystem;
     if (Status s = ensure_dir(in.save_culled_dir); !s.ok()) return s;
@@ -68,12 +75,16 @@ Result<MeshEvalResult> evaluate_mesh(const MeshEvalInputs& in, const EvalProtoco
       return s;
   }
   if (p.icp) r.icp = align_mesh_icp(&r.rec_culled.mesh, r.gt_culled.mesh, p.icp_options);
+  bar.tick(1, "sampling the surfaces");
   const auto gt_samples = sample_surface(r.gt_culled.mesh, p.samples, p.seed);
   if (!gt_samples.ok()) return Status::Error(in.gt_path + " (culled): " + gt_samples.status().message());
   const auto rec_samples = sample_surface(r.rec_culled.mesh, p.samples, p.seed);
   if (!rec_samples.ok()) return Status::Error(in.rec_path + " (culled): " + rec_samples.status().message());
+  bar.tick(1, "nearest-neighbour metrics");
   r.sample_to_sample = sample_to_sample_metrics(*rec_samples, *gt_samples, p.metrics);
   r.point_to_mesh = point_to_mesh_metrics(*rec_samples, r.rec_culled.mesh, *gt_samples, r.gt_culled.mesh, p.metrics);
+  bar.tick(1, "done");
+  bar.finish();
   return r;
 }
 

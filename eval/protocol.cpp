@@ -112,7 +112,8 @@ json to_json(const EvalProtocol& p) {
         {"max_difference_s", t.association.effective_max_difference()},
         {"est_time_offset_s", t.association.est_time_offset_s},
         {"alignment", to_string(t.alignment)},
-        {"rpe_delta", t.rpe_delta}}},
+        {"rpe_delta", t.rpe_delta},
+        {"rpe_delta_unit", to_string(t.rpe_delta_unit)}}},
       {"render_every", p.render_every}};
 }
 
@@ -197,7 +198,8 @@ Result<EvalProtocol> protocol_from_json(const json& j) {
     if (j.contains("trajectory")) {
       const json& c = j["trajectory"];
       auto& t = p.trajectory;
-      st = check_keys(c, {"association", "max_difference_s", "est_time_offset_s", "alignment", "rpe_delta"}, "trajectory.");
+      st = check_keys(c, {"association", "max_difference_s", "est_time_offset_s", "alignment", "rpe_delta", "rpe_delta_unit"},
+                      "trajectory.");
       if (!st.ok()) return st;
       if (c.contains("association") && !parse_association_method(c["association"].get<std::string>(), &t.association.method))
         return Status::Error("protocol: trajectory.association must be index|tum|nearest");
@@ -205,7 +207,9 @@ Result<EvalProtocol> protocol_from_json(const json& j) {
       if (c.contains("est_time_offset_s")) t.association.est_time_offset_s = c["est_time_offset_s"].get<double>();
       if (c.contains("alignment") && !parse_alignment(c["alignment"].get<std::string>(), &t.alignment))
         return Status::Error("protocol: trajectory.alignment must be se3|sim3|none");
-      if (c.contains("rpe_delta")) t.rpe_delta = c["rpe_delta"].get<int>();
+      if (c.contains("rpe_delta")) t.rpe_delta = c["rpe_delta"].get<double>();
+      if (c.contains("rpe_delta_unit") && !parse_rpe_delta_unit(c["rpe_delta_unit"].get<std::string>(), &t.rpe_delta_unit))
+        return Status::Error("protocol: trajectory.rpe_delta_unit must be frames|metres|degrees");
     }
   } catch (const json::exception& e) {
     return Status::Error(std::string("protocol: wrong value type: ") + e.what());
@@ -262,7 +266,8 @@ Status EvalProtocol::Check() const {
   if (culling.frame_stride < 1) return Status::Error("culling.frame_stride must be >= 1");
   if (depth_l1.views < 1) return Status::Error("depth_l1.views must be >= 1");
   if (depth_l1.width < 1 || depth_l1.height < 1) return Status::Error("depth_l1 width/height must be >= 1");
-  if (trajectory.rpe_delta < 1) return Status::Error("trajectory.rpe_delta must be >= 1");
+  if (Status d = check_rpe_delta(trajectory.rpe_delta, trajectory.rpe_delta_unit); !d.ok())
+    return Status::Error("trajectory.rpe_delta: " + d.message());
   if (render_every < 1) return Status::Error("render_every must be >= 1");
   if (icp_options.max_iterations < 0) return Status::Error("icp_options.max_iterations must be >= 0");
   for (double t : metrics.completion_ratio_thresholds_m)

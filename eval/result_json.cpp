@@ -51,6 +51,8 @@ json to_json(const TrajectoryEvaluation& t) {
           {"alignment", {{"gt_from_est", m}, {"scale", t.gt_from_est.scale}}},
           {"ate_m", to_json(t.ate_m)},
           {"rpe_delta", t.rpe_delta},
+          {"rpe_delta_unit", to_string(t.rpe_delta_unit)},
+          {"rpe_pairs", t.rpe_pairs.size()},
           {"rpe_translation_m", to_json(t.rpe_translation_m)},
           {"rpe_rotation_deg", to_json(t.rpe_rotation_deg)}};
 }

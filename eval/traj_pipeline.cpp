@@ -18,7 +18,7 @@ Result<Trajectory> load_trajectory(const std::string& path, const std::string& f
     if (!detected.ok()) return detected.status();
     f = *detected;
   } else if (!parse_trajectory_format(format_name, &f)) {
-    return Status::Error("unknown trajectory format '" + format_name + "' (expected tum|replica|kitti|auto)");
+    return Status::Error("unknown trajectory format '" + format_name + "' (expected tum|replica|kitti|euroc|auto)");
   }
   return read_trajectory(path, f);
 }
@@ -48,8 +48,10 @@ json to_json(const TrajEvalResult& r) {
   json j = result_header("trajectory", nullptr, r.inputs);
   j["options"] = {{"association", to_string(r.options.association.method)},
                   {"max_difference_s", r.options.association.effective_max_difference()},
+                  {"est_time_offset_s", r.options.association.est_time_offset_s},
                   {"alignment", to_string(r.options.alignment)},
-                  {"rpe_delta", r.options.rpe_delta}};
+                  {"rpe_delta", r.options.rpe_delta},
+                  {"rpe_delta_unit", to_string(r.options.rpe_delta_unit)}};
   j["result"] = to_json(r.evaluation);
   return j;
 }
@@ -66,8 +68,11 @@ std::string to_text(const TrajEvalResult& r) {
           a.skipped_non_finite_gt, a.skipped_non_finite_est);
   if (a.gt_count != a.est_count || a.pairs.size() < std::min(a.gt_count, a.est_count))
     appendf(&out, "note: partial result, only the associated pairs are scored\n");
-  appendf(&out, "alignment %s (scale %s), RPE delta %d\n\n", to_string(r.options.alignment).c_str(),
-          table_number(ev.gt_from_est.scale, 4).c_str(), r.options.rpe_delta);
+  if (r.options.association.est_time_offset_s != 0)
+    appendf(&out, "estimate timestamps shifted by %+g s before association\n", r.options.association.est_time_offset_s);
+  appendf(&out, "alignment %s (scale %s), RPE delta %g %s (%zu pairs)\n\n", to_string(r.options.alignment).c_str(),
+          table_number(ev.gt_from_est.scale, 4).c_str(), r.options.rpe_delta,
+          to_string(r.options.rpe_delta_unit).c_str(), ev.rpe_pairs.size());
   appendf(&out, "%s%9s%9s%9s%9s%9s%9s%8s\n", pad_right("metric", 16).c_str(), "rmse", "mean", "median", "std", "min",
           "max", "count");
   auto row = [&out](const char* name, const ErrorStats& s, double scale) {

@@ -14,7 +14,7 @@
 
 namespace unislam::eval {
 
-// Reads a trajectory in the named format: tum|replica|kitti, or auto (from the values per line,
+// Reads a trajectory in the named format: tum|replica|kitti|euroc, or auto (from the values per line,
 // core detect_trajectory_format). The error names the file, or the unknown format.
 Result<Trajectory> load_trajectory(const std::string& path, const std::string& format_name);
 

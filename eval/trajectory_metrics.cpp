@@ -3,7 +3,9 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace unislam::eval {
 
@@ -22,6 +24,61 @@ std::string to_string(Alignment a) {
     case Alignment::kNone: return "none";
   }
   return "?";
+}
+
+bool parse_rpe_delta_unit(const std::string& name, RpeDeltaUnit* out) {
+  if (name == "f" || name == "frames") *out = RpeDeltaUnit::kFrames;
+  else if (name == "m" || name == "metres") *out = RpeDeltaUnit::kMetres;
+  else if (name == "d" || name == "degrees") *out = RpeDeltaUnit::kDegrees;
+  else return false;
+  return true;
+}
+
+std::string to_string(RpeDeltaUnit u) {
+  switch (u) {
+    case RpeDeltaUnit::kFrames: return "frames";
+    case RpeDeltaUnit::kMetres: return "metres";
+    case RpeDeltaUnit::kDegrees: return "degrees";
+  }
+  return "?";
+}
+
+Status check_rpe_delta(double delta, RpeDeltaUnit unit) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%g", delta);
+  if (unit == RpeDeltaUnit::kFrames) {
+    if (!(delta >= 1) || delta != std::floor(delta) || delta > 1e9)
+      return Status::Error(std::string("rpe delta in frames must be a whole number >= 1, got ") + buf);
+  } else if (!(delta > 0) || !std::isfinite(delta)) {
+    return Status::Error("rpe delta in " + to_string(unit) + " must be finite and > 0, got " + buf);
+  }
+  return Status::Ok();
+}
+
+std::vector<std::pair<size_t, size_t>> rpe_pairs(const std::vector<SE3d>& gt, double delta, RpeDeltaUnit unit) {
+  std::vector<std::pair<size_t, size_t>> out;
+  if (unit == RpeDeltaUnit::kFrames) {
+    const size_t d = static_cast<size_t>(delta);
+    for (size_t k = 0; k + d < gt.size(); ++k) out.emplace_back(k, k + d);
+    return out;
+  }
+  // step[m]: the path length or rotation angle from pose m to m + 1; cum its prefix sums.
+  std::vector<double> cum(gt.size(), 0.0);
+  for (size_t m = 1; m < gt.size(); ++m) {
+    const double step = unit == RpeDeltaUnit::kMetres
+                            ? (gt[m].translation() - gt[m - 1].translation()).norm()
+                            : rotation_angle_between(gt[m - 1], gt[m]) * 180.0 / M_PI;
+    cum[m] = cum[m - 1] + step;
+  }
+  // The partner of k only moves forward with k (the sums are monotonic).
+  size_t j = 1;
+  for (size_t k = 0; k + 1 < gt.size(); ++k) {
+    j = std::max(j, k + 1);
+    while (j < gt.size() && cum[j] - cum[k] < delta) ++j;
+    if (j == gt.size()) break;
+    out.emplace_back(k, j);
+  }
+  return out;
 }
 
 SE3d Similarity3::apply(const SE3d& pose) const {
@@ -65,12 +122,16 @@ Result<Similarity3> align_points(const std::vector<Vec3d>& est, const std::vecto
 
 Result<TrajectoryEvaluation> evaluate_trajectory(const Trajectory& gt, const Trajectory& est,
                                                  const TrajectoryEvalOptions& opt) {
-  if (opt.rpe_delta < 1) return Status::Error("rpe delta must be >= 1, got " + std::to_string(opt.rpe_delta));
+  if (Status d = check_rpe_delta(opt.rpe_delta, opt.rpe_delta_unit); !d.ok()) return d;
   if (opt.association.method != AssociationMethod::kIndex && (!gt.has_timestamps || !est.has_timestamps))
     return Status::Error("timestamp association (" + to_string(opt.association.method) +
                          ") needs timestamps in both trajectories (TUM format); use --assoc index");
+  // An offset index association would ignore is refused rather than silently dropped.
+  if (opt.association.method == AssociationMethod::kIndex && opt.association.est_time_offset_s != 0)
+    return Status::Error("a time offset needs timestamp association (tum or nearest), the association is index");
   TrajectoryEvaluation ev;
   ev.rpe_delta = opt.rpe_delta;
+  ev.rpe_delta_unit = opt.rpe_delta_unit;
   ev.association = associate(gt, est, opt.association);
   const auto& pairs = ev.association.pairs;
   if (pairs.empty())
@@ -91,14 +152,15 @@ Result<TrajectoryEvaluation> evaluate_trajectory(const Trajectory& gt, const Tra
     ev.ate_errors_m.push_back((est_aligned[k].translation() - pg[k]).norm());
   }
   ev.ate_m = compute_stats(ev.ate_errors_m);
-  // RPE: E = (Q_i^-1 Q_j)^-1 (P_i^-1 P_j) over pairs k, k + delta (aligned estimate, so that a
-  // Sim(3) alignment also fixes the scale of the relative translations).
+  // RPE: E = (Q_i^-1 Q_j)^-1 (P_i^-1 P_j) over the pairs (k, l) that are delta apart on the
+  // ground truth (aligned estimate, so that a Sim(3) alignment also fixes the scale of the
+  // relative translations).
+  std::vector<SE3d> gt_poses(pairs.size());
+  for (size_t k = 0; k < pairs.size(); ++k) gt_poses[k] = gt.world_from_cam[pairs[k].first];
+  ev.rpe_pairs = rpe_pairs(gt_poses, opt.rpe_delta, opt.rpe_delta_unit);
   std::vector<double> et, er;
-  const size_t d = static_cast<size_t>(opt.rpe_delta);
-  for (size_t k = 0; k + d < pairs.size(); ++k) {
-    const SE3d& qi = gt.world_from_cam[pairs[k].first];
-    const SE3d& qj = gt.world_from_cam[pairs[k + d].first];
-    const SE3d e = inverse(inverse(qi) * qj) * (inverse(est_aligned[k]) * est_aligned[k + d]);
+  for (auto [k, l] : ev.rpe_pairs) {
+    const SE3d e = inverse(inverse(gt_poses[k]) * gt_poses[l]) * (inverse(est_aligned[k]) * est_aligned[l]);
     et.push_back(e.translation().norm());
     er.push_back(rotation_angle(e.linear()) * 180.0 / M_PI);
   }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/se3.h"
@@ -33,10 +34,29 @@ struct Similarity3 {
 Result<Similarity3> align_points(const std::vector<Vec3d>& est, const std::vector<Vec3d>& gt,
                                  Alignment alignment);
 
+// What the RPE delta counts (evo_rpe's --delta_unit f|m|d): associated pairs (frames under
+// index association), metres of ground-truth path, or degrees of ground-truth rotation.
+enum class RpeDeltaUnit { kFrames, kMetres, kDegrees };
+// Parses f|m|d (evo's letters) or frames|metres|degrees.
+bool parse_rpe_delta_unit(const std::string& name, RpeDeltaUnit* out);
+std::string to_string(RpeDeltaUnit u);  // frames|metres|degrees
+
+// Error unless `delta` fits `unit`: a whole number >= 1 of frames, or a finite length or angle
+// > 0.
+Status check_rpe_delta(double delta, RpeDeltaUnit unit);
+
+// The RPE pairs (k, j), k < j, over the poses `gt` (the ground truth of the associated pairs, in
+// order), one for every start k that has a partner: frames: j = k + delta; metres: the first j
+// whose path length from k (the sum of |t_{m+1} - t_m| for m = k .. j - 1) is >= delta;
+// degrees: the first j whose accumulated rotation from k (the sum of the angles of
+// R_m^T R_{m+1}) is >= delta. `delta` must pass check_rpe_delta.
+std::vector<std::pair<size_t, size_t>> rpe_pairs(const std::vector<SE3d>& gt, double delta, RpeDeltaUnit unit);
+
 struct TrajectoryEvalOptions {
   AssociationOptions association;
   Alignment alignment = Alignment::kSE3;
-  int rpe_delta = 1;  // in associated pairs (frames for index association)
+  double rpe_delta = 1;  // in rpe_delta_unit
+  RpeDeltaUnit rpe_delta_unit = RpeDeltaUnit::kFrames;
 };
 
 struct TrajectoryEvaluation {
@@ -45,11 +65,14 @@ struct TrajectoryEvaluation {
   std::vector<double> ate_errors_m; // one per associated pair, in pair order
   ErrorStats ate_m;
   ErrorStats rpe_translation_m, rpe_rotation_deg;
-  int rpe_delta = 1;
+  double rpe_delta = 1;
+  RpeDeltaUnit rpe_delta_unit = RpeDeltaUnit::kFrames;
+  // The pairs RPE scored, as positions in association.pairs (rpe_pairs).
+  std::vector<std::pair<size_t, size_t>> rpe_pairs;
 };
 
-// Error when no pair could be associated or the alignment is degenerate; RPE statistics have
-// count 0 when fewer than delta + 1 pairs exist.
+// Error when no pair could be associated, the alignment is degenerate or the RPE delta does not
+// fit its unit; RPE statistics have count 0 when no pair is delta apart.
 Result<TrajectoryEvaluation> evaluate_trajectory(const Trajectory& gt, const Trajectory& est,
                                                  const TrajectoryEvalOptions& opt);
 

@@ -3,6 +3,7 @@
 // --json (protocol, every parameter, seed, input sizes and SHA-256 hashes, version). The work is
 // done by the eval library's pipelines (eval/traj_pipeline.h, eval/mesh_pipeline.h,
 // eval/depth_pipeline.h, eval/render_pipeline.h); this file maps flags onto them.
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -39,9 +40,10 @@ EvalProtocol make_protocol(const std::string& name, const std::vector<std::strin
 }
 
 struct TrajOptions {
-  std::string gt, est, gt_format = "auto", est_format = "auto", align = "se3", assoc = "auto";
-  int rpe_delta = 1;
+  std::string gt, est, gt_format = "auto", est_format = "auto", align = "se3", assoc = "auto", rpe_unit = "f";
+  double rpe_delta = 1;
   double max_dt = -1;
+  double t_offset = 0;
   bool json = false;
 };
 
@@ -53,6 +55,12 @@ int run_traj(const TrajOptions& o) {
   if (!p.auto_association && !parse_association_method(o.assoc, &p.options.association.method))
     throw InputError("--assoc: expected index|tum|nearest|auto, got " + o.assoc);
   p.options.association.max_difference_s = o.max_dt;
+  if (!std::isfinite(o.t_offset)) throw InputError("--t-offset: expected a finite number of seconds");
+  p.options.association.est_time_offset_s = o.t_offset;
+  if (!parse_rpe_delta_unit(o.rpe_unit, &p.options.rpe_delta_unit))
+    throw InputError("--rpe-delta-unit: expected f|m|d (frames, metres, degrees), got " + o.rpe_unit);
+  if (Status d = check_rpe_delta(o.rpe_delta, p.options.rpe_delta_unit); !d.ok())
+    throw InputError("--rpe-delta: " + d.message());
   p.options.rpe_delta = o.rpe_delta;
   return print_result(value_or_throw(evaluate_trajectory_files({o.gt, o.est, o.gt_format, o.est_format}, p)), o.json);
 }
@@ -128,13 +136,21 @@ CommandRegistrar reg({"eval", [](CLI::App& app) -> std::function<int()> {
   auto* t = sub->add_subcommand("traj", "ATE and RPE of an estimated trajectory against ground truth");
   t->add_option("--gt", traj->gt, "ground-truth trajectory file")->required();
   t->add_option("--est", traj->est, "estimated trajectory file")->required();
-  t->add_option("--gt-format", traj->gt_format, "tum|replica|kitti|auto (by values per line)")->capture_default_str();
-  t->add_option("--est-format", traj->est_format, "tum|replica|kitti|auto")->capture_default_str();
+  t->add_option("--gt-format", traj->gt_format,
+                 "tum|replica|kitti|euroc|auto (by values per line; euroc: EuRoC CSV with ns stamps)")
+      ->capture_default_str();
+  t->add_option("--est-format", traj->est_format, "tum|replica|kitti|euroc|auto")->capture_default_str();
   t->add_option("--align", traj->align, "se3|sim3|none")->capture_default_str();
   t->add_option("--assoc", traj->assoc, "index|tum|nearest|auto (tum when both have timestamps)")
       ->capture_default_str();
   t->add_option("--max-dt", traj->max_dt, "association tolerance in s (default tum 0.02, nearest 0.01)");
-  t->add_option("--rpe-delta", traj->rpe_delta, "RPE frame distance")->capture_default_str()->check(CLI::PositiveNumber);
+  t->add_option("--t-offset", traj->t_offset,
+                 "seconds added to the estimate's timestamps before association (evo's --t_offset)")
+      ->capture_default_str();
+  t->add_option("--rpe-delta", traj->rpe_delta, "RPE pair distance, in --rpe-delta-unit")->capture_default_str();
+  t->add_option("--rpe-delta-unit", traj->rpe_unit,
+                "f|m|d: frames (associated pairs), metres of ground-truth path, degrees of ground-truth rotation")
+      ->capture_default_str();
   t->add_flag("--json", traj->json, "print one JSON object to stdout");
 
   auto mesh = std::make_shared<MeshOptions>();

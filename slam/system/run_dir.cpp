@@ -88,7 +88,7 @@ namespace detail {
 namespace {
 
 // The files a finished run writes, which a resumed run writes again.
-constexpr const char* kFinalOutputs[] = {"traj.txt", "traj_tum.txt", "mesh.ply", "stats.json"};
+constexpr const char* kFinalOutputs[] = {"traj.txt", "traj_kitti.txt", "traj_tum.txt", "mesh.ply", "stats.json"};
 
 // Removes everything inside `dir` (not `dir` itself).
 Status empty_folder(const std::string& dir) {

@@ -48,7 +48,8 @@ namespace detail {
 //  - any other non-empty folder, or a file: an error (--overwrite empties only run folders).
 Result<bool> prepare_run_dir(const std::string& dir, bool resume, bool overwrite);
 // Before a resumed run goes on: removes the temporary files an interrupted writer left anywhere
-// in `dir` and the previous final outputs (traj.txt, traj_tum.txt, mesh.ply, stats.json), which
+// in `dir` and the previous final outputs (traj.txt, traj_kitti.txt, traj_tum.txt,
+// mesh.ply, stats.json), which
 // the run writes again, so none of them can outlive it (an empty mesh writes no mesh.ply).
 Status clean_resumed_run_dir(const std::string& dir);
 

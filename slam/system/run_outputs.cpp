@@ -19,6 +19,7 @@ Status write_trajectories(const std::string& out_dir, const FrameSource& source,
   for (size_t i = 0; i < poses.size(); ++i) traj.push_back(source.timestamp(i), poses[i]);
   Status s = write_trajectory(out_dir + "/traj.txt", traj, TrajectoryFormat::kReplica);
   if (!s) return s;
+  if (!(s = write_trajectory(out_dir + "/traj_kitti.txt", traj, TrajectoryFormat::kKitti))) return s;
   traj.has_timestamps = true;
   return write_trajectory(out_dir + "/traj_tum.txt", traj, TrajectoryFormat::kTum);
 }

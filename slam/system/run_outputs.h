@@ -15,8 +15,9 @@
 
 namespace unislam::detail {
 
-// traj.txt (Replica format) and traj_tum.txt (TUM format, with the dataset's timestamps) in
-// `out_dir`: pose i is frame i's camera-to-world.
+// traj.txt (Replica format), traj_kitti.txt (KITTI format: its top three rows, what evo reads)
+// and traj_tum.txt (TUM format, with the dataset's timestamps) in `out_dir`: pose i is frame i's
+// camera-to-world.
 Status write_trajectories(const std::string& out_dir, const FrameSource& source, const std::vector<SE3d>& poses);
 
 // `path` (PLY): marching cubes of the geometry field over `bounds` ([xmin, xmax, ymin, ymax,

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "core/build_info.h"
 #include "core/fileutil.h"
 #include "core/log.h"
 #include "core/parallel.h"
@@ -404,6 +405,9 @@ Status RunState::finish() {
   }
   RunStats stats;
   stats.version = UNISLAM_VERSION;
+  const BuildInfo& build = build_info();
+  stats.provenance = RunProvenance{build.git_commit, build.compiler, build.build_type, build.cxx_flags,
+                                   build.native,     build.avx2,     build.avx512,     cpu_model()};
   stats.dataset = {source_.type_name(), source_.summary().root, n_frames_, cam_.width, cam_.height};
   stats.label = opt_.system.label.empty() ? std::string(to_string(opt_.preset)) : opt_.system.label;
   stats.preset = to_string(opt_.preset);

@@ -327,6 +327,12 @@ Status from_json(const json& j, RunTotals* out) {
 json to_json(const RunStats& s) {
   json j;
   j["version"] = s.version;
+  if (s.provenance) {
+    const RunProvenance& p = *s.provenance;
+    j["provenance"] = {{"git_commit", p.git_commit}, {"compiler", p.compiler}, {"build_type", p.build_type},
+                       {"cxx_flags", p.cxx_flags},   {"native", p.native},     {"avx2", p.avx2},
+                       {"avx512", p.avx512},         {"cpu_model", p.cpu_model}};
+  }
   j["dataset"] = {{"type", s.dataset.type}, {"root", s.dataset.root}, {"frames", s.dataset.frames},
                   {"width", s.dataset.width}, {"height", s.dataset.height}};
   j["label"] = s.label;
@@ -348,6 +354,21 @@ Status from_json(const json& j, RunStats* out) {
     ObjectReader r(j, "");
     RunStats s;
     s.version = r.str("version");
+    // Written since runs record their build and CPU.
+    if (const json* pj = r.find("provenance")) {
+      ObjectReader p(*pj, "provenance");
+      RunProvenance v;
+      v.git_commit = p.str("git_commit");
+      v.compiler = p.str("compiler");
+      v.build_type = p.str("build_type");
+      v.cxx_flags = p.str("cxx_flags");
+      v.native = p.boolean("native");
+      v.avx2 = p.boolean("avx2");
+      v.avx512 = p.boolean("avx512");
+      v.cpu_model = p.str("cpu_model");
+      p.done();
+      s.provenance = std::move(v);
+    }
     {
       ObjectReader d(r.at("dataset"), "dataset");
       s.dataset.type = d.str("type");

@@ -140,9 +140,21 @@ struct DatasetStats {
   bool operator==(const DatasetStats&) const = default;
 };
 
+// What built the binary that wrote the run and the CPU it ran on (stats.json "provenance"; the
+// values of core/build_info.h): they change the numbers and the speed as much as the options do.
+// Files written before it was recorded lack the key.
+struct RunProvenance {
+  std::string git_commit;  // `git describe --always --dirty` at build time, or "unknown"
+  std::string compiler, build_type, cxx_flags;
+  bool native = false, avx2 = false, avx512 = false;
+  std::string cpu_model;  // /proc/cpuinfo "model name", or "unknown"
+  bool operator==(const RunProvenance&) const = default;
+};
+
 // stats.json.
 struct RunStats {
   std::string version;  // of the software that wrote it
+  std::optional<RunProvenance> provenance;
   DatasetStats dataset;
   std::string label, preset, family, mode;
   uint64_t seed = 0;

@@ -9,7 +9,9 @@
 #include <optional>
 #include <thread>
 
+#include "core/build_info.h"
 #include "core/fileutil.h"
+#include "core/log.h"
 #include "core/parallel.h"
 #include "core/se3.h"
 #include "core/test_hook.h"
@@ -281,17 +283,14 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
 
 }  // namespace
 
-Status run_slam(const SlamOptions& opt_in, const FrameSource& source, const std::string& out_dir,
-                const RunControl& control) {
-  if (Status c = opt_in.Check(); !c.ok()) return c;
-  if (source.size() == 0) return Status::Error(source.summary().root + ": the dataset has no frames");
-  const ScopedThreadCount threads(opt_in.system.threads);  // system.threads, for this run only
-  ScopedDeterministicFpMode fp_mode;  // this thread's, restored when the run returns
-  auto resuming = detail::prepare_run_dir(out_dir, control.resume, control.overwrite);
-  if (!resuming) return resuming.status();
+namespace {
+
+// The run in its prepared folder (run_slam); `resuming` when it continues the checkpoint there.
+Status run_in_dir(const SlamOptions& opt_in, const FrameSource& source, const std::string& out_dir,
+                  const RunControl& control, bool resuming) {
   RunState st(opt_in, source, out_dir, run_fingerprint(opt_in, source));
   Status s;
-  if (*resuming) {
+  if (resuming) {
     if (!(s = st.load_checkpoint())) return s;
     if (!(s = detail::clean_resumed_run_dir(out_dir))) return s;
   }
@@ -309,6 +308,34 @@ Status run_slam(const SlamOptions& opt_in, const FrameSource& source, const std:
   }
   if (!st.has_field()) return Status::Error(source.summary().root + ": no frame of the dataset could be read");
   return st.finish();
+}
+
+}  // namespace
+
+Status run_slam(const SlamOptions& opt_in, const FrameSource& source, const std::string& out_dir,
+                const RunControl& control) {
+  if (Status c = opt_in.Check(); !c.ok()) return c;
+  if (source.size() == 0) return Status::Error(source.summary().root + ": the dataset has no frames");
+  const ScopedThreadCount threads(opt_in.system.threads);  // system.threads, for this run only
+  ScopedDeterministicFpMode fp_mode;  // this thread's, restored when the run returns
+  auto resuming = detail::prepare_run_dir(out_dir, control.resume, control.overwrite);
+  if (!resuming) return resuming.status();
+  // run.log: every log line from here to the end of the run; a resumed run appends to it.
+  auto log_file = LogFileSink::open(out_dir + "/run.log", /*append=*/*resuming);
+  if (!log_file) return log_file.status();
+  const BuildInfo& build = build_info();
+  log_info("unislam " + build.version + " (" + build.git_commit + "): " +
+           (*resuming ? "resuming the run in " : "run in ") + out_dir + " on " + source.summary().root);
+  Status s;
+  try {
+    s = run_in_dir(opt_in, source, out_dir, control, *resuming);
+  } catch (const std::exception& e) {
+    (*log_file)->write_only_to_file(LogLevel::kError, std::string("the run stopped: ") + e.what());
+    throw;
+  }
+  // The caller prints the failure; the log keeps it too, so run.log says why a run ended.
+  if (!s) (*log_file)->write_only_to_file(LogLevel::kError, "the run failed: " + s.message());
+  return s;
 }
 
 }  // namespace unislam

@@ -1,10 +1,16 @@
-// Errors/status, logging levels (stderr only, never stdout) and the progress bar (silent when
-// stderr is not a terminal).
+// Errors/status, logging levels (stderr only, never stdout), the log file (the stderr lines with
+// UTC timestamps, appended or truncated, flushed line by line), build provenance, and the
+// progress bar (silent when stderr is not a terminal).
 #include <gtest/gtest.h>
 
+#include <regex>
+
+#include "core/build_info.h"
+#include "core/fileutil.h"
 #include "core/log.h"
 #include "core/progress.h"
 #include "core/status.h"
+#include "tests/support/temp_dir.h"
 
 namespace unislam {
 namespace {
@@ -74,6 +80,101 @@ TEST(Log, LevelsFilterAndGoToStderrOnly) {
   log_error("silenced");
   EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
   set_log_level(before);
+}
+
+// The file's lines with their timestamp removed; every line must start with one.
+std::string strip_timestamps(const std::string& text) {
+  static const std::regex stamp(R"(^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z )");
+  std::string out, line;
+  std::istringstream in(text);
+  while (std::getline(in, line)) {
+    EXPECT_TRUE(std::regex_search(line, stamp)) << "no timestamp: " << line;
+    out += std::regex_replace(line, stamp, "") + "\n";
+  }
+  return out;
+}
+
+TEST(LogFile, HoldsTheStderrLinesWithTimestampsWhileOpen) {
+  test::TempDir dir;
+  const std::string path = dir.file("run.log");
+  const LogLevel before = log_level();
+  set_log_level(LogLevel::kInfo);
+  log_info("before the file");
+  ::testing::internal::CaptureStderr();
+  {
+    auto sink = LogFileSink::open(path, /*append=*/false);
+    ASSERT_TRUE(sink.ok()) << sink.status().message();
+    log_info("one");
+    log_debug("filtered out of both");
+    UNISLAM_LOG(kWarning) << "two " << 2;
+    // Written through to the file at once: what a crash now would leave.
+    EXPECT_EQ(strip_timestamps(read_file(path).value()), "[info] one\n[warning] two 2\n");
+    (*sink)->write_only_to_file(LogLevel::kError, "file only");
+  }
+  log_info("after the file");
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  set_log_level(before);
+  EXPECT_EQ(err, "[info] one\n[warning] two 2\n[info] after the file\n");
+  EXPECT_EQ(strip_timestamps(read_file(path).value()), "[info] one\n[warning] two 2\n[error] file only\n");
+  // The timestamp is today's UTC date.
+  const std::string now = log_timestamp_now();
+  EXPECT_EQ(read_file(path).value().substr(0, 10), now.substr(0, 10));
+}
+
+TEST(LogFile, AppendKeepsAndTruncateReplaces) {
+  test::TempDir dir;
+  const std::string path = dir.file("run.log");
+  ASSERT_TRUE(write_file_atomic(path, "earlier line\n").ok());
+  ::testing::internal::CaptureStderr();
+  {
+    auto sink = LogFileSink::open(path, /*append=*/true);
+    ASSERT_TRUE(sink.ok());
+    log_warning("resumed");
+  }
+  EXPECT_EQ(read_file(path).value().substr(0, 13), "earlier line\n");
+  EXPECT_EQ(strip_timestamps(read_file(path).value().substr(13)), "[warning] resumed\n");
+  {
+    auto sink = LogFileSink::open(path, /*append=*/false);
+    ASSERT_TRUE(sink.ok());
+    log_warning("fresh");
+  }
+  ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(strip_timestamps(read_file(path).value()), "[warning] fresh\n");
+}
+
+TEST(LogFile, UnopenablePathIsAnErrorNamingIt) {
+  test::TempDir dir;
+  const std::string path = dir.file("missing/run.log");
+  auto sink = LogFileSink::open(path, false);
+  ASSERT_FALSE(sink.ok());
+  EXPECT_EQ(sink.status().message(), path + ": cannot open the log file: No such file or directory");
+}
+
+TEST(BuildInfo, CpuModelIsTheFirstModelNameLine) {
+  EXPECT_EQ(cpu_model_from_cpuinfo("processor\t: 0\nvendor_id\t: GenuineIntel\nmodel name\t: Intel(R) Xeon(R) "
+                                   "CPU @ 2.20GHz  \nmodel name\t: second\n"),
+            "Intel(R) Xeon(R) CPU @ 2.20GHz");
+  EXPECT_EQ(cpu_model_from_cpuinfo("processor : 0\nBogoMIPS : 50.00\n"), "unknown");  // e.g. arm64
+  EXPECT_EQ(cpu_model_from_cpuinfo(""), "unknown");
+}
+
+TEST(BuildInfo, DescribesThisBuild) {
+  const BuildInfo& b = build_info();
+  EXPECT_EQ(b.version, UNISLAM_VERSION);
+  EXPECT_FALSE(b.git_commit.empty());
+  EXPECT_TRUE(std::regex_match(b.compiler, std::regex(R"((GNU|Clang|AppleClang) \d+\.\d+.*)"))) << b.compiler;
+  // This test is compiled with the project's flags too, so it sees the same instruction sets.
+#if defined(__AVX512F__)
+  EXPECT_TRUE(b.avx512);
+#else
+  EXPECT_FALSE(b.avx512);
+#endif
+#if defined(__AVX2__)
+  EXPECT_TRUE(b.avx2);
+#else
+  EXPECT_FALSE(b.avx2);
+#endif
+  EXPECT_EQ(b.native, b.cxx_flags.find("-march=native") != std::string::npos) << b.cxx_flags;
 }
 
 TEST(Progress, SilentWhenStderrIsNotATerminal) {

@@ -1,9 +1,15 @@
-// Trajectory I/O: write -> read round trips in TUM, Replica and KITTI formats, comments and blank
-// lines, malformed lines (named by file and line), and non-finite poses kept as flagged data.
+// Trajectory I/O: write -> read round trips in TUM, Replica, KITTI and EuRoC formats (and TUM
+// with commas), each through format detection and with the column layout evo documents checked
+// token by token; nanosecond EuRoC stamps kept exactly; comments and blank lines, malformed
+// lines (named by file and line), and non-finite poses kept as flagged data.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "core/fileutil.h"
 #include "core/rng.h"
@@ -42,11 +48,13 @@ void expect_same_poses(const Trajectory& a, const Trajectory& b, double tol) {
 
 TEST(Trajectory, FormatNames) {
   TrajectoryFormat f;
-  for (auto want : {TrajectoryFormat::kTum, TrajectoryFormat::kReplica, TrajectoryFormat::kKitti}) {
+  for (auto want : {TrajectoryFormat::kTum, TrajectoryFormat::kReplica, TrajectoryFormat::kKitti,
+                    TrajectoryFormat::kEuroc}) {
     ASSERT_TRUE(parse_trajectory_format(to_string(want), &f));
     EXPECT_EQ(f, want);
   }
-  EXPECT_FALSE(parse_trajectory_format("euroc", &f));
+  EXPECT_EQ(to_string(TrajectoryFormat::kEuroc), "euroc");
+  EXPECT_FALSE(parse_trajectory_format("csv", &f));
 }
 
 TEST(Trajectory, TumRoundTripKeepsPosesAndTimestamps) {
@@ -241,6 +249,184 @@ TEST(Trajectory, EmptyFileIsAnEmptyTrajectory) {
   auto r = parse_trajectory("# only a comment\n", TrajectoryFormat::kTum, "gt.txt");
   ASSERT_TRUE(r.ok());
   EXPECT_TRUE(r->empty());
+}
+
+// The first data line's fields: split at commas (trimmed) when it has one, else at whitespace.
+std::vector<std::string> first_data_fields(const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> out;
+    std::istringstream ls(line);
+    std::string tok;
+    const char sep = line.find(',') != std::string::npos ? ',' : ' ';
+    while (std::getline(ls, tok, sep)) {
+      tok.erase(0, tok.find_first_not_of(' '));
+      if (!tok.empty()) out.push_back(tok);
+    }
+    return out;
+  }
+  return {};
+}
+
+double num(const std::string& s) { return std::strtod(s.c_str(), nullptr); }
+
+// Written, detected and read back through the one parser, for each format evo reads; the
+// written columns are checked against the layout evo documents (TUM: `timestamp tx ty tz qx qy
+// qz qw` in seconds; KITTI: the 12 row-major entries of the top 3x4; EuRoC: `timestamp [ns],
+// p_x, p_y, p_z, q_w, q_x, q_y, q_z`).
+TEST(Trajectory, EachEvoFormatIsDetectedAndReadsBack) {
+  TempDir dir;
+  Trajectory t = random_trajectory(31, 40);
+  for (size_t i = 0; i < t.size(); ++i) t.timestamps_ns.push_back(1403636579763555584 + 50000000 * int64_t(i));
+  for (size_t i = 0; i < t.size(); ++i) t.timestamps[i] = ns_to_seconds(t.timestamps_ns[i]);
+  const SE3d& p0 = t.world_from_cam[0];
+  const Quatd q0 = quat_of(p0);
+  for (auto fmt : {TrajectoryFormat::kTum, TrajectoryFormat::kKitti, TrajectoryFormat::kEuroc}) {
+    SCOPED_TRACE(to_string(fmt));
+    const std::string path = dir.file("t_" + to_string(fmt) + ".txt");
+    ASSERT_TRUE(write_trajectory(path, t, fmt).ok());
+    const std::string text = read_file(path).value();
+    const auto f = first_data_fields(text);
+    if (fmt == TrajectoryFormat::kTum) {
+      ASSERT_EQ(f.size(), 8u);
+      EXPECT_EQ(f[0], "1403636579.763555584");
+      EXPECT_EQ(num(f[1]), p0.translation().x());
+      EXPECT_EQ(num(f[3]), p0.translation().z());
+      EXPECT_EQ(num(f[4]), q0.x());
+      EXPECT_EQ(num(f[7]), q0.w());
+    } else if (fmt == TrajectoryFormat::kKitti) {
+      ASSERT_EQ(f.size(), 12u);
+      for (int k = 0; k < 12; ++k) EXPECT_EQ(num(f[k]), p0.matrix()(k / 4, k % 4)) << k;
+    } else {
+      EXPECT_EQ(text.substr(0, 16), "#timestamp [ns],");
+      ASSERT_EQ(f.size(), 8u);
+      EXPECT_EQ(f[0], "1403636579763555584");
+      EXPECT_EQ(num(f[1]), p0.translation().x());
+      EXPECT_EQ(num(f[4]), q0.w());
+      EXPECT_EQ(num(f[5]), q0.x());
+      EXPECT_EQ(num(f[7]), q0.z());
+    }
+    auto detected = detect_trajectory_format(path);
+    ASSERT_TRUE(detected.ok()) << detected.status().message();
+    EXPECT_EQ(*detected, fmt);
+    auto r = read_trajectory(path, *detected);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    expect_same_poses(t, *r, 1e-12);
+    EXPECT_EQ(r->has_timestamps, fmt != TrajectoryFormat::kKitti);
+    if (fmt != TrajectoryFormat::kKitti) {
+      for (size_t i = 0; i < t.size(); ++i) EXPECT_EQ(r->timestamps[i], t.timestamps[i]) << i;
+    }
+    if (fmt == TrajectoryFormat::kEuroc) {
+      EXPECT_EQ(r->timestamps_ns, t.timestamps_ns);
+    }
+  }
+  // TUM with commas (as some tools write it) is still TUM.
+  std::string tum = format_trajectory(t, TrajectoryFormat::kTum), commas;
+  for (char c : tum) commas += c == ' ' && !commas.empty() && commas.back() != '#' ? std::string(", ") : std::string(1, c);
+  auto detected = detect_trajectory_format_text(commas, "commas.txt");
+  ASSERT_TRUE(detected.ok()) << detected.status().message();
+  EXPECT_EQ(*detected, TrajectoryFormat::kTum);
+  auto r = parse_trajectory(commas, *detected, "commas.txt");
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  expect_same_poses(t, *r, 1e-12);
+  EXPECT_EQ(r->timestamps, t.timestamps);
+}
+
+// 1403636579763555584 ns (an EuRoC V1_01 stamp) is not a double: the seconds are the double
+// nearest the exact decimal (one rounding), and the integer survives a write -> read exactly.
+TEST(Trajectory, EurocNanosecondStampsSurviveExactly) {
+  const int64_t ns = 1403636579763555584;
+  EXPECT_EQ(ns_to_decimal_seconds(ns), "1403636579.763555584");
+  EXPECT_EQ(ns_to_decimal_seconds(1403636579000000000), "1403636579");
+  EXPECT_EQ(ns_to_decimal_seconds(1500000), "0.0015");
+  EXPECT_EQ(ns_to_decimal_seconds(-1500000), "-0.0015");
+  EXPECT_EQ(ns_to_seconds(ns), std::strtod("1403636579.763555584", nullptr));
+  Trajectory t;
+  t.has_timestamps = true;
+  for (int64_t k = 0; k < 3; ++k) {
+    t.push_back(0, SE3d::Identity());
+    t.timestamps_ns.push_back(ns + k);  // 1 ns apart: the seconds cannot tell them apart
+  }
+  EXPECT_EQ(ns_to_seconds(ns), ns_to_seconds(ns + 1));
+  auto r = parse_trajectory(format_trajectory(t, TrajectoryFormat::kEuroc), TrajectoryFormat::kEuroc, "data.csv");
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->timestamps_ns, (std::vector<int64_t>{ns, ns + 1, ns + 2}));
+  // Without nanoseconds (a TUM source) the EuRoC writer rounds the seconds.
+  Trajectory s;
+  s.push_back(1305031102.175304, SE3d::Identity());
+  EXPECT_EQ(first_data_fields(format_trajectory(s, TrajectoryFormat::kEuroc))[0],
+            std::to_string(std::llround(1305031102.175304 * 1e9)));
+}
+
+// The ground-truth file of EuRoC (state_groundtruth_estimate0/data.csv): its header line, 17
+// columns (pose, velocity, gyro and accelerometer biases), w-first quaternion.
+TEST(Trajectory, EurocGroundTruthFileReads) {
+  const std::string text =
+      "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], "
+      "v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], "
+      "b_w_RS_S_z [rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n"
+      "1403636579763555584,4.688319,-1.786938,0.783338,0.534108,-0.153029,-0.827383,-0.082152,-0.027876,"
+      "0.033207,0.800006,-0.003172,0.021267,0.078502,-0.025266,0.136696,0.075593\n"
+      "1403636579768555520,4.688177,-1.786770,0.787350,0.534640,-0.152939,-0.826976,-0.082863,-0.024761,"
+      "0.041050,0.807805,-0.003172,0.021267,0.078502,-0.025266,0.136696,0.075593\n";
+  // Detected by its 17 comma-separated values (the header says 'timestamp', not '[ns]').
+  auto f = detect_trajectory_format_text(text, "data.csv");
+  ASSERT_TRUE(f.ok()) << f.status().message();
+  EXPECT_EQ(*f, TrajectoryFormat::kEuroc);
+  auto r = parse_trajectory(text, TrajectoryFormat::kEuroc, "data.csv");
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_EQ(r->size(), 2u);
+  EXPECT_TRUE(r->has_timestamps);
+  EXPECT_EQ(r->timestamps_ns[1], 1403636579768555520);
+  EXPECT_EQ(r->timestamps[1], std::strtod("1403636579.768555520", nullptr));
+  EXPECT_LT((r->world_from_cam[0].translation() - Vec3d(4.688319, -1.786938, 0.783338)).norm(), 1e-15);
+  const Quatd q = Quatd(0.534108, -0.153029, -0.827383, -0.082152).normalized();  // Eigen: w first
+  EXPECT_LT((r->world_from_cam[0].linear() - q.toRotationMatrix()).cwiseAbs().maxCoeff(), 1e-12);
+  // Eight columns under a '[ns]' header are EuRoC too (what the writer produces).
+  auto eight = detect_trajectory_format_text("#timestamp [ns],x,y,z,qw,qx,qy,qz\n1,0,0,0,1,0,0,0\n", "est.csv");
+  ASSERT_TRUE(eight.ok());
+  EXPECT_EQ(*eight, TrajectoryFormat::kEuroc);
+}
+
+TEST(Trajectory, BadEurocLinesAreErrorsNamingFileAndLine) {
+  const std::string ok = "#timestamp [ns],x,y,z,qw,qx,qy,qz\n1403636579763555584,1,2,3,1,0,0,0\n";
+  auto err = [&](const std::string& line) {
+    auto r = parse_trajectory(ok + line, TrajectoryFormat::kEuroc, "data.csv");
+    return r.ok() ? std::string("ok") : r.status().message();
+  };
+  EXPECT_EQ(err("1403636579768555520,1,2,3,1,0,0,0\n"), "ok");
+  EXPECT_EQ(err("1403636579768555520,1,,3,1,0,0,0\n"),
+            "data.csv:3: field 3 is empty (a comma-separated line needs a value between every two commas) (euroc "
+            "format)");
+  EXPECT_EQ(err("1403636579768555520,1,2,3,1,0,0\n"),
+            "data.csv:3: expected 8 values as on line 2 (euroc format), got 7");
+  EXPECT_EQ(err("1403636579.768,1,2,3,1,0,0,0\n"),
+            "data.csv:3: expected an integer timestamp in nanoseconds in column 1, got '1403636579.768' (euroc format)");
+  EXPECT_EQ(err("99999999999999999999,1,2,3,1,0,0,0\n"),
+            "data.csv:3: timestamp '99999999999999999999' is out of the int64 range (euroc format)");
+  EXPECT_EQ(err("1403636579768555520,1,2,nan,1,0,0,0\n"),
+            "data.csv:3: expected a finite value in column 4, got 'nan' (euroc format)");
+  EXPECT_EQ(err("1403636579768555520,1,2,3,1,0,x,0\n"),
+            "data.csv:3: expected a number in column 7, got 'x' (euroc format)");
+  EXPECT_EQ(err("1403636579768555520,1,2,3,0,0,0,0\n"), "data.csv:3: quaternion has zero norm (euroc format)");
+  auto short_first = parse_trajectory("1,2,3\n", TrajectoryFormat::kEuroc, "data.csv");
+  ASSERT_FALSE(short_first.ok());
+  EXPECT_EQ(short_first.status().message(),
+            "data.csv:1: expected at least 8 comma-separated values (timestamp [ns], p_x, p_y, p_z, q_w, q_x, q_y, "
+            "q_z; euroc format), got 3");
+  // A comma-separated TUM line with an empty field is an error too, not a shorter line.
+  auto tum = parse_trajectory("1.0,0,0,,0,0,0,0,1\n", TrajectoryFormat::kTum, "gt.txt");
+  ASSERT_FALSE(tum.ok());
+  EXPECT_EQ(tum.status().message(),
+            "gt.txt:1: field 4 is empty (a comma-separated line needs a value between every two commas) (tum format)");
+  // Detection names the counts it knows.
+  auto unknown = detect_trajectory_format_text("# c\n1,2,3,4,5\n", "x.csv", "pass --gt-format");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.status().message(),
+            "x.csv:2: cannot tell the trajectory format from 5 values (tum has 8, kitti 12, replica 16, euroc 17 "
+            "comma-separated or a '#timestamp [ns]' header line); pass --gt-format");
 }
 
 }  // namespace

@@ -12,3 +12,7 @@ set_source_files_properties(test_trajectory.cpp test_recon.cpp test_culling.cpp 
 unislam_add_test(test_eval_cli SOURCES test_cli.cpp DEPS unislam_eval LABELS integration TIMEOUT 300)
 target_compile_definitions(test_eval_cli PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
 add_dependencies(test_eval_cli unislam)
+# `eval traj` through the tool on small files (EuRoC, --t-offset, RPE units, bad input): seconds.
+unislam_add_test(test_eval_traj_cli SOURCES test_traj_cli.cpp DEPS unislam_core nlohmann_json::nlohmann_json)
+target_compile_definitions(test_eval_traj_cli PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
+add_dependencies(test_eval_traj_cli unislam)

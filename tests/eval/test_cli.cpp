@@ -131,6 +131,29 @@ TEST_F(EvalCli, DepthL1PosesRoundTrip) {
   EXPECT_LT(self["result"]["depth_l1_m"].get<double>(), 1e-9);
 }
 
+// Progress bars on a terminal only: through `script` (a pseudo-terminal) the bars of depth-l1
+// (per view) and mesh (per stage) are drawn on stderr; with stderr in a file there is none.
+TEST_F(EvalCli, ProgressOnATerminalOnly) {
+  const std::string depth = "eval depth-l1 --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --views 5";
+  const std::string mesh = "eval mesh --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --samples 2000";
+  for (const std::string& args : {depth, mesh}) {
+    const test::ToolRun file = test::run_unislam(args);
+    EXPECT_EQ(file.rc, 0) << file.err;
+    EXPECT_EQ(file.err.find('\r'), std::string::npos) << file.err;
+  }
+  if (test::run_command("script", "--version").rc != 0) GTEST_SKIP() << "no script(1) for a pseudo-terminal";
+  auto on_tty = [](const std::string& args) {
+    return test::run_command("script", "-qec \"'" + std::string(UNISLAM_BIN) + "' " + args + "\" /dev/null");
+  };
+  const test::ToolRun d = on_tty(depth);
+  EXPECT_EQ(d.rc, 0) << d.out;
+  EXPECT_TRUE(test::Contains(d.out, "\reval depth-l1 views ["));
+  EXPECT_TRUE(test::Contains(d.out, "] 5/5 "));
+  const test::ToolRun m = on_tty(mesh);
+  EXPECT_EQ(m.rc, 0) << m.out;
+  EXPECT_TRUE(test::Contains(m.out, "\reval mesh [##############################] 6/6 "));
+}
+
 TEST_F(EvalCli, TrajectoryRigidMotionAndPartialInput) {
   Rng rng(3);
   Trajectory gt, est;

@@ -1,7 +1,10 @@
 // Trajectory metrics against analytic expectations: known rigid / similarity offsets, known
-// drift for RPE, association rules on hand-made timestamps, non-finite ground truth.
+// drift for RPE, RPE pairs by path length and rotation angle against a brute-force oracle (and
+// a circle where they are known), association rules on hand-made timestamps, the estimate's
+// time offset, non-finite ground truth.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -201,6 +204,163 @@ TEST(EvalTrajectory, DifferentLengthsReportWhatWasAssociated) {
   EXPECT_EQ(ev->association.pairs.size(), 20u);
   EXPECT_EQ(ev->association.gt_count, 30u);
   EXPECT_LT(ev->ate_m.rmse, 1e-9);
+}
+
+// A circle of radius 2 m at constant speed, 5 degrees a frame, the camera yawing with it: every
+// step is a chord of 2 r sin(2.5 deg) and a 5 degree rotation.
+Trajectory circle(int n, double deg_per_frame) {
+  Trajectory t;
+  for (int i = 0; i < n; ++i) {
+    const double phi = i * deg_per_frame * M_PI / 180.0;
+    SE3d p = SE3d::Identity();
+    p.linear() = so3_exp(Vec3d(0, 0, phi));
+    p.translation() = Vec3d(2.0 * std::cos(phi), 2.0 * std::sin(phi), 0);
+    t.push_back(i, p);
+  }
+  return t;
+}
+
+// Brute force: for each start k, walk j = k + 1, ... summing the step lengths (or rotation
+// angles, from the trace) until the sum reaches delta.
+std::vector<std::pair<size_t, size_t>> oracle_pairs(const Trajectory& gt, double delta, bool metres) {
+  std::vector<std::pair<size_t, size_t>> out;
+  const auto& p = gt.world_from_cam;
+  for (size_t k = 0; k < p.size(); ++k) {
+    double sum = 0;
+    for (size_t j = k + 1; j < p.size(); ++j) {
+      if (metres) {
+        sum += (p[j].translation() - p[j - 1].translation()).norm();
+      } else {
+        const Mat3d r = p[j - 1].linear().transpose() * p[j].linear();
+        sum += std::acos(std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0)) * 180.0 / M_PI;
+      }
+      if (sum >= delta) {
+        out.emplace_back(k, j);
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+TEST(EvalRpe, DeltaInMetresAndDegreesOnACircle) {
+  const Trajectory gt = circle(72, 5.0);
+  // The estimate yaws 0.5 degrees a frame more than the ground truth: a pair n frames apart has
+  // a rotation error of exactly 0.5 n degrees.
+  Trajectory est;
+  for (size_t i = 0; i < gt.size(); ++i) {
+    SE3d p = gt.world_from_cam[i];
+    p.linear() = p.linear() * so3_exp(Vec3d(0, 0, 0.5 * i * M_PI / 180.0));
+    est.push_back(gt.timestamps[i], p);
+  }
+  const double chord = 2 * 2.0 * std::sin(2.5 * M_PI / 180.0);
+  struct Case {
+    double delta;
+    RpeDeltaUnit unit;
+    size_t frames;  // the analytic frame distance of every pair
+  };
+  for (const Case& c : {Case{2.5 * chord, RpeDeltaUnit::kMetres, 3}, Case{10.5 * chord, RpeDeltaUnit::kMetres, 11},
+                        Case{12.0, RpeDeltaUnit::kDegrees, 3}, Case{41.0, RpeDeltaUnit::kDegrees, 9}}) {
+    SCOPED_TRACE(to_string(c.unit) + " " + std::to_string(c.delta));
+    TrajectoryEvalOptions opt;
+    opt.alignment = Alignment::kNone;
+    opt.rpe_delta = c.delta;
+    opt.rpe_delta_unit = c.unit;
+    auto ev = evaluate_trajectory(gt, est, opt);
+    ASSERT_TRUE(ev.ok()) << ev.status().message();
+    std::vector<std::pair<size_t, size_t>> analytic;
+    for (size_t k = 0; k + c.frames < gt.size(); ++k) analytic.emplace_back(k, k + c.frames);
+    EXPECT_EQ(ev->rpe_pairs, analytic);
+    EXPECT_EQ(ev->rpe_pairs, oracle_pairs(gt, c.delta, c.unit == RpeDeltaUnit::kMetres));
+    EXPECT_EQ(ev->rpe_rotation_deg.count, analytic.size());
+    EXPECT_NEAR(ev->rpe_rotation_deg.mean, 0.5 * c.frames, 1e-9);
+    EXPECT_NEAR(ev->rpe_rotation_deg.std, 0.0, 1e-9);
+  }
+}
+
+TEST(EvalRpe, PathAndAnglePairsMatchTheBruteForceOnARandomWalk) {
+  const Trajectory gt = random_walk(150, 11);
+  for (bool metres : {true, false}) {
+    for (double delta : {0.05, 0.3, 1.7}) {
+      const double d = metres ? delta : delta * 40;  // degrees: 2, 12, 68
+      const auto got = rpe_pairs(gt.world_from_cam, d, metres ? RpeDeltaUnit::kMetres : RpeDeltaUnit::kDegrees);
+      EXPECT_EQ(got, oracle_pairs(gt, d, metres)) << (metres ? "m " : "deg ") << d;
+      EXPECT_FALSE(got.empty());
+    }
+  }
+  // Frames: every k with k + delta.
+  const auto f = rpe_pairs(gt.world_from_cam, 4, RpeDeltaUnit::kFrames);
+  ASSERT_EQ(f.size(), 146u);
+  EXPECT_EQ(f.back(), (std::pair<size_t, size_t>(145, 149)));
+}
+
+TEST(EvalRpe, DeltaMustFitItsUnit) {
+  EXPECT_TRUE(check_rpe_delta(3, RpeDeltaUnit::kFrames).ok());
+  EXPECT_EQ(check_rpe_delta(1.5, RpeDeltaUnit::kFrames).message(),
+            "rpe delta in frames must be a whole number >= 1, got 1.5");
+  EXPECT_EQ(check_rpe_delta(0, RpeDeltaUnit::kFrames).message(), "rpe delta in frames must be a whole number >= 1, got 0");
+  EXPECT_TRUE(check_rpe_delta(0.25, RpeDeltaUnit::kMetres).ok());
+  EXPECT_EQ(check_rpe_delta(-1, RpeDeltaUnit::kMetres).message(), "rpe delta in metres must be finite and > 0, got -1");
+  EXPECT_EQ(check_rpe_delta(INFINITY, RpeDeltaUnit::kDegrees).message(),
+            "rpe delta in degrees must be finite and > 0, got inf");
+  RpeDeltaUnit u;
+  ASSERT_TRUE(parse_rpe_delta_unit("m", &u));
+  EXPECT_EQ(u, RpeDeltaUnit::kMetres);
+  ASSERT_TRUE(parse_rpe_delta_unit("d", &u));
+  EXPECT_EQ(u, RpeDeltaUnit::kDegrees);
+  ASSERT_TRUE(parse_rpe_delta_unit("f", &u));
+  EXPECT_EQ(u, RpeDeltaUnit::kFrames);
+  for (auto want : {RpeDeltaUnit::kFrames, RpeDeltaUnit::kMetres, RpeDeltaUnit::kDegrees}) {
+    ASSERT_TRUE(parse_rpe_delta_unit(to_string(want), &u));
+    EXPECT_EQ(u, want);
+  }
+  EXPECT_FALSE(parse_rpe_delta_unit("r", &u));
+  TrajectoryEvalOptions opt;
+  opt.rpe_delta = 2.5;
+  auto ev = evaluate_trajectory(random_walk(10, 3), random_walk(10, 3), opt);
+  ASSERT_FALSE(ev.ok());
+  EXPECT_EQ(ev.status().message(), "rpe delta in frames must be a whole number >= 1, got 2.5");
+}
+
+// The estimate's clock runs 0.2 s (two frames) late: without an offset the TUM association
+// pairs each estimate with the ground truth two frames on; --t-offset -0.2 pairs the right ones.
+TEST(EvalAssociation, TimeOffsetShiftsTheEstimate) {
+  const Trajectory gt = random_walk(40, 12, /*timestamps=*/true);
+  Trajectory est;
+  est.has_timestamps = true;
+  for (size_t i = 0; i < gt.size(); ++i) est.push_back(gt.timestamps[i] + 0.2, gt.world_from_cam[i]);
+  AssociationOptions a;
+  a.method = AssociationMethod::kTumGreedy;
+  a.max_difference_s = 0.02;
+  const Association off = associate(gt, est, a);
+  ASSERT_EQ(off.pairs.size(), 34u);
+  for (auto [i, j] : off.pairs) EXPECT_EQ(i, j + 6) << "every 1/30 s: 0.2 s is 6 frames";
+  a.est_time_offset_s = -0.2;
+  const Association on = associate(gt, est, a);
+  ASSERT_EQ(on.pairs.size(), 40u);
+  for (auto [i, j] : on.pairs) EXPECT_EQ(i, j);
+  TrajectoryEvalOptions opt;
+  opt.association = a;
+  auto ev = evaluate_trajectory(gt, est, opt);
+  ASSERT_TRUE(ev.ok());
+  EXPECT_LT(ev->ate_m.max, 1e-9);
+  opt.association.est_time_offset_s = 0;
+  auto wrong = evaluate_trajectory(gt, est, opt);
+  ASSERT_TRUE(wrong.ok());
+  EXPECT_GT(wrong->ate_m.rmse, 0.01);
+  // The nearest (evo) association takes the offset as well.
+  a.method = AssociationMethod::kNearest;
+  a.max_difference_s = 0.01;
+  const Association nearest = associate(gt, est, a);
+  ASSERT_EQ(nearest.pairs.size(), 40u);
+  for (auto [i, j] : nearest.pairs) EXPECT_EQ(i, j);
+  // Index association has no clock to shift: refused, not ignored.
+  TrajectoryEvalOptions index;
+  index.association.est_time_offset_s = 0.5;
+  auto refused = evaluate_trajectory(gt, est, index);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().message(),
+            "a time offset needs timestamp association (tum or nearest), the association is index");
 }
 
 }  // namespace

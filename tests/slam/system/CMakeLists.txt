@@ -10,5 +10,6 @@ unislam_add_test(test_system_threads SOURCES test_threads.cpp DEPS unislam_syste
 unislam_add_test(test_system_strategy SOURCES test_strategy.cpp DEPS unislam_system LABELS integration TIMEOUT 600)
 # The run directory's rules and `unislam demo`'s argument checks, through the built tool.
 unislam_add_test(test_system_run_dir SOURCES test_run_dir.cpp DEPS nlohmann_json::nlohmann_json)
-target_compile_definitions(test_system_run_dir PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
+target_compile_definitions(test_system_run_dir PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>"
+                           UNISLAM_TEST_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 add_dependencies(test_system_run_dir unislam)

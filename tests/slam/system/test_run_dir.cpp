@@ -3,13 +3,17 @@
 // clears only a folder that holds a run; --resume refuses a checkpoint whose fingerprint differs,
 // naming each key, accepts an unchanged rerun, and starts afresh (with a notice) where there is no
 // checkpoint; no output of an earlier run survives into the next. Also `unislam demo`'s checks of
-// its arguments, made before any work. Each run is 4 frames of 48x36 with a few iterations.
+// its arguments, made before any work. The provenance a run records: run.log (the stderr lines
+// with timestamps, appended on --resume) and stats.json's build and CPU. Each run is 4 frames of
+// 48x36 with a few iterations.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
 
 #include "tests/support/run_tool.h"
 
@@ -249,6 +253,91 @@ TEST(DemoArgs, BadValuesAreRejectedBeforeAnyWork) {
     EXPECT_TRUE(Contains(r.err, "unislam: error: " + message)) << args;
     EXPECT_FALSE(fs::exists(out)) << args << ": work was done";
   }
+}
+
+// run.log's lines with their timestamps removed; each line must start with one.
+std::string strip_stamps(const std::string& log) {
+  static const std::regex stamp(R"(^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z )");
+  std::istringstream in(log);
+  std::string line, out;
+  while (std::getline(in, line)) {
+    EXPECT_TRUE(std::regex_search(line, stamp)) << "no timestamp: " << line;
+    out += std::regex_replace(line, stamp, "") + "\n";
+  }
+  return out;
+}
+
+TEST_F(RunDir, RunLogHoldsTheStderrLinesAndAResumeAppends) {
+  TempDir dir;
+  const std::string out = dir.file("run");
+  const ToolRun first = run(out, "--frames 2");
+  ASSERT_EQ(first.rc, 0) << first.err;
+  EXPECT_TRUE(Contains(first.err, "[info] unislam " UNISLAM_VERSION " ("));
+  const std::string log1 = read_text_file(out + "/run.log");
+  EXPECT_EQ(strip_stamps(log1), first.err);
+  // --resume appends what the continued run logs.
+  const ToolRun second = run(out, "--resume");
+  ASSERT_EQ(second.rc, 0) << second.err;
+  EXPECT_TRUE(Contains(second.err, "resuming " + out + " at frame 2"));
+  const std::string log2 = read_text_file(out + "/run.log");
+  ASSERT_EQ(log2.substr(0, log1.size()), log1);
+  EXPECT_EQ(strip_stamps(log2.substr(log1.size())), second.err);
+  // A resume refused after the log opened leaves its reason there (the tool prints it itself).
+  const ToolRun refused = run(out, "--resume --frames 1");
+  EXPECT_EQ(refused.rc, 1);
+  const std::string log3 = read_text_file(out + "/run.log");
+  EXPECT_TRUE(Contains(strip_stamps(log3.substr(log2.size())),
+                       "[error] the run failed: " + out + "/checkpoint/state.json: the checkpoint is at frame 4"));
+  // --overwrite starts the log afresh.
+  const ToolRun third = run(out, "--overwrite");
+  ASSERT_EQ(third.rc, 0) << third.err;
+  EXPECT_EQ(strip_stamps(read_text_file(out + "/run.log")), third.err);
+}
+
+// The first "model name" of /proc/cpuinfo, read here on its own.
+std::string cpuinfo_model() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  const std::regex model(R"(^model name\s*:\s*(.*\S)\s*$)");
+  std::smatch m;
+  while (std::getline(in, line))
+    if (std::regex_match(line, m, model)) return m[1];
+  return "unknown";
+}
+
+TEST_F(RunDir, StatsJsonRecordsTheBuildAndTheCpu) {
+  TempDir dir;
+  const std::string out = dir.file("run");
+  ASSERT_EQ(run(out, "--set mesh.write=false").rc, 0);
+  const auto j = nlohmann::json::parse(read_text_file(out + "/stats.json"), nullptr, false);
+  ASSERT_FALSE(j.is_discarded());
+  EXPECT_EQ(j["version"], UNISLAM_VERSION);
+  ASSERT_TRUE(j.contains("provenance")) << j.dump();
+  const auto& p = j["provenance"];
+  EXPECT_EQ(p["cpu_model"], cpuinfo_model());
+  EXPECT_EQ(p["build_type"], UNISLAM_TEST_BUILD_TYPE);
+  EXPECT_TRUE(std::regex_match(p["compiler"].get<std::string>(), std::regex(R"((GNU|Clang|AppleClang) \d+\.\d+.*)")))
+      << p["compiler"];
+  const std::string flags = p["cxx_flags"];
+  EXPECT_EQ(p["native"].get<bool>(), flags.find("-march=native") != std::string::npos) << flags;
+#if defined(__AVX512F__)  // this test has the project's flags too
+  EXPECT_TRUE(p["avx512"].get<bool>());
+#else
+  EXPECT_FALSE(p["avx512"].get<bool>());
+#endif
+  // `git describe --always --dirty`: [tag-N-g]HASH[-dirty], HASH a prefix of HEAD's.
+  std::string commit = p["git_commit"];
+  const char* src = std::getenv("UNISLAM_SOURCE_DIR");
+  ASSERT_NE(src, nullptr);
+  const ToolRun head = test::run_command("git", std::string("-C '") + src + "' rev-parse HEAD");
+  if (head.rc != 0) {
+    EXPECT_EQ(commit, "unknown");
+    return;
+  }
+  if (commit.size() > 6 && commit.substr(commit.size() - 6) == "-dirty") commit.resize(commit.size() - 6);
+  if (const size_t g = commit.rfind("-g"); g != std::string::npos) commit = commit.substr(g + 2);
+  EXPECT_TRUE(std::regex_match(commit, std::regex("[0-9a-f]{7,40}"))) << commit;
+  EXPECT_EQ(head.out.substr(0, commit.size()), commit) << "built from " << p["git_commit"] << ", HEAD " << head.out;
 }
 
 }  // namespace
