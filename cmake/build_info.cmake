@@ -1,10 +1,10 @@
 # The build's provenance for stats.json (core/build_info.h): two generated sources with only
 # strings in them, so that a changed commit or flag recompiles one small file, never the tree.
-#  - build_config.cpp (from cmake/build_config.cpp.in, at configure time): compiler id and
-#    version, build type, the C++ flags (CMAKE_CXX_FLAGS, those of the build type and
-#    unislam_flags' options) and whether UNISLAM_NATIVE put -march=native in them.
-#  - git_commit.cpp (cmake/write_git_commit.cmake, at configure time and before every build):
-#    `git describe --always --dirty`, or "unknown".
+#  - $BUILD_DIR/generated/build_config.cpp (from cmake/build_config.cpp.in, at configure
+#    time): compiler id and version, build type, the C++ flags (CMAKE_CXX_FLAGS, those of the
+#    build type and unislam_flags' options) and whether UNISLAM_NATIVE put -march=native in them.
+#  - $BUILD_DIR/generated/git_commit.cpp (cmake/write_git_commit.cmake, at configure time and
+#    before every build): `git describe --always --dirty`, or "unknown".
 # Sets UNISLAM_BUILD_INFO_SOURCES and the target unislam_git_commit, which core depends on.
 set(_gen "${PROJECT_BINARY_DIR}/generated")
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _type)

@@ -7,7 +7,8 @@
 
 namespace unislam {
 namespace detail {
-// Defined in the generated build_config.cpp and git_commit.cpp (cmake/build_info.cmake).
+// Defined in the generated $BUILD_DIR/generated/build_config.cpp and
+// $BUILD_DIR/generated/git_commit.cpp (cmake/build_info.cmake).
 extern const char* const kCompiler;
 extern const char* const kBuildType;
 extern const char* const kCxxFlags;

@@ -1,5 +1,6 @@
 // Thread-safe stderr logger with an optional log file.
 #include "core/log.h"
+#include "core/log_file.h"
 
 #include <fcntl.h>
 #include <unistd.h>

@@ -1,12 +1,8 @@
-// Logging to stderr with levels; library code never writes to stdout (house rule 3). A log file
-// (LogFileSink) may receive a copy of every line, each with a UTC timestamp.
+// Logging to stderr with levels; library code never writes to stdout (house rule 3).
 #pragma once
 
-#include <memory>
 #include <sstream>
 #include <string>
-
-#include "core/status.h"
 
 namespace unislam {
 
@@ -17,28 +13,6 @@ LogLevel log_level();
 // Parses debug|info|warning|error|quiet; returns false on an unknown name.
 bool parse_log_level(const std::string& name, LogLevel* out);
 void log_message(LogLevel level, const std::string& message);
-
-// While alive, every line log_message prints (same level filter) is also appended to a file as
-// `2026-12-20T03:45:12.345Z [info] message`. Each line is one write(2) on a descriptor opened
-// with O_APPEND and no user-space buffer, so a crash or a kill leaves every line logged before
-// it. Sinks open at the same time each get every line; destroying one detaches and closes it.
-class LogFileSink {
- public:
-  // `append` keeps what the file holds (a resumed run), else it is truncated.
-  static Result<std::unique_ptr<LogFileSink>> open(const std::string& path, bool append);
-  ~LogFileSink();
-  LogFileSink(const LogFileSink&) = delete;
-  LogFileSink& operator=(const LogFileSink&) = delete;
-  // A line for the file alone, e.g. the failure the caller will print itself.
-  void write_only_to_file(LogLevel level, const std::string& message);
-
- private:
-  explicit LogFileSink(int fd) : fd_(fd) {}
-  int fd_;
-};
-
-// `2026-12-20T03:45:12.345Z`: the current UTC time as the log file writes it.
-std::string log_timestamp_now();
 
 inline void log_debug(const std::string& m) { log_message(LogLevel::kDebug, m); }
 inline void log_info(const std::string& m) { log_message(LogLevel::kInfo, m); }

@@ -12,6 +12,7 @@
 #include "core/build_info.h"
 #include "core/fileutil.h"
 #include "core/log.h"
+#include "core/log_file.h"
 #include "core/parallel.h"
 #include "core/se3.h"
 #include "core/test_hook.h"

@@ -4,12 +4,15 @@
 #include <gtest/gtest.h>
 
 #include <regex>
+#include <sstream>
 
 #include "core/build_info.h"
 #include "core/fileutil.h"
 #include "core/log.h"
+#include "core/log_file.h"
 #include "core/progress.h"
 #include "core/status.h"
+#include "tests/support/run_tool.h"
 #include "tests/support/temp_dir.h"
 
 namespace unislam {
@@ -82,18 +85,6 @@ TEST(Log, LevelsFilterAndGoToStderrOnly) {
   set_log_level(before);
 }
 
-// The file's lines with their timestamp removed; every line must start with one.
-std::string strip_timestamps(const std::string& text) {
-  static const std::regex stamp(R"(^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z )");
-  std::string out, line;
-  std::istringstream in(text);
-  while (std::getline(in, line)) {
-    EXPECT_TRUE(std::regex_search(line, stamp)) << "no timestamp: " << line;
-    out += std::regex_replace(line, stamp, "") + "\n";
-  }
-  return out;
-}
-
 TEST(LogFile, HoldsTheStderrLinesWithTimestampsWhileOpen) {
   test::TempDir dir;
   const std::string path = dir.file("run.log");
@@ -108,14 +99,14 @@ TEST(LogFile, HoldsTheStderrLinesWithTimestampsWhileOpen) {
     log_debug("filtered out of both");
     UNISLAM_LOG(kWarning) << "two " << 2;
     // Written through to the file at once: what a crash now would leave.
-    EXPECT_EQ(strip_timestamps(read_file(path).value()), "[info] one\n[warning] two 2\n");
+    EXPECT_EQ(test::strip_log_timestamps(read_file(path).value()), "[info] one\n[warning] two 2\n");
     (*sink)->write_only_to_file(LogLevel::kError, "file only");
   }
   log_info("after the file");
   const std::string err = ::testing::internal::GetCapturedStderr();
   set_log_level(before);
   EXPECT_EQ(err, "[info] one\n[warning] two 2\n[info] after the file\n");
-  EXPECT_EQ(strip_timestamps(read_file(path).value()), "[info] one\n[warning] two 2\n[error] file only\n");
+  EXPECT_EQ(test::strip_log_timestamps(read_file(path).value()), "[info] one\n[warning] two 2\n[error] file only\n");
   // The timestamp is today's UTC date.
   const std::string now = log_timestamp_now();
   EXPECT_EQ(read_file(path).value().substr(0, 10), now.substr(0, 10));
@@ -132,14 +123,14 @@ TEST(LogFile, AppendKeepsAndTruncateReplaces) {
     log_warning("resumed");
   }
   EXPECT_EQ(read_file(path).value().substr(0, 13), "earlier line\n");
-  EXPECT_EQ(strip_timestamps(read_file(path).value().substr(13)), "[warning] resumed\n");
+  EXPECT_EQ(test::strip_log_timestamps(read_file(path).value().substr(13)), "[warning] resumed\n");
   {
     auto sink = LogFileSink::open(path, /*append=*/false);
     ASSERT_TRUE(sink.ok());
     log_warning("fresh");
   }
   ::testing::internal::GetCapturedStderr();
-  EXPECT_EQ(strip_timestamps(read_file(path).value()), "[warning] fresh\n");
+  EXPECT_EQ(test::strip_log_timestamps(read_file(path).value()), "[warning] fresh\n");
 }
 
 TEST(LogFile, UnopenablePathIsAnErrorNamingIt) {

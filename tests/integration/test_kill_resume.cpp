@@ -73,7 +73,9 @@ class KillResume : public ::testing::Test {
 
   // Starts `unislam run` into `out` with UNISLAM_TEST_PAUSE_AT=point, waits until it says it
   // paused there, and kills it with SIGKILL. Fails when it ends before reaching the point.
-  static void run_until_killed(const std::string& out, const std::string& point, const std::string& extra = "") {
+  // `err_text`, when given, receives what the killed run printed to stderr.
+  static void run_until_killed(const std::string& out, const std::string& point, const std::string& extra = "",
+                               std::string* err_text = nullptr) {
     const std::string err = out + ".stderr";
     const std::string cmd = "exec '" + std::string(UNISLAM_BIN) + "' " + run_args(out, extra) + " > /dev/null 2> '" +
                             err + "'";
@@ -100,6 +102,7 @@ class KillResume : public ::testing::Test {
       EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
     }
     ASSERT_TRUE(paused) << "the run never paused at " << point << "; its stderr:\n" << read_text_file(err);
+    if (err_text) *err_text = read_text_file(err);
     fs::remove(err);
   }
 
@@ -108,7 +111,7 @@ class KillResume : public ::testing::Test {
   // The resumed run's outputs are the uninterrupted run's, byte for byte, and nothing stale or
   // temporary is left.
   static void expect_complete_like_reference(const std::string& out) {
-    for (const char* f : {"traj.txt", "traj_tum.txt", "mesh.ply"}) {
+    for (const char* f : {"traj.txt", "traj_kitti.txt", "traj_tum.txt", "mesh.ply"}) {
       ASSERT_TRUE(fs::exists(out + "/" + f)) << f;
       EXPECT_EQ(read_text_file(out + "/" + f), read_text_file(reference() + "/" + f)) << f << " differs";
     }
@@ -136,13 +139,24 @@ TEST_F(KillResume, BeforeTheFirstCheckpoint) {
 TEST_F(KillResume, BetweenCheckpoints) {
   TempDir dir;
   const std::string out = dir.file("run");
-  run_until_killed(out, "frame-done:9");
+  std::string killed_err;
+  run_until_killed(out, "frame-done:9", "", &killed_err);
   EXPECT_TRUE(Contains(read_text_file(out + "/checkpoint/state.json"), "\"next_frame\": 8"));
   EXPECT_FALSE(fs::exists(out + "/traj.txt"));
+  // run.log holds every line the killed run logged (its stderr less the test hook's notice).
+  const std::string hook = "unislam: test hook: paused at frame-done:9\n";
+  ASSERT_TRUE(Contains(killed_err, hook));
+  killed_err.erase(killed_err.find(hook), hook.size());
+  const std::string killed_log = read_text_file(out + "/run.log");
+  EXPECT_EQ(test::strip_log_timestamps(killed_log), killed_err);
   const ToolRun r = resume(out);
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_TRUE(Contains(r.err, "resuming " + out + " at frame 8"));
   expect_complete_like_reference(out);
+  // The resumed run appended its lines.
+  const std::string log = read_text_file(out + "/run.log");
+  ASSERT_EQ(log.substr(0, killed_log.size()), killed_log);
+  EXPECT_EQ(test::strip_log_timestamps(log.substr(killed_log.size())), r.err);
 }
 
 // The second checkpoint's state.json is written to its temporary file and synced, not renamed:

@@ -7,6 +7,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 
@@ -39,6 +40,18 @@ inline ToolRun run_command(const std::string& program, const std::string& args) 
   r.out = read_text_file(out);
   r.err = read_text_file(err);
   return r;
+}
+
+// A log file's lines (core/log.h LogFileSink, a run's run.log) with the leading UTC timestamp
+// `2026-12-20T03:45:12.345Z ` taken off each, so they compare with the stderr lines; a line
+// without one becomes "(no timestamp) LINE", which no stderr line equals.
+inline std::string strip_log_timestamps(const std::string& log) {
+  static const std::regex stamp(R"(^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z )");
+  std::istringstream in(log);
+  std::string line, out;
+  while (std::getline(in, line))
+    out += (std::regex_search(line, stamp) ? std::regex_replace(line, stamp, "") : "(no timestamp) " + line) + "\n";
+  return out;
 }
 
 #ifdef UNISLAM_BIN

@@ -13,7 +13,6 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <regex>
-#include <sstream>
 
 #include "tests/support/run_tool.h"
 
@@ -255,18 +254,6 @@ TEST(DemoArgs, BadValuesAreRejectedBeforeAnyWork) {
   }
 }
 
-// run.log's lines with their timestamps removed; each line must start with one.
-std::string strip_stamps(const std::string& log) {
-  static const std::regex stamp(R"(^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z )");
-  std::istringstream in(log);
-  std::string line, out;
-  while (std::getline(in, line)) {
-    EXPECT_TRUE(std::regex_search(line, stamp)) << "no timestamp: " << line;
-    out += std::regex_replace(line, stamp, "") + "\n";
-  }
-  return out;
-}
-
 TEST_F(RunDir, RunLogHoldsTheStderrLinesAndAResumeAppends) {
   TempDir dir;
   const std::string out = dir.file("run");
@@ -274,24 +261,24 @@ TEST_F(RunDir, RunLogHoldsTheStderrLinesAndAResumeAppends) {
   ASSERT_EQ(first.rc, 0) << first.err;
   EXPECT_TRUE(Contains(first.err, "[info] unislam " UNISLAM_VERSION " ("));
   const std::string log1 = read_text_file(out + "/run.log");
-  EXPECT_EQ(strip_stamps(log1), first.err);
+  EXPECT_EQ(test::strip_log_timestamps(log1), first.err);
   // --resume appends what the continued run logs.
   const ToolRun second = run(out, "--resume");
   ASSERT_EQ(second.rc, 0) << second.err;
   EXPECT_TRUE(Contains(second.err, "resuming " + out + " at frame 2"));
   const std::string log2 = read_text_file(out + "/run.log");
   ASSERT_EQ(log2.substr(0, log1.size()), log1);
-  EXPECT_EQ(strip_stamps(log2.substr(log1.size())), second.err);
+  EXPECT_EQ(test::strip_log_timestamps(log2.substr(log1.size())), second.err);
   // A resume refused after the log opened leaves its reason there (the tool prints it itself).
   const ToolRun refused = run(out, "--resume --frames 1");
   EXPECT_EQ(refused.rc, 1);
   const std::string log3 = read_text_file(out + "/run.log");
-  EXPECT_TRUE(Contains(strip_stamps(log3.substr(log2.size())),
+  EXPECT_TRUE(Contains(test::strip_log_timestamps(log3.substr(log2.size())),
                        "[error] the run failed: " + out + "/checkpoint/state.json: the checkpoint is at frame 4"));
   // --overwrite starts the log afresh.
   const ToolRun third = run(out, "--overwrite");
   ASSERT_EQ(third.rc, 0) << third.err;
-  EXPECT_EQ(strip_stamps(read_text_file(out + "/run.log")), third.err);
+  EXPECT_EQ(test::strip_log_timestamps(read_text_file(out + "/run.log")), third.err);
 }
 
 // The first "model name" of /proc/cpuinfo, read here on its own.
