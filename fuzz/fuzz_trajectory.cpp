@@ -1,5 +1,5 @@
-// Trajectory readers: format detection and the TUM, Replica (16 values) and KITTI (12 values)
-// parsers of core/trajectory.h on the same text, each parsed trajectory written and read back;
+// Trajectory readers: format detection and the TUM, Replica (16 values), KITTI (12 values) and
+// EuRoC CSV parsers of core/trajectory.h on the same text, each parsed trajectory written and read back;
 // and ScanNet's 4x4 pose/intrinsic matrix reader (datasets/scannet.h).
 #include "core/log.h"
 #include "core/trajectory.h"
@@ -11,7 +11,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   set_log_level(LogLevel::kQuiet);
   const std::string text = fuzz::as_string(data, size);
   (void)detect_trajectory_format_text(text, "in.txt", "pass --format");
-  for (TrajectoryFormat f : {TrajectoryFormat::kTum, TrajectoryFormat::kReplica, TrajectoryFormat::kKitti}) {
+  for (TrajectoryFormat f : {TrajectoryFormat::kTum, TrajectoryFormat::kReplica, TrajectoryFormat::kKitti,
+                             TrajectoryFormat::kEuroc}) {
     auto traj = parse_trajectory(text, f, "in.txt");
     if (!traj.ok()) continue;
     (void)traj->count_non_finite();

@@ -71,7 +71,11 @@ int run_command(const RunArgs& a) {
 
 CommandRegistrar reg({"run",
                       [](CLI::App& app) -> std::function<int()> {
-                        auto* sub = app.add_subcommand("run", "run Uni-SLAM on an RGB-D sequence and write a run directory");
+                        auto* sub = app.add_subcommand(
+                            "run",
+                            "run Uni-SLAM on an RGB-D sequence and write a run directory: traj.txt, traj_kitti.txt, "
+                            "traj_tum.txt, mesh.ply, stats.json (with the build's commit, compiler, flags and the "
+                            "CPU), run.log (the log lines with UTC times), renders/, checkpoint/ (docs/slam.md)");
                         auto a = std::make_shared<RunArgs>();
                         sub->add_option("--data", a->data, "dataset folder");
                         sub->add_option("--dataset", a->dataset, "auto|replica|tum|scannet|synthetic")->capture_default_str();

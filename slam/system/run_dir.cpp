@@ -105,7 +105,8 @@ Status empty_folder(const std::string& dir) {
 
 }  // namespace
 
-Result<bool> prepare_run_dir(const std::string& dir, bool resume, bool overwrite) {
+Result<bool> prepare_run_dir(const std::string& dir, bool resume, bool overwrite, std::string* notice) {
+  notice->clear();
   if (resume && overwrite) return Status::Error("--resume and --overwrite exclude each other");
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
@@ -113,7 +114,7 @@ Result<bool> prepare_run_dir(const std::string& dir, bool resume, bool overwrite
   if (!fs::exists(dir, ec) || fs::is_empty(dir, ec)) {
     Status s = ensure_dir(dir);
     if (!s) return s;
-    if (resume) log_info(dir + " holds no checkpoint to resume: starting from the first frame");
+    if (resume) *notice = dir + " holds no checkpoint to resume: starting from the first frame";
     return false;
   }
   const bool has_ckpt = has_checkpoint(dir + "/checkpoint");
@@ -123,10 +124,8 @@ Result<bool> prepare_run_dir(const std::string& dir, bool resume, bool overwrite
                          "checkpoint/ in it): choose an empty or new --out");
   if (resume && has_ckpt) return true;  // cleaned once the checkpoint is known to match
   if (resume || overwrite) {
-    if (resume)
-      log_info(dir + " holds no checkpoint to resume: starting from the first frame (its files are removed)");
-    else
-      log_info("clearing " + dir + " (--overwrite)");
+    *notice = resume ? dir + " holds no checkpoint to resume: starting from the first frame (its files are removed)"
+                     : "clearing " + dir + " (--overwrite)";
     Status s = empty_folder(dir);
     if (!s) return s;
     return false;

@@ -46,7 +46,10 @@ namespace detail {
 //    emptied (with a notice) and the run starts from the first frame; with neither, an error
 //    saying to pass --resume or --overwrite;
 //  - any other non-empty folder, or a file: an error (--overwrite empties only run folders).
-Result<bool> prepare_run_dir(const std::string& dir, bool resume, bool overwrite);
+// `notice` receives what was done to the folder ("clearing DIR (--overwrite)", "DIR holds no
+// checkpoint ..."), or "": the caller logs it once the folder's run.log is open, so the log holds
+// it too.
+Result<bool> prepare_run_dir(const std::string& dir, bool resume, bool overwrite, std::string* notice);
 // Before a resumed run goes on: removes the temporary files an interrupted writer left anywhere
 // in `dir` and the previous final outputs (traj.txt, traj_kitti.txt, traj_tum.txt,
 // mesh.ply, stats.json), which

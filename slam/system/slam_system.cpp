@@ -319,11 +319,13 @@ Status run_slam(const SlamOptions& opt_in, const FrameSource& source, const std:
   if (source.size() == 0) return Status::Error(source.summary().root + ": the dataset has no frames");
   const ScopedThreadCount threads(opt_in.system.threads);  // system.threads, for this run only
   ScopedDeterministicFpMode fp_mode;  // this thread's, restored when the run returns
-  auto resuming = detail::prepare_run_dir(out_dir, control.resume, control.overwrite);
+  std::string notice;
+  auto resuming = detail::prepare_run_dir(out_dir, control.resume, control.overwrite, &notice);
   if (!resuming) return resuming.status();
   // run.log: every log line from here to the end of the run; a resumed run appends to it.
   auto log_file = LogFileSink::open(out_dir + "/run.log", /*append=*/*resuming);
   if (!log_file) return log_file.status();
+  if (!notice.empty()) log_info(notice);
   const BuildInfo& build = build_info();
   log_info("unislam " + build.version + " (" + build.git_commit + "): " +
            (*resuming ? "resuming the run in " : "run in ") + out_dir + " on " + source.summary().root);

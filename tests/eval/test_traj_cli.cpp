@@ -43,10 +43,11 @@ class TrajCli : public ::testing::Test {
   void SetUp() override {
     gt_ = circle_gt();
     ASSERT_TRUE(write_trajectory(file("data.csv"), gt_, TrajectoryFormat::kEuroc).ok());
-    // The estimate: the same poses on a clock 2.5 s behind (plain seconds, TUM).
+    // The estimate: the same poses on a clock 10 s behind, past the 3 s the trajectory lasts
+    // (plain seconds, TUM).
     Trajectory est;
     est.has_timestamps = true;
-    for (size_t i = 0; i < gt_.size(); ++i) est.push_back(gt_.timestamps[i] - 2.5, gt_.world_from_cam[i]);
+    for (size_t i = 0; i < gt_.size(); ++i) est.push_back(gt_.timestamps[i] - 10.0, gt_.world_from_cam[i]);
     ASSERT_TRUE(write_trajectory(file("est_tum.txt"), est, TrajectoryFormat::kTum).ok());
   }
   std::string file(const std::string& name) const { return dir_.file(name); }
@@ -67,15 +68,15 @@ TEST_F(TrajCli, EurocGroundTruthWithTimeOffset) {
   const ToolRun none = run_unislam(traj(""));
   EXPECT_EQ(none.rc, 1);
   EXPECT_TRUE(Contains(none.err, file("est_tum.txt") + " vs " + file("data.csv") + ": no associated pose pairs"));
-  const auto j = json_of("--t-offset 2.5");
+  const auto j = json_of("--t-offset 10");
   ASSERT_FALSE(j.is_discarded());
   EXPECT_EQ(j["options"]["association"], "tum");
-  EXPECT_EQ(j["options"]["est_time_offset_s"], 2.5);
+  EXPECT_EQ(j["options"]["est_time_offset_s"], 10.0);
   EXPECT_EQ(j["result"]["association"]["pairs"], 60);
   EXPECT_LT(j["result"]["ate_m"]["max"].get<double>(), 1e-6);
-  const ToolRun text = run_unislam(traj("--t-offset 2.5"));
+  const ToolRun text = run_unislam(traj("--t-offset 10"));
   EXPECT_EQ(text.rc, 0);
-  EXPECT_TRUE(Contains(text.out, "estimate timestamps shifted by +2.5 s before association"));
+  EXPECT_TRUE(Contains(text.out, "estimate timestamps shifted by +10 s before association"));
 }
 
 TEST_F(TrajCli, RpeDeltaInMetresAndDegrees) {
@@ -90,16 +91,16 @@ TEST_F(TrajCli, RpeDeltaInMetresAndDegrees) {
     metres_pairs += sum >= 0.5 ? 1 : 0;
   }
   ASSERT_GT(metres_pairs, 40u);
-  const auto m = json_of("--t-offset 2.5 --rpe-delta 0.5 --rpe-delta-unit m");
+  const auto m = json_of("--t-offset 10 --rpe-delta 0.5 --rpe-delta-unit m");
   ASSERT_FALSE(m.is_discarded());
   EXPECT_EQ(m["options"]["rpe_delta_unit"], "metres");
   EXPECT_EQ(m["result"]["rpe_pairs"], metres_pairs);
-  const auto d = json_of("--t-offset 2.5 --rpe-delta 20 --rpe-delta-unit d");
+  const auto d = json_of("--t-offset 10 --rpe-delta 20 --rpe-delta-unit d");
   ASSERT_FALSE(d.is_discarded());
   EXPECT_EQ(d["options"]["rpe_delta_unit"], "degrees");
   EXPECT_EQ(d["result"]["rpe_pairs"], 56);  // k = 0 .. 55 with k + 4
   EXPECT_EQ(d["result"]["rpe_translation_m"]["count"], 56);
-  const auto f = json_of("--t-offset 2.5 --rpe-delta 7");
+  const auto f = json_of("--t-offset 10 --rpe-delta 7");
   EXPECT_EQ(f["options"]["rpe_delta_unit"], "frames");
   EXPECT_EQ(f["result"]["rpe_pairs"], 53);
 }
@@ -110,7 +111,7 @@ TEST_F(TrajCli, BadInputIsExitOneNamingFileAndLine) {
   const size_t third = text.find('\n', text.find('\n', text.find('\n') + 1) + 1);  // end of line 3
   text.insert(third, ",7");
   ASSERT_TRUE(write_file_atomic(file("data.csv"), text).ok());
-  const ToolRun bad = run_unislam(traj("--t-offset 2.5"));
+  const ToolRun bad = run_unislam(traj("--t-offset 10"));
   EXPECT_EQ(bad.rc, 1);
   EXPECT_EQ(bad.err, "unislam: error: " + file("data.csv") + ":3: expected 8 values as on line 2 (euroc format), got 9\n");
   // Deltas that do not fit their unit, an unknown unit, an offset without timestamps.
