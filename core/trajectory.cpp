@@ -160,7 +160,8 @@ namespace {
 constexpr size_t kEurocMinFields = 8;  // timestamp, position, quaternion; more columns are ignored
 
 // One EuRoC row: integer nanoseconds, then px py pz qw qx qy qz, every value finite (a ground
-// truth has no lost poses). "" or what is wrong.
+// truth has no lost poses); the columns after them (velocity, biases) are not used but must be
+// numbers too, so that a garbled line is never half read. "" or what is wrong.
 std::string parse_euroc_row(const std::vector<std::string>& fields, int64_t* ns, SE3d* pose) {
   const std::string& t = fields[0];
   const auto res = std::from_chars(t.data(), t.data() + t.size(), *ns);
@@ -176,6 +177,12 @@ std::string parse_euroc_row(const std::vector<std::string>& fields, int64_t* ns,
       return "expected a number in column " + std::to_string(k + 2) + ", got '" + tok + "'";
     if (!std::isfinite(v[k]))
       return "expected a finite value in column " + std::to_string(k + 2) + ", got '" + tok + "'";
+  }
+  for (size_t k = kEurocMinFields; k < fields.size(); ++k) {
+    char* end = nullptr;
+    std::strtod(fields[k].c_str(), &end);
+    if (end == fields[k].c_str() || *end != '\0')
+      return "expected a number in column " + std::to_string(k + 1) + ", got '" + fields[k] + "'";
   }
   const double qn = std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5] + v[6] * v[6]);
   if (!(qn > 1e-9)) return "quaternion has zero norm";

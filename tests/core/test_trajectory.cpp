@@ -384,6 +384,12 @@ TEST(Trajectory, EurocGroundTruthFileReads) {
   EXPECT_LT((r->world_from_cam[0].translation() - Vec3d(4.688319, -1.786938, 0.783338)).norm(), 1e-15);
   const Quatd q = Quatd(0.534108, -0.153029, -0.827383, -0.082152).normalized();  // Eigen: w first
   EXPECT_LT((r->world_from_cam[0].linear() - q.toRotationMatrix()).cwiseAbs().maxCoeff(), 1e-12);
+  // The unused columns must be numbers too.
+  std::string garbled = text;
+  garbled.replace(garbled.rfind("0.075593"), 8, "0.07x593");
+  auto g = parse_trajectory(garbled, TrajectoryFormat::kEuroc, "data.csv");
+  ASSERT_FALSE(g.ok());
+  EXPECT_EQ(g.status().message(), "data.csv:3: expected a number in column 17, got '0.07x593' (euroc format)");
   // Eight columns under a '[ns]' header are EuRoC too (what the writer produces).
   auto eight = detect_trajectory_format_text("#timestamp [ns],x,y,z,qw,qx,qy,qz\n1,0,0,0,1,0,0,0\n", "est.csv");
   ASSERT_TRUE(eight.ok());
