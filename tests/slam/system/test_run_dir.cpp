@@ -13,6 +13,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <sstream>
 
 #include "tests/support/run_tool.h"
 
@@ -279,6 +280,28 @@ TEST_F(RunDir, RunLogHoldsTheStderrLinesAndAResumeAppends) {
   const ToolRun third = run(out, "--overwrite");
   ASSERT_EQ(third.rc, 0) << third.err;
   EXPECT_EQ(test::strip_log_timestamps(read_text_file(out + "/run.log")), third.err);
+}
+
+// traj_kitti.txt is traj.txt without its last row: line by line, the first 12 of the 16 numbers
+// as written (what evo's KITTI reader takes: the top 3x4 of the camera-to-world matrix).
+TEST_F(RunDir, TrajKittiIsTheTopThreeRowsOfTrajTxt) {
+  TempDir dir;
+  const std::string out = dir.file("run");
+  ASSERT_EQ(run(out, "--set mesh.write=false").rc, 0);
+  std::istringstream replica(read_text_file(out + "/traj.txt")), kitti(read_text_file(out + "/traj_kitti.txt"));
+  std::string r, k;
+  int lines = 0;
+  while (std::getline(replica, r)) {
+    ASSERT_TRUE(std::getline(kitti, k)) << "traj_kitti.txt ends at line " << lines + 1;
+    std::istringstream rs(r);
+    std::string tok, top;
+    for (int i = 0; i < 16 && rs >> tok; ++i)
+      if (i < 12) top += (i ? " " : "") + tok;
+    EXPECT_EQ(k, top) << "line " << lines + 1;
+    ++lines;
+  }
+  EXPECT_EQ(lines, 4);
+  EXPECT_FALSE(std::getline(kitti, k)) << "traj_kitti.txt has more lines than traj.txt";
 }
 
 // The first "model name" of /proc/cpuinfo, read here on its own.
