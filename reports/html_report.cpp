@@ -95,6 +95,8 @@ Result<AlignedTrajectory> aligned_trajectory(const std::string& run_dir) {
       return Status::Error(path + ": options: unknown alignment or association");
     protocol.auto_association = false;  // the method recorded is the one resolved
     protocol.options.association.max_difference_s = o.at("max_difference_s").get<double>();
+    // `eval traj --t-offset` (files written before it existed have no key: no offset).
+    protocol.options.association.est_time_offset_s = o.value("est_time_offset_s", 0.0);
   } catch (const std::exception& e) {
     return Status::Error(path + ": expected inputs (gt, est) and options of `unislam eval traj --json`: " +
                          std::string(e.what()));

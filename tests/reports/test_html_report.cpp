@@ -167,6 +167,38 @@ TEST_F(HtmlReport, PerFrameAteIsTheTrajectoryEvaluations) {
   EXPECT_NE(h->find(">ATE [cm]</text>"), std::string::npos);
 }
 
+// A trajectory evaluated with `eval traj --t-offset` (TUM files, the estimate's clock 0.5 s late):
+// the page's re-run evaluation applies the recorded offset, so its RMSE is the metrics file's.
+TEST_F(HtmlReport, PerFrameAteAppliesTheRecordedTimeOffset) {
+  const std::string dir = make_run("offset", "paper", true);
+  Trajectory gt, est;
+  for (int i = 0; i < kFrames; ++i) {
+    const SE3d g = se3_from_quat_trans(Quatd::Identity(), Vec3d(0.1 * i, 0.02 * i * i, 0.01 * i));
+    gt.world_from_cam.push_back(g);
+    gt.timestamps.push_back(100.0 + i);
+    est.world_from_cam.push_back(i == 2 ? se3_from_quat_trans(Quatd::Identity(), g.translation() + Vec3d(0.04, 0, 0)) : g);
+    est.timestamps.push_back(100.5 + i);
+  }
+  gt.has_timestamps = est.has_timestamps = true;
+  ASSERT_TRUE(write_trajectory(dir + "/gt.txt", gt, TrajectoryFormat::kTum).ok());
+  ASSERT_TRUE(write_trajectory(dir + "/traj.txt", est, TrajectoryFormat::kTum).ok());
+  eval::TrajEvalProtocol protocol;
+  protocol.options.association.est_time_offset_s = -0.5;
+  auto r = eval::evaluate_trajectory_files({dir + "/gt.txt", dir + "/traj.txt", "tum", "tum"}, protocol);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_EQ(r->evaluation.association.pairs.size(), static_cast<size_t>(kFrames));
+  ASSERT_TRUE(eval::write_result_json(dir + "/metrics/traj.json", eval::to_json(*r)).ok());
+  std::vector<RunRecord> runs = {read_run_dir(dir).value()};
+  auto h = html_report(runs, build_report_tables(runs), root_ + "/out-offset", {});
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  const auto& errs = r->evaluation.ate_errors_m;
+  const auto worst = std::max_element(errs.begin(), errs.end());
+  EXPECT_EQ(worst - errs.begin(), 2);
+  const std::string expected = "(RMSE " + svg::tick_label(100 * r->evaluation.ate_m.rmse) + " cm, largest " +
+                               svg::tick_label(100 * *worst) + " cm at frame 2)";
+  EXPECT_NE(h->find(expected), std::string::npos) << expected;
+}
+
 TEST_F(HtmlReport, AnUnusableTrajectoryFileIsNamedInPlaceOfThePlot) {
   const std::string dir = make_run("full", "paper", true);
   // metrics/traj.json as an older tool wrote it: the result only, no inputs or options.
