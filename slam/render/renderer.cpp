@@ -59,6 +59,7 @@ template <class T>
 struct TileScratch {
   std::vector<T> work_a, rgb, d_rgb, d_s, d_w, mlp;
   std::vector<T> rgb_c, d_rgb_c, feats_c, hidden_c, sdf_c, d_s_c;  // compact-list gathers
+  std::vector<int64_t> local;  // a compact list's samples as offsets into its tile
   // Two-pass sampling of invalid-depth rays.
   std::vector<T> t0, px0, py0, pz0, feats0, work0, s0, w0;
   static void grow(std::vector<T>& v, int64_t n) {
@@ -73,6 +74,18 @@ TileScratch<T>& tile_scratch() {
 }
 
 double inv_count(int64_t n) { return n > 0 ? 1.0 / static_cast<double>(n) : 0.0; }
+
+// dst[k * n + j] = src[k * ld + local[j]] for every row k < rows: a compact list's copy of a
+// channel-major tile array, row by row (one source row of a tile stays in L1; a sample-by-sample
+// copy touched `rows` cache lines per sample and was most of the loss phase's time).
+template <class T>
+void gather_rows(const T* src, int64_t ld, const int64_t* local, int64_t n, int64_t rows, T* dst) {
+  for (int64_t k = 0; k < rows; ++k) {
+    const T* s = src + k * ld;
+    T* d = dst + k * n;
+    for (int64_t j = 0; j < n; ++j) d[j] = s[local[j]];
+  }
+}
 }  // namespace
 
 // Constants of one pass.
@@ -656,15 +669,12 @@ void Renderer<T>::losses_and_backward(const Plan& p, StepStats* st) {
         TileScratch<T>::grow(ws.hidden_c, p.Hg * mb);
         TileScratch<T>::grow(ws.sdf_c, mb);
         TileScratch<T>::grow(ws.d_s_c, mb);
-        const T* fg = feats_g_.data() + s0 * p.Kg;
-        const T* hg = hidden_g_.data() + s0 * p.Hg;
-        for (int64_t j = 0; j < mb; ++j) {
-          const int64_t lq = bwd_.sample[b0 + j] - s0;
-          for (int k = 0; k < p.Kg; ++k) ws.feats_c[k * mb + j] = fg[k * m + lq];
-          for (int64_t h = 0; h < p.Hg; ++h) ws.hidden_c[h * mb + j] = hg[h * m + lq];
-          ws.sdf_c[j] = sdf_[s0 + lq];
-          ws.d_s_c[j] = ws.d_s[lq];
-        }
+        ws.local.resize(mb);
+        for (int64_t j = 0; j < mb; ++j) ws.local[j] = bwd_.sample[b0 + j] - s0;
+        gather_rows(feats_g_.data() + s0 * p.Kg, m, ws.local.data(), mb, p.Kg, ws.feats_c.data());
+        gather_rows(hidden_g_.data() + s0 * p.Hg, m, ws.local.data(), mb, p.Hg, ws.hidden_c.data());
+        gather_rows(sdf_.data() + s0, m, ws.local.data(), mb, 1, ws.sdf_c.data());
+        gather_rows(ws.d_s.data(), m, ws.local.data(), mb, 1, ws.d_s_c.data());
         gmlp.backward(p.p_gm(), ws.feats_c.data(), ws.hidden_c.data(), ws.sdf_c.data(),
                       ws.d_s_c.data(), mb, bwd_.d_feats.data() + b0 * p.Kg, cg, ws.mlp.data());
       }
