@@ -17,6 +17,7 @@ constexpr float kDarkAlbedo = 0.2f;
 constexpr double kMoverCameraClearance = 0.6;
 // Furniture that stands closer than this to a wall blocks a window behind it.
 constexpr double kOpeningFreeDepth = 0.8;
+constexpr int kOpeningCandidates = 24;  // seeded window candidates scored by visibility
 
 Vec3f face_normal(const TriangleMesh& m, int32_t f) {
   const auto& t = m.faces[static_cast<size_t>(f)];
@@ -98,80 +99,153 @@ WallFrame wall_frame(int wall, const Vec3d& hi) {
   }
 }
 
-// Cuts a window into a wall where no furniture stands in front of it; its edges lie on the wall
-// quad's grid lines, so whole faces go. Returns false when no spot was found.
-bool cut_opening(Rng rng, SensorWorld* w) {
-  SynthScene& s = w->statics;
+// A window candidate on a wall: the rectangle [a0, a1] along the wall x [z0, z1], its edges on the
+// wall quad's grid lines, and the wall's faces.
+struct OpeningCandidate {
+  int wall = -1;
+  double a0 = 0, a1 = 0, z0 = 0, z1 = 0;
+  std::vector<size_t> wall_faces;
+};
+
+// One seeded try at a window where no furniture stands in front of it; false when this try's
+// rectangle does not fit or is blocked.
+bool try_opening(Rng& rng, const SensorWorld& w, OpeningCandidate* out) {
+  const SynthScene& s = w.statics;
   const Vec3d hi = s.room_hi;
-  for (int attempt = 0; attempt < 300; ++attempt) {
-    const int wall = static_cast<int>(rng.uniform_int(4));
-    const WallFrame wf = wall_frame(wall, hi);
-    const double len = hi[wf.along_axis];
-    const double width = rng.uniform(0.8, 1.5), height = rng.uniform(0.9, 1.3), bottom = rng.uniform(0.7, 1.0);
-    if (len < width + 0.8 || bottom + height > hi.z() - 0.3) continue;
-    const double centre = rng.uniform(width / 2 + 0.4, len - width / 2 - 0.4);
-    // The wall's faces and its grid lines (vertex coordinates along the wall and in z).
-    std::vector<size_t> wall_faces;
-    std::vector<float> along, up;
-    for (size_t f = 0; f < s.mesh.faces.size(); ++f) {
-      const auto& t = s.mesh.faces[f];
-      bool on = true;
-      for (int k = 0; k < 3; ++k) on = on && std::abs(s.mesh.vertices[t[k]][wf.normal_axis] - wf.plane) < 1e-5;
-      if (!on || w->material_surface[s.face_material[f]] != Surface::kPlain) continue;
-      wall_faces.push_back(f);
-      for (int k = 0; k < 3; ++k) {
-        along.push_back(s.mesh.vertices[t[k]][wf.along_axis]);
-        up.push_back(s.mesh.vertices[t[k]].z());
-      }
+  const int wall = static_cast<int>(rng.uniform_int(4));
+  const WallFrame wf = wall_frame(wall, hi);
+  const double len = hi[wf.along_axis];
+  const double width = rng.uniform(0.8, 1.5), height = rng.uniform(0.9, 1.3), bottom = rng.uniform(0.7, 1.0);
+  if (len < width + 0.8 || bottom + height > hi.z() - 0.3) return false;
+  const double centre = rng.uniform(width / 2 + 0.4, len - width / 2 - 0.4);
+  // The wall's faces and its grid lines (vertex coordinates along the wall and in z).
+  std::vector<size_t> wall_faces;
+  std::vector<float> along, up;
+  for (size_t f = 0; f < s.mesh.faces.size(); ++f) {
+    const auto& t = s.mesh.faces[f];
+    bool on = true;
+    for (int k = 0; k < 3; ++k) on = on && std::abs(s.mesh.vertices[t[k]][wf.normal_axis] - wf.plane) < 1e-5;
+    if (!on || w.material_surface[s.face_material[f]] != Surface::kPlain) continue;
+    wall_faces.push_back(f);
+    for (int k = 0; k < 3; ++k) {
+      along.push_back(s.mesh.vertices[t[k]][wf.along_axis]);
+      up.push_back(s.mesh.vertices[t[k]].z());
     }
-    auto snap = [](std::vector<float> v, double lo, double hi_v, double* out_lo, double* out_hi) {
-      std::sort(v.begin(), v.end());
-      v.erase(std::unique(v.begin(), v.end(), [](float a, float b) { return std::abs(a - b) < 1e-5f; }), v.end());
-      auto a = std::upper_bound(v.begin(), v.end(), static_cast<float>(lo));
-      auto b = std::lower_bound(v.begin(), v.end(), static_cast<float>(hi_v));
-      if (a == v.begin() || b == v.end()) return false;
-      *out_lo = *(a - 1);
-      *out_hi = *b;
-      return true;
-    };
-    double a0, a1, z0, z1;
-    if (!snap(along, centre - width / 2, centre + width / 2, &a0, &a1) || !snap(up, bottom, bottom + height, &z0, &z1)) continue;
-    // Nothing but the wall itself within kOpeningFreeDepth in front of the window (5 cm margin).
-    bool blocked = false;
-    std::vector<uint8_t> is_wall_face(s.mesh.faces.size(), 0);
-    for (size_t f : wall_faces) is_wall_face[f] = 1;
-    for (size_t f = 0; f < s.mesh.faces.size() && !blocked; ++f) {
-      if (is_wall_face[f]) continue;
-      for (int32_t v : s.mesh.faces[f]) {
-        const Vec3f& p = s.mesh.vertices[v];
-        const double depth = (p[wf.normal_axis] - wf.plane) * wf.inward;
-        if (depth > 1e-4 && depth < kOpeningFreeDepth && p[wf.along_axis] > a0 - 0.05 && p[wf.along_axis] < a1 + 0.05 &&
-            p.z() > z0 - 0.05 && p.z() < z1 + 0.05)
-          blocked = true;
-      }
-    }
-    if (blocked) continue;
-    std::vector<bool> keep(s.mesh.faces.size(), true);
-    for (size_t f : wall_faces) {
-      const auto& t = s.mesh.faces[f];
-      const Vec3f c = (s.mesh.vertices[t[0]] + s.mesh.vertices[t[1]] + s.mesh.vertices[t[2]]) / 3.0f;
-      if (c[wf.along_axis] > a0 && c[wf.along_axis] < a1 && c.z() > z0 && c.z() < z1) keep[f] = false;
-    }
-    std::vector<uint16_t> material;
-    for (size_t f = 0; f < keep.size(); ++f)
-      if (keep[f]) material.push_back(s.face_material[f]);
-    s.mesh = s.mesh.filter_faces(keep);
-    s.face_material = std::move(material);
-    w->opening.wall = wall;
-    w->opening.lo = w->opening.hi = Vec3d::Zero();
-    w->opening.lo[wf.normal_axis] = w->opening.hi[wf.normal_axis] = wf.plane;
-    w->opening.lo[wf.along_axis] = a0;
-    w->opening.hi[wf.along_axis] = a1;
-    w->opening.lo.z() = z0;
-    w->opening.hi.z() = z1;
-    return true;
   }
-  return false;
+  auto snap = [](std::vector<float> v, double lo, double hi_v, double* out_lo, double* out_hi) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end(), [](float a, float b) { return std::abs(a - b) < 1e-5f; }), v.end());
+    auto a = std::upper_bound(v.begin(), v.end(), static_cast<float>(lo));
+    auto b = std::lower_bound(v.begin(), v.end(), static_cast<float>(hi_v));
+    if (a == v.begin() || b == v.end()) return false;
+    *out_lo = *(a - 1);
+    *out_hi = *b;
+    return true;
+  };
+  double a0, a1, z0, z1;
+  if (!snap(along, centre - width / 2, centre + width / 2, &a0, &a1) || !snap(up, bottom, bottom + height, &z0, &z1))
+    return false;
+  // Nothing but the wall itself within kOpeningFreeDepth in front of the window (5 cm margin).
+  std::vector<uint8_t> is_wall_face(s.mesh.faces.size(), 0);
+  for (size_t f : wall_faces) is_wall_face[f] = 1;
+  for (size_t f = 0; f < s.mesh.faces.size(); ++f) {
+    if (is_wall_face[f]) continue;
+    for (int32_t v : s.mesh.faces[f]) {
+      const Vec3f& p = s.mesh.vertices[v];
+      const double depth = (p[wf.normal_axis] - wf.plane) * wf.inward;
+      if (depth > 1e-4 && depth < kOpeningFreeDepth && p[wf.along_axis] > a0 - 0.05 && p[wf.along_axis] < a1 + 0.05 &&
+          p.z() > z0 - 0.05 && p.z() < z1 + 0.05)
+        return false;
+    }
+  }
+  *out = {wall, a0, a1, z0, z1, std::move(wall_faces)};
+  return true;
+}
+
+// How well the camera path sees a window candidate: over all frames, the number of its 5 probe
+// points (centre and four points halfway to the corners) that project into the image in front of
+// the camera with nothing of the uncut scene in between; and the frames that see at least one.
+std::pair<int, int> opening_visibility(const OpeningCandidate& c, const RayCaster& uncut, const SynthScene& s,
+                                       const std::vector<SE3d>& poses, const PinholeCamera& cam) {
+  const WallFrame wf = wall_frame(c.wall, s.room_hi);
+  std::vector<Vec3d> probes;
+  for (const auto& [fa, fz] : {std::pair{0.5, 0.5}, {0.25, 0.25}, {0.75, 0.25}, {0.25, 0.75}, {0.75, 0.75}}) {
+    Vec3d p = Vec3d::Zero();
+    p[wf.normal_axis] = wf.plane;
+    p[wf.along_axis] = c.a0 + fa * (c.a1 - c.a0);
+    p.z() = c.z0 + fz * (c.z1 - c.z0);
+    probes.push_back(p);
+  }
+  std::vector<Ray> rays;
+  std::vector<int> frame_of;
+  std::vector<double> dist;
+  for (size_t k = 0; k < poses.size(); ++k)
+    for (const Vec3d& p : probes) {
+      const Vec3d q = poses[k].inverse() * p;
+      if (q.z() < 0.1) continue;
+      const double u = cam.fx * q.x() / q.z() + cam.cx, v = cam.fy * q.y() / q.z() + cam.cy;
+      if (u < 0 || v < 0 || u > cam.width - 1 || v > cam.height - 1) continue;
+      Ray r;
+      r.origin = poses[k].translation().cast<float>();
+      r.direction = (p - poses[k].translation()).normalized().cast<float>();
+      rays.push_back(r);
+      frame_of.push_back(static_cast<int>(k));
+      dist.push_back((p - poses[k].translation()).norm());
+    }
+  std::vector<RayHit> hits(rays.size());
+  uncut.cast(rays.data(), rays.size(), hits.data());
+  int points = 0, frames = 0, last = -1;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    if (!hits[i].hit() || hits[i].distance < dist[i] - 0.05) continue;  // something stands in front
+    ++points;
+    if (frame_of[i] != last) ++frames;
+    last = frame_of[i];
+  }
+  return {points, frames};
+}
+
+// Cuts a window into a wall where no furniture stands in front of it, among the first
+// kOpeningCandidates seeded candidates the one the camera path sees best (a window nobody looks
+// at exercises nothing); its edges lie on the wall quad's grid lines, so whole faces go. Returns
+// false when no spot was found.
+bool cut_opening(Rng rng, const std::vector<SE3d>& poses, const PinholeCamera& cam, SensorWorld* w) {
+  SynthScene& s = w->statics;
+  const RayCaster uncut(s.mesh);
+  OpeningCandidate best;
+  int best_points = -1, candidates = 0;
+  // Past kOpeningCandidates only while no candidate is seen at all.
+  for (int attempt = 0; attempt < 300 && (candidates < kOpeningCandidates || best_points <= 0); ++attempt) {
+    OpeningCandidate c;
+    if (!try_opening(rng, *w, &c)) continue;
+    ++candidates;
+    const auto [points, frames] = opening_visibility(c, uncut, s, poses, cam);
+    if (points > best_points) {
+      best_points = points;
+      best = std::move(c);
+      w->opening.frames_in_view = frames;
+    }
+  }
+  if (best_points < 0) return false;
+  const WallFrame wf = wall_frame(best.wall, s.room_hi);
+  std::vector<bool> keep(s.mesh.faces.size(), true);
+  for (size_t f : best.wall_faces) {
+    const auto& t = s.mesh.faces[f];
+    const Vec3f c = (s.mesh.vertices[t[0]] + s.mesh.vertices[t[1]] + s.mesh.vertices[t[2]]) / 3.0f;
+    if (c[wf.along_axis] > best.a0 && c[wf.along_axis] < best.a1 && c.z() > best.z0 && c.z() < best.z1) keep[f] = false;
+  }
+  std::vector<uint16_t> material;
+  for (size_t f = 0; f < keep.size(); ++f)
+    if (keep[f]) material.push_back(s.face_material[f]);
+  s.mesh = s.mesh.filter_faces(keep);
+  s.face_material = std::move(material);
+  w->opening.wall = best.wall;
+  w->opening.lo = w->opening.hi = Vec3d::Zero();
+  w->opening.lo[wf.normal_axis] = w->opening.hi[wf.normal_axis] = wf.plane;
+  w->opening.lo[wf.along_axis] = best.a0;
+  w->opening.hi[wf.along_axis] = best.a1;
+  w->opening.lo.z() = best.z0;
+  w->opening.hi.z() = best.z1;
+  return true;
 }
 
 // The far backdrop: a coarse box 8 m outside the room (inward faces) with a large-scale texture;
@@ -398,7 +472,7 @@ Result<SensorWorld> make_sensor_world(const SynthScene& scene, const std::vector
   w.material_surface.assign(scene.materials.size(), Surface::kPlain);
   assign_materials(options, rng.fork(0), &w);
   if (options.opening) {
-    w.has_opening = cut_opening(rng.fork(1), &w);
+    w.has_opening = cut_opening(rng.fork(1), world_from_cam, cam, &w);
     if (!w.has_opening) return Status::Error("sensor: no free stretch of wall for the opening");
   }
   w.gt_faces = w.statics.mesh.faces.size();

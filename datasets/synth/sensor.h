@@ -54,6 +54,7 @@ struct SensorOptions {
 struct Opening {
   int wall = -1;
   Vec3d lo = Vec3d::Zero(), hi = Vec3d::Zero();
+  int frames_in_view = 0;  // frames that see one of its probe points unoccluded (sensor.cpp)
 };
 
 // The moving object: a closed cylinder standing on the floor, present in frames

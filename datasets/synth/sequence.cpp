@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -73,7 +74,8 @@ nlohmann::ordered_json sensor_json(const SensorWorld& w) {
   }
   j["materials"] = mats;
   if (w.has_opening)
-    j["opening_rect"] = {{"wall", w.opening.wall}, {"lo", vec(w.opening.lo)}, {"hi", vec(w.opening.hi)}};
+    j["opening_rect"] = {{"wall", w.opening.wall}, {"lo", vec(w.opening.lo)}, {"hi", vec(w.opening.hi)},
+                         {"frames_in_view", w.opening.frames_in_view}};
   if (w.has_mover) {
     const Mover& mv = w.mover;
     j["moving_object"] = {{"shape", "cylinder"},          {"radius_m", mv.radius_m},
@@ -162,14 +164,27 @@ Result<SequencePlan> plan_sequence(const SequenceOptions& options) {
 }
 
 namespace {
+SurfaceShares surface_shares(const Image<uint8_t>& surface) {
+  int64_t count[6] = {0, 0, 0, 0, 0, 0};
+  for (uint8_t v : surface.data) ++count[std::min<int>(v, 5)];
+  const double inv = surface.data.empty() ? 0.0 : 1.0 / static_cast<double>(surface.data.size());
+  SurfaceShares s;
+  s.dark = count[static_cast<int>(Surface::kDark)] * inv;
+  s.glossy = count[static_cast<int>(Surface::kGlossy)] * inv;
+  s.backdrop = count[static_cast<int>(Surface::kBackdrop)] * inv;
+  s.mover = count[static_cast<int>(Surface::kMover)] * inv;
+  return s;
+}
+
 // Frame k of the sensor variant: depth at the frame's pose, colour color_offset_ms later (blurred
 // over the shutter after a burst step), both with the moving object where it is at their times.
-RgbdImage render_sensor_frame(const SequencePlan& plan, int k, bool fast) {
+RgbdImage render_sensor_frame(const SequencePlan& plan, int k, bool fast, SurfaceShares* shares) {
   const SequenceOptions& o = plan.options;
   const SensorWorld& w = *plan.sensor;
   const auto& poses = plan.path.world_from_cam;
   const bool mover = w.mover_in_frame(k);
   const SensorView depth_view = render_sensor_view(w, plan.camera, poses[k], mover ? k : -1.0);
+  if (shares) *shares = surface_shares(depth_view.surface);
   const int samples = fast && o.degrade.blur_samples > 1 ? o.degrade.blur_samples : 1;
   RgbdImage img;
   const double t_color = k + w.color_offset_frames;
@@ -195,13 +210,14 @@ RgbdImage render_sensor_frame(const SequencePlan& plan, int k, bool fast) {
 }
 }  // namespace
 
-RgbdImage render_sequence_frame(const SequencePlan& plan, int k) {
+RgbdImage render_sequence_frame(const SequencePlan& plan, int k, SurfaceShares* shares) {
+  if (shares) *shares = SurfaceShares{};
   const SequenceOptions& o = plan.options;
   const auto& poses = plan.path.world_from_cam;
   if (!o.degraded) return render_rgbd(plan.scene, *plan.caster, plan.camera, poses[k]);
   // The step into frame k is fast when step k-1 lies in the burst: blur its colour.
   const bool fast = k > 0 && k - 1 >= plan.path.burst_begin && k - 1 < plan.path.burst_end;
-  if (plan.sensor) return render_sensor_frame(plan, k, fast);
+  if (plan.sensor) return render_sensor_frame(plan, k, fast, shares);
   RgbdImage img = fast && o.degrade.blur_samples > 1
                       ? render_rgbd_blurred(plan.scene, *plan.caster, plan.camera, poses[k - 1], poses[k],
                                             o.degrade.blur_samples, o.degrade.blur_exposure)
@@ -228,11 +244,12 @@ Result<SequenceSummary> write_sequence(const SequenceOptions& options, const std
   // Frames in parallel: each frame's bytes depend only on (options, k), never on scheduling.
   const int n = options.frames;
   std::vector<Status> status(n);
+  std::vector<SurfaceShares> shares(n);
   std::mutex progress_mutex;
   parallel_for(0, n, 1, [&](int64_t lo, int64_t hi, int64_t) {
     for (int64_t k64 = lo; k64 < hi; ++k64) {
       const int k = static_cast<int>(k64);
-      const RgbdImage img = render_sequence_frame(plan, k);
+      const RgbdImage img = render_sequence_frame(plan, k, &shares[k]);
       std::string color_path, depth_path;
       if (tum) {
         color_path = (root / "rgb" / (stamp_name(plan.timestamps[k]) + ".png")).string();
@@ -337,7 +354,20 @@ Result<SequenceSummary> write_sequence(const SequenceOptions& options, const std
                      {"dropout", d.dropout},               {"blur_samples", d.blur_samples},
                      {"blur_exposure", d.blur_exposure}};
   }
-  if (plan.sensor) sj["sensor"] = sensor_json(*plan.sensor);
+  if (plan.sensor) {
+    sj["sensor"] = sensor_json(*plan.sensor);
+    // Per frame, the depth camera's pixels on each surface class without depth (4 decimals).
+    nlohmann::ordered_json fs;
+    for (const char* name : {"dark", "glossy", "backdrop", "mover"}) fs[name] = nlohmann::json::array();
+    const auto round4 = [](double v) { return std::round(v * 1e4) / 1e4; };
+    for (const SurfaceShares& f : shares) {
+      fs["dark"].push_back(round4(f.dark));
+      fs["glossy"].push_back(round4(f.glossy));
+      fs["backdrop"].push_back(round4(f.backdrop));
+      fs["mover"].push_back(round4(f.mover));
+    }
+    sj["sensor"]["frame_surfaces"] = fs;
+  }
   nlohmann::ordered_json parts = nlohmann::json::array();
   for (const auto& p : plan.scene.thin_parts)
     parts.push_back({{"name", p.name}, {"a", {p.a.x(), p.a.y(), p.a.z()}}, {"b", {p.b.x(), p.b.y(), p.b.z()}},

@@ -58,9 +58,16 @@ struct SequencePlan {
 };
 Result<SequencePlan> plan_sequence(const SequenceOptions& options);
 
+// What the depth camera of a sensor-variant frame sees: the share of its pixels on each surface
+// class without depth (synth.json "sensor"."frame_surfaces"; docs/synth.md).
+struct SurfaceShares {
+  double dark = 0, glossy = 0, backdrop = 0, mover = 0;
+};
+
 // Renders frame k of a plan (with the degradations when options.degraded, and the sensor effects
-// when options.sensor), before quantisation of clean depth by the writer.
-RgbdImage render_sequence_frame(const SequencePlan& plan, int k);
+// when options.sensor), before quantisation of clean depth by the writer. `shares`, if given,
+// receives the frame's SurfaceShares (all 0 outside the sensor variant).
+RgbdImage render_sequence_frame(const SequencePlan& plan, int k, SurfaceShares* shares = nullptr);
 
 struct SequenceSummary {
   int frames = 0;

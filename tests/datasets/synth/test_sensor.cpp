@@ -89,7 +89,9 @@ TEST_F(SensorSequence, DarkAndGlossyPartsHaveColourButNoDepth) {
   for (int k = 0; k < plan_->options.frames; k += 7) {
     if (!quiet(k)) continue;
     const CameraRender gt = cast_gt(k);
-    const RgbdImage img = render_sequence_frame(*plan_, k);
+    SurfaceShares shares;
+    const RgbdImage img = render_sequence_frame(*plan_, k, &shares);
+    int64_t here[2] = {0, 0};
     for (int y = 0; y < plan_->camera.height; ++y)
       for (int x = 0; x < plan_->camera.width; ++x) {
         const int32_t f = gt.prim_id.at(x, y);
@@ -98,10 +100,16 @@ TEST_F(SensorSequence, DarkAndGlossyPartsHaveColourButNoDepth) {
         const Surface s = w.material_surface[m];
         if (s != Surface::kDark && s != Surface::kGlossy) continue;
         ++seen[s == Surface::kDark ? 0 : 1];
+        ++here[s == Surface::kDark ? 0 : 1];
         EXPECT_EQ(img.depth_m.at(x, y), 0.0f) << k << " " << x << " " << y;
         const Vec3f c = shade(w.statics.materials[m], hit_point(k, x, y, gt.depth_m.at(x, y)));
         for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(img.color.at(x, y, ch), c[ch], 1e-4f) << k << " " << x << " " << y;
       }
+    // The frame's recorded shares (synth.json "frame_surfaces") are these pixel counts.
+    const double pixels = static_cast<double>(plan_->camera.width * plan_->camera.height);
+    EXPECT_NEAR(shares.dark, here[0] / pixels, 1e-12) << k;
+    EXPECT_NEAR(shares.glossy, here[1] / pixels, 1e-12) << k;
+    EXPECT_EQ(shares.mover, 0.0) << k;
   }
   EXPECT_GT(seen[0], 100);
   EXPECT_GT(seen[1], 100);
@@ -131,7 +139,10 @@ TEST_F(SensorSequence, TheOpeningShowsABackdropWithColourAndNoDepth) {
     for (float z : gt.depth_m.data) here += z == 0.0f;
     if (here == 0) continue;
     ++frames_seeing;
-    const RgbdImage img = render_sequence_frame(*plan_, k);
+    SurfaceShares shares;
+    const RgbdImage img = render_sequence_frame(*plan_, k, &shares);
+    // The ground truth misses exactly where the backdrop is seen (the room is closed elsewhere).
+    EXPECT_NEAR(shares.backdrop, here / static_cast<double>(plan_->camera.width * plan_->camera.height), 1e-12) << k;
     const SE3d& pose = plan_->path.world_from_cam[k];
     for (int y = 0; y < plan_->camera.height; ++y)
       for (int x = 0; x < plan_->camera.width; ++x) {
@@ -461,6 +472,18 @@ TEST(SensorVariant, ByteIdenticalAndDescribedInSynthJson) {
   EXPECT_EQ(s.at("opening_rect").at("lo").size(), 3u);
   EXPECT_EQ(s.at("moving_object").at("frames"), nlohmann::json::array({3, 9}));
   EXPECT_FALSE(s.at("materials").empty());
+  // Per-frame surface shares; the moving object only in its frames [3, 9), seen in some of them.
+  const auto& fs = s.at("frame_surfaces");
+  double mover_seen = 0;
+  for (const char* name : {"dark", "glossy", "backdrop", "mover"}) ASSERT_EQ(fs.at(name).size(), 16u) << name;
+  for (int k = 0; k < 16; ++k) {
+    const double mv = fs.at("mover")[k].get<double>();
+    if (k < 3 || k >= 9) {
+      EXPECT_EQ(mv, 0.0) << k;
+    }
+    mover_seen += mv;
+  }
+  EXPECT_GT(mover_seen, 0.0);
   auto mesh = read_ply(a.path() + "/mesh.ply");
   ASSERT_TRUE(mesh.ok());
   auto plan = plan_sequence(o);
