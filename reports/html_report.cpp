@@ -10,6 +10,7 @@
 #include "core/fileutil.h"
 #include "core/image_io.h"
 #include "core/trajectory.h"
+#include "eval/metric_files.h"
 #include "eval/traj_pipeline.h"
 #include "reports/figures.h"
 #include "reports/pareto.h"
@@ -75,7 +76,7 @@ struct AlignedTrajectory {
 };
 
 Result<AlignedTrajectory> aligned_trajectory(const std::string& run_dir) {
-  const std::string path = run_dir + "/metrics/traj.json";
+  const std::string path = eval::metric_file_path(run_dir, eval::MetricKind::kTraj);
   if (!fs::exists(path)) return Status::Error("no " + path + " (unislam eval traj ... --json writes it)");
   auto text = read_file(path);
   if (!text) return text.status();
@@ -320,7 +321,8 @@ std::string run_section(size_t index, const RunRecord& r, const std::string& out
   if (traj) {
     h += figure(trajectory_plot(*traj), "Top-down view on the two axes of most spread; ground truth dashed, the "
                                         "aligned estimate coloured by its per-frame ATE.");
-    h += figure(ate_plot(*traj), "Per-frame ATE after the alignment of metrics/traj.json (" + ate_summary(*traj) +
+    h += figure(ate_plot(*traj), "Per-frame ATE after the alignment of " +
+                                     eval::metric_relative_path(eval::MetricKind::kTraj) + " (" + ate_summary(*traj) +
                                      ").");
   } else {
     h += missing("trajectory and ATE plots: " + traj.status().message());
@@ -333,7 +335,8 @@ std::string run_section(size_t index, const RunRecord& r, const std::string& out
     if (any_u) pair += uncertainty_plot(f, x_lo, std::max(x_hi, x_lo + 1));
     else pair += missing("uncertainty over frames: no frame of stats.json records a positive uncertainty");
     if (traj) pair += speed_plot(*traj, x_lo, std::max(x_hi, x_lo + 1));
-    else pair += missing("camera speed: needs the ground truth of metrics/traj.json");
+    else
+      pair += missing("camera speed: needs the ground truth of " + eval::metric_relative_path(eval::MetricKind::kTraj));
     h += figure("<div class=\"stack\">" + pair + "</div>\n",
                 "Image uncertainty per frame (the schedule's value) with local BA, LLCO and global BA marked, "
                 "beside the ground-truth camera speed.");

@@ -15,6 +15,7 @@
 
 #include "core/fileutil.h"
 #include "core/image_io.h"
+#include "eval/metric_files.h"
 #include "reports/table.h"
 
 namespace unislam {
@@ -290,8 +291,9 @@ Result<ParetoStudy> build_pareto_study(const std::vector<RunRecord>& runs) {
   for (const auto& r : runs) {
     if (!r.fps) return error_at(r.dir, "no FPS (stats.json totals.fps); the Pareto study needs every run's speed");
     if (!r.ate_rmse_m)
-      return error_at(r.dir, "no ATE (metrics/traj.json result.ate_m.rmse, from `unislam eval traj --json`); "
-                             "the Pareto study needs every run's tracking error");
+      return error_at(r.dir, "no ATE (" + eval::metric_relative_path(eval::MetricKind::kTraj) +
+                                 " result.ate_m.rmse, from `unislam eval traj --json`); "
+                                 "the Pareto study needs every run's tracking error");
     if (std::find(study.scenes.begin(), study.scenes.end(), r.scene) == study.scenes.end()) study.scenes.push_back(r.scene);
     if (std::find(labels.begin(), labels.end(), r.label) == labels.end()) labels.push_back(r.label);
   }

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/fileutil.h"
+#include "eval/metric_files.h"
 #include "slam/system/json_reader.h"
 #include "slam/system/run_stats.h"
 
@@ -155,13 +156,14 @@ Result<RunRecord> read_run_dir(const std::string& dir) {
   r.total_minutes = finite(t.total_minutes);
   r.parameter_count = static_cast<double>(t.parameter_count);
   r.peak_memory_bytes = static_cast<double>(t.peak_memory_bytes);
-  const std::string m = dir + "/metrics/";
-  if (fs::exists(m + "traj.json")) {
-    Status st = read_metrics(m + "traj.json", [&](const MetricsFile& f) { r.ate_rmse_m = f.number({"result", "ate_m", "rmse"}); });
+  using eval::MetricKind;
+  using eval::metric_file_path;
+  if (const std::string traj = metric_file_path(dir, MetricKind::kTraj); fs::exists(traj)) {
+    Status st = read_metrics(traj, [&](const MetricsFile& f) { r.ate_rmse_m = f.number({"result", "ate_m", "rmse"}); });
     if (!st) return st;
   }
-  if (fs::exists(m + "mesh.json")) {
-    Status st = read_metrics(m + "mesh.json", [&](const MetricsFile& f) {
+  if (const std::string mesh = metric_file_path(dir, MetricKind::kMesh); fs::exists(mesh)) {
+    Status st = read_metrics(mesh, [&](const MetricsFile& f) {
       r.accuracy_m = f.number({"result", "sample_to_sample", "accuracy_m"});
       r.completion_m = f.number({"result", "sample_to_sample", "completion_m"});
       r.accuracy_p2m_m = f.number({"result", "point_to_mesh", "accuracy_m"});
@@ -183,16 +185,16 @@ Result<RunRecord> read_run_dir(const std::string& dir) {
     });
     if (!st) return st;
   }
-  if (fs::exists(m + "depth_l1.json")) {
-    Status st = read_metrics(m + "depth_l1.json", [&](const MetricsFile& f) {
+  if (const std::string depth = metric_file_path(dir, MetricKind::kDepthL1); fs::exists(depth)) {
+    Status st = read_metrics(depth, [&](const MetricsFile& f) {
       r.depth_l1_m = f.number({"result", "depth_l1_m"});
       std::string at;
       if (const json* p = f.find({"protocol"}, &at)) r.depth_l1_text = protocol_text(*p, ProtocolPart::kDepthL1);
     });
     if (!st) return st;
   }
-  if (fs::exists(m + "render.json")) {
-    Status st = read_metrics(m + "render.json", [&](const MetricsFile& f) {
+  if (const std::string render = metric_file_path(dir, MetricKind::kRender); fs::exists(render)) {
+    Status st = read_metrics(render, [&](const MetricsFile& f) {
       r.psnr_db = f.number({"result", "psnr_db"});
       r.ssim = f.number({"result", "ssim"});
       r.ms_ssim = f.number({"result", "ms_ssim"});

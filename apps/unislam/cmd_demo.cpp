@@ -32,6 +32,7 @@
 #include "datasets/synth/sequence.h"
 #include "eval/depth_pipeline.h"
 #include "eval/mesh_pipeline.h"
+#include "eval/metric_files.h"
 #include "eval/protocol.h"
 #include "eval/render_pipeline.h"
 #include "eval/result_json.h"
@@ -215,7 +216,7 @@ int demo_command(const DemoArgs& a) {
     bar.finish();
     // 3. Evaluate with the pipelines behind `unislam eval`.
     log_info("demo: evaluating " + v.name + " (protocol co-slam)");
-    ok_or_throw(ensure_dir(run + "/metrics"));
+    ok_or_throw(ensure_dir(eval::metrics_dir(run)));
     const EvalJson traj_json = [&]() -> Result<nlohmann::json> {
       const eval::TrajEvalInputs in{data + "/traj.txt", run + "/traj.txt", "replica", "replica"};
       return as_json(eval::evaluate_trajectory_files(in, eval::TrajEvalProtocol{}));
@@ -225,7 +226,7 @@ int demo_command(const DemoArgs& a) {
       if (!ok) failed.push_back(what);
       return ok;
     };
-    step("eval traj of " + run + "/traj.txt", traj_json, run + "/metrics/traj.json");
+    step("eval traj of " + run + "/traj.txt", traj_json, eval::metric_file_path(run, eval::MetricKind::kTraj));
     if (!fs::exists(run + "/mesh.ply")) {
       const std::string what = "eval mesh of " + run + ": no mesh.ply (the reconstructed mesh is empty)";
       std::ofstream(log_path, std::ios::app) << "unislam: error: " << what << "\n";
@@ -234,7 +235,7 @@ int demo_command(const DemoArgs& a) {
     } else {
       // Depth L1 renders the culled meshes (as the reference scripts do): the raw marching-cubes
       // mesh also holds surfaces the cameras never saw.
-      const std::string culled = run + "/metrics/culled";
+      const std::string culled = eval::metrics_dir(run) + "/culled";
       const EvalJson mesh_json = [&]() -> Result<nlohmann::json> {
         auto p = eval::protocol_preset("co-slam");
         if (!p.ok()) return p.status();
@@ -258,13 +259,13 @@ int demo_command(const DemoArgs& a) {
         const eval::DepthEvalInputs in{culled + "/gt_culled.ply", culled + "/rec_culled.ply"};
         return as_json(eval::evaluate_depth_l1(in, *p));
       };
-      if (step("eval mesh of " + run + "/mesh.ply", mesh_json, run + "/metrics/mesh.json"))
-        step("eval depth-l1 of " + culled, depth_json, run + "/metrics/depth_l1.json");
+      if (step("eval mesh of " + run + "/mesh.ply", mesh_json, eval::metric_file_path(run, eval::MetricKind::kMesh)))
+        step("eval depth-l1 of " + culled, depth_json, eval::metric_file_path(run, eval::MetricKind::kDepthL1));
     }
     const EvalJson render_json = [&]() -> Result<nlohmann::json> {
       return as_json(eval::evaluate_renders({data + "/results", run + "/renders/color"}));
     };
-    step("eval render of " + run + "/renders/color", render_json, run + "/metrics/render.json");
+    step("eval render of " + run + "/renders/color", render_json, eval::metric_file_path(run, eval::MetricKind::kRender));
     records.push_back(value_or_throw(read_run_dir(run)));
     records.back().scene = v.name;
 

@@ -1,0 +1,209 @@
+// One cell of a planned matrix (`unislam matrix run DIR --cell I`, docs/matrix.md, "A cell"): the
+// run (resumed from its checkpoint when interrupted) and its evaluations through the pipelines
+// behind `unislam eval` (the same files and bytes `eval ... --json` prints), each metrics file
+// written atomically, the `done` marker last. Kept beside the commands because the mesh
+// evaluation's culling cameras come from apps/unislam/eval_cameras.h.
+#include "apps/unislam/matrix_cell.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "apps/unislam/eval_cameras.h"
+#include "core/fileutil.h"
+#include "core/log.h"
+#include "core/log_file.h"
+#include "core/parallel.h"
+#include "datasets/dataset.h"
+#include "datasets/prefetch.h"
+#include "eval/depth_pipeline.h"
+#include "eval/mesh_pipeline.h"
+#include "eval/metric_files.h"
+#include "eval/protocol.h"
+#include "eval/render_pipeline.h"
+#include "eval/result_json.h"
+#include "eval/traj_pipeline.h"
+#include "slam/system/slam_system.h"
+
+namespace unislam::app {
+namespace {
+namespace fs = std::filesystem;
+using namespace unislam::matrix;
+
+// A step's failure: which step, and why.
+struct CellFailure {
+  std::string step, message;
+};
+
+void ok_or_fail(const Status& s, const std::string& step) {
+  if (!s) throw CellFailure{step, s.message()};
+}
+
+template <class T>
+T value_or_fail(Result<T> r, const std::string& step) {
+  if (!r) throw CellFailure{step, r.status().message()};
+  return std::move(r).value();
+}
+
+std::string host_name() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof(buf) - 1) != 0) return "unknown";
+  return buf;
+}
+
+// The dataset's ground-truth trajectory file: traj.txt (Replica layout, synthetic sequences) or
+// groundtruth.txt (TUM layout).
+std::string ground_truth_trajectory(const std::string& data) {
+  for (const char* name : {"traj.txt", "groundtruth.txt"})
+    if (fs::exists(data + "/" + name)) return data + "/" + name;
+  throw CellFailure{"eval traj", "no ground-truth trajectory in " + data + " (expected traj.txt or groundtruth.txt)"};
+}
+
+template <class R>
+void write_metric(const std::string& run_dir, eval::MetricKind kind, const Result<R>& r) {
+  const std::string step = std::string("eval ") + eval::metric_eval_name(kind);
+  if (!r) throw CellFailure{step, r.status().message()};
+  ok_or_fail(eval::write_result_json(eval::metric_file_path(run_dir, kind), eval::to_json(*r)), step);
+  log_info("matrix: wrote " + eval::metric_file_path(run_dir, kind));
+}
+
+void evaluate(const MatrixPlan& plan, const MatrixCell& cell) {
+  const std::string data = plan.spec.datasets[cell.dataset].path;
+  const std::string& run = cell.run_dir;
+  ok_or_fail(ensure_dir(eval::metrics_dir(run)), "metrics folder");
+  const std::string culled = eval::metrics_dir(run) + "/culled";
+  const bool depth_l1 = std::any_of(plan.spec.evaluations.begin(), plan.spec.evaluations.end(),
+                                    [](const MatrixEvaluation& e) { return e.kind == eval::MetricKind::kDepthL1; });
+  for (const MatrixEvaluation& e : plan.spec.evaluations) {
+    switch (e.kind) {
+      case eval::MetricKind::kTraj: {
+        // The defaults of `unislam eval traj` (SE(3) alignment, automatic association).
+        const eval::TrajEvalInputs in{ground_truth_trajectory(data), run + "/traj.txt"};
+        write_metric(run, e.kind, eval::evaluate_trajectory_files(in, eval::TrajEvalProtocol{}));
+        break;
+      }
+      case eval::MetricKind::kMesh: {
+        // As `unislam eval mesh --protocol P --data DATA`; the culled meshes are kept for
+        // depth-l1 only, as `unislam demo` does.
+        const eval::EvalProtocol p = value_or_fail(eval::protocol_with_overrides(e.protocol, {}), "eval mesh");
+        eval::MeshEvalInputs in;
+        in.gt_path = data + "/mesh.ply";
+        in.rec_path = run + "/mesh.ply";
+        if (!fs::exists(in.gt_path)) throw CellFailure{"eval mesh", "no ground-truth mesh " + in.gt_path};
+        if (!fs::exists(in.rec_path))
+          throw CellFailure{"eval mesh", "no " + in.rec_path + " (the reconstructed mesh is empty)"};
+        if (depth_l1) in.save_culled_dir = culled;
+        in.cameras = value_or_fail(dataset_culling_cameras(data, "auto"), "eval mesh");
+        write_metric(run, e.kind, eval::evaluate_mesh(in, p));
+        break;
+      }
+      case eval::MetricKind::kDepthL1: {
+        eval::EvalProtocol p = value_or_fail(eval::protocol_with_overrides(e.protocol, {}), "eval depth-l1");
+        if (e.views > 0) p.depth_l1.views = e.views;
+        const eval::DepthEvalInputs in{culled + "/gt_culled.ply", culled + "/rec_culled.ply"};
+        write_metric(run, e.kind, eval::evaluate_depth_l1(in, p));
+        break;
+      }
+      case eval::MetricKind::kRender: {
+        write_metric(run, e.kind, eval::evaluate_renders({data + "/results", run + "/renders/color", e.every}));
+        break;
+      }
+    }
+  }
+}
+
+int attempt_number(const CellPaths& p) {
+  int n = 0;
+  if (auto t = read_file(p.dir + "/attempts")) n = std::atoi(t->c_str());
+  ++n;
+  (void)write_file_atomic(p.dir + "/attempts", std::to_string(n) + "\n");
+  return n;
+}
+
+}  // namespace
+
+int run_matrix_cell(const MatrixPlan& plan, int index) {
+  if (index < 0 || index >= static_cast<int>(plan.cells.size()))
+    throw InputError("--cell " + std::to_string(index) + ": expected a cell of " + plan.dir + ", 0 to " +
+                     std::to_string(plan.cells.size() - 1));
+  const MatrixCell& cell = plan.cells[index];
+  const CellPaths p = cell_paths(plan, index);
+  ok_or_throw(ensure_dir(p.dir));
+  if (fs::exists(p.done)) {
+    std::printf("cell %d (%s): done before\n", index, cell.label.c_str());
+    return kExitOk;
+  }
+  const CellLock lock(p.lock);
+  if (!lock.held()) {
+    std::string who;
+    if (auto t = read_file(p.running)) who = ": " + *t;
+    while (!who.empty() && who.back() == '\n') who.pop_back();
+    throw InputError("cell " + std::to_string(index) + " (" + cell.label + ") is being run by another process" + who);
+  }
+  if (fs::exists(p.done)) {  // finished while this process waited for nothing: checked under the lock
+    std::printf("cell %d (%s): done before\n", index, cell.label.c_str());
+    return kExitOk;
+  }
+  auto sink = value_or_throw(LogFileSink::open(p.log, /*append=*/true));
+  const int attempt = attempt_number(p);
+  const std::string who = "pid " + std::to_string(getpid()) + " on " + host_name() + " since " + log_timestamp_now();
+  ok_or_throw(write_file_atomic(p.running, who + "\n"));
+  std::error_code ec;
+  fs::remove(p.failed, ec);
+  log_info("matrix: cell " + std::to_string(index) + " (" + cell.label + ") attempt " + std::to_string(attempt) +
+           ", " + who);
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    const MatrixDataset& ds = plan.spec.datasets[cell.dataset];
+    if (fs::exists(p.ran) && fs::exists(cell.run_dir + "/stats.json")) {
+      log_info("matrix: the run finished in an earlier attempt; evaluating it");
+    } else {
+      // The dataset's options come from the cell's config, so they are resolved before it opens.
+      const CellOptions pre = value_or_fail(
+          cell_options(plan.spec, cell.run, cell.variant, "synthetic", cell.seed, run_label(plan.spec, cell), 0),
+          "options");
+      auto src = value_or_fail(open_dataset(ds.path, "auto", pre.dataset), "open " + ds.path);
+      const CellOptions o = value_or_fail(cell_options(plan.spec, cell.run, cell.variant, src->type_name(), cell.seed,
+                                                       run_label(plan.spec, cell), num_threads()),
+                                          "options");
+      auto source = make_prefetching_source(std::move(src), 4);
+      RunControl control;
+      control.resume = plan.spec.resume;
+      control.overwrite = !plan.spec.resume;  // a timing study: an interrupted run starts again
+      const int total = static_cast<int>(source->size());
+      control.on_frame = [&](const FrameReport& r) {
+        if (r.frame % 50 == 0 || r.frame + 1 == total)
+          log_info("matrix: cell " + std::to_string(index) + " frame " + std::to_string(r.frame + 1) + "/" +
+                   std::to_string(total));
+      };
+      ok_or_fail(ensure_dir(fs::path(cell.run_dir).parent_path().string()), "run folder");
+      ok_or_fail(run_slam(o.slam, *source, cell.run_dir, control), "run");
+      ok_or_fail(write_file_atomic(p.ran, log_timestamp_now() + "\n"), "ran marker");
+    }
+    evaluate(plan, cell);
+  } catch (const CellFailure& f) {
+    const std::string msg = "cell " + std::to_string(index) + " (" + cell.label + ") failed in " + f.step + ": " +
+                            f.message;
+    sink->write_only_to_file(LogLevel::kError, msg);
+    (void)write_file_atomic(p.failed, msg + "\nlog: " + p.log + "\n");
+    fs::remove(p.running, ec);
+    throw InputError(msg + " (log: " + p.log + ")");
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::ordered_json done;
+  done["cell"] = index;
+  done["label"] = cell.label;
+  done["run_dir"] = cell.run_dir;
+  done["attempt"] = attempt;
+  done["host"] = host_name();
+  done["finished_utc"] = log_timestamp_now();
+  done["seconds"] = secs;
+  ok_or_throw(write_file_atomic(p.done, done.dump(2) + "\n"));  // the marker of a finished cell, last
+  fs::remove(p.running, ec);
+  log_info("matrix: cell " + std::to_string(index) + " done in " + format_duration(secs));
+  std::printf("cell %d (%s): done\n", index, cell.label.c_str());
+  return kExitOk;
+}
+
+}  // namespace unislam::app

@@ -1,0 +1,14 @@
+// One cell of a planned matrix: its run and evaluations, with the cell's markers (docs/matrix.md).
+#pragma once
+
+#include "apps/unislam/commands.h"
+#include "matrix/local.h"
+#include "matrix/plan.h"
+
+namespace unislam::app {
+
+// Runs cell `index` of `plan` (skipped when done; refused while another process holds it);
+// exit code 0, or an InputError after writing the `failed` marker.
+int run_matrix_cell(const matrix::MatrixPlan& plan, int index);
+
+}  // namespace unislam::app
