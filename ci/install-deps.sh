@@ -4,7 +4,9 @@
 # --fuzz adds the fuzzing toolchain (clang 16, its sanitizer runtimes, libFuzzer and
 # llvm-symbolizer) that only ci/fuzz.sh needs; the other jobs never install it. --browser adds
 # Debian's chromium and a font for the browser test of report.html
-# (tests/integration/test_browser.cpp); ci/test.sh passes it, ci/demo.sh does not.
+# (tests/integration/test_browser.cpp); --slurm adds Slurm and munge for the one-node cluster of
+# the matrix's Slurm test (tests/integration/slurm_matrix.sh). ci/test.sh passes both, ci/demo.sh
+# neither.
 set -euo pipefail
 
 packages=(
@@ -17,7 +19,8 @@ for arg in "$@"; do
   case "$arg" in
     --fuzz) packages+=(clang-16 libclang-rt-16-dev libfuzzer-16-dev llvm-16) ;;
     --browser) packages+=(chromium fonts-dejavu-core) ;;
-    *) echo "install-deps: unknown argument '$arg' (expected --fuzz, --browser or nothing)" >&2; exit 1 ;;
+    --slurm) packages+=(slurm-wlm munge) ;;
+    *) echo "install-deps: unknown argument '$arg' (expected --fuzz, --browser, --slurm or nothing)" >&2; exit 1 ;;
   esac
 done
 

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The README's test command: installs dependencies, builds (tests and benchmarks, warnings as
-# errors) and runs the whole ctest suite, unit and integration. Chromium comes in only here
-# (install-deps.sh --browser), for the browser test of report.html.
+# errors) and runs the whole ctest suite: unit, integration and slurm (ctest runs every label).
+# Chromium (install-deps.sh --browser, for the browser test of report.html) and Slurm with munge
+# (--slurm, for the matrix's one-node cluster test) come in only here.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-"$root/ci/install-deps.sh" --browser
+"$root/ci/install-deps.sh" --browser --slurm
 "$root/ci/check-doc-citations.sh" --self-test  # before the build: a bad citation fails fast
 "$root/ci/check-doc-citations.sh"
 export BUILD_DIR=${BUILD_DIR:-$root/build}

@@ -21,7 +21,16 @@ std::vector<CellSummary> summarize_cells(const MatrixPlan& plan) {
     s.label = c.label;
     s.state = cell_state(plan, c.index);
     const CellPaths p = cell_paths(plan, c.index);
-    if (s.state == CellState::kFailed) {
+    if (s.state == CellState::kDone) {
+      // Where it ran, for a Slurm task (the done marker's "slurm").
+      if (auto t = read_file(p.done)) {
+        const auto at = t->find("\"slurm\": \"");
+        if (at != std::string::npos) {
+          const auto from = at + 10, to = t->find('"', at + 10);
+          if (to != std::string::npos) s.detail = "Slurm task " + t->substr(from, to - from);
+        }
+      }
+    } else if (s.state == CellState::kFailed) {
       if (auto t = read_file(p.failed)) s.detail = *t;
     } else if (s.state == CellState::kRunning || s.state == CellState::kInterrupted) {
       if (auto t = read_file(p.running)) s.detail = *t;

@@ -15,7 +15,7 @@ struct CellSummary {
   int index = 0;
   std::string label;
   CellState state = CellState::kPending;
-  std::string detail;  // failed: the reason and the log; running: the marker's text
+  std::string detail;  // failed: the reason and the log; running: the marker's text; done: the Slurm task
 };
 
 // Every cell's state from its markers.

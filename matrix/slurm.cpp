@@ -118,14 +118,23 @@ Result<std::string> sacct_lines(const MatrixPlan& plan) {
   if (!on_path("sacct")) return Status::Error("sacct is not on PATH");
   std::string list;
   for (const auto& id : ids) list += (list.empty() ? "" : ",") + id;
-  const std::string fmt = " --format=JobID%-14,JobName%-16,State%-11,ExitCode%-8,Elapsed%-10";
+  const std::string fmt = " --format=JobID%-14,JobName%-16,State%-11,ExitCode%-8,Elapsed%-10,End%-20";
   int rc = 0;
   std::string out = capture("sacct -X -j " + list + fmt + " 2>&1", &rc);
-  // Without an accounting database, sacct reads the job completion log (jobcomp/filetxt).
-  if (rc != 0 || out.find("accounting storage is disabled") != std::string::npos)
-    out = capture("sacct -c -j " + list + fmt + " 2>&1", &rc);
+  if (rc == 0 && out.find("accounting storage is disabled") == std::string::npos) return out;
+  // Without an accounting database, sacct -c reads the job completion log (jobcomp/filetxt),
+  // which knows the array's tasks by their raw job ids only: those the cells recorded.
+  std::string raw = list;
+  for (const auto& c : plan.cells)
+    if (auto id = read_file(cell_paths(plan, c.index).dir + "/slurm_job_id")) {
+      std::string s = *id;
+      while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+      if (!s.empty() && s.find_first_not_of("0123456789") == std::string::npos) raw += "," + s;
+    }
+  // stderr dropped: this sacct complains about the log's array fields it does not parse.
+  out = capture("sacct -c -j " + raw + fmt + " 2>/dev/null", &rc);
   if (rc != 0) return Status::Error("sacct failed (exit " + std::to_string(rc) + "): " + out);
-  return out;
+  return "(from the job completion log, sacct -c: array tasks by their raw job ids, as the cells record them)\n" + out;
 }
 
 }  // namespace unislam::matrix

@@ -37,9 +37,10 @@ std::vector<std::string> submitted_jobs(const MatrixPlan& plan);
 // Whether a program is on PATH.
 bool on_path(const std::string& program);
 
-// `sacct` lines of the recorded jobs (JobID, JobName, State, ExitCode, Elapsed), from the
-// accounting database, or with `sacct -c` from the job completion log when accounting storage
-// is off; an error saying why there are none otherwise.
+// `sacct` lines of the recorded jobs (JobID, JobName, State, ExitCode, Elapsed, End), from the
+// accounting database, or, when accounting storage is off, with `sacct -c` from the job
+// completion log (jobcomp/filetxt) for the raw job ids the cells recorded
+// (DIR/cells/I/slurm_job_id); an error saying why there are none otherwise.
 Result<std::string> sacct_lines(const MatrixPlan& plan);
 
 }  // namespace unislam::matrix

@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -113,6 +114,19 @@ void evaluate(const MatrixPlan& plan, const MatrixCell& cell) {
   }
 }
 
+// Under Slurm: "ARRAY_TASK (job RAW)" of this task, and its raw job id recorded in the cell's
+// folder, which `matrix status` asks sacct about (the job completion log knows tasks by their
+// raw ids only); "" elsewhere.
+std::string slurm_task(const CellPaths& p) {
+  const char* raw = std::getenv("SLURM_JOB_ID");
+  if (!raw || !*raw) return "";
+  (void)write_file_atomic(p.dir + "/slurm_job_id", std::string(raw) + "\n");
+  const char* array = std::getenv("SLURM_ARRAY_JOB_ID");
+  const char* task = std::getenv("SLURM_ARRAY_TASK_ID");
+  if (array && task) return std::string(array) + "_" + task + " (job " + raw + ")";
+  return std::string("job ") + raw;
+}
+
 int attempt_number(const CellPaths& p) {
   int n = 0;
   if (auto t = read_file(p.dir + "/attempts")) n = std::atoi(t->c_str());
@@ -147,7 +161,9 @@ int run_matrix_cell(const MatrixPlan& plan, int index) {
   }
   auto sink = value_or_throw(LogFileSink::open(p.log, /*append=*/true));
   const int attempt = attempt_number(p);
-  const std::string who = "pid " + std::to_string(getpid()) + " on " + host_name() + " since " + log_timestamp_now();
+  const std::string slurm = slurm_task(p);
+  const std::string who = "pid " + std::to_string(getpid()) + " on " + host_name() +
+                          (slurm.empty() ? "" : ", Slurm task " + slurm) + " since " + log_timestamp_now();
   ok_or_throw(write_file_atomic(p.running, who + "\n"));
   std::error_code ec;
   fs::remove(p.failed, ec);
@@ -197,6 +213,7 @@ int run_matrix_cell(const MatrixPlan& plan, int index) {
   done["run_dir"] = cell.run_dir;
   done["attempt"] = attempt;
   done["host"] = host_name();
+  if (!slurm.empty()) done["slurm"] = slurm;
   done["finished_utc"] = log_timestamp_now();
   done["seconds"] = secs;
   ok_or_throw(write_file_atomic(p.done, done.dump(2) + "\n"));  // the marker of a finished cell, last

@@ -25,3 +25,14 @@ unislam_add_test(test_integration_browser SOURCES test_browser.cpp DEPS unislam_
                  LABELS integration TIMEOUT 600)
 target_compile_definitions(test_integration_browser PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
 add_dependencies(test_integration_browser unislam)
+# `unislam matrix local` killed (the whole process group, SIGKILL) after its first cell is done,
+# then started again: it finishes without redoing the done cells, and its metrics equal those
+# of an uninterrupted matrix.
+unislam_add_test(test_integration_matrix SOURCES test_matrix.cpp DEPS unislam_core LABELS integration TIMEOUT 600)
+target_compile_definitions(test_integration_matrix PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
+add_dependencies(test_integration_matrix unislam)
+# A real one-node Slurm cluster (munged, slurmctld, slurmd in a temporary folder) runs a 4-cell
+# matrix submitted with `unislam matrix slurm --submit`; exit 77 (skipped) where the daemons
+# cannot start. ci/install-deps.sh --slurm installs the packages.
+add_test(NAME test_integration_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_matrix.sh $<TARGET_FILE:unislam>)
+set_tests_properties(test_integration_slurm PROPERTIES LABELS slurm TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL ON)

@@ -1,0 +1,150 @@
+// `unislam matrix local` killed mid-way and started again (docs/matrix.md, "Resuming"): the whole
+// process group gets SIGKILL once the first cell is done; the second start finishes the matrix
+// without touching the done cell (same inodes and modification times, one attempt in its log)
+// and every cell's metrics equal those of an uninterrupted matrix run with another thread split
+// (paths aside: each matrix names its own folder in the result files). Tiny data (6 frames of
+// 64x48, cheap options) keeps it to about a minute.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "tests/support/run_tool.h"
+
+#ifndef UNISLAM_BIN
+#error "UNISLAM_BIN must name the unislam executable"
+#endif
+
+namespace unislam {
+namespace {
+namespace fs = std::filesystem;
+using test::Contains;
+using test::read_text_file;
+using test::run_unislam;
+using test::TempDir;
+using test::ToolRun;
+
+const char* kSpec = R"(datasets:
+  - {synth: {scene: room, size: 64x48, frames: 6}}
+presets: [fast]
+seeds: [0]
+variants:
+  base: {}
+  rw-none: {tracking.reweight.sdf: false, tracking.reweight.depth: false, tracking.reweight.rgb: false}
+  ba-none: {mapping.ba: none}
+set: {mesh.voxel_m: 0.08, system.checkpoint_every: 2, tracking.rays: 256, mapping.rays: 512}
+evaluations: [traj, {mesh: {protocol: co-slam}}]
+)";
+
+struct FileId {
+  ino_t inode = 0;
+  int64_t mtime_ns = 0;
+  bool operator==(const FileId& o) const { return inode == o.inode && mtime_ns == o.mtime_ns; }
+};
+
+FileId file_id(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return {};
+  return {st.st_ino, static_cast<int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec};
+}
+
+std::string replace_all(std::string s, const std::string& from, const std::string& to) {
+  for (size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size())) s.replace(at, from.size(), to);
+  return s;
+}
+
+int count_of(const std::string& text, const std::string& needle) {
+  int n = 0;
+  for (size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) ++n;
+  return n;
+}
+
+TEST(MatrixLocal, KilledMidwayThenRestartedFinishesWithoutRedoingDoneCells) {
+  const TempDir tmp;
+  const std::string spec = tmp.file("spec.yaml");
+  std::ofstream(spec) << kSpec;
+  const std::string a = tmp.file("interrupted"), b = tmp.file("uninterrupted");
+  for (const auto& dir : {a, b}) {
+    const ToolRun plan = run_unislam("--log-level warning matrix plan '" + spec + "' --out '" + dir + "'");
+    ASSERT_EQ(plan.rc, 0) << plan.err;
+    EXPECT_TRUE(Contains(plan.out, "planned 3 cells"));
+  }
+  // The reference: uninterrupted, two cells at once with one thread each.
+  const ToolRun ref = run_unislam("--threads 2 matrix local '" + b + "' --jobs 2");
+  ASSERT_EQ(ref.rc, 0) << ref.err;
+
+  // One cell at a time with two threads, in a process group of its own, killed whole with
+  // SIGKILL as soon as cell 0 is done.
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    setpgid(0, 0);
+    const std::string log = tmp.file("first.log");
+    freopen(log.c_str(), "w", stderr);
+    freopen("/dev/null", "w", stdout);
+    execl(UNISLAM_BIN, UNISLAM_BIN, "--threads", "2", "matrix", "local", a.c_str(), "--jobs", "1",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  setpgid(pid, pid);
+  const std::string done0 = a + "/cells/0/done";
+  bool saw_done = false;
+  int status = 0;
+  for (int i = 0; i < 3000 && !saw_done; ++i) {  // up to 5 minutes
+    if (fs::exists(done0)) saw_done = true;
+    else if (waitpid(pid, &status, WNOHANG) == pid) break;
+    else std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(saw_done) << read_text_file(tmp.file("first.log"));
+  ASSERT_EQ(kill(-pid, SIGKILL), 0);
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  ASSERT_FALSE(fs::exists(a + "/cells/2/done")) << "the kill came too late to interrupt the matrix";
+
+  // What the done cell consists of, before the second start.
+  const std::string run0 = a + "/runs/room/base/s0";
+  const std::vector<std::string> kept = {done0, a + "/cells/0/log", run0 + "/traj.txt", run0 + "/stats.json",
+                                         run0 + "/mesh.ply", run0 + "/metrics/traj.json", run0 + "/metrics/mesh.json"};
+  std::vector<FileId> before;
+  for (const auto& f : kept) {
+    before.push_back(file_id(f));
+    ASSERT_NE(before.back().inode, 0u) << f;
+  }
+  const ToolRun st = run_unislam("matrix status '" + a + "'");
+  ASSERT_EQ(st.rc, 0) << st.err;
+  EXPECT_TRUE(Contains(st.out, "3 cells: 1 done, 0 running, 0 failed")) << st.out;
+
+  const ToolRun second = run_unislam("--threads 2 matrix local '" + a + "' --jobs 1");
+  ASSERT_EQ(second.rc, 0) << second.err;
+  EXPECT_TRUE(Contains(second.err, "start: 1 of 3 cells done before, 2 to run")) << second.err;
+  EXPECT_TRUE(Contains(second.out, "all 3 cells done"));
+  for (size_t i = 0; i < kept.size(); ++i) EXPECT_TRUE(file_id(kept[i]) == before[i]) << kept[i] << " was rewritten";
+  EXPECT_EQ(count_of(read_text_file(a + "/cells/0/log"), "attempt "), 1);
+  EXPECT_EQ(read_text_file(a + "/cells/0/attempts"), "1\n");
+
+  // Every cell's metrics equal the uninterrupted matrix's, once each folder's own path is
+  // replaced (the result files record their inputs' paths; their SHA-256 must agree too).
+  for (const char* cell : {"room/base/s0", "room/rw-none/s0", "room/ba-none/s0"})
+    for (const char* m : {"metrics/traj.json", "metrics/mesh.json", "traj.txt"}) {
+      const std::string got = read_text_file(a + "/runs/" + cell + "/" + m);
+      const std::string want = read_text_file(b + "/runs/" + cell + "/" + m);
+      ASSERT_FALSE(want.empty()) << cell << "/" << m;
+      EXPECT_EQ(replace_all(got, a, b), want) << cell << "/" << m;
+    }
+
+  const ToolRun rep = run_unislam("matrix report '" + a + "'");
+  ASSERT_EQ(rep.rc, 0) << rep.err;
+  EXPECT_TRUE(Contains(rep.out, "3 of 3 cells reported"));
+  const std::string tables = read_text_file(a + "/report/tables.md");
+  for (const char* row : {"| base |", "| rw-none |", "| ba-none |"}) EXPECT_TRUE(Contains(tables, row));
+  EXPECT_TRUE(Contains(read_text_file(a + "/report/cells.md"), "No cell is missing."));
+}
+
+}  // namespace
+}  // namespace unislam
