@@ -53,11 +53,11 @@ std::string scalar(const YAML::Node& n, const std::string& key, const std::strin
 
 long long integer(const YAML::Node& n, const std::string& key, long long lo, long long hi) {
   const std::string expected = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-  const std::string s = scalar(n, key, expected);
+  const std::string s = scalar(n, key, expected);  // scalar() says "expected ..." itself
   long long v = 0;
   int used = 0;
   if (std::sscanf(s.c_str(), "%lld%n", &v, &used) != 1 || used != static_cast<int>(s.size()) || v < lo || v > hi)
-    fail(n, key, expected + ", got '" + s + "'");
+    fail(n, key, "expected " + expected + ", got '" + s + "'");
   return v;
 }
 
