@@ -1,69 +1,45 @@
 #!/usr/bin/env bash
-# The paper's ablations on a degraded synthetic sequence (docs/ablation.md): reweighting
-# (confidence mask off / tracking only / mapping only / both / all terms), BA strategy (none, global,
-# local, global+local, global+local+llco) and model design (encodings of the geometry and the
-# appearance decoder: hash-hash is the method, hash-triplane, triplane-hash, and one hash grid
-# shared by both decoders; docs/field.md, "Encodings"). Builds the tool if needed, synthesises the data,
-# runs every variant for every seed (synchronous mode: each run is a pure function of its seed),
-# scores each with `unislam eval` (co-slam protocol) and writes the tables with `unislam report`.
-# Finished runs are kept and skipped, so an interrupted job resumes where it stopped.
+# The paper's ablations (docs/ablation.md): the benchmark matrix configs/matrix/ablation.yaml
+# (reweighting, BA strategy and model design variants; docs/matrix.md) planned, run on this
+# machine and reported by `unislam matrix plan`, `matrix local` and `matrix report`. Builds the
+# tool if needed. Every run is a pure function of data, options and seed (synchronous mode), each
+# cell is skipped once done and resumed from its checkpoint when interrupted, so an interrupted
+# job goes on where it stopped when started again with the same settings.
 #
-# Environment (defaults in brackets): OUT [ablation-out], SCENE [room], SIZE [320x240],
-# FRAMES [200], SEEDS ["0 1 2 3"], PRESET [fast], BIN [build the tool into build-demo/].
+# Environment (defaults: the spec's, in brackets): OUT [ablation-out], SCENES [room office],
+# VARIANT [sensor] (synth variant: clean, degraded, sensor), SIZE [640x480], FRAMES [200],
+# SEEDS ["0 1 2 3 4"], PRESET [fast], VARIANTS [all 12; e.g. "full rw-none"], JOBS [1] (cells at
+# once, the threads divided among them), THREADS [all cores], BIN [build the tool into
+# build-demo/]. Another setting is another matrix: use another OUT (a folder planned from other
+# settings is refused, so results never mix).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 OUT=${OUT:-$root/ablation-out}
-SCENE=${SCENE:-room}
-SIZE=${SIZE:-320x240}
-FRAMES=${FRAMES:-200}
-SEEDS=${SEEDS:-0 1 2 3}
-PRESET=${PRESET:-fast}
+JOBS=${JOBS:-1}
 if [ -z "${BIN:-}" ]; then
   "$root/ci/install-deps.sh"
   export BUILD_DIR=${BUILD_DIR:-$root/build-demo}
   "$root/ci/build.sh" -DUNISLAM_BUILD_TESTS=OFF -DUNISLAM_BUILD_BENCHMARKS=OFF >&2
   BIN="$BUILD_DIR/apps/unislam/unislam"
 fi
-data="$OUT/data/$SCENE-degraded-$SIZE-$FRAMES"
-runs="$OUT/runs"
-mkdir -p "$runs"
-[ -f "$data/traj.txt" ] || "$BIN" --log-level warning synth --scene "$SCENE" --variant degraded --size "$SIZE" \
-  --frames "$FRAMES" --out "$data" >&2
 
-run() {  # name seed [--set ...]
-  local name=$1 seed=$2
-  shift 2
-  local dir="$runs/$name-s$seed"
-  if [ -f "$dir/metrics/render.json" ]; then echo "$name seed $seed: done before" >&2; return; fi
-  # --resume: an unfinished run goes on from its checkpoint (the synchronous loop ends exactly
-  # where an uninterrupted run would), or starts afresh where it has none.
-  "$BIN" --log-level warning run --data "$data" --preset "$PRESET" --out "$dir" --seed "$seed" --resume \
-    --set system.label="$name" --set system.render_every=10 "$@" > "$dir.log" 2>&1 ||
-    { echo "$name seed $seed: run failed, see $dir.log" >&2; return 1; }
-  mkdir -p "$dir/metrics"
-  "$BIN" eval traj --gt "$data/traj.txt" --est "$dir/traj.txt" --json > "$dir/metrics/traj.json"
-  "$BIN" --log-level warning eval mesh --gt "$data/mesh.ply" --rec "$dir/mesh.ply" --protocol co-slam --data "$data" \
-    --json > "$dir/metrics/mesh.json"
-  "$BIN" eval render --gt-dir "$data/results" --est-dir "$dir/renders/color" --json > "$dir/metrics/render.json.tmp"
-  mv "$dir/metrics/render.json.tmp" "$dir/metrics/render.json"  # the marker of a finished run
-  echo "$name seed $seed: done" >&2
-}
+list() { sed 's/  */, /g' <<< "$*"; }  # "0 1 2" -> "0, 1, 2"
+sets=()
+if [ -n "${SCENES:-}" ]; then
+  recipes=""
+  for s in $SCENES; do recipes+="${recipes:+, }{synth: {scene: $s, variant: sensor, size: 640x480, frames: 200}}"; done
+  sets+=(--set "datasets=[$recipes]")
+fi
+[ -n "${VARIANT:-}" ] && sets+=(--set "synth.variant=$VARIANT")
+[ -n "${SIZE:-}" ] && sets+=(--set "synth.size=$SIZE")
+[ -n "${FRAMES:-}" ] && sets+=(--set "synth.frames=$FRAMES")
+[ -n "${SEEDS:-}" ] && sets+=(--set "seeds=[$(list $SEEDS)]")
+[ -n "${PRESET:-}" ] && sets+=(--set "presets=[$PRESET]")
+[ -n "${VARIANTS:-}" ] && sets+=(--set "variants.only=[$(list $VARIANTS)]")
 
-t_off=(--set tracking.reweight.sdf=false --set tracking.reweight.depth=false --set tracking.reweight.rgb=false)
-m_off=(--set mapping.reweight.sdf=false --set mapping.reweight.depth=false --set mapping.reweight.rgb=false)
-for seed in $SEEDS; do
-  run full "$seed"  # both reweightings, global+local+llco: the paper's method
-  run rw-none "$seed" "${t_off[@]}" "${m_off[@]}"
-  run rw-mapping-only "$seed" "${t_off[@]}"
-  run rw-tracking-only "$seed" "${m_off[@]}"
-  run rw-all-terms "$seed" --set mapping.reweight.rgb=true  # the paper's row e): colour masked in mapping too
-  run ba-none "$seed" --set mapping.ba=none
-  run ba-global "$seed" --set mapping.ba=global
-  run ba-local "$seed" --set mapping.ba=local
-  run ba-global+local "$seed" --set mapping.ba=global+local
-  run design-h-t "$seed" --set field.appearance_encoding=triplane  # model design; h-h is `full`
-  run design-t-h "$seed" --set field.geometry_encoding=triplane
-  run design-shared "$seed" --set field.decoupled=false  # one hash grid for both decoders
-done
-"$BIN" report "$runs"/*-s*/ --out "$OUT/report" >&2
+threads=()
+[ -n "${THREADS:-}" ] && threads=(--threads "$THREADS")
+"$BIN" --log-level warning matrix plan "$root/configs/matrix/ablation.yaml" --out "$OUT" "${sets[@]}" >&2
+"$BIN" --log-level warning "${threads[@]}" matrix local "$OUT" --jobs "$JOBS" >&2
+"$BIN" matrix report "$OUT" >&2
 echo "$OUT/report/tables.md"

@@ -36,6 +36,7 @@ OUTPUTS = {
     "traj.json", "mesh.json", "depth_l1.json", "render.json",     # unislam eval --json
     "report.md", "tables.md", "tables.json",                      # unislam demo / report
     "pareto.md", "pareto.png",                                    # unislam report --pareto
+    "spec.resolved.yaml", "cells.md",                             # unislam matrix plan / report
 }
 # Files of other projects, named together with their project (reference scripts, compiler
 # headers).

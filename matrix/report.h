@@ -28,7 +28,7 @@ struct MatrixReportResult {
 };
 
 // Writes the tables (the spec's report formats, or the Pareto study) of the done cells into
-// out_dir (default DIR/report) and out_dir/cells.md, the cells not in them; an error when no
+// out_dir (default DIR/report) and cells.md in out_dir, the cells not in them; an error when no
 // cell is done.
 Result<MatrixReportResult> write_matrix_report(const MatrixPlan& plan, const std::string& out_dir);
 
