@@ -36,6 +36,8 @@ std::vector<CellSummary> summarize_cells(const MatrixPlan& plan) {
       if (auto t = read_file(p.running)) s.detail = *t;
     }
     while (!s.detail.empty() && s.detail.back() == '\n') s.detail.pop_back();
+    for (size_t at = s.detail.find('\n'); at != std::string::npos; at = s.detail.find('\n', at))
+      s.detail.replace(at, 1, "; ");  // one line per cell
     out.push_back(std::move(s));
   }
   return out;

@@ -146,5 +146,38 @@ TEST(MatrixLocal, KilledMidwayThenRestartedFinishesWithoutRedoingDoneCells) {
   EXPECT_TRUE(Contains(read_text_file(a + "/report/cells.md"), "No cell is missing."));
 }
 
+// A cell whose evaluation fails (no renders to score: system.render_every=0) leaves the `failed`
+// marker naming the step and its log, exits 1, and shows as failed; the next attempt does not
+// run the finished run again, only the evaluations.
+TEST(MatrixLocal, FailedCellLeavesMarkerWithLogAndExitsOne) {
+  const TempDir tmp;
+  const std::string spec = tmp.file("spec.yaml");
+  std::ofstream(spec) << "datasets: [{synth: {size: 32x32, frames: 4}}]\npresets: [fast]\nseeds: [0]\n"
+                         "set: {system.render_every: 0, mesh.voxel_m: 0.1}\nevaluations: [traj, render]\n";
+  const std::string dir = tmp.file("m");
+  ASSERT_EQ(run_unislam("--log-level warning matrix plan '" + spec + "' --out '" + dir + "'").rc, 0);
+  const ToolRun first = run_unislam("--threads 1 matrix run '" + dir + "' --cell 0");
+  EXPECT_EQ(first.rc, 1);
+  const std::string log = dir + "/cells/0/log";
+  EXPECT_TRUE(Contains(first.err, "unislam: error: cell 0 (room/base/s0) failed in eval render: ")) << first.err;
+  EXPECT_TRUE(Contains(first.err, "(log: " + log + ")"));
+  const std::string failed = read_text_file(dir + "/cells/0/failed");
+  EXPECT_TRUE(Contains(failed, "cell 0 (room/base/s0) failed in eval render: "));
+  EXPECT_TRUE(Contains(failed, "\nlog: " + log + "\n"));
+  EXPECT_FALSE(fs::exists(dir + "/cells/0/done"));
+  EXPECT_FALSE(fs::exists(dir + "/cells/0/running"));
+  EXPECT_TRUE(fs::exists(dir + "/runs/room/base/s0/metrics/traj.json"));  // the steps before it stay
+  const ToolRun st = run_unislam("matrix status '" + dir + "'");
+  EXPECT_TRUE(Contains(st.out, "1 cells: 0 done, 0 running, 1 failed")) << st.out;
+  EXPECT_TRUE(Contains(st.out, "   0  failed      room/base/s0  cell 0 (room/base/s0) failed in eval render"));
+
+  const ToolRun again = run_unislam("--threads 1 matrix local '" + dir + "'");
+  EXPECT_EQ(again.rc, 1);
+  EXPECT_TRUE(Contains(again.err, "unislam: error: 1 cell(s) failed:\n  cell 0 (room/base/s0): " + log)) << again.err;
+  const std::string text = read_text_file(log);
+  EXPECT_EQ(count_of(text, "attempt "), 2);
+  EXPECT_EQ(count_of(text, "the run finished in an earlier attempt; evaluating it"), 1);
+}
+
 }  // namespace
 }  // namespace unislam
