@@ -152,6 +152,18 @@ CommandRegistrar reg({"matrix", [](CLI::App& app) -> std::function<int()> {
       "matrix", "the benchmark matrix: datasets x presets x seeds x variants, run here or on Slurm, one report "
                 "(docs/matrix.md)");
   sub->require_subcommand(1);
+  sub->footer(
+      "The spec (YAML; every key checked before any work, docs/matrix.md):\n"
+      "  datasets: [folder, {synth: {scene: room, variant: sensor, size: 640x480, frames: 200}}]\n"
+      "  presets: [fast]            # or configs: [configs/replica/room0.yaml]\n"
+      "  seeds: [0, 1]\n"
+      "  variants: {base: {}, notrackmask: {tracking.reweight.rgb: false}}   # name -> --set overrides\n"
+      "  set: {system.render_every: 10}                                       # every cell's overrides\n"
+      "  evaluations: [traj, {mesh: {protocol: co-slam}}, depth-l1, {render: {every: 1}}]\n"
+      "  threads: 0   resume: true   report: {formats: [md, csv], reference: replica, pareto: false}\n"
+      "Folder: DIR/spec.resolved.yaml, DIR/cells.tsv, DIR/data/NAME (recipes), DIR/runs/SCENE/VARIANT/sSEED\n"
+      "(metrics/traj.json, mesh.json, depth_l1.json, render.json), DIR/cells/I/ (done, failed, running,\n"
+      "log), DIR/slurm/matrix.sbatch, DIR/report/. configs/matrix/ holds the ablation and Pareto specs.");
 
   auto plan = std::make_shared<PlanArgs>();
   auto* p = sub->add_subcommand("plan", "check a matrix spec (YAML) and expand it into cells in a folder: "
