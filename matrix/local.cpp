@@ -2,6 +2,7 @@
 #include "matrix/local.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -21,6 +22,31 @@ namespace unislam::matrix {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+volatile sig_atomic_t g_stop_signal = 0;
+extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
+
+// SIGTERM, SIGINT and SIGHUP set g_stop_signal while alive (no SA_RESTART, so waitpid returns
+// EINTR), and the previous handlers come back afterwards.
+class StopSignals {
+ public:
+  StopSignals() {
+    g_stop_signal = 0;
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &sa, &old_[i]);
+  }
+  ~StopSignals() {
+    for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &old_[i], nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  static constexpr int kSignals[3] = {SIGTERM, SIGINT, SIGHUP};
+  struct sigaction old_[3] {};
+};
 
 // Starts `unislam [--log-level L] --threads T matrix run DIR --cell I`, stdout and stderr
 // appended to the cell's stderr.log (what the process prints besides its log: a crash's last
@@ -99,7 +125,17 @@ Result<LocalResult> run_local(const MatrixPlan& plan, const LocalOptions& o,
   report("start: " + std::to_string(p.done) + " of " + std::to_string(p.total) + " cells done before, " +
          std::to_string(queue.size()) + " to run" +
          (result.skipped_running ? ", " + std::to_string(result.skipped_running) + " running elsewhere" : ""));
+  const StopSignals stop;
   while (!queue.empty() || !running.empty()) {
+    if (g_stop_signal != 0) {
+      // Stopped: the running cells get the signal too (each leaves its `running` marker, so it
+      // shows as interrupted and resumes next time), then the scheduler returns.
+      const int sig = g_stop_signal;
+      for (const auto& [pid, cell] : running) kill(pid, SIGTERM);
+      for (const auto& [pid, cell] : running) waitpid(pid, nullptr, 0);
+      return Status::Error(std::string("stopped by ") + strsignal(sig) + " with " + std::to_string(running.size()) +
+                           " cell(s) running (interrupted: start `unislam matrix local` again to resume them)");
+    }
     while (!queue.empty() && static_cast<int>(running.size()) < jobs) {
       const int cell = queue.front();
       queue.pop_front();

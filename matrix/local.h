@@ -35,7 +35,9 @@ struct LocalResult {
 int threads_per_cell(const MatrixSpec& spec, int total_threads, int jobs);
 
 // Runs the cells not done (failed and interrupted ones again; one another process holds is left
-// to it), at most `jobs` at once; `on_progress` hears each start and end.
+// to it), at most `jobs` at once; `on_progress` hears each start and end. SIGTERM, SIGINT or
+// SIGHUP stops it: the running cells get SIGTERM (they stay interrupted, to resume next time),
+// and the result is an error naming the signal.
 Result<LocalResult> run_local(const MatrixPlan& plan, const LocalOptions& options,
                               const std::function<void(const LocalProgress&)>& on_progress);
 

@@ -49,7 +49,7 @@ cleanup() {
       [ -f "$T/$log" ] && { echo "--- $log (last 30 lines)"; tail -n 30 "$T/$log"; } >&2
     done
   fi
-  if [ "$rc" -eq 0 ]; then rm -rf "$T"; else echo "kept $T for inspection" >&2; fi
+  if [ "$rc" -eq 0 ] || [ "$rc" -eq 77 ]; then rm -rf "$T"; else echo "kept $T for inspection" >&2; fi
   exit "$rc"
 }
 trap cleanup EXIT

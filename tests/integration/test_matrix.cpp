@@ -179,5 +179,40 @@ TEST(MatrixLocal, FailedCellLeavesMarkerWithLogAndExitsOne) {
   EXPECT_EQ(count_of(text, "the run finished in an earlier attempt; evaluating it"), 1);
 }
 
+// SIGTERM to `matrix local` alone (not its group): it stops its running cell and exits non-zero
+// naming the signal; the cell shows as interrupted (not running), to resume next time.
+TEST(MatrixLocal, SigtermStopsTheRunningCellsAsInterrupted) {
+  const TempDir tmp;
+  const std::string spec = tmp.file("spec.yaml");
+  std::ofstream(spec) << "datasets: [{synth: {size: 32x32, frames: 40}}]\npresets: [fast]\nseeds: [0]\n"
+                         "set: {mesh.voxel_m: 0.1}\nevaluations: [traj]\n";
+  const std::string dir = tmp.file("m");
+  ASSERT_EQ(run_unislam("--log-level warning matrix plan '" + spec + "' --out '" + dir + "'").rc, 0);
+  const std::string log = tmp.file("local.log");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    freopen(log.c_str(), "w", stderr);
+    freopen("/dev/null", "w", stdout);
+    execl(UNISLAM_BIN, UNISLAM_BIN, "--threads", "1", "matrix", "local", dir.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  bool running = false;
+  for (int i = 0; i < 600 && !running; ++i) {
+    running = fs::exists(dir + "/cells/0/running");
+    if (!running) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(running) << read_text_file(log);
+  ASSERT_EQ(kill(pid, SIGTERM), 0);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_TRUE(Contains(read_text_file(log), "unislam: error: stopped by Terminated with 1 cell(s) running "
+                                            "(interrupted: start `unislam matrix local` again to resume them)"));
+  const ToolRun st = run_unislam("matrix status '" + dir + "'");
+  EXPECT_TRUE(Contains(st.out, "1 cells: 0 done, 0 running, 0 failed, 1 interrupted, 0 pending")) << st.out;
+}
+
 }  // namespace
 }  // namespace unislam
