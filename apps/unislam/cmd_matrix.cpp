@@ -135,6 +135,7 @@ struct SlurmArgs {
 int slurm_command(SlurmArgs a) {
   const MatrixPlan plan = value_or_throw(load_plan(a.dir));
   a.options.exe = self_exe();
+  if (a.options.cpus == 0) a.options.cpus = plan.spec.threads > 0 ? plan.spec.threads : 1;  // the spec's threads
   ok_or_throw(check_slurm_options(a.options));
   const std::string script = plan.dir + "/slurm/matrix.sbatch";
   ok_or_throw(ensure_dir(plan.dir + "/slurm"));
@@ -203,7 +204,9 @@ CommandRegistrar reg({"matrix", [](CLI::App& app) -> std::function<int()> {
   sl->add_option("dir", slurm->dir, "the planned matrix folder")->required();
   sl->add_option("--partition", slurm->options.partition, "sbatch --partition (default: the cluster's)");
   sl->add_option("--time", slurm->options.time, "sbatch --time per task, e.g. 2:00:00 (default: the partition's)");
-  sl->add_option("--cpus", slurm->options.cpus, "cpus per task, and the cell's --threads")->capture_default_str();
+  slurm->options.cpus = 0;
+  sl->add_option("--cpus", slurm->options.cpus, "cpus per task, and the cell's --threads (default: the spec's "
+                                                "threads, else 1)");
   sl->add_option("--max-parallel", slurm->options.max_parallel, "tasks at once (--array=0-N%K; 0 = no limit)")
       ->capture_default_str();
   sl->add_option("--job-name", slurm->options.job_name, "sbatch --job-name")->capture_default_str();

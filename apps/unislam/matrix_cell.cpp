@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "apps/unislam/eval_cameras.h"
 #include "core/fileutil.h"
@@ -170,6 +171,7 @@ int run_matrix_cell(const MatrixPlan& plan, int index) {
   log_info("matrix: cell " + std::to_string(index) + " (" + cell.label + ") attempt " + std::to_string(attempt) +
            ", " + who);
   const auto t0 = std::chrono::steady_clock::now();
+  std::optional<CellFailure> failure;
   try {
     const MatrixDataset& ds = plan.spec.datasets[cell.dataset];
     if (fs::exists(p.ran) && fs::exists(cell.run_dir + "/stats.json")) {
@@ -198,7 +200,13 @@ int run_matrix_cell(const MatrixPlan& plan, int index) {
       ok_or_fail(write_file_atomic(p.ran, log_timestamp_now() + "\n"), "ran marker");
     }
     evaluate(plan, cell);
+  } catch (const std::exception& e) {  // a broken contract deep inside: a failure of the cell too
+    failure = CellFailure{"internal error", e.what()};
   } catch (const CellFailure& f) {
+    failure = f;
+  }
+  if (failure) {
+    const CellFailure& f = *failure;
     const std::string msg = "cell " + std::to_string(index) + " (" + cell.label + ") failed in " + f.step + ": " +
                             f.message;
     sink->write_only_to_file(LogLevel::kError, msg);
