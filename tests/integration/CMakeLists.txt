@@ -27,7 +27,7 @@ target_compile_definitions(test_integration_browser PRIVATE UNISLAM_BIN="$<TARGE
 add_dependencies(test_integration_browser unislam)
 # `unislam matrix local` killed (the whole process group, SIGKILL) after its first cell is done,
 # then started again: it finishes without redoing the done cells, and its metrics equal those
-# of an uninterrupted matrix.
+# of an uninterrupted matrix; SIGTERM, a failed cell, and a cell against the commands by hand.
 unislam_add_test(test_integration_matrix SOURCES test_matrix.cpp DEPS unislam_core LABELS integration TIMEOUT 600)
 target_compile_definitions(test_integration_matrix PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
 add_dependencies(test_integration_matrix unislam)

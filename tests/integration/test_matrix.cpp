@@ -1,9 +1,11 @@
-// `unislam matrix local` killed mid-way and started again (docs/matrix.md, "Resuming"): the whole
-// process group gets SIGKILL once the first cell is done; the second start finishes the matrix
-// without touching the done cell (same inodes and modification times, one attempt in its log)
-// and every cell's metrics equal those of an uninterrupted matrix run with another thread split
-// (paths aside: each matrix names its own folder in the result files). Tiny data (6 frames of
-// 64x48, cheap options) keeps it to about a minute.
+// The matrix end to end through the tool (docs/matrix.md). `unislam matrix local` killed mid-way
+// and started again: the whole process group gets SIGKILL once the first cell is done; the
+// second start finishes the matrix without touching the done cell (same inodes and modification
+// times, one attempt in its log) and every cell's metrics equal those of an uninterrupted matrix
+// run with another thread split (paths aside: each matrix names its own folder in the result
+// files). SIGTERM to `matrix local` alone leaves its cell interrupted. A failed cell's marker and
+// exit code. A cell equals `unislam run` plus `unislam eval ... --json` typed by hand. Tiny data
+// (a few frames of 64x48 or smaller, cheap options) keeps it to about a minute.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/stat.h>
@@ -212,6 +214,39 @@ TEST(MatrixLocal, SigtermStopsTheRunningCellsAsInterrupted) {
                                             "(interrupted: start `unislam matrix local` again to resume them)"));
   const ToolRun st = run_unislam("matrix status '" + dir + "'");
   EXPECT_TRUE(Contains(st.out, "1 cells: 0 done, 0 running, 0 failed, 1 interrupted, 0 pending")) << st.out;
+}
+
+// A cell is the commands a user (or the serial ci/ablation.sh before the matrix) types:
+// `unislam run --resume --seed S --set system.label=V ...` and `unislam eval traj|mesh|render
+// --json`, with the eval subcommands' defaults. The metrics files are byte-identical to those
+// commands' output, once the run folders' paths are swapped (the files record their inputs).
+TEST(MatrixCell, EqualsTheCommandsByHand) {
+  const TempDir tmp;
+  const std::string spec = tmp.file("spec.yaml");
+  std::ofstream(spec) << "datasets: [{synth: {variant: degraded, size: 48x36, frames: 6}}]\npresets: [fast]\n"
+                         "seeds: [3]\nvariants: {ba-none: {mapping.ba: none}}\n"
+                         "set: {mesh.voxel_m: 0.08, system.render_every: 2}\n"
+                         "evaluations: [traj, {mesh: {protocol: co-slam}}, render]\n";
+  const std::string dir = tmp.file("m");
+  ASSERT_EQ(run_unislam("--log-level warning matrix plan '" + spec + "' --out '" + dir + "'").rc, 0);
+  const ToolRun cell = run_unislam("--threads 2 matrix run '" + dir + "' --cell 0");
+  ASSERT_EQ(cell.rc, 0) << cell.err;
+  const std::string data = dir + "/data/room", mine = dir + "/runs/room/ba-none/s3", hand = tmp.file("hand");
+  const ToolRun run = run_unislam("--threads 1 --log-level warning run --data '" + data + "' --preset fast --out '" +
+                                  hand + "' --seed 3 --resume --set system.label=ba-none --set mesh.voxel_m=0.08 "
+                                  "--set system.render_every=2 --set mapping.ba=none");
+  ASSERT_EQ(run.rc, 0) << run.err;
+  const ToolRun traj = run_unislam("eval traj --gt '" + data + "/traj.txt' --est '" + hand + "/traj.txt' --json");
+  const ToolRun mesh = run_unislam("--log-level warning eval mesh --gt '" + data + "/mesh.ply' --rec '" + hand +
+                                   "/mesh.ply' --protocol co-slam --data '" + data + "' --json");
+  const ToolRun render = run_unislam("eval render --gt-dir '" + data + "/results' --est-dir '" + hand +
+                                     "/renders/color' --json");
+  for (const ToolRun* r : {&traj, &mesh, &render}) ASSERT_EQ(r->rc, 0) << r->err;
+  EXPECT_EQ(replace_all(read_text_file(mine + "/metrics/traj.json"), mine, hand), traj.out);
+  EXPECT_EQ(replace_all(read_text_file(mine + "/metrics/mesh.json"), mine, hand), mesh.out);
+  EXPECT_EQ(replace_all(read_text_file(mine + "/metrics/render.json"), mine, hand), render.out);
+  EXPECT_EQ(read_text_file(mine + "/traj.txt"), read_text_file(hand + "/traj.txt"));
+  EXPECT_TRUE(Contains(read_text_file(mine + "/config.resolved.yaml"), "label: ba-none"));
 }
 
 }  // namespace
