@@ -295,7 +295,8 @@ MatrixSpec parse_tree(const YAML::Node& root, const std::string& base_dir) {
   for (size_t i = 0; i < evs.size(); ++i) {
     const MatrixEvaluation e = evaluation(evs[i], item("evaluations", i));
     for (const auto& f : s.evaluations)
-      if (f.kind == e.kind) fail(evs[i], item("evaluations", i), std::string(eval::metric_eval_name(e.kind)) + " is listed twice");
+      if (f.kind == e.kind)
+        fail(evs[i], item("evaluations", i), std::string(eval::metric_eval_name(e.kind)) + " is listed twice");
     if (e.kind == eval::MetricKind::kDepthL1 &&
         std::none_of(s.evaluations.begin(), s.evaluations.end(),
                      [](const MatrixEvaluation& f) { return f.kind == eval::MetricKind::kMesh; }))

@@ -54,11 +54,12 @@ std::string host_name() {
   return buf;
 }
 
-// The dataset's ground-truth trajectory file: traj.txt (Replica layout, synthetic sequences) or
-// groundtruth.txt (TUM layout).
-std::string ground_truth_trajectory(const std::string& data) {
-  for (const char* name : {"traj.txt", "groundtruth.txt"})
-    if (fs::exists(data + "/" + name)) return data + "/" + name;
+// The files `eval traj` compares: the dataset's traj.txt (Replica layout, synthetic sequences)
+// with the run's traj.txt, or its groundtruth.txt (TUM layout, timestamps) with the run's
+// traj_tum.txt, as docs/own-data.md pairs them.
+eval::TrajEvalInputs trajectory_inputs(const std::string& data, const std::string& run) {
+  if (fs::exists(data + "/traj.txt")) return {data + "/traj.txt", run + "/traj.txt"};
+  if (fs::exists(data + "/groundtruth.txt")) return {data + "/groundtruth.txt", run + "/traj_tum.txt"};
   throw CellFailure{"eval traj", "no ground-truth trajectory in " + data + " (expected traj.txt or groundtruth.txt)"};
 }
 
@@ -81,7 +82,7 @@ void evaluate(const MatrixPlan& plan, const MatrixCell& cell) {
     switch (e.kind) {
       case eval::MetricKind::kTraj: {
         // The defaults of `unislam eval traj` (SE(3) alignment, automatic association).
-        const eval::TrajEvalInputs in{ground_truth_trajectory(data), run + "/traj.txt"};
+        const eval::TrajEvalInputs in = trajectory_inputs(data, run);
         write_metric(run, e.kind, eval::evaluate_trajectory_files(in, eval::TrajEvalProtocol{}));
         break;
       }
