@@ -4,7 +4,8 @@
 // times, one attempt in its log) and every cell's metrics equal those of an uninterrupted matrix
 // run with another thread split (paths aside: each matrix names its own folder in the result
 // files). SIGTERM to `matrix local` alone leaves its cell interrupted. A failed cell's marker and
-// exit code. A cell equals `unislam run` plus `unislam eval ... --json` typed by hand. Tiny data
+// exit code. A cell equals `unislam run` plus `unislam eval ... --json` typed by hand, on a
+// recipe and on a TUM-layout folder. Tiny data
 // (a few frames of 64x48 or smaller, cheap options) keeps it to about a minute.
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -247,6 +248,31 @@ TEST(MatrixCell, EqualsTheCommandsByHand) {
   EXPECT_EQ(replace_all(read_text_file(mine + "/metrics/render.json"), mine, hand), render.out);
   EXPECT_EQ(read_text_file(mine + "/traj.txt"), read_text_file(hand + "/traj.txt"));
   EXPECT_TRUE(Contains(read_text_file(mine + "/config.resolved.yaml"), "label: ba-none"));
+}
+
+// A dataset folder (not a recipe) in the TUM layout: the scene is the folder's name, and the
+// trajectory is scored as docs/own-data.md scores it, the run's traj_tum.txt against
+// groundtruth.txt with timestamps.
+TEST(MatrixCell, FolderDatasetInTheTumLayout) {
+  const TempDir tmp;
+  const std::string data = tmp.file("desk");
+  ASSERT_EQ(run_unislam("--log-level warning synth --scene room --size 32x32 --frames 6 --format tum --out '" + data +
+                        "'").rc,
+            0);
+  const std::string spec = tmp.file("spec.yaml");
+  std::ofstream(spec) << "datasets: [" << data << "]\npresets: [fast]\nseeds: [0]\nset: {mesh.voxel_m: 0.1}\n"
+                         "evaluations: [traj]\n";
+  const std::string dir = tmp.file("m");
+  ASSERT_EQ(run_unislam("--log-level warning matrix plan '" + spec + "' --out '" + dir + "'").rc, 0);
+  EXPECT_TRUE(Contains(read_text_file(dir + "/cells.tsv"), "0\tdesk/base/s0\tdesk\t0\tbase\tfast\t"));
+  const ToolRun cell = run_unislam("--threads 1 matrix run '" + dir + "' --cell 0");
+  ASSERT_EQ(cell.rc, 0) << cell.err;
+  const std::string run = dir + "/runs/desk/base/s0";
+  const ToolRun hand =
+      run_unislam("eval traj --gt '" + data + "/groundtruth.txt' --est '" + run + "/traj_tum.txt' --json");
+  ASSERT_EQ(hand.rc, 0) << hand.err;
+  EXPECT_EQ(read_text_file(run + "/metrics/traj.json"), hand.out);
+  EXPECT_TRUE(Contains(hand.out, "\"association\": \"tum\""));
 }
 
 }  // namespace
