@@ -5,8 +5,8 @@
 // run with another thread split (paths aside: each matrix names its own folder in the result
 // files). SIGTERM to `matrix local` alone leaves its cell interrupted. A failed cell's marker and
 // exit code. A cell equals `unislam run` plus `unislam eval ... --json` typed by hand, on a
-// recipe and on a TUM-layout folder. Tiny data
-// (a few frames of 64x48 or smaller, cheap options) keeps it to about a minute.
+// recipe and on a TUM-layout folder. Tiny data (a few frames of 64x48 or smaller, cheap
+// options) keeps it to about a minute.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/stat.h>
