@@ -52,6 +52,9 @@ struct LossConfig {
   double pixel_uncertainty_threshold = 1e-2;
   bool drop_depth_outliers = false;  // tracking: drop rays with residual > factor x median
   double outlier_factor = 10;
+  // Rays without valid depth take L_rgb and count in the image uncertainty: always in mapping, in
+  // tracking only when this is set (tracking.rays_without_depth; docs/method.md, "Tracking").
+  bool tracking_rays_without_depth = false;
   static LossConfig tracking();      // tracking weights and mask, outliers dropped
   static LossConfig mapping();
   Status Check() const;

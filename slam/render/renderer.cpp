@@ -91,7 +91,7 @@ void gather_rows(const T* src, int64_t ld, const int64_t* local, int64_t n, int6
 // Constants of one pass.
 template <class T>
 struct Renderer<T>::Plan {
-  bool tracking = false;  // tracking losses: rays without valid depth take no loss
+  bool tracking = false;  // tracking losses: rays without valid depth take a loss only if the config says
   bool backward = false;  // a step: gradients flow
   bool params = false;    // d loss / d parameters (mapping)
   bool pose = false;      // d loss / d rays for some rays
@@ -385,12 +385,14 @@ void Renderer<T>::classify(Plan* pp, StepStats* st) {
     const T beta_m = one_minus_p * one_minus_p;
     const bool cf = beta_m <= static_cast<T>(loss.pixel_uncertainty_threshold);
     if (valid) ++st->valid_depth_rays;
-    if (!p.tracking || valid) {
+    // A ray without valid depth takes only L_rgb (its SDF and depth sets stay empty below).
+    const bool takes_loss = valid || !p.tracking || loss.tracking_rays_without_depth;
+    if (takes_loss) {
       unc_sum += beta_m;
       ++unc_count;
       if (cf) ++st->confident_rays;
     }
-    const bool base_in = keep[r] && (valid || !p.tracking);
+    const bool base_in = keep[r] && takes_loss;
     ray_rgb_in_[r] = base_in && (!loss.reweight.rgb || cf);
     ray_depth_in_[r] = valid && keep[r] && (!loss.reweight.depth || cf);
     ray_sdf_in_[r] = valid && keep[r] && (!loss.reweight.sdf || cf);

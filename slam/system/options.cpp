@@ -75,6 +75,9 @@ void visit(SlamOptions& o, V& v) {
   v("tracking.lr_rotation", t.lr_rotation, "Adam learning rate of the quaternion");
   visit_weights("tracking.weights", t.weights, v);
   visit_reweight("tracking.reweight", t.reweight, v);
+  v("tracking.rays_without_depth", t.rays_without_depth,
+    "draw tracking rays from every pixel (those without valid depth take only the colour loss) "
+    "instead of the valid-depth pixels only");
   v("tracking.outlier_factor", t.outlier_factor, "drop rays whose depth residual exceeds this x median");
   v("tracking.constant_velocity", t.constant_velocity, "constant-velocity initialisation on SE(3)");
   v("tracking.adam_beta1", t.adam_beta1, "pose Adam first-moment decay, in [0, 1)");

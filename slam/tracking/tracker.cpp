@@ -14,6 +14,7 @@ render::LossConfig TrackingOptions::loss(const render::RenderOptions& render) co
   c.weights = weights;
   c.reweight = reweight;
   c.outlier_factor = outlier_factor;
+  c.tracking_rays_without_depth = rays_without_depth;
   return c;
 }
 
@@ -36,13 +37,13 @@ Status TrackingOptions::Check() const {
   return Status::Ok();
 }
 
-std::vector<uint32_t> tracking_pixel_pool(const RgbdFrame& frame, int edge_margin_px) {
+std::vector<uint32_t> tracking_pixel_pool(const RgbdFrame& frame, int edge_margin_px, bool without_depth) {
   std::vector<uint32_t> pool;
   const auto& d = frame.depth_m;
   for (int y = edge_margin_px; y < d.height - edge_margin_px; ++y)
     for (int x = edge_margin_px; x < d.width - edge_margin_px; ++x) {
       const float v = d.at(x, y);
-      if (std::isfinite(v) && v > 0) pool.push_back(static_cast<uint32_t>(y) * d.width + x);
+      if (without_depth || (std::isfinite(v) && v > 0)) pool.push_back(static_cast<uint32_t>(y) * d.width + x);
     }
   return pool;
 }
@@ -78,7 +79,7 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
                            const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& init, Rng& rng) {
   TrackResult res;
   res.world_from_cam = init;
-  const std::vector<uint32_t> pool = tracking_pixel_pool(frame, cfg_.edge_margin_px);
+  const std::vector<uint32_t> pool = tracking_pixel_pool(frame, cfg_.edge_margin_px, cfg_.rays_without_depth);
   if (pool.empty() || cfg_.iterations == 0) return res;
   const render::LossConfig loss = cfg_.loss(renderer.config());
 

@@ -39,8 +39,9 @@ struct TrackResult {
   int skipped_nonfinite_steps = 0;  // iterations with a non-finite loss or gradient: no step
 };
 
-// Valid-depth pixels (row-major indices) inside the margin: the tracking ray pool of a frame.
-std::vector<uint32_t> tracking_pixel_pool(const RgbdFrame& frame, int edge_margin_px);
+// The tracking ray pool of a frame: row-major indices of the pixels inside the margin, those with
+// valid depth only unless `without_depth` (tracking.rays_without_depth) admits every pixel.
+std::vector<uint32_t> tracking_pixel_pool(const RgbdFrame& frame, int edge_margin_px, bool without_depth = false);
 
 // Fills `rays` with `n` rays drawn uniformly from `pool` at the given pose; camera-frame
 // directions go to dc* (for the pose backward).

@@ -14,6 +14,9 @@ struct TrackingOptions {
   int iterations = 8;
   int rays = 2000;
   int edge_margin_px = 0;          // rays drawn from the image minus this border
+  // Rays are drawn from every pixel (true; those without valid depth are sampled to the scene box
+  // exit and take only L_rgb) or from the valid-depth pixels only (false).
+  bool rays_without_depth = false;
   double lr_translation = 2e-3;
   double lr_rotation = 1e-3;
   render::LossWeights weights = render::LossWeights::tracking();

@@ -401,6 +401,78 @@ TEST(Losses, PoseChainMatchesFiniteDifferences) {
   }
 }
 
+// tracking.rays_without_depth: a tracking ray without valid depth takes the colour loss (its
+// samples to the box exit, as mapping draws them) and nothing else; off, it takes no loss at all.
+// Oracles: the rendered colours of the same samples, the mapping step's ray gradients (mapping
+// always gives such rays L_rgb) and central finite differences of the pose.
+TEST(Losses, TrackingRaysWithoutDepthTakeOnlyTheColourLoss) {
+  SceneField<double> field(test_field_config(), 12);
+  Rng rng(13);
+  Pixels px = make_pixels(40, rng);
+  for (int i = 0; i < 40; i += 2) px.depth[i] = (i % 4 == 0) ? 0.0 : std::nan("");
+  const PoseParams pose = test_pose();
+  const RayBatch<double> rays = make_rays(pose, px);
+  Renderer<double> renderer;
+  const uint64_t seed = 21;
+  LossConfig lc = LossConfig::tracking();
+  lc.pixel_uncertainty_threshold = 1.0;  // every ray confident: the sets are the depth-validity ones
+  lc.drop_depth_outliers = false;
+  RayGrads<double> off_grads;
+  const StepStats off = renderer.tracking_step(field, rays, lc, seed, &off_grads);
+  EXPECT_EQ(off.rgb_rays, 20);
+  EXPECT_EQ(off.depth_rays, 20);
+  for (int i = 0; i < 40; i += 2) EXPECT_EQ(off_grads.d_ox[i], 0.0) << i;
+
+  lc.tracking_rays_without_depth = true;
+  RayGrads<double> on_grads;
+  const StepStats on = renderer.tracking_step(field, rays, lc, seed, &on_grads);
+  EXPECT_EQ(on.rgb_rays, 40);
+  EXPECT_EQ(on.depth_rays, 20);
+  EXPECT_EQ(on.center_samples + on.tail_samples + on.fs_samples,
+            off.center_samples + off.tail_samples + off.fs_samples);  // no SDF sample of a colour-only ray
+  RayRenders<double> out;
+  renderer.render_rays(field, rays, &out, &seed);
+  double rgb = 0, bm = 0;
+  for (int i = 0; i < 40; ++i) {
+    rgb += (out.r[i] - px.r[i]) * (out.r[i] - px.r[i]) + (out.g[i] - px.g[i]) * (out.g[i] - px.g[i]) +
+           (out.b[i] - px.b[i]) * (out.b[i] - px.b[i]);
+    bm += out.beta_m[i];
+  }
+  EXPECT_NEAR(on.rgb, rgb / 120, 1e-12);
+  EXPECT_NEAR(on.mean_pixel_uncertainty, bm / 40, 1e-12);
+  double colour_only_grad = 0;
+  for (int i = 0; i < 40; i += 2) colour_only_grad += std::abs(on_grads.d_ox[i]) + std::abs(on_grads.d_dx[i]);
+  EXPECT_GT(colour_only_grad, 0.0);
+  // The same loss configuration in mapping gives the same ray gradients.
+  RayGrads<double> map_grads;
+  SceneField<double> f2 = field;
+  renderer.mapping_step(&f2, rays, lc, seed, &map_grads);
+  for (int64_t i = 0; i < rays.size(); ++i) {
+    EXPECT_NEAR(map_grads.d_dx[i], on_grads.d_dx[i], 1e-12 * (1 + std::abs(on_grads.d_dx[i]))) << i;
+    EXPECT_NEAR(map_grads.d_oz[i], on_grads.d_oz[i], 1e-12 * (1 + std::abs(on_grads.d_oz[i]))) << i;
+  }
+  // The pose chain through the colour-only rays against central differences.
+  std::array<double, 4> dq;
+  std::array<double, 3> dt;
+  pose_backward(pose, px.dcx.data(), px.dcy.data(), px.dcz.data(), on_grads, 0, rays.size(), &dq, &dt);
+  double scale = 0;
+  for (double v : dq) scale = std::max(scale, std::abs(v));
+  for (double v : dt) scale = std::max(scale, std::abs(v));
+  ASSERT_GT(scale, 0.0);
+  test::GradientCheckOptions fd;
+  fd.step = 1e-6;
+  fd.abs_tol = 2e-3 * scale;
+  const test::GradientCheckResult check = test::check_partials(
+      7,
+      [&](int64_t k, double delta) {
+        PoseParams p = pose;
+        (k < 4 ? p.q[k] : p.t[k - 4]) += delta;
+        return renderer.evaluate_loss(field, make_rays(p, px), lc, seed, true).loss;
+      },
+      [&](int64_t k) { return k < 4 ? dq[k] : dt[k - 4]; }, fd);
+  EXPECT_TRUE(test::GradientMatches(check)) << (check.worst_index < 4 ? "q " : "t ") << check.worst_index % 4;
+}
+
 // Bundle adjustment with some poses fixed: rays not flagged in pose_rays get zero gradients,
 // flagged rays exactly those of a run that flags every ray, and the parameter gradients do not
 // depend on the flags.

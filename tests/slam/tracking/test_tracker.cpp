@@ -460,6 +460,11 @@ TEST(Tracker, PixelPoolAndRaysMatchTheirDefinitions) {
   const std::vector<uint32_t> pool = tracking_pixel_pool(frame, margin);
   EXPECT_EQ(pool, want);
   EXPECT_EQ(pool.size(), size_t((64 - 8) * (48 - 8) - 2));  // (10, 7) and (40, 20) lie inside
+  // tracking.rays_without_depth: every pixel inside the margin, row-major.
+  std::vector<uint32_t> every;
+  for (int y = margin; y < cam.height - margin; ++y)
+    for (int x = margin; x < cam.width - margin; ++x) every.push_back(static_cast<uint32_t>(y * cam.width + x));
+  EXPECT_EQ(tracking_pixel_pool(frame, margin, true), every);
 
   const SE3d pose = frame.world_from_cam_gt;
   Rng rng(5);
