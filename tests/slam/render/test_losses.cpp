@@ -348,6 +348,34 @@ TEST(Losses, TrackingDropsDepthOutliers) {
   EXPECT_EQ(st.depth_rays, 29);
 }
 
+// The pose gradient of a tracking step (its ray gradients `rg` through pose_backward, into *dq
+// and *dt) against central differences of the tracking loss in q and t; returns the gradient's
+// largest entry (the tolerance's scale).
+double expect_pose_gradient_matches(const SceneField<double>& field, Renderer<double>& renderer, const Pixels& px,
+                                    const PoseParams& pose, const LossConfig& lc, uint64_t seed,
+                                    const RayGrads<double>& rg, std::array<double, 4>* dq, std::array<double, 3>* dt) {
+  const int64_t n = static_cast<int64_t>(px.dcx.size());
+  pose_backward(pose, px.dcx.data(), px.dcy.data(), px.dcz.data(), rg, 0, n, dq, dt);
+  double scale = 0;
+  for (double v : *dq) scale = std::max(scale, std::abs(v));
+  for (double v : *dt) scale = std::max(scale, std::abs(v));
+  EXPECT_GT(scale, 0.0);
+  // Entries 0-3: q, 4-6: t.
+  test::GradientCheckOptions fd;
+  fd.step = 1e-6;
+  fd.abs_tol = 2e-3 * scale;
+  const test::GradientCheckResult check = test::check_partials(
+      7,
+      [&](int64_t k, double delta) {
+        PoseParams p = pose;
+        (k < 4 ? p.q[k] : p.t[k - 4]) += delta;
+        return renderer.evaluate_loss(field, make_rays(p, px), lc, seed, true).loss;
+      },
+      [&](int64_t k) { return k < 4 ? (*dq)[k] : (*dt)[k - 4]; }, fd);
+  EXPECT_TRUE(test::GradientMatches(check)) << (check.worst_index < 4 ? "q " : "t ") << check.worst_index % 4;
+  return scale;
+}
+
 // Also through the tri-plane's spatial Jacobian (t-t) and a shared grid.
 TEST(Losses, PoseChainMatchesFiniteDifferences) {
   for (const auto& [name, cfg] : {std::pair{"h-h", test_field_config()}, std::pair{"t-t", variant_config(kVariants[2])},
@@ -367,27 +395,7 @@ TEST(Losses, PoseChainMatchesFiniteDifferences) {
     ASSERT_GT(st.loss, 0.0);
     std::array<double, 4> dq;
     std::array<double, 3> dt;
-    pose_backward(pose, px.dcx.data(), px.dcy.data(), px.dcz.data(), rg, 0, rays.size(), &dq, &dt);
-    auto loss_at = [&](const PoseParams& p) {
-      return renderer.evaluate_loss(field, make_rays(p, px), lc, seed, true).loss;
-    };
-    double scale = 0;
-    for (double v : dq) scale = std::max(scale, std::abs(v));
-    for (double v : dt) scale = std::max(scale, std::abs(v));
-    ASSERT_GT(scale, 0.0);
-    // Entries 0-3: q, 4-6: t.
-    test::GradientCheckOptions fd;
-    fd.step = 1e-6;
-    fd.abs_tol = 2e-3 * scale;
-    const test::GradientCheckResult check = test::check_partials(
-        7,
-        [&](int64_t k, double delta) {
-          PoseParams p = pose;
-          (k < 4 ? p.q[k] : p.t[k - 4]) += delta;
-          return loss_at(p);
-        },
-        [&](int64_t k) { return k < 4 ? dq[k] : dt[k - 4]; }, fd);
-    EXPECT_TRUE(test::GradientMatches(check)) << (check.worst_index < 4 ? "q " : "t ") << check.worst_index % 4;
+    const double scale = expect_pose_gradient_matches(field, renderer, px, pose, lc, seed, rg, &dq, &dt);
     // The normalisation makes the loss invariant to the quaternion's scale: d L / d q . q = 0.
     EXPECT_NEAR(dq[0] * pose.q[0] + dq[1] * pose.q[1] + dq[2] * pose.q[2] + dq[3] * pose.q[3], 0.0, 1e-9 * scale);
     // The mapping step's ray gradients (bundle adjustment) equal the tracking ones for the same
@@ -454,23 +462,7 @@ TEST(Losses, TrackingRaysWithoutDepthTakeOnlyTheColourLoss) {
   // The pose chain through the colour-only rays against central differences.
   std::array<double, 4> dq;
   std::array<double, 3> dt;
-  pose_backward(pose, px.dcx.data(), px.dcy.data(), px.dcz.data(), on_grads, 0, rays.size(), &dq, &dt);
-  double scale = 0;
-  for (double v : dq) scale = std::max(scale, std::abs(v));
-  for (double v : dt) scale = std::max(scale, std::abs(v));
-  ASSERT_GT(scale, 0.0);
-  test::GradientCheckOptions fd;
-  fd.step = 1e-6;
-  fd.abs_tol = 2e-3 * scale;
-  const test::GradientCheckResult check = test::check_partials(
-      7,
-      [&](int64_t k, double delta) {
-        PoseParams p = pose;
-        (k < 4 ? p.q[k] : p.t[k - 4]) += delta;
-        return renderer.evaluate_loss(field, make_rays(p, px), lc, seed, true).loss;
-      },
-      [&](int64_t k) { return k < 4 ? dq[k] : dt[k - 4]; }, fd);
-  EXPECT_TRUE(test::GradientMatches(check)) << (check.worst_index < 4 ? "q " : "t ") << check.worst_index % 4;
+  expect_pose_gradient_matches(field, renderer, px, pose, lc, seed, on_grads, &dq, &dt);
 }
 
 // Bundle adjustment with some poses fixed: rays not flagged in pose_rays get zero gradients,
