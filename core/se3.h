@@ -45,8 +45,14 @@ Eigen::Matrix<double, 6, 1> se3_log(const SE3d& pose);
 Mat3d so3_exp(const Vec3d& phi);
 Vec3d so3_log(const Mat3d& r);
 // Constant-velocity prediction on SE(3): T_k = T_{k-1} (T_{k-2}^-1 T_{k-1}) (docs/method.md, Tracking).
+// The rotation is re-normalised through its quaternion: where tracking does not correct the
+// prediction (a map that explains nothing, tracking off), each frame composes the last two
+// predictions, and the round-off of the products then grows geometrically (R^T R - I reached 2e-3
+// after 60 frames), until the pose is no rotation at all.
 inline SE3d constant_velocity(const SE3d& prev2, const SE3d& prev1) {
-  return prev1 * (inverse(prev2) * prev1);
+  SE3d next = prev1 * (inverse(prev2) * prev1);
+  next.linear() = Quatd(next.linear()).normalized().toRotationMatrix();
+  return next;
 }
 
 }  // namespace unislam

@@ -59,6 +59,26 @@ TEST(Se3, ConstantVelocityRepeatsTheLastMotion) {
   EXPECT_LT((c.matrix() - (b * delta).matrix()).norm(), 1e-12);
 }
 
+// Predicting each pose from the two predictions before it (tracking that corrects nothing) stays
+// rigid and follows the constant motion: the k-th prediction is a delta^k.
+TEST(Se3, ConstantVelocityChainStaysARotation) {
+  Rng rng(7);
+  const SE3d a = random_pose(rng);
+  const SE3d delta = se3_exp((Eigen::Matrix<double, 6, 1>() << 0.01, -0.02, 0.005, 0.03, 0.02, -0.04).finished());
+  SE3d prev2 = a, prev1 = a * delta, want = prev1;
+  for (int k = 2; k < 300; ++k) {
+    const SE3d next = constant_velocity(prev2, prev1);
+    want = want * delta;
+    prev2 = prev1;
+    prev1 = next;
+  }
+  const Mat3d r = prev1.linear();
+  EXPECT_LT((r.transpose() * r - Mat3d::Identity()).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
+  EXPECT_LT(rotation_angle_between(prev1, want), 1e-9);
+  EXPECT_LT(translation_between(prev1, want), 1e-8);
+}
+
 TEST(Se3, MatrixWithNonFiniteEntriesIsKeptAndFlagged) {
   Mat4d m = Mat4d::Identity();
   m(0, 0) = -std::numeric_limits<double>::infinity();
