@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "core/fileutil.h"
@@ -13,6 +14,7 @@
 #include "eval/metric_files.h"
 #include "eval/traj_pipeline.h"
 #include "reports/figures.h"
+#include "reports/mask_report.h"
 #include "reports/pareto.h"
 #include "reports/svg_plot.h"
 #include "slam/system/run_stats.h"
@@ -239,20 +241,6 @@ std::string timing_plot(const FrameSeries& f) {
   return p.svg();
 }
 
-// The file in `dir` whose name ends with `suffix` and sorts last (the latest frame's), or "".
-std::string latest_file(const std::string& dir, const std::string& suffix) {
-  std::string best;
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return best;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    const std::string n = e.path().filename().string();
-    if (n.size() >= suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0 &&
-        (best.empty() || n > fs::path(best).filename().string()))
-      best = e.path().string();
-  }
-  return best;
-}
-
 // A name for a run's pictures: its position and scene, letters, digits, '-' and '_' only.
 std::string slug(size_t index, const RunRecord& r) {
   std::string s = "run" + std::to_string(index + 1) + "-" + r.scene + "-" + r.label;
@@ -265,16 +253,29 @@ std::string img(const std::string& rel, const std::string& alt) {
   return "<img src=\"" + escape(rel) + "\" alt=\"" + escape(alt) + "\">\n";
 }
 
-// The render beside the input frame (renders/compare/), copied next to the page.
-std::string render_figure(const RunRecord& r, const std::string& out_dir, const std::string& name) {
-  const std::string cmp = latest_file(r.dir + "/renders/compare", ".png");
-  if (cmp.empty()) return missing("rendered and input images: no PNG in " + r.dir + "/renders/compare");
-  const std::string rel = "figures/" + name + "_render.png";
+// renders/compare/frameNNNNNN.png (the render beside the input), or "" without a frame.
+std::string frame_file(const std::string& dir, std::optional<int> frame, const std::string& suffix) {
+  if (!frame) return "";
+  char name[32];
+  std::snprintf(name, sizeof(name), "frame%06d", *frame);
+  return dir + "/" + name + suffix;
+}
+
+// The render beside the input frame (renders/compare/) at the picture frame, copied next to
+// the page.
+std::string render_figure(const RunRecord& r, const std::string& out_dir, const std::string& name,
+                          std::optional<int> frame, const std::string& why) {
+  const std::string cmp = frame_file(r.dir + "/renders/compare", frame, ".png");
   std::error_code ec;
+  if (cmp.empty() || !fs::is_regular_file(cmp, ec))
+    return missing("rendered and input images: no " + (cmp.empty() ? "PNG" : fs::path(cmp).filename().string()) +
+                   " in " + r.dir + "/renders/compare");
+  const std::string rel = "figures/" + name + "_render.png";
   fs::copy_file(cmp, out_dir + "/" + rel, fs::copy_options::overwrite_existing, ec);
   if (ec) return missing("rendered and input images: cannot copy " + cmp + ": " + ec.message());
   return figure(img(rel, "rendered and input"),
-                "Rendered colour (left) beside the input frame (right), " + fs::path(cmp).stem().string() + ".");
+                "Rendered colour (left) beside the input frame (right), " + fs::path(cmp).stem().string() + " (" +
+                    why + ").");
 }
 
 // "; N % of the pixels are 0 ..." when the map has pixels outside the log scale.
@@ -288,11 +289,16 @@ std::string zeros_note(const LogColouredMap& c) {
   return b;
 }
 
-// An uncertainty map (renders/exr/*<suffix>) on a log colour scale with its colour bar.
-std::string map_figure(const RunRecord& r, const std::string& out_dir, const std::string& name,
-                       const std::string& suffix, const std::string& what, const std::string& unit, double unit_scale) {
-  const std::string exr = latest_file(r.dir + "/renders/exr", suffix);
-  if (exr.empty()) return missing(what + ": no *" + suffix + " in " + r.dir + "/renders/exr");
+// An uncertainty map (renders/exr/frameNNNNNN<suffix>) on a log colour scale with its colour
+// bar; `note` ends the caption.
+std::string map_figure(const RunRecord& r, const std::string& out_dir, const std::string& name, std::optional<int> frame,
+                       const std::string& suffix, const std::string& what, const std::string& unit, double unit_scale,
+                       const std::string& note = "") {
+  const std::string exr = frame_file(r.dir + "/renders/exr", frame, suffix);
+  std::error_code ec;
+  if (exr.empty() || !fs::is_regular_file(exr, ec))
+    return missing(what + ": no " + (exr.empty() ? "*" + suffix : fs::path(exr).filename().string()) + " in " + r.dir +
+                   "/renders/exr");
   auto m = read_exr(exr);
   if (!m) return missing(what + ": " + m.status().message());
   ImageF scaled = *m;
@@ -308,7 +314,7 @@ std::string map_figure(const RunRecord& r, const std::string& out_dir, const std
   return figure("<div class=\"map\">" + img(rel, what) + bar + "</div>\n",
                 what + " at " + fs::path(exr).stem().string() + ", log scale over the map's 1st-99th percentile (" +
                     svg::tick_label(c->lo) + " to " + svg::tick_label(c->hi) + (unit.empty() ? "" : " " + unit) +
-                    ")" + zeros_note(*c) + ".");
+                    ")" + zeros_note(*c) + note + ".");
 }
 
 std::string run_section(size_t index, const RunRecord& r, const std::string& out_dir) {
@@ -317,6 +323,16 @@ std::string run_section(size_t index, const RunRecord& r, const std::string& out
                   escape(r.label) + ", " + escape(r.dir) + ")</small></h2>\n";
   auto traj = aligned_trajectory(r.dir);
   auto stats = read_run_stats(r.dir + "/stats.json");
+  // A sensor-variant synthetic sequence says per frame what its depth camera sees without depth
+  // (reports/mask_report.h); other data says nothing, and an unreadable synth.json is named.
+  std::optional<FrameSurfaces> surfaces;
+  std::string surfaces_error;
+  if (stats) {
+    auto s = read_frame_surfaces(stats->dataset.root + "/synth.json");
+    if (s) surfaces = *s;
+    else surfaces_error = s.status().message();
+  }
+  const FrameSurfaces* surf = surfaces ? &*surfaces : nullptr;
   h += "<div class=\"plots\">\n";
   if (traj) {
     h += figure(trajectory_plot(*traj), "Top-down view on the two axes of most spread; ground truth dashed, the "
@@ -342,13 +358,25 @@ std::string run_section(size_t index, const RunRecord& r, const std::string& out
                 "beside the ground-truth camera speed.");
     h += figure(timing_plot(f), "Tracking and mapping time per frame, stacked (stats.json frames; the first "
                                 "frame's mapping is the map's initialisation).");
+    h += figure(masked_fraction_plot(*stats, surf),
+                "Tracking rays the pixel-uncertainty mask took out of the tracking loss, per tracked frame "
+                "(stats.json tracking.masked_fraction): " +
+                    masked_groups_sentence(masked_fraction_groups(*stats, surf)) + ". " +
+                    (surf ? "Shaded: the frames whose depth camera sees the window, glossy or glass parts, or the "
+                            "moving object (synth.json sensor.frame_surfaces)."
+                          : "No frames marked: the data records no frame surfaces (only `unislam synth --variant "
+                            "sensor` does)."));
+    if (!surfaces_error.empty()) h += missing("frames seeing the window, glass or the moving object: " + surfaces_error);
   } else {
     h += missing("per-frame plots: " + stats.status().message());
   }
   h += "</div>\n<div class=\"plots\">\n";
-  h += render_figure(r, out_dir, name);
-  h += map_figure(r, out_dir, name, "_uncertainty.exr", "Pixel uncertainty (1 - p)^2", "", 1.0);
-  h += map_figure(r, out_dir, name, "_depth_std.exr", "Depth uncertainty", "cm", 100.0);
+  // Every picture at one frame: on sensor data the one where the masks have the most to do.
+  const std::optional<int> frame = picture_frame(rendered_frames(r.dir), surf);
+  h += render_figure(r, out_dir, name, frame, frame ? picture_frame_reason(*frame, surf) : "");
+  h += map_figure(r, out_dir, name, frame, "_uncertainty.exr", "Pixel uncertainty (1 - p)^2", "", 1.0,
+                  stats && frame ? "; " + masked_fraction_caption(*stats, *frame) : "");
+  h += map_figure(r, out_dir, name, frame, "_depth_std.exr", "Depth uncertainty", "cm", 100.0);
   h += "</div>\n</section>\n";
   return h;
 }

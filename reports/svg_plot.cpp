@@ -209,6 +209,10 @@ void Plot::add_vlines(const std::vector<double>& xs, Rgb colour, const std::stri
   vlines_.push_back({xs, colour, label});
 }
 
+void Plot::add_bands(const std::vector<std::pair<double, double>>& intervals, Rgb colour, const std::string& label) {
+  bands_.push_back({intervals, colour, label});
+}
+
 void Plot::add_stacked(const std::vector<double>& xs, const std::vector<std::vector<double>>& series,
                        const std::vector<Rgb>& colours, const std::vector<std::string>& labels) {
   stacks_.push_back({xs, series, colours, labels});
@@ -249,6 +253,9 @@ Plot::Ranges Plot::ranges() const {
     take_y(p.ys);
   }
   for (const auto& v : vlines_) finite_range(v.xs, &xl, &xh);
+  for (const auto& b : bands_)
+    for (const auto& [lo, hi] : b.intervals)
+      if (std::isfinite(lo) && std::isfinite(hi) && lo <= hi) finite_range({lo, hi}, &xl, &xh);
   for (const auto& st : stacks_) {
     finite_range(st.xs, &xl, &xh);
     std::vector<double> top(st.xs.size(), 0.0);
@@ -337,10 +344,19 @@ std::string Plot::svg() const {
   struct LegendEntry {
     std::string label;
     Rgb colour;
-    int kind;  // 0 line, 1 area, 2 point, 3 marker line
+    int kind;  // 0 line, 1 area, 2 point, 3 marker line, 4 band
     bool dashed;
   };
   std::vector<LegendEntry> legend;
+  // Bands first: they are the background the data is read against.
+  for (const auto& b : bands_) {
+    for (const auto& [lo, hi] : b.intervals) {
+      if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi) continue;
+      s += "<rect x=\"" + num(X(lo)) + "\" y=\"" + num(a.top) + "\" width=\"" + num(X(hi) - X(lo)) + "\" height=\"" +
+           num(a.bottom - a.top) + "\" fill=\"" + hex(b.colour) + "\" fill-opacity=\"0.22\" stroke=\"none\"/>\n";
+    }
+    if (!b.label.empty()) legend.push_back({b.label, b.colour, 4, false});
+  }
   for (const auto& st : stacks_) {
     std::vector<double> bottom(st.xs.size(), 0.0);
     for (size_t k = 0; k < st.series.size(); ++k) {
@@ -423,9 +439,9 @@ std::string Plot::svg() const {
       const auto& e = legend[i];
       const double y = ly + 14 + 16.0 * static_cast<double>(i);
       const std::string c = hex(e.colour);
-      if (e.kind == 1) {
+      if (e.kind == 1 || e.kind == 4) {
         s += "<rect x=\"" + num(lx + 6) + "\" y=\"" + num(y - 8) + "\" width=\"18\" height=\"9\" fill=\"" + c +
-             "\"/>\n";
+             (e.kind == 4 ? "\" fill-opacity=\"0.22" : "") + "\"/>\n";
       } else if (e.kind == 2) {
         s += "<circle cx=\"" + num(lx + 15) + "\" cy=\"" + num(y - 4) + "\" r=\"4\" fill=\"" + c + "\"/>\n";
       } else {

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace unislam::svg {
@@ -68,6 +69,9 @@ class Plot {
                   double radius_px = 4);
   // Vertical lines at each x (events); one legend entry for them all.
   void add_vlines(const std::vector<double>& xs, Rgb colour, const std::string& label);
+  // Shaded x intervals [lo, hi] over the full height, behind the data (the frames a condition
+  // holds on); one legend entry for them all. Non-finite or reversed intervals are left out.
+  void add_bands(const std::vector<std::pair<double, double>>& intervals, Rgb colour, const std::string& label);
   // Stacked areas over xs: series[k] lies on top of series[0..k-1]; negative or non-finite
   // values count as 0.
   void add_stacked(const std::vector<double>& xs, const std::vector<std::vector<double>>& series,
@@ -106,6 +110,11 @@ class Plot {
     Rgb colour;
     std::string label;
   };
+  struct Bands {
+    std::vector<std::pair<double, double>> intervals;
+    Rgb colour;
+    std::string label;
+  };
   struct Stack {
     std::vector<double> xs;
     std::vector<std::vector<double>> series;
@@ -127,6 +136,7 @@ class Plot {
   std::vector<Scatter> scatters_;
   std::vector<Points> points_;
   std::vector<VLines> vlines_;
+  std::vector<Bands> bands_;
   std::vector<Stack> stacks_;
 };
 

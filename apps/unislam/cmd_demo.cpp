@@ -1,5 +1,5 @@
-// `unislam demo`: the main job on the embedded default. Synthesises small scenes (clean and
-// degraded), runs the SLAM, scores each run under the co-slam protocol with the eval library's
+// `unislam demo`: the main job on the embedded default. Synthesises small scenes (clean,
+// degraded and sensor), runs the SLAM, scores each run under the co-slam protocol with the eval library's
 // pipelines (the functions and JSON writer behind `unislam eval ... --json`, so the metrics files
 // are exactly what a user gets), and writes DIR/report.md with the tables and pictures and
 // DIR/report.html with the tables and the per-run plots (reports/html_report.h). Every argument
@@ -39,9 +39,12 @@
 #include "eval/traj_pipeline.h"
 #include "reports/figures.h"
 #include "reports/html_report.h"
+#include "reports/mask_report.h"
 #include "reports/reference.h"
 #include "reports/run_report.h"
+#include "reports/svg_plot.h"
 #include "slam/system/options.h"
+#include "slam/system/run_stats.h"
 #include "slam/system/slam_system.h"
 
 namespace unislam::app {
@@ -94,33 +97,32 @@ bool eval_to_file(const std::string& what, const EvalJson& evaluate, const std::
   return false;
 }
 
-std::string latest_render(const std::string& dir) {
-  std::string best;
-  std::error_code ec;
-  if (!fs::exists(dir, ec)) return best;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string n = e.path().string();
-    if (n > best) best = n;
-  }
-  return best;
+// The demo's sequences: `unislam synth --variant clean|degraded|sensor`.
+enum class VariantKind { kClean, kDegraded, kSensor };
+constexpr VariantKind kVariants[] = {VariantKind::kClean, VariantKind::kDegraded, VariantKind::kSensor};
+
+// synth.json's "variant" of the data `so` makes.
+std::string variant_name(const synth::SequenceOptions& so) {
+  return so.sensor ? "sensor" : so.degraded ? "degraded" : "clean";
 }
 
 // The synthesis options of one variant (every option that shapes the data).
-synth::SequenceOptions sequence_options(const DemoArgs& a, int w, int h, bool degraded) {
+synth::SequenceOptions sequence_options(const DemoArgs& a, int w, int h, VariantKind kind) {
   synth::SequenceOptions so;
   so.scene = a.scene;
   so.frames = a.frames;
   so.width = w;
   so.height = h;
   so.seed = a.seed;
-  so.degraded = degraded;
+  so.degraded = kind != VariantKind::kClean;  // the sensor variant is the degraded one plus its effects
+  so.sensor = kind == VariantKind::kSensor;
   return so;
 }
 
 // The cache folder of a variant's data: named by every option that shapes it, so a demo with
 // another --scene, --size, --frames or --seed never reuses it.
 std::string data_folder(const std::string& out, const synth::SequenceOptions& so) {
-  return out + "/data/" + so.scene + "-" + (so.degraded ? "degraded" : "clean") + "-" + std::to_string(so.width) +
+  return out + "/data/" + so.scene + "-" + variant_name(so) + "-" + std::to_string(so.width) +
          "x" + std::to_string(so.height) + "-" + std::to_string(so.frames) + "f-seed" + std::to_string(so.seed);
 }
 
@@ -133,7 +135,7 @@ bool cached_sequence_matches(const std::string& dir, const synth::SequenceOption
     const auto j = nlohmann::json::parse(*text);
     return j.at("scene") == so.scene && j.at("seed") == so.seed && j.at("frames") == so.frames &&
            j.at("width") == so.width && j.at("height") == so.height &&
-           j.at("variant") == (so.degraded ? "degraded" : "clean");
+           j.at("variant") == variant_name(so);
   } catch (const std::exception&) {
     return false;
   }
@@ -151,8 +153,8 @@ void check_demo_args(const DemoArgs& a, int* w, int* h) {
                      std::to_string(a.render_every));
   if (a.depth_views == 0)
     throw InputError("--depth-views must be > 0 (or negative for the protocol's count), got 0");
-  for (bool degraded : {false, true}) {
-    const Status s = sequence_options(a, *w, *h, degraded).Check();
+  for (VariantKind kind : kVariants) {
+    const Status s = sequence_options(a, *w, *h, kind).Check();
     if (!s) throw InputError("--scene/--frames/--size: " + s.message());
   }
   // The SLAM options as the runs will build them (the synthetic family), so a bad --preset or
@@ -171,14 +173,16 @@ int demo_command(const DemoArgs& a) {
   const std::string log_path = a.out + "/eval.log";
   struct Variant {
     std::string name;
-    bool degraded;
+    VariantKind kind;
   };
-  const std::vector<Variant> variants = {{a.scene + "-clean", false}, {a.scene + "-degraded", true}};
+  std::vector<Variant> variants;
+  for (VariantKind kind : kVariants)
+    variants.push_back({a.scene + "-" + variant_name(sequence_options(a, w, h, kind)), kind});
   std::vector<RunRecord> records;
   std::vector<std::string> failed;  // the steps that failed; any makes the demo exit 1
   std::string figures_md;
   for (const auto& v : variants) {
-    const synth::SequenceOptions so = sequence_options(a, w, h, v.degraded);
+    const synth::SequenceOptions so = sequence_options(a, w, h, v.kind);
     const std::string data = data_folder(a.out, so);
     const std::string run = a.out + "/runs/" + v.name;
     // 1. Synthesise, unless the folder already holds this very sequence.
@@ -269,21 +273,30 @@ int demo_command(const DemoArgs& a) {
     records.push_back(value_or_throw(read_run_dir(run)));
     records.back().scene = v.name;
 
-    // 4. Pictures: rendered beside ground truth, uncertainty, top-down trajectory.
+    // 4. Pictures: rendered beside ground truth, uncertainty, top-down trajectory, all at one
+    // frame: on the sensor sequence the rendered frame whose depth camera sees most of what the
+    // masks are for (reports/mask_report.h picture_frame, as report.html picks it).
     const std::string fig = a.out + "/figures";
     ok_or_throw(ensure_dir(fig));
     figures_md += "### " + v.name + "\n\n";
-    const std::string cmp = latest_render(run + "/renders/compare");
-    if (!cmp.empty()) {
-      fs::copy_file(cmp, fig + "/" + v.name + "_render.png", fs::copy_options::overwrite_existing);
-      figures_md += "Rendered colour (left) beside the input frame (right), " + fs::path(cmp).stem().string() +
-                    ":\n\n![render](figures/" + v.name + "_render.png)\n\n";
-    }
-    std::string unc_exr, std_exr;
-    for (const auto& e : fs::directory_iterator(run + "/renders/exr")) {
-      const std::string n = e.path().string();
-      if (n.find("_uncertainty.exr") != std::string::npos && n > unc_exr) unc_exr = n;
-      if (n.find("_depth_std.exr") != std::string::npos && n > std_exr) std_exr = n;
+    auto surfaces = read_frame_surfaces(data + "/synth.json");
+    if (!surfaces) failed.push_back("frame surfaces of " + v.name + ": " + surfaces.status().message());
+    const FrameSurfaces* surf = surfaces && surfaces->has_value() ? &**surfaces : nullptr;
+    auto stats = read_run_stats(run + "/stats.json");
+    if (!stats) failed.push_back("masked fractions of " + v.name + ": " + stats.status().message());
+    const std::optional<int> frame = picture_frame(rendered_frames(run), surf);
+    std::string cmp, unc_exr, std_exr;
+    if (frame) {
+      char stem[32];
+      std::snprintf(stem, sizeof(stem), "frame%06d", *frame);
+      cmp = run + "/renders/compare/" + stem + ".png";
+      unc_exr = run + "/renders/exr/" + stem + "_uncertainty.exr";
+      std_exr = run + "/renders/exr/" + stem + "_depth_std.exr";
+      std::error_code ec;
+      fs::copy_file(cmp, fig + "/" + v.name + "_render.png", fs::copy_options::overwrite_existing, ec);
+      if (ec) failed.push_back("render figure of " + v.name + ": cannot copy " + cmp + ": " + ec.message());
+      else figures_md += "Rendered colour (left) beside the input frame (right), " + std::string(stem) + " (" +
+                    picture_frame_reason(*frame, surf) + "):\n\n![render](figures/" + v.name + "_render.png)\n\n";
     }
     // Both maps on a log scale over their own range (reports/figures.h colorize_log): a fixed
     // range shows a converged map as one colour.
@@ -313,7 +326,8 @@ int demo_command(const DemoArgs& a) {
                     what + "](figures/" + v.name + png + ")\n\n";
     };
     log_map(unc_exr, "_uncertainty.png", "uncertainty", 1.0, "",
-            "Pixel uncertainty (1 - p)^2 at the same frame (the confidence mask drops pixels above 1e-2)");
+            "Pixel uncertainty (1 - p)^2 at the same frame (the confidence mask drops pixels above 1e-2" +
+                (stats && frame ? "; " + masked_fraction_caption(*stats, *frame) : std::string()) + ")");
     log_map(std_exr, "_depth_uncertainty.png", "depth uncertainty", 100.0, " cm",
             "Depth uncertainty sqrt(sum w (d - t)^2) (supp. eq.) rendered from the model alone");
     auto gt = read_trajectory(data + "/traj.txt", TrajectoryFormat::kReplica);
@@ -327,6 +341,23 @@ int demo_command(const DemoArgs& a) {
       ok_or_throw(write_rgb8(fig + "/" + v.name + "_trajectory.png", plot_trajectories_topdown(gp, ep, 480, 480)));
       figures_md += "Camera path seen from above (ground truth green, estimate red, before alignment):\n\n"
                     "![trajectory](figures/" + v.name + "_trajectory.png)\n\n";
+    }
+    // The masked fraction over frames: the plot of report.html as a file, and its groups.
+    if (stats) {
+      const std::string svg_name = v.name + "_masked_fraction.svg";
+      ok_or_throw(write_file_atomic(fig + "/" + svg_name, masked_fraction_plot(*stats, surf)));
+      figures_md += "Tracking rays the pixel-uncertainty mask took out of the tracking loss, per tracked frame "
+                    "(stats.json `tracking.masked_fraction`)" +
+                    std::string(surf ? "; shaded where the depth camera sees the window, glossy or glass parts or "
+                                       "the moving object (synth.json `sensor.frame_surfaces`)"
+                                     : "") +
+                    ":\n\n![masked fraction](figures/" + svg_name + ")\n\n"
+                    "| frames that | frames | median masked [%] | largest [%] |\n|---|---:|---:|---:|\n";
+      for (const MaskedGroup& g : masked_fraction_groups(*stats, surf))
+        figures_md += "| " + g.frames_that + " | " + std::to_string(g.frames) + " | " +
+                      (g.frames ? svg::tick_label(100 * g.median) : "-") + " | " +
+                      (g.frames ? svg::tick_label(100 * g.max) : "-") + " |\n";
+      figures_md += "\n";
     }
   }
 
@@ -344,9 +375,12 @@ int demo_command(const DemoArgs& a) {
   md += "Data: the synthetic scene `" + a.scene + "` rendered by `unislam synth` at " + a.size + ", " +
         std::to_string(a.frames) + " frames, seed " + std::to_string(a.seed) +
         "; `-degraded` adds a fast-motion burst, motion blur, depth noise 0.0012 z^2, holes, an invalid border "
-        "and dropout. Trajectories are scored after SE(3) alignment; meshes under the co-slam protocol with "
-        "ground-truth poses for culling; rendering on every " + std::to_string(a.render_every) +
-        "th frame from the model alone. Depth L1 renders the culled meshes from random virtual views, "
+        "and dropout; `-sensor` adds to those what real RGB-D sensors do (dark and glossy parts and a window onto a "
+        "far backdrop with colour but no depth, range and incidence limits, flying pixels, a person-sized moving "
+        "cylinder, exposure and white-balance drift, colour taken 10 ms after depth; docs/synth.md), and its "
+        "pictures are taken at the rendered frame that sees most of them. Trajectories are scored after SE(3) "
+        "alignment; meshes under the co-slam protocol with ground-truth poses for culling; rendering on every " +
+        std::to_string(a.render_every) + "th frame from the model alone. Depth L1 renders the culled meshes from random virtual views, "
         "so on a short sequence it mostly measures where the two meshes' unobserved holes differ, not the "
         "surface error (docs/evaluation.md). Raw metrics: `runs/*/metrics/*.json`; the same tables as LaTeX, CSV and "
         "JSON: `tables.tex`, `tables.csv`, `tables.json`; with per-run plots (trajectory coloured by ATE, ATE, "
@@ -369,7 +403,7 @@ int demo_command(const DemoArgs& a) {
   html.intro.push_back("Generated " + std::string(when) + " by `unislam demo --preset " + a.preset + "` (unislam " +
                        UNISLAM_VERSION + "): the synthetic scene `" + a.scene + "` at " + a.size + ", " +
                        std::to_string(a.frames) + " frames, seed " + std::to_string(a.seed) +
-                       ", clean and degraded. report.md holds the same tables with notes on the protocol.");
+                       ", clean, degraded and sensor. report.md holds the same tables with notes on the protocol.");
   ok_or_throw(write_html_report(records, tables, a.out, html));
   std::printf("%s\n%s\n", (a.out + "/report.md").c_str(), (a.out + "/report.html").c_str());
   if (!failed.empty()) {

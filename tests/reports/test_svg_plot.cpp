@@ -130,6 +130,33 @@ TEST(SvgPlot, StackedAreasAddUp) {
   EXPECT_NE(s.find(">mapping</text>"), std::string::npos);
 }
 
+// A band spans its interval over the area's full height, drawn before (behind) the data line;
+// a reversed or non-finite interval draws nothing, and the legend names the bands once.
+TEST(SvgPlot, BandsSpanTheirIntervalBehindTheData) {
+  svg::Plot p(300, 200);
+  p.set_x_range(0, 10);
+  p.set_y_range(0, 1);
+  p.add_line({0, 10}, {0.5, 0.5}, {0, 0, 255}, "data");
+  const double nan = std::nan("");
+  p.add_bands({{2, 4}, {7, 6}, {nan, 3}, {8, 9}}, {255, 0, 0}, "window in view");
+  const svg::Area a = p.area();
+  const std::string s = p.svg();
+  EXPECT_EQ(xml_problem(s), "");
+  const auto band = [&](double lo, double hi) {
+    return "<rect x=\"" + fmt2(p.px_x(lo)) + "\" y=\"" + fmt2(a.top) + "\" width=\"" + fmt2(p.px_x(hi) - p.px_x(lo)) +
+           "\" height=\"" + fmt2(a.bottom - a.top) + "\" fill=\"#ff0000\" fill-opacity=\"0.22\"";
+  };
+  const size_t first = s.find(band(2, 4)), second = s.find(band(8, 9));
+  ASSERT_NE(first, std::string::npos) << s;
+  ASSERT_NE(second, std::string::npos) << s;
+  EXPECT_LT(second, s.find("<polyline"));
+  // Two bands and the legend's swatch: the skipped intervals drew nothing.
+  size_t n = 0;
+  for (size_t i = 0; (i = s.find("fill=\"#ff0000\" fill-opacity=\"0.22\"", i)) != std::string::npos; ++i) ++n;
+  EXPECT_EQ(n, 3u);
+  EXPECT_NE(s.find(">window in view</text>"), std::string::npos);
+}
+
 TEST(SvgPlot, ScatterColoursFollowTheScaleAndAddAColourBar) {
   svg::Plot p(400, 300);
   p.add_scatter({0, 1}, {0, 1}, {0.0, 10.0}, svg::ColourScale{0, 10, false}, "ATE [cm]");
