@@ -92,9 +92,10 @@ std::vector<int> rendered_frames(const std::string& run_dir) {
 std::optional<int> picture_frame(const std::vector<int>& rendered, const FrameSurfaces* surfaces) {
   if (rendered.empty()) return std::nullopt;
   if (!surfaces) return rendered.back();
+  // Shares carry 4 decimals: totals that differ by rounding in their sums are a tie.
   int best = rendered.front();
   for (int k : rendered)
-    if (surfaces->total(static_cast<size_t>(k)) >= surfaces->total(static_cast<size_t>(best))) best = k;
+    if (surfaces->total(static_cast<size_t>(k)) >= surfaces->total(static_cast<size_t>(best)) - 1e-9) best = k;
   return best;
 }
 

@@ -35,7 +35,7 @@ Result<std::optional<FrameSurfaces>> read_frame_surfaces(const std::string& path
 std::vector<int> rendered_frames(const std::string& run_dir);
 
 // The frame whose pictures a report shows: with surfaces, the rendered frame with the largest
-// total share (the most pixels the masks are there for; ties go to the later frame), otherwise
+// total share (the most pixels the masks are there for; ties, within 1e-9, go to the later frame), otherwise
 // the last rendered frame. nullopt when nothing was rendered.
 std::optional<int> picture_frame(const std::vector<int>& rendered, const FrameSurfaces* surfaces);
 

@@ -350,12 +350,14 @@ std::string Plot::svg() const {
   std::vector<LegendEntry> legend;
   // Bands first: they are the background the data is read against.
   for (const auto& b : bands_) {
+    bool drawn = false;
     for (const auto& [lo, hi] : b.intervals) {
       if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi) continue;
+      drawn = true;
       s += "<rect x=\"" + num(X(lo)) + "\" y=\"" + num(a.top) + "\" width=\"" + num(X(hi) - X(lo)) + "\" height=\"" +
            num(a.bottom - a.top) + "\" fill=\"" + hex(b.colour) + "\" fill-opacity=\"0.22\" stroke=\"none\"/>\n";
     }
-    if (!b.label.empty()) legend.push_back({b.label, b.colour, 4, false});
+    if (drawn && !b.label.empty()) legend.push_back({b.label, b.colour, 4, false});
   }
   for (const auto& st : stacks_) {
     std::vector<double> bottom(st.xs.size(), 0.0);

@@ -70,7 +70,8 @@ class Plot {
   // Vertical lines at each x (events); one legend entry for them all.
   void add_vlines(const std::vector<double>& xs, Rgb colour, const std::string& label);
   // Shaded x intervals [lo, hi] over the full height, behind the data (the frames a condition
-  // holds on); one legend entry for them all. Non-finite or reversed intervals are left out.
+  // holds on); one legend entry for them all, none when no interval is drawn. Non-finite or
+  // reversed intervals are left out.
   void add_bands(const std::vector<std::pair<double, double>>& intervals, Rgb colour, const std::string& label);
   // Stacked areas over xs: series[k] lies on top of series[0..k-1]; negative or non-finite
   // values count as 0.

@@ -45,7 +45,7 @@ class HtmlReport : public ::testing::Test {
       FrameStats f;
       f.frame = static_cast<uint64_t>(i);
       f.uncertainty = std::pow(10.0, -1.0 - i);
-      if (i > 0) f.tracking = TrackingStats{10, "", 1.0, 0.5, 20.0 + i, 100, 0, 0.0};
+      if (i > 0) f.tracking = TrackingStats{10, "", 1.0, 0.5, 20.0 + i, 100, 0, 0.01 * i};
       std::vector<MappingEvent> ev;
       MappingEvent e;
       e.ms = 30;
@@ -78,18 +78,25 @@ class HtmlReport : public ::testing::Test {
     EXPECT_TRUE(r.ok()) << r.status().message();
     ate_errors_ = r->evaluation.ate_errors_m;
     EXPECT_TRUE(eval::write_result_json(dir + "/metrics/traj.json", eval::to_json(*r)).ok());
-    ImageU8 cmp(8, 4, 3, 100);
+    write_renders(dir, 4, 100);
+    return dir;
+  }
+  // The renders of `frame` under the names the run writes (frameNNNNNN), the compare picture
+  // filled with `grey`.
+  static void write_renders(const std::string& dir, int frame, uint8_t grey) {
+    char stem[32];
+    std::snprintf(stem, sizeof(stem), "frame%06d", frame);
+    ImageU8 cmp(8, 4, 3, grey);
     EXPECT_TRUE(ensure_dir(dir + "/renders/compare").ok());
-    EXPECT_TRUE(write_rgb8(dir + "/renders/compare/000004.png", cmp).ok());
+    EXPECT_TRUE(write_rgb8(dir + "/renders/compare/" + stem + ".png", cmp).ok());
     EXPECT_TRUE(ensure_dir(dir + "/renders/exr").ok());
     ImageF unc(4, 4, 1), dstd(4, 4, 1);
     for (int p = 0; p < 16; ++p) {
       unc.data[p] = static_cast<float>(std::pow(10.0, -8.0 + p * 0.4));
       dstd.data[p] = 0.001f * static_cast<float>(p + 1);
     }
-    EXPECT_TRUE(write_exr(dir + "/renders/exr/000004_uncertainty.exr", unc).ok());
-    EXPECT_TRUE(write_exr(dir + "/renders/exr/000004_depth_std.exr", dstd).ok());
-    return dir;
+    EXPECT_TRUE(write_exr(dir + "/renders/exr/" + stem + "_uncertainty.exr", unc).ok());
+    EXPECT_TRUE(write_exr(dir + "/renders/exr/" + stem + "_depth_std.exr", dstd).ok());
   }
   static constexpr int kFrames = 6;
   const test::TempDir tmp_;
@@ -110,16 +117,24 @@ TEST_F(HtmlReport, HoldsEveryTableAndEachPlot) {
   EXPECT_EQ(h.rfind("<!DOCTYPE html>", 0), 0u);
   EXPECT_NE(h.find("<title>test &amp; report</title>"), std::string::npos);
   for (const auto& t : tables) EXPECT_NE(h.find("<table id=\"table-" + t.id() + "\">"), std::string::npos) << t.id();
-  // Full run: trajectory, ATE, uncertainty, speed, timing, two map colour bars; bare run:
-  // uncertainty and timing (it has stats.json only).
-  EXPECT_EQ(count(h, "<svg "), 7u + 2u);
+  // Full run: trajectory, ATE, uncertainty, speed, timing, masked fraction, two map colour bars;
+  // bare run: uncertainty, timing and masked fraction (it has stats.json only).
+  EXPECT_EQ(count(h, "<svg "), 8u + 3u);
   for (const char* title : {"Trajectory, top-down", "ATE over frames", "Image uncertainty and mapping events",
-                            "Camera speed (ground truth)", "Time per frame"})
-    EXPECT_EQ(count(h, std::string(">") + title), std::string(title) == "Time per frame" ||
-                                                          std::string(title) == "Image uncertainty and mapping events"
-                                                      ? 2u
-                                                      : 1u)
+                            "Camera speed (ground truth)", "Time per frame",
+                            "Tracking rays masked by the pixel uncertainty"}) {
+    const std::string t = title;
+    EXPECT_EQ(count(h, ">" + t), t == "Time per frame" || t == "Image uncertainty and mapping events" ||
+                                         t == "Tracking rays masked by the pixel uncertainty"
+                                     ? 2u
+                                     : 1u)
         << title;
+  }
+  // Neither run's data is a sensor-variant sequence: no frames marked, said so; the picture is
+  // the last rendered frame's, its caption with that frame's masked fraction (0.01 x 4).
+  EXPECT_EQ(count(h, "No frames marked: the data records no frame surfaces"), 2u);
+  EXPECT_NE(h.find("frame000004 (frame 4, the last rendered frame)"), std::string::npos);
+  EXPECT_NE(h.find("the tracking of frame 4 masked 4 % of its tracking rays"), std::string::npos);
   for (const char* legend : {">local BA</text>", ">LLCO</text>", ">global BA</text>", ">tracking</text>",
                              ">mapping</text>", ">ground truth</text>"})
     EXPECT_NE(h.find(legend), std::string::npos) << legend;
@@ -146,6 +161,56 @@ TEST_F(HtmlReport, HoldsEveryTableAndEachPlot) {
   // The label is escaped wherever it appears.
   EXPECT_EQ(h.find("fast <b>"), std::string::npos);
   EXPECT_NE(h.find("fast &lt;b&gt;"), std::string::npos);
+}
+
+// A run on sensor-variant data (its stats.json's dataset root holds synth.json with frame
+// surfaces): the pictures are the rendered frame with the largest total share (frame 2 of the
+// rendered 0, 2, 4; frame 3 has more but was not rendered), the caption gives its masked
+// fraction, and the masked-fraction plot shades the frames that see the window and the mover.
+// A malformed synth.json is named, and the pictures fall back to the last rendered frame.
+TEST_F(HtmlReport, SensorDataPicksThePictureFrameAndMarksTheFrames) {
+  const std::string dir = make_run("sensor", "fast", true);
+  write_renders(dir, 0, 10);
+  write_renders(dir, 2, 50);
+  const std::string data = root_ + "/data-sensor";
+  auto stats = read_run_stats(dir + "/stats.json");
+  ASSERT_TRUE(stats.ok());
+  stats->dataset.root = data;
+  ASSERT_TRUE(write_run_stats(dir + "/stats.json", *stats).ok());
+  ASSERT_TRUE(ensure_dir(data).ok());
+  ASSERT_TRUE(write_file_atomic(data + "/synth.json", R"({"variant": "sensor", "sensor": {"frame_surfaces": {
+      "dark": [0.1, 0, 0.05, 0, 0.1, 0], "glossy": [0, 0, 0, 0, 0, 0],
+      "backdrop": [0, 0.2, 0.2, 0, 0, 0], "mover": [0, 0, 0, 0.3, 0.05, 0.3]}}})")
+                  .ok());
+  std::vector<RunRecord> runs = {read_run_dir(dir).value()};
+  runs[0].scene = "sensor";
+  const std::string out = root_ + "/out";
+  auto h = html_report(runs, build_report_tables(runs), out, {});
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  auto picture = read_rgb8(out + "/figures/run1-sensor-fast_render.png");
+  ASSERT_TRUE(picture.ok());
+  EXPECT_EQ(picture->at(0, 0, 0), 50);  // frame 2's compare picture
+  EXPECT_NE(h->find("frame000002 (frame 2, of the rendered frames the one with the largest share (25 %) of depth "
+                    "pixels on dark, glossy, backdrop and moving surfaces"),
+            std::string::npos);
+  EXPECT_NE(h->find("Pixel uncertainty (1 - p)^2 at frame000002_uncertainty"), std::string::npos);
+  EXPECT_NE(h->find("the tracking of frame 2 masked 2 % of its tracking rays (stats.json tracking.masked_fraction)"),
+            std::string::npos);
+  EXPECT_NE(h->find("Depth uncertainty at frame000002_depth_std"), std::string::npos);
+  // Bands for frames 1-2 (window) and 3-5 (mover), each with its legend swatch.
+  EXPECT_EQ(count(*h, "fill-opacity=\"0.22\""), 4u);
+  EXPECT_NE(h->find(">sees the window</text>"), std::string::npos);
+  EXPECT_NE(h->find(">sees the moving object</text>"), std::string::npos);
+  EXPECT_NE(h->find("median 1.5 % (largest 2 %) over the 2 frames that see the window"), std::string::npos);
+
+  ASSERT_TRUE(write_file_atomic(data + "/synth.json", R"({"sensor": {"frame_surfaces": {"dark": 1}}})").ok());
+  auto bad = html_report(runs, build_report_tables(runs), out, {});
+  ASSERT_TRUE(bad.ok());
+  EXPECT_NE(bad->find("Not shown: frames seeing the window, glass or the moving object: " + data +
+                      "/synth.json: key &#39;sensor.frame_surfaces.dark&#39;: expected an array of shares in [0, 1], "
+                      "one per frame"),
+            std::string::npos);
+  EXPECT_NE(bad->find("frame000004 (frame 4, the last rendered frame)"), std::string::npos);
 }
 
 TEST_F(HtmlReport, PerFrameAteIsTheTrajectoryEvaluations) {
