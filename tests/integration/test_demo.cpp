@@ -1,12 +1,19 @@
 // `unislam demo` end to end on tiny data: its cached data is keyed by the options that shape it
 // (another --frames makes another dataset; the same options reuse it), each demo reruns the SLAM
 // into its run folders, and a step that fails (here the mesh evaluation, with mesh.write=false)
-// still leaves the report and makes the demo exit 1, listing the failed steps.
+// still leaves the report and makes the demo exit 1, listing the failed steps. The third
+// sequence, the sensor variant, has its pictures at the rendered frame with the largest share of
+// dark, glossy, backdrop and mover pixels (recomputed here from its synth.json), the caption
+// gives that frame's masked fraction as its stats.json records it, and the masked-fraction plot
+// has one point per tracked frame and a band per run of frames that see the window, glass or the
+// moving object.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <regex>
 
 #include "tests/support/run_tool.h"
 
@@ -23,9 +30,10 @@ using test::run_unislam;
 using test::TempDir;
 using test::ToolRun;
 
-const std::string kDemo =
-    " --size 64x48 --render-every 4 --depth-views 4 --set mesh.voxel_m=0.05 --set system.threads=2 "
+const std::string kDemoSizes =
+    " --size 64x48 --depth-views 4 --set mesh.voxel_m=0.05 --set system.threads=2 "
     "--set field.log2_table_geometry=12 --set field.log2_table_appearance=12 ";
+const std::string kDemo = kDemoSizes + "--render-every 4 ";
 
 size_t lines(const std::string& path) {
   const std::string t = read_text_file(path);
@@ -40,6 +48,8 @@ TEST(Demo, DataIsKeyedByItsOptionsAndAFailedStepExitsOne) {
   const std::string clean8 = out + "/data/room-clean-64x48-8f-seed0";
   EXPECT_EQ(lines(clean8 + "/traj.txt"), 8u);
   EXPECT_TRUE(fs::exists(out + "/data/room-degraded-64x48-8f-seed0/synth.json"));
+  EXPECT_EQ(nlohmann::json::parse(read_text_file(out + "/data/room-sensor-64x48-8f-seed0/synth.json")).at("variant"),
+            "sensor");
   EXPECT_EQ(read_text_file(out + "/eval.log"), "");
   EXPECT_TRUE(fs::exists(out + "/runs/room-clean/metrics/mesh.json"));
 
@@ -54,10 +64,11 @@ TEST(Demo, DataIsKeyedByItsOptionsAndAFailedStepExitsOne) {
   EXPECT_EQ(lines(out + "/runs/room-clean/traj.txt"), 9u);
   // The mesh steps failed: listed, logged, the report written all the same; no stale mesh or
   // mesh metrics of the first demo are left in the rerun folders.
-  EXPECT_TRUE(Contains(second.err, "unislam: error: 2 step(s) of the demo failed (details in " + out +
+  EXPECT_TRUE(Contains(second.err, "unislam: error: 3 step(s) of the demo failed (details in " + out +
                                        "/eval.log):\n  eval mesh of " + out +
                                        "/runs/room-clean: no mesh.ply (the reconstructed mesh is empty)\n  eval mesh of " +
-                                       out + "/runs/room-degraded: no mesh.ply (the reconstructed mesh is empty)\n"));
+                                       out + "/runs/room-degraded: no mesh.ply (the reconstructed mesh is empty)\n  eval mesh of " +
+                                       out + "/runs/room-sensor: no mesh.ply (the reconstructed mesh is empty)\n"));
   EXPECT_TRUE(Contains(read_text_file(out + "/eval.log"), "unislam: error: eval mesh of " + out + "/runs/room-clean"));
   EXPECT_TRUE(fs::exists(out + "/report.md"));
   EXPECT_FALSE(fs::exists(out + "/runs/room-clean/mesh.ply"));
@@ -69,6 +80,110 @@ TEST(Demo, DataIsKeyedByItsOptionsAndAFailedStepExitsOne) {
   EXPECT_TRUE(Contains(third.err, "demo: reusing " + clean8));
   EXPECT_FALSE(Contains(third.err, "demo: synthesising"));
   EXPECT_EQ(lines(out + "/runs/room-clean/traj.txt"), 8u);
+}
+
+// The text of `md` from the line "### name" up to the next heading of that level or above.
+std::string md_section(const std::string& md, const std::string& name) {
+  const size_t b = md.find("### " + name + "\n");
+  if (b == std::string::npos) return "";
+  const size_t e = md.find("\n## ", b);
+  const size_t f = md.find("\n### ", b + 1);
+  return md.substr(b, std::min(e, f) - b);
+}
+
+size_t count(const std::string& s, const std::string& what) {
+  size_t n = 0;
+  for (size_t i = 0; (i = s.find(what, i)) != std::string::npos; i += what.size()) ++n;
+  return n;
+}
+
+TEST(Demo, SensorSequencePicturesAreAtTheFrameTheMasksAreFor) {
+  TempDir dir;
+  const std::string out = dir.file("demo");
+  // Frames 0, 3 and 6 rendered: in room's first 8 frames the moving object is seen in frames
+  // 2-4, so the choice is neither the first nor the last rendered frame.
+  const int frames = 8, every = 3;
+  const ToolRun r = run_unislam("demo --out " + out + " --frames " + std::to_string(frames) + " --render-every " +
+                                std::to_string(every) + kDemoSizes);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const std::string md = read_text_file(out + "/report.md");
+  // The third sequence is in the tables and has its pictures.
+  EXPECT_TRUE(Contains(md, "| | room-clean ↓ | room-degraded ↓ | room-sensor ↓ | Avg. ↓ |"));
+  const std::string section = md_section(md, "room-sensor");
+  ASSERT_FALSE(section.empty()) << md;
+
+  // The picture frame, recomputed from synth.json: the largest total share among the rendered
+  // frames, ties to the later one.
+  const nlohmann::json synth =
+      nlohmann::json::parse(read_text_file(out + "/data/room-sensor-64x48-8f-seed0/synth.json"));
+  const nlohmann::json& surfaces = synth.at("sensor").at("frame_surfaces");
+  auto share = [&](int k) {
+    double t = 0;
+    for (const char* n : {"dark", "glossy", "backdrop", "mover"}) t += surfaces.at(n).at(k).get<double>();
+    return t;
+  };
+  int expected = 0;
+  for (int k = 0; k < frames; k += every)
+    if (share(k) >= share(expected) - 1e-9) expected = k;
+  ASSERT_GT(share(expected), share(0) + 0.01) << "the test's data should have a frame that sees the mover";
+  ASSERT_NE(expected, 6);
+  char stem[32];
+  std::snprintf(stem, sizeof(stem), "frame%06d", expected);
+  const std::string frame = std::to_string(expected);
+  EXPECT_TRUE(Contains(section, std::string(stem) + " (frame " + frame +
+                                    ", of the rendered frames the one with the largest share ("))
+      << section;
+  // The picture is that frame's render beside its input, byte for byte.
+  EXPECT_EQ(read_text_file(out + "/figures/room-sensor_render.png"),
+            read_text_file(out + "/runs/room-sensor/renders/compare/" + stem + ".png"));
+
+  // The caption's masked fraction (md and html) is stats.json's for that frame.
+  const nlohmann::json stats = nlohmann::json::parse(read_text_file(out + "/runs/room-sensor/stats.json"));
+  double recorded = -1;
+  size_t tracked = 0;
+  for (const auto& f : stats.at("frames")) {
+    if (!f.contains("tracking")) continue;
+    ++tracked;
+    if (f.at("frame") == expected) recorded = f.at("tracking").at("masked_fraction").get<double>();
+  }
+  ASSERT_GE(recorded, 0) << "frame " << expected << " has no tracking record";
+  EXPECT_EQ(tracked, static_cast<size_t>(frames - 1));  // every frame but the first
+  const std::regex caption("the tracking of frame " + frame + " masked ([0-9.e+-]+) % of its tracking rays");
+  const std::string html = read_text_file(out + "/report.html");
+  for (const std::string* text : {&section, &html}) {
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(*text, m, caption)) << *text;
+    EXPECT_NEAR(std::stod(m[1]), 100 * recorded, 5e-4 * 100 * recorded + 1e-12);
+  }
+  EXPECT_TRUE(Contains(html, "Pixel uncertainty (1 - p)^2 at " + std::string(stem) + "_uncertainty"));
+
+  // The masked-fraction plot: one point per tracked frame, a band per run of frames that see
+  // the window, glossy parts or the mover (with one legend swatch per kind seen), in the md's
+  // SVG file and on the page (one plot per sequence there).
+  int bands = 0;
+  for (const char* n : {"backdrop", "glossy", "mover"}) {
+    int runs = 0;
+    for (int k = 0; k < frames; ++k)
+      if (surfaces.at(n).at(k).get<double>() > 0 && (k == 0 || surfaces.at(n).at(k - 1).get<double>() == 0)) ++runs;
+    bands += runs + (runs > 0 ? 1 : 0);
+  }
+  EXPECT_GT(bands, 0);
+  const std::string svg = read_text_file(out + "/figures/room-sensor_masked_fraction.svg");
+  EXPECT_TRUE(Contains(section, "![masked fraction](figures/room-sensor_masked_fraction.svg)"));
+  EXPECT_TRUE(Contains(svg, ">Tracking rays masked by the pixel uncertainty</text>"));
+  EXPECT_EQ(count(svg, "r=\"2.00\""), tracked);
+  EXPECT_EQ(count(svg, "fill-opacity=\"0.22\""), static_cast<size_t>(bands));
+  EXPECT_EQ(count(read_text_file(out + "/figures/room-clean_masked_fraction.svg"), "fill-opacity=\"0.22\""), 0u);
+  EXPECT_EQ(count(html, ">Tracking rays masked by the pixel uncertainty</text>"), 3u);
+  // The page's plot of the sensor run (the third) is the same: as many points and bands.
+  size_t title = 0;
+  for (int i = 0; i < 3 && title != std::string::npos; ++i)
+    title = html.find(">Tracking rays masked by the pixel uncertainty</text>", i == 0 ? 0 : title + 1);
+  ASSERT_NE(title, std::string::npos);
+  const size_t begin = html.rfind("<svg ", title), end = html.find("</svg>", title);
+  const std::string page_svg = html.substr(begin, end - begin);
+  EXPECT_EQ(count(page_svg, "r=\"2.00\""), tracked);
+  EXPECT_EQ(count(page_svg, "fill-opacity=\"0.22\""), static_cast<size_t>(bands));
 }
 
 }  // namespace
