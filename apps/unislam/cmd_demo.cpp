@@ -422,6 +422,19 @@ CommandRegistrar reg({"demo",
                             "demo",
                             "the main job: synthesise, run, evaluate (co-slam protocol) and write report.md and "
                             "report.html");
+                        sub->footer(
+                            "Three sequences of --scene, each --frames long: SCENE-clean, SCENE-degraded (fast-motion\n"
+                            "burst, blur, depth noise, holes, dropout) and SCENE-sensor (`unislam synth --variant\n"
+                            "sensor`: also dark and glossy parts and a window onto a far backdrop with colour but no\n"
+                            "depth, flying pixels, a moving cylinder, exposure drift; docs/synth.md). Each is cached in\n"
+                            "OUT/data/SCENE-VARIANT-WxH-Nf-seedS and run, scored and pictured: the render beside the\n"
+                            "input and the uncertainty maps at one rendered frame (the last; for SCENE-sensor the one\n"
+                            "whose depth camera sees the largest share of dark, glossy, backdrop and mover pixels,\n"
+                            "from its synth.json, the caption giving that frame's masked fraction of tracking rays),\n"
+                            "and the masked fraction per frame, the frames that see the window, glass or the moving\n"
+                            "object shaded. On room's first 100 frames the moving object is seen in frames 20-54 and\n"
+                            "the window in 55-82; the sensor sequence makes the demo about 1.4 times as long as with\n"
+                            "two sequences.");
                         auto a = std::make_shared<DemoArgs>();
                         sub->add_option("--out", a->out, "output folder")->capture_default_str();
                         sub->add_option("--preset", a->preset, "fast|paper")->capture_default_str();

@@ -86,9 +86,13 @@ CommandRegistrar reg({"report",
                             "with every table and per run: the top-down trajectory aligned to ground truth and\n"
                             "coloured by per-frame ATE, ATE over frames, image uncertainty over frames with local BA,\n"
                             "LLCO and global BA marked beside the camera speed, tracking and mapping ms per frame,\n"
-                            "the rendered and input images, the uncertainty maps on a log scale, and the Pareto\n"
-                            "front when the runs have several labels. A plot whose data a run lacks is replaced by\n"
-                            "a note naming what is missing.");
+                            "the fraction of tracking rays the pixel-uncertainty mask took out per frame (frames\n"
+                            "that see the window, glass or the moving object shaded where the data is a sensor-variant\n"
+                            "synthetic sequence), the rendered and input images and the uncertainty maps on a log\n"
+                            "scale (at the last rendered frame; on sensor data at the rendered frame with the most\n"
+                            "dark, glossy, backdrop and mover pixels), and the Pareto front when the runs have\n"
+                            "several labels. A plot whose data a run lacks is replaced by a note naming what is\n"
+                            "missing.");
                         auto a = std::make_shared<ReportArgs>();
                         sub->add_option("runs", a->runs, "run directories (stats.json, metrics/*.json)")->required();
                         sub->add_option("--out", a->out, "output folder")->capture_default_str();

@@ -180,9 +180,10 @@ TEST(Browser, DemoReportRendersInChromium) {
   std::cout << "verdict: " << verdict.dump() << "\n";
   EXPECT_EQ(verdict.at("images").get<size_t>(), count(html, "<img "));
   EXPECT_EQ(verdict.at("svgs").get<size_t>(), count(html, "<svg "));
-  // Two runs (clean and degraded), each with a render and two maps, and its plots.
-  EXPECT_GE(verdict.at("images").get<int>(), 6);
-  EXPECT_GE(verdict.at("svgs").get<int>(), 14);
+  // Three runs (clean, degraded and sensor), each with a render and two maps, and its plots
+  // (trajectory, ATE, uncertainty, speed, time, masked fraction, two colour bars).
+  EXPECT_GE(verdict.at("images").get<int>(), 9);
+  EXPECT_GE(verdict.at("svgs").get<int>(), 24);
   EXPECT_TRUE(verdict.at("bad").empty()) << verdict.at("bad").dump();
   EXPECT_TRUE(verdict.at("errors").empty()) << verdict.at("errors").dump();
   // Chromium logs every console message of the page to stderr ("CONSOLE"): there must be none.
