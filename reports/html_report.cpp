@@ -253,12 +253,9 @@ std::string img(const std::string& rel, const std::string& alt) {
   return "<img src=\"" + escape(rel) + "\" alt=\"" + escape(alt) + "\">\n";
 }
 
-// renders/compare/frameNNNNNN.png (the render beside the input), or "" without a frame.
+// DIR/frameNNNNNN<suffix>: a rendered frame's file in a renders/ folder, or "" without a frame.
 std::string frame_file(const std::string& dir, std::optional<int> frame, const std::string& suffix) {
-  if (!frame) return "";
-  char name[32];
-  std::snprintf(name, sizeof(name), "frame%06d", *frame);
-  return dir + "/" + name + suffix;
+  return frame ? dir + "/" + render_stem(*frame) + suffix : "";
 }
 
 // The render beside the input frame (renders/compare/) at the picture frame, copied next to

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -70,6 +71,12 @@ Result<std::optional<FrameSurfaces>> read_frame_surfaces(const std::string& path
   return std::optional<FrameSurfaces>(std::move(s));
 }
 
+std::string render_stem(int frame) {
+  char b[32];
+  std::snprintf(b, sizeof(b), "frame%06d", frame);
+  return b;
+}
+
 std::vector<int> rendered_frames(const std::string& run_dir) {
   std::vector<int> frames;
   std::error_code ec;
@@ -78,10 +85,11 @@ std::vector<int> rendered_frames(const std::string& run_dir) {
   const std::string prefix = "frame", suffix = "_uncertainty.exr";
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string n = e.path().filename().string();
-    if (n.size() != prefix.size() + 6 + suffix.size() || n.compare(0, prefix.size(), prefix) != 0 ||
-        n.compare(n.size() - suffix.size(), suffix.size(), suffix) != 0)
+    // frame, at least six digits (render_stem), the suffix.
+    if (n.size() < prefix.size() + 6 + suffix.size() || n.size() > prefix.size() + 9 + suffix.size() ||
+        n.compare(0, prefix.size(), prefix) != 0 || n.compare(n.size() - suffix.size(), suffix.size(), suffix) != 0)
       continue;
-    const std::string digits = n.substr(prefix.size(), 6);
+    const std::string digits = n.substr(prefix.size(), n.size() - prefix.size() - suffix.size());
     if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) continue;
     frames.push_back(std::atoi(digits.c_str()));
   }

@@ -31,6 +31,9 @@ struct FrameSurfaces {
 // key is not four equally long arrays of numbers in [0, 1].
 Result<std::optional<FrameSurfaces>> read_frame_surfaces(const std::string& path);
 
+// "frameNNNNNN": the stem of a rendered frame's files in renders/ (slam/system/run_outputs.h).
+std::string render_stem(int frame);
+
 // The frames a run rendered: NNNNNN of its renders/exr/frameNNNNNN_uncertainty.exr, ascending.
 std::vector<int> rendered_frames(const std::string& run_dir);
 

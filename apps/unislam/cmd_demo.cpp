@@ -1,7 +1,7 @@
 // `unislam demo`: the main job on the embedded default. Synthesises small scenes (clean,
-// degraded and sensor), runs the SLAM, scores each run under the co-slam protocol with the eval library's
-// pipelines (the functions and JSON writer behind `unislam eval ... --json`, so the metrics files
-// are exactly what a user gets), and writes DIR/report.md with the tables and pictures and
+// degraded and sensor), runs the SLAM, scores each run under the co-slam protocol with the eval
+// library's pipelines (the functions and JSON writer behind `unislam eval ... --json`, so the
+// metrics files are exactly what a user gets), and writes DIR/report.md with the tables and pictures and
 // DIR/report.html with the tables and the per-run plots (reports/html_report.h). Every argument
 // is checked before any work; the synthesised data is cached in DIR/data/ under a name made of
 // every option that shapes it; a step that fails (an evaluation, an empty mesh) still
@@ -287,16 +287,16 @@ int demo_command(const DemoArgs& a) {
     const std::optional<int> frame = picture_frame(rendered_frames(run), surf);
     std::string cmp, unc_exr, std_exr;
     if (frame) {
-      char stem[32];
-      std::snprintf(stem, sizeof(stem), "frame%06d", *frame);
+      const std::string stem = render_stem(*frame);
       cmp = run + "/renders/compare/" + stem + ".png";
       unc_exr = run + "/renders/exr/" + stem + "_uncertainty.exr";
       std_exr = run + "/renders/exr/" + stem + "_depth_std.exr";
       std::error_code ec;
       fs::copy_file(cmp, fig + "/" + v.name + "_render.png", fs::copy_options::overwrite_existing, ec);
       if (ec) failed.push_back("render figure of " + v.name + ": cannot copy " + cmp + ": " + ec.message());
-      else figures_md += "Rendered colour (left) beside the input frame (right), " + std::string(stem) + " (" +
-                    picture_frame_reason(*frame, surf) + "):\n\n![render](figures/" + v.name + "_render.png)\n\n";
+      else
+        figures_md += "Rendered colour (left) beside the input frame (right), " + stem + " (" +
+                      picture_frame_reason(*frame, surf) + "):\n\n![render](figures/" + v.name + "_render.png)\n\n";
     }
     // Both maps on a log scale over their own range (reports/figures.h colorize_log): a fixed
     // range shows a converged map as one colour.

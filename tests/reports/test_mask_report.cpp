@@ -80,9 +80,12 @@ TEST(MaskReport, RenderedFramesAreTheUncertaintyMapsOfTheRun) {
   const std::string exr = dir.path() + "/renders/exr";
   ASSERT_TRUE(ensure_dir(exr).ok());
   for (const char* n : {"frame000010_uncertainty.exr", "frame000000_uncertainty.exr", "frame000010_depth_std.exr",
-                        "frame000020_rgb.exr", "frame00003x_uncertainty.exr", "other_uncertainty.exr"})
+                        "frame000020_rgb.exr", "frame00003x_uncertainty.exr", "other_uncertainty.exr",
+                        "frame00004_uncertainty.exr", "frame1234567_uncertainty.exr"})
     ASSERT_TRUE(write_file_atomic(exr + "/" + n, "x").ok());
-  EXPECT_EQ(rendered_frames(dir.path()), (std::vector<int>{0, 10}));
+  EXPECT_EQ(rendered_frames(dir.path()), (std::vector<int>{0, 10, 1234567}));
+  EXPECT_EQ(render_stem(7), "frame000007");
+  EXPECT_EQ(render_stem(1234567), "frame1234567");
   EXPECT_TRUE(rendered_frames(dir.file("none")).empty());
 }
 
