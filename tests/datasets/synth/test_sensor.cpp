@@ -432,6 +432,28 @@ TEST(SensorDepth, MaterialsRangeAndIncidenceInvalidate) {
   EXPECT_EQ(z.at(6, 6), 1.0f);
 }
 
+// The window is placed where the path looks: on room's default 200-frame loop the first free
+// stretch of wall is never in view, the chosen window is, and the frames show its backdrop.
+TEST(SensorVariant, TheWindowIsWhereThePathLooks) {
+  SequenceOptions o;
+  o.scene = "room";
+  o.frames = 200;
+  o.width = 160;
+  o.height = 120;
+  o.degraded = o.sensor = true;
+  auto plan = plan_sequence(o);
+  ASSERT_TRUE(plan.ok()) << plan.status().message();
+  const Opening& op = plan->sensor->opening;
+  EXPECT_GT(op.frames_in_view, 20);
+  int frames_with_backdrop = 0;
+  for (int k = 0; k < o.frames; k += 10) {
+    SurfaceShares shares;
+    render_sequence_frame(*plan, k, &shares);
+    frames_with_backdrop += shares.backdrop > 0;
+  }
+  EXPECT_GE(frames_with_backdrop, 2);
+}
+
 TEST(SensorVariant, OptionsAreChecked) {
   SequenceOptions o = isolated();
   o.sensor_options.max_range_m = 0;
