@@ -166,11 +166,18 @@ Result<MatrixPlan> plan_matrix(const MatrixSpec& spec_in, const std::string& dir
   if (fs::exists(spec_path, ec)) {
     auto old = read_file(spec_path);
     if (!old) return old.status();
-    if (*old != resolved) {
-      // The first line that differs, so the user sees what changed.
+    // Only the report section may change: it decides no cell and no result (the new one is
+    // written below). The old text is a resolved spec: absolute paths, read back as written.
+    const auto old_spec = parse_spec(*old, spec_path, "/");
+    const bool same_cells = old_spec && cells_spec_yaml(*old_spec) == cells_spec_yaml(spec_in);
+    if (!same_cells) {
+      // The first line that differs, so the user sees what changed (the report section, last
+      // in the resolved form, is left out of the comparison when the old text reads back).
+      const std::string was = old_spec ? cells_spec_yaml(*old_spec) : *old;
+      const std::string now = old_spec ? cells_spec_yaml(spec_in) : resolved;
       size_t a = 0, line = 1;
-      while (a < old->size() && a < resolved.size() && (*old)[a] == resolved[a]) {
-        if (resolved[a] == '\n') ++line;
+      while (a < was.size() && a < now.size() && was[a] == now[a]) {
+        if (now[a] == '\n') ++line;
         ++a;
       }
       return Status::Error(plan.dir + " was planned from another spec (" + spec_path + " differs from this spec's "

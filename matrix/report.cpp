@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "core/fileutil.h"
+#include "reports/ablation_report.h"
 #include "reports/html_report.h"
 #include "reports/pareto.h"
 #include "reports/reference.h"
@@ -43,6 +44,23 @@ std::vector<CellSummary> summarize_cells(const MatrixPlan& plan) {
   return out;
 }
 
+namespace {
+// The spec's ablation tables with rows named by run label: the variant's name, or with several
+// presets or configs one row per run configuration ("fast: a) none").
+std::vector<AblationGroup> ablation_groups(const MatrixSpec& spec) {
+  std::vector<AblationGroup> out;
+  for (const auto& a : spec.report.ablations) {
+    AblationGroup g{a.name, a.caption, {}, a.paper};
+    for (const auto& r : spec.runs)
+      for (const auto& [variant, text] : a.rows)
+        g.rows.emplace_back(spec.runs.size() > 1 ? r.name + ":" + variant : variant,
+                            spec.runs.size() > 1 ? r.name + ": " + text : text);
+    out.push_back(std::move(g));
+  }
+  return out;
+}
+}  // namespace
+
 Result<MatrixReportResult> write_matrix_report(const MatrixPlan& plan, const std::string& out_dir_in) {
   MatrixReportResult res;
   res.out_dir = out_dir_in.empty() ? plan.dir + "/report" : out_dir_in;
@@ -64,7 +82,13 @@ Result<MatrixReportResult> write_matrix_report(const MatrixPlan& plan, const std
     if (!study) return study.status();
     if (Status s = write_pareto(*study, res.out_dir); !s) return s;
   } else {
-    std::vector<ResultTable> tables = build_report_tables(runs);
+    std::vector<ResultTable> tables;
+    if (!rep.ablations.empty()) {
+      auto ablation = build_ablation_tables(runs, ablation_groups(plan.spec));
+      if (!ablation) return ablation.status();
+      tables = std::move(ablation).value();
+    }
+    for (auto& t : build_report_tables(runs)) tables.push_back(std::move(t));
     if (!rep.reference.empty()) {
       auto ref = reference_tables(rep.reference);
       if (!ref) return ref.status();

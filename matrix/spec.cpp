@@ -206,8 +206,30 @@ MatrixEvaluation evaluation(const YAML::Node& n, const std::string& key) {
   return e;
 }
 
+MatrixAblation ablation(const YAML::Node& n, const std::string& at) {
+  check_keys(n, at, {"name", "caption", "rows", "paper"});
+  MatrixAblation a;
+  if (!n["name"]) fail(n, at + ".name", "missing (expected the table's name, e.g. reweighting)");
+  a.name = scalar(n["name"], at + ".name", "a name");
+  check_name(n["name"], at + ".name", a.name);
+  if (n["caption"]) a.caption = scalar(n["caption"], at + ".caption", "the table's caption");
+  if (a.caption.empty()) a.caption = a.name;
+  if (!n["rows"] || !n["rows"].IsMap() || n["rows"].size() == 0)
+    fail(n["rows"] ? n["rows"] : n, at + ".rows", "expected a map of variant names to row texts");
+  for (const auto& kv : n["rows"]) {
+    const std::string v = kv.first.as<std::string>();
+    a.rows.emplace_back(v, scalar(kv.second, at + ".rows." + v, "the row's text"));
+  }
+  if (n["paper"]) {
+    a.paper = scalar(n["paper"], at + ".paper", "reweighting, ba or design");
+    if (a.paper != "reweighting" && a.paper != "ba" && a.paper != "design")
+      fail(n["paper"], at + ".paper", "expected reweighting, ba or design, got '" + a.paper + "'");
+  }
+  return a;
+}
+
 MatrixReport report(const YAML::Node& n) {
-  check_keys(n, "report", {"formats", "reference", "pareto"});
+  check_keys(n, "report", {"formats", "reference", "pareto", "ablations"});
   MatrixReport r;
   if (n["formats"]) {
     r.formats.clear();
@@ -224,6 +246,15 @@ MatrixReport report(const YAML::Node& n) {
     if (r.reference != "replica") fail(n["reference"], "report.reference", "expected replica, got '" + r.reference + "'");
   }
   if (n["pareto"]) r.pareto = boolean(n["pareto"], "report.pareto");
+  if (n["ablations"]) {
+    const auto list = sequence(n["ablations"], "report.ablations", "tables ({name, caption, rows, paper})");
+    for (size_t i = 0; i < list.size(); ++i) {
+      r.ablations.push_back(ablation(list[i], item("report.ablations", i)));
+      for (size_t k = 0; k + 1 < r.ablations.size(); ++k)
+        if (r.ablations[k].name == r.ablations.back().name)
+          fail(list[i], item("report.ablations", i), "the name '" + r.ablations.back().name + "' is listed twice");
+    }
+  }
   return r;
 }
 
@@ -309,7 +340,16 @@ MatrixSpec parse_tree(const YAML::Node& root, const std::string& base_dir) {
   }
   if (root["threads"]) s.threads = static_cast<int>(integer(root["threads"], "threads", 0, 4096));
   if (root["resume"]) s.resume = boolean(root["resume"], "resume");
-  if (root["report"]) s.report = report(root["report"]);
+  if (root["report"]) {
+    s.report = report(root["report"]);
+    // Every row of an ablation table is a variant of this spec.
+    const YAML::Node list = root["report"]["ablations"];
+    for (size_t i = 0; i < s.report.ablations.size(); ++i)
+      for (const auto& [v, text] : s.report.ablations[i].rows)
+        if (std::none_of(s.variants.begin(), s.variants.end(), [&](const MatrixVariant& x) { return x.name == v; }))
+          fail(list[i]["rows"][v], item("report.ablations", i) + ".rows." + v,
+               "no such variant (expected one of the spec's variants)");
+  }
   return s;
 }
 
@@ -435,9 +475,27 @@ std::string resolved_spec_yaml(const MatrixSpec& s) {
   e << YAML::Key << "formats" << YAML::Value << YAML::Flow << s.report.formats;
   if (!s.report.reference.empty()) e << YAML::Key << "reference" << YAML::Value << s.report.reference;
   e << YAML::Key << "pareto" << YAML::Value << (s.report.pareto ? "true" : "false");
+  if (!s.report.ablations.empty()) {
+    e << YAML::Key << "ablations" << YAML::Value << YAML::BeginSeq;
+    for (const auto& a : s.report.ablations) {
+      e << YAML::BeginMap << YAML::Key << "name" << YAML::Value << a.name;
+      e << YAML::Key << "caption" << YAML::Value << YAML::DoubleQuoted << a.caption;
+      if (!a.paper.empty()) e << YAML::Key << "paper" << YAML::Value << a.paper;
+      e << YAML::Key << "rows" << YAML::Value << YAML::BeginMap;
+      for (const auto& [v, text] : a.rows) e << YAML::Key << v << YAML::Value << YAML::DoubleQuoted << text;
+      e << YAML::EndMap << YAML::EndMap;
+    }
+    e << YAML::EndSeq;
+  }
   e << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
+}
+
+std::string cells_spec_yaml(const MatrixSpec& spec) {
+  MatrixSpec s = spec;
+  s.report = MatrixReport{};
+  return resolved_spec_yaml(s);
 }
 
 }  // namespace unislam::matrix

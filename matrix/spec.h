@@ -53,10 +53,20 @@ struct MatrixEvaluation {
   int views = -1;        // depth-l1: virtual views (negative: the protocol's count)
 };
 
+// `report.ablations`: a table per group and scene, the group's variants as rows, the paper's
+// rows of the same ablation appended (reports/ablation_report.h).
+struct MatrixAblation {
+  std::string name;
+  std::string caption;
+  Overrides rows;     // variant name -> the row's text, in table order
+  std::string paper;  // "" or reweighting | ba | design
+};
+
 struct MatrixReport {
   std::vector<std::string> formats = {"md", "tex", "csv", "json"};  // md | tex | csv | json | html
   std::string reference;  // "" or a dataset whose published tables are appended (replica)
   bool pareto = false;    // the Pareto study instead of the tables
+  std::vector<MatrixAblation> ablations;  // tables written before the generic ones
 };
 
 struct MatrixSpec {
@@ -86,6 +96,9 @@ Result<std::string> apply_spec_overrides(const std::string& yaml_text, const std
 // The canonical YAML of a spec (absolute paths, every default spelled out); parse_spec reads it
 // back to the same spec. Two specs plan the same matrix exactly when these texts are equal.
 std::string resolved_spec_yaml(const MatrixSpec& spec);
+// The resolved YAML of what decides the cells (everything but `report`): two specs with equal
+// texts here plan the same cells and results, and differ at most in how they are reported.
+std::string cells_spec_yaml(const MatrixSpec& spec);
 
 // "--set KEY=VALUE" text of an override, as `unislam run --set` takes it.
 std::string override_text(const std::pair<std::string, std::string>& kv);

@@ -31,7 +31,7 @@ ResultTable::ResultTable(std::string id, std::string caption, std::vector<TableC
 
 TableRow& ResultTable::row(const std::string& label, bool reference) {
   for (size_t i = 0; i < rows_.size(); ++i)
-    if (rows_[i].label == label) return rows_[i];
+    if (rows_[i].label == label && rows_[i].reference == reference) return rows_[i];  // a paper row may share a label
   TableRow r;
   r.label = label;
   r.reference = reference;
@@ -49,7 +49,8 @@ void ResultTable::add(const std::string& row_label, const std::string& column, d
 }
 
 void ResultTable::set_average(const std::string& row_label, double value) {
-  row(row_label, false);
+  const auto has = [&](const TableRow& r) { return r.label == row_label; };
+  if (std::none_of(rows_.begin(), rows_.end(), has)) row(row_label, false);
   for (size_t i = 0; i < rows_.size(); ++i)
     if (rows_[i].label == row_label) fixed_average_[i] = value;
 }
@@ -82,6 +83,7 @@ std::optional<CellStats> ResultTable::cell(size_t r, size_t c) const {
 }
 
 bool ResultTable::is_best(size_t r, size_t c) const {
+  if (best_among_measured_ && rows_[r].reference) return false;
   const auto mine = cell(r, c);
   if (!mine) return false;
   const bool lower = columns()[c].lower_is_better;
@@ -89,6 +91,7 @@ bool ResultTable::is_best(size_t r, size_t c) const {
   // Compare at the printed precision, so that visually equal values tie.
   auto rounded = [&](double v) { return std::round(v * std::pow(10.0, dec)); };
   for (size_t k = 0; k < rows_.size(); ++k) {
+    if (best_among_measured_ && rows_[k].reference) continue;
     const auto other = cell(k, c);
     if (!other) continue;
     if (lower ? rounded(other->median) < rounded(mine->median) : rounded(other->median) > rounded(mine->median))

@@ -36,10 +36,14 @@ class ResultTable {
   // when every column has a value; it inherits the first column's direction and decimals).
   ResultTable(std::string id, std::string caption, std::vector<TableColumn> columns, bool average);
 
-  // Adds a value (one run) for a row and column; the row is created on first use.
+  // Adds a value (one run) for a row and column; the row (label and reference flag) is created
+  // on first use.
   void add(const std::string& row, const std::string& column, double value, bool reference = false);
   // Sets a row's precomputed average (reference rows print the published average).
   void set_average(const std::string& row, double value);
+  // Best values among the measured rows only: reference rows (published numbers on other data,
+  // appended for comparison) are then never marked and never beat a measured row.
+  void set_best_among_measured(bool on) { best_among_measured_ = on; }
 
   const std::string& id() const { return id_; }
   const std::string& caption() const { return caption_; }
@@ -65,6 +69,7 @@ class ResultTable {
   std::string id_, caption_;
   std::vector<TableColumn> columns_;
   bool average_;
+  bool best_among_measured_ = false;
   std::vector<TableRow> rows_;
   std::vector<std::optional<double>> fixed_average_;
 };

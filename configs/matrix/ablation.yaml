@@ -28,4 +28,23 @@ variants:
   design-t-h: {field.geometry_encoding: triplane}
   design-shared: {field.decoupled: false}  # one hash grid for both decoders
 set: {system.render_every: 10}
-evaluations: [traj, {mesh: {protocol: co-slam}}, render]
+evaluations: [traj, {mesh: {protocol: co-slam}}, depth-l1, render]
+# The three tables of docs/ablation.md (one per group and scene), the paper's rows appended.
+report:
+  formats: [md, csv, json]
+  ablations:
+    - name: reweighting
+      caption: "Reweighting (the paper's 'Ablation on loss term reweighting')"
+      paper: reweighting
+      rows: {rw-none: "a) none", rw-mapping-only: "b) mapping only", rw-tracking-only: "c) tracking only",
+             full: "d) both, colour unmasked in mapping (the method)", rw-all-terms: "e) all terms"}
+    - name: ba
+      caption: "Strategic BA (the paper's 'Ablation of strategic BA')"
+      paper: ba
+      rows: {ba-none: "none", ba-local: "local", ba-global: "global", ba-global+local: "global + local",
+             full: "global + local + LLCO (the method)"}
+    - name: design
+      caption: "Model design (the paper's 'Ablation of model design'; geometry-appearance encodings)"
+      paper: design
+      rows: {design-h-t: "h-t: hash geometry, tri-plane appearance", design-t-h: "t-h: tri-plane geometry, hash appearance",
+             design-shared: "one hash grid for both decoders", full: "h-h, two hash grids (the method)"}

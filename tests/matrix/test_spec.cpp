@@ -148,6 +148,40 @@ report: {formats: [md, html], reference: replica}
   EXPECT_EQ(back->threads, 2);
 }
 
+TEST(MatrixSpec, AblationTablesNameVariantsAndReadBack) {
+  const std::string head =
+      "datasets: [some/folder]\npresets: [fast]\nseeds: [0]\nvariants: {full: {}, rw-none: {mapping.ba: none}}\n"
+      "evaluations: [traj]\n";
+  const std::string yaml = head +
+                           "report:\n  ablations:\n    - {name: rw, caption: 'Reweighting: x', paper: reweighting,\n"
+                           "       rows: {rw-none: a) none, full: 'd) both, the method'}}\n";
+  auto s = parse_spec(yaml, "a.yaml", "/w");
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  ASSERT_EQ(s->report.ablations.size(), 1u);
+  const MatrixAblation& a = s->report.ablations[0];
+  EXPECT_EQ(a.name, "rw");
+  EXPECT_EQ(a.caption, "Reweighting: x");
+  EXPECT_EQ(a.paper, "reweighting");
+  ASSERT_EQ(a.rows.size(), 2u);  // in the spec's order, not sorted
+  EXPECT_EQ(a.rows[0], (std::pair<std::string, std::string>{"rw-none", "a) none"}));
+  EXPECT_EQ(a.rows[1].second, "d) both, the method");
+  const std::string resolved = resolved_spec_yaml(*s);
+  auto back = parse_spec(resolved, "spec.resolved.yaml", "/elsewhere");
+  ASSERT_TRUE(back.ok()) << back.status().message() << "\n" << resolved;
+  EXPECT_EQ(resolved_spec_yaml(*back), resolved);
+  EXPECT_EQ(cells_spec_yaml(*back), cells_spec_yaml(*parse_spec(head, "b.yaml", "/w")));
+  EXPECT_EQ(parse_error(head + "report: {ablations: [{name: t, rows: {nope: x}}]}\n"),
+            "spec.yaml:6: report.ablations[0].rows.nope: no such variant (expected one of the spec's variants)");
+  EXPECT_EQ(parse_error(head + "report: {ablations: [{name: t, rows: {full: x}, paper: tum}]}\n"),
+            "spec.yaml:6: report.ablations[0].paper: expected reweighting, ba or design, got 'tum'");
+  EXPECT_EQ(parse_error(head + "report: {ablations: [{name: t}]}\n"),
+            "spec.yaml:6: report.ablations[0].rows: expected a map of variant names to row texts");
+  EXPECT_EQ(parse_error(head + "report: {ablations: [{name: t, rows: {full: x}}, {name: t, rows: {full: y}}]}\n"),
+            "spec.yaml:6: report.ablations[1]: the name 't' is listed twice");
+  EXPECT_EQ(parse_error(head + "report: {ablations: [{name: t, rows: {full: x}, colour: 1}]}\n"),
+            "spec.yaml:6: report.ablations[0].colour: unknown key (expected one of name, caption, rows, paper)");
+}
+
 TEST(MatrixSpec, OverridesReplaceKeysRecipesAndSelectVariants) {
   const std::string yaml =
       "datasets: [{synth: {scene: room}}, {synth: {scene: office}}]\npresets: [fast]\nseeds: [0, 1, 2]\n"
@@ -189,6 +223,18 @@ TEST(MatrixPlanFolder, RefusesAnotherSpecAndForeignFolders) {
   auto other = *s;
   other.seeds = {1};
   EXPECT_EQ(plan_matrix(other, dir).status().message(),  // line 5: the seeds
+            dir + " was planned from another spec (" + dir + "/spec.resolved.yaml differs from this spec's resolved "
+            "form at line 5); results of two specs never mix: plan into a new folder");
+  // Only the report changes: the same cells, planned again, the new report section kept.
+  auto reported = *s;
+  reported.report.formats = {"md"};
+  reported.report.ablations.push_back({"t", "caption", {{"base", "the base row"}}, "ba"});
+  ASSERT_TRUE(plan_matrix(reported, dir).ok());
+  EXPECT_EQ(fs::last_write_time(dir + "/data/room/synth.json"), synth_time);
+  EXPECT_EQ(test::read_text_file(dir + "/spec.resolved.yaml"), resolved_spec_yaml(reported));
+  auto reported_other = reported;
+  reported_other.seeds = {1};
+  EXPECT_EQ(plan_matrix(reported_other, dir).status().message(),  // still line 5, not the report's lines
             dir + " was planned from another spec (" + dir + "/spec.resolved.yaml differs from this spec's resolved "
             "form at line 5); results of two specs never mix: plan into a new folder");
   std::ofstream(tmp.file("foreign.txt")) << "x";

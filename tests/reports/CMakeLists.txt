@@ -1,4 +1,4 @@
-unislam_add_test(test_reports_table SOURCES test_table.cpp test_run_report.cpp DEPS unislam_reports nlohmann_json::nlohmann_json)
+unislam_add_test(test_reports_table SOURCES test_table.cpp test_run_report.cpp test_ablation_report.cpp DEPS unislam_reports nlohmann_json::nlohmann_json)
 # test_run_report.cpp also runs `unislam report` (exit code and message on a bad metrics file).
 target_compile_definitions(test_reports_table PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
 add_dependencies(test_reports_table unislam)
