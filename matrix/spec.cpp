@@ -374,6 +374,34 @@ Result<MatrixSpec> load_spec(const std::string& path) {
   return parse_spec(*text, path, fs::current_path().string());
 }
 
+namespace {
+// After variants.only: the report's ablation tables keep the rows of the kept variants, and a
+// table left without rows goes (so a partial matrix keeps its tables of what it runs).
+void prune_ablation_rows(YAML::Node& root) {
+  YAML::Node report = root["report"];
+  if (!report || !report.IsMap() || !report["ablations"] || !report["ablations"].IsSequence()) return;
+  const YAML::Node variants = root["variants"];
+  YAML::Node kept_tables(YAML::NodeType::Sequence);
+  for (const auto& table : report["ablations"]) {
+    if (!table.IsMap() || !table["rows"] || !table["rows"].IsMap()) {
+      kept_tables.push_back(table);  // malformed: parse_spec names it
+      continue;
+    }
+    YAML::Node rows(YAML::NodeType::Map);
+    for (const auto& kv : table["rows"])
+      if (variants[kv.first.as<std::string>()]) rows[kv.first] = kv.second;
+    if (rows.size() == 0) continue;
+    YAML::Node t = YAML::Clone(table);
+    t["rows"] = rows;
+    kept_tables.push_back(t);
+  }
+  if (kept_tables.size() == 0)
+    report.remove("ablations");
+  else
+    report["ablations"] = kept_tables;
+}
+}  // namespace
+
 Result<std::string> apply_spec_overrides(const std::string& yaml_text, const std::string& file,
                                          const std::vector<std::string>& assignments) {
   if (assignments.empty()) return yaml_text;
@@ -408,6 +436,7 @@ Result<std::string> apply_spec_overrides(const std::string& yaml_text, const std
           kept[name] = all[name];
         }
         root["variants"] = kept;
+        prune_ablation_rows(root);
       } else if (std::find(kTopKeys.begin(), kTopKeys.end(), key) != kTopKeys.end()) {
         root[key] = value;
       } else {

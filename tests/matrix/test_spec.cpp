@@ -198,6 +198,18 @@ TEST(MatrixSpec, OverridesReplaceKeysRecipesAndSelectVariants) {
   }
   ASSERT_EQ(s->variants.size(), 2u);
   EXPECT_EQ(s->variants[0].name, "c");
+  // An ablation table keeps the rows of the kept variants; one left without rows goes.
+  const std::string tables = yaml + "report: {ablations: [{name: t1, rows: {a: x, b: y}}, {name: t2, rows: {b: z}}]}\n";
+  auto pruned_text = apply_spec_overrides(tables, "s.yaml", {"variants.only=[c, a]"});
+  ASSERT_TRUE(pruned_text.ok()) << pruned_text.status().message();
+  auto pruned = parse_spec(*pruned_text, "s.yaml", "/");
+  ASSERT_TRUE(pruned.ok()) << pruned.status().message() << "\n" << *pruned_text;
+  ASSERT_EQ(pruned->report.ablations.size(), 1u);
+  EXPECT_EQ(pruned->report.ablations[0].name, "t1");
+  EXPECT_EQ(pruned->report.ablations[0].rows, (Overrides{{"a", "x"}}));
+  auto none_left = parse_spec(*apply_spec_overrides(tables, "s.yaml", {"variants.only=[c]"}), "s.yaml", "/");
+  ASSERT_TRUE(none_left.ok()) << none_left.status().message();
+  EXPECT_TRUE(none_left->report.ablations.empty());
   EXPECT_EQ(apply_spec_overrides(yaml, "s.yaml", {"variants.only=[d]"}).status().message(),
             "--set variants.only=[d]: s.yaml has no variant 'd'");
   EXPECT_EQ(apply_spec_overrides(yaml, "s.yaml", {"sizes=1"}).status().message(),
