@@ -3,8 +3,9 @@
 # global, local, global+local, and global+local+llco in `full`) and model design (hash-tri-plane,
 # tri-plane-hash, one shared hash grid; hash-hash is `full`), on the sensor variant of two
 # synthetic scenes, five seeds, the fast preset. Each run is scored on its trajectory (SE(3)
-# alignment), its mesh (co-slam protocol, ground-truth poses for culling) and the colour rendered
-# every 10th frame. ci/ablation.sh plans, runs and reports it:
+# alignment), its mesh (co-slam protocol, ground-truth poses for culling), the Depth L1 of the
+# culled mesh and the colour rendered every 10th frame; the report writes the three tables with the
+# paper's rows (report.ablations). ci/ablation.sh plans, runs and reports it:
 #   unislam matrix plan configs/matrix/ablation.yaml --out ablation-out
 #   unislam matrix local ablation-out --jobs 2
 #   unislam matrix report ablation-out
