@@ -75,9 +75,12 @@ std::vector<MatrixCell> expand_cells(const MatrixSpec& spec, const std::string& 
   return cells;
 }
 
+std::string run_label(const MatrixSpec& spec, size_t run, const std::string& variant) {
+  return spec.runs.size() > 1 ? spec.runs[run].name + ":" + variant : variant;
+}
+
 std::string run_label(const MatrixSpec& spec, const MatrixCell& cell) {
-  const std::string& v = spec.variants[cell.variant].name;
-  return spec.runs.size() > 1 ? spec.runs[cell.run].name + ":" + v : v;
+  return run_label(spec, cell.run, spec.variants[cell.variant].name);
 }
 
 Result<CellOptions> cell_options(const MatrixSpec& spec, size_t run, size_t variant, const std::string& family,

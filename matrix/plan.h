@@ -31,6 +31,8 @@ std::vector<MatrixCell> expand_cells(const MatrixSpec& spec, const std::string& 
 // The system.label of a cell's run: the variant's name, prefixed by the preset or config name
 // when the matrix has several (so the report never merges runs of two presets as seeds).
 std::string run_label(const MatrixSpec& spec, const MatrixCell& cell);
+// The same label for run configuration `run` and the variant named `variant`.
+std::string run_label(const MatrixSpec& spec, size_t run, const std::string& variant);
 
 struct MatrixPlan {
   std::string dir;  // absolute

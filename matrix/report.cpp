@@ -51,10 +51,9 @@ std::vector<AblationGroup> ablation_groups(const MatrixSpec& spec) {
   std::vector<AblationGroup> out;
   for (const auto& a : spec.report.ablations) {
     AblationGroup g{a.name, a.caption, {}, a.paper};
-    for (const auto& r : spec.runs)
+    for (size_t r = 0; r < spec.runs.size(); ++r)
       for (const auto& [variant, text] : a.rows)
-        g.rows.emplace_back(spec.runs.size() > 1 ? r.name + ":" + variant : variant,
-                            spec.runs.size() > 1 ? r.name + ": " + text : text);
+        g.rows.emplace_back(run_label(spec, r, variant), spec.runs.size() > 1 ? spec.runs[r].name + ": " + text : text);
     out.push_back(std::move(g));
   }
   return out;

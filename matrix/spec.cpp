@@ -13,6 +13,7 @@
 #include "core/fileutil.h"
 #include "datasets/synth/scene.h"
 #include "eval/protocol.h"
+#include "reports/ablation_report.h"
 
 namespace unislam::matrix {
 namespace fs = std::filesystem;
@@ -221,9 +222,11 @@ MatrixAblation ablation(const YAML::Node& n, const std::string& at) {
     a.rows.emplace_back(v, scalar(kv.second, at + ".rows." + v, "the row's text"));
   }
   if (n["paper"]) {
-    a.paper = scalar(n["paper"], at + ".paper", "reweighting, ba or design");
-    if (a.paper != "reweighting" && a.paper != "ba" && a.paper != "design")
-      fail(n["paper"], at + ".paper", "expected reweighting, ba or design, got '" + a.paper + "'");
+    const std::vector<std::string> names = paper_ablation_names();
+    const std::string expected = join(names, ", ");
+    a.paper = scalar(n["paper"], at + ".paper", expected);
+    if (std::find(names.begin(), names.end(), a.paper) == names.end())
+      fail(n["paper"], at + ".paper", "expected one of " + expected + ", got '" + a.paper + "'");
   }
   return a;
 }

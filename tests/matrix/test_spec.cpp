@@ -173,7 +173,7 @@ TEST(MatrixSpec, AblationTablesNameVariantsAndReadBack) {
   EXPECT_EQ(parse_error(head + "report: {ablations: [{name: t, rows: {nope: x}}]}\n"),
             "spec.yaml:6: report.ablations[0].rows.nope: no such variant (expected one of the spec's variants)");
   EXPECT_EQ(parse_error(head + "report: {ablations: [{name: t, rows: {full: x}, paper: tum}]}\n"),
-            "spec.yaml:6: report.ablations[0].paper: expected reweighting, ba or design, got 'tum'");
+            "spec.yaml:6: report.ablations[0].paper: expected one of reweighting, ba, design, got 'tum'");
   EXPECT_EQ(parse_error(head + "report: {ablations: [{name: t}]}\n"),
             "spec.yaml:6: report.ablations[0].rows: expected a map of variant names to row texts");
   EXPECT_EQ(parse_error(head + "report: {ablations: [{name: t, rows: {full: x}}, {name: t, rows: {full: y}}]}\n"),
