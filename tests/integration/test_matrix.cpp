@@ -147,6 +147,23 @@ TEST(MatrixLocal, KilledMidwayThenRestartedFinishesWithoutRedoingDoneCells) {
   const std::string tables = read_text_file(a + "/report/tables.md");
   for (const char* row : {"| base |", "| rw-none |", "| ba-none |"}) EXPECT_TRUE(Contains(tables, row));
   EXPECT_TRUE(Contains(read_text_file(a + "/report/cells.md"), "No cell is missing."));
+
+  // The same cells with an ablation table added to the report: planned again into the folder
+  // (only the report changed), its table comes first, rows in the listed order, the paper's
+  // BA rows after ours.
+  std::ofstream(spec) << kSpec << "report: {ablations: [{name: ba, caption: BA rows, paper: ba,\n"
+                      << "  rows: {ba-none: 'no BA', base: 'the method'}}]}\n";
+  const ToolRun replan = run_unislam("--log-level warning matrix plan '" + spec + "' --out '" + a + "'");
+  ASSERT_EQ(replan.rc, 0) << replan.err;
+  ASSERT_EQ(run_unislam("matrix report '" + a + "'").rc, 0);
+  const std::string ablation = read_text_file(a + "/report/tables.md");
+  EXPECT_EQ(ablation.rfind("**BA rows: room (median over seeds", 0), 0u) << ablation.substr(0, 200);
+  const size_t none = ablation.find("| no BA |"), method = ablation.find("| the method |"),
+               paper = ablation.find("| *w/o BA* (paper) |");
+  EXPECT_LT(none, method);
+  EXPECT_LT(method, paper);
+  EXPECT_NE(paper, std::string::npos);
+  EXPECT_EQ(ablation.find("| rw-none |"), ablation.find("| rw-none |", ablation.find("**Tracking:")));
 }
 
 // A cell whose evaluation fails (no renders to score: system.render_every=0) leaves the `failed`
