@@ -69,6 +69,9 @@ void visit(SlamOptions& o, V& v) {
   auto& t = o.tracking;
   v("tracking.enabled", t.enabled, "optimise poses (false: constant-velocity prediction only)");
   v("tracking.iterations", t.iterations, "pose iterations per frame");
+  v("tracking.iterations_without_velocity", t.iterations_without_velocity,
+    "pose iterations of frame 1, which starts from frame 0's pose without a constant-velocity "
+    "prediction (0 = tracking.iterations)");
   v("tracking.rays", t.rays, "rays per iteration (redrawn each iteration)");
   v("tracking.edge_margin_px", t.edge_margin_px, "rays are drawn from the image minus this border");
   v("tracking.lr_translation", t.lr_translation, "Adam learning rate of the translation");

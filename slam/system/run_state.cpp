@@ -208,7 +208,9 @@ TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::Scen
   if (out.valid_depth == 0) totals_.no_depth_frames++;
   if (opt_.tracking.enabled && out.valid_depth > 0) {
     const double t0 = now_s();
-    const TrackResult tr = tracker_.track(field, renderer, frame, cam_, predicted, rng);
+    // Frame 1 has no constant-velocity prediction (predict()): more iterations cover the motion.
+    const bool without_velocity = i == 1 && opt_.tracking.constant_velocity;
+    const TrackResult tr = tracker_.track(field, renderer, frame, cam_, predicted, rng, without_velocity);
     const double dt = now_s() - t0;
     totals_.tracking_s += dt;
     totals_.tracking_iters += tr.iterations;

@@ -20,6 +20,9 @@ render::LossConfig TrackingOptions::loss(const render::RenderOptions& render) co
 
 Status TrackingOptions::Check() const {
   if (iterations < 0) return Status::Error("option 'tracking.iterations' must be >= 0");
+  if (iterations_without_velocity < 0)
+    return Status::Error("option 'tracking.iterations_without_velocity' must be >= 0, got " +
+                         std::to_string(iterations_without_velocity));
   if (rays < 1) return Status::Error("option 'tracking.rays' must be >= 1");
   if (edge_margin_px < 0) return Status::Error("option 'tracking.edge_margin_px' must be >= 0");
   if (!(lr_translation >= 0) || !std::isfinite(lr_translation))
@@ -76,11 +79,15 @@ bool has_loss_term(const render::StepStats& st) {
 }
 
 TrackResult Tracker::track(const field::SceneField<float>& field, render::Renderer<float>& renderer,
-                           const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& init, Rng& rng) {
+                           const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& init, Rng& rng,
+                           bool without_velocity) {
   TrackResult res;
   res.world_from_cam = init;
+  const int iterations = without_velocity && cfg_.iterations_without_velocity > 0
+                             ? cfg_.iterations_without_velocity
+                             : cfg_.iterations;
   const std::vector<uint32_t> pool = tracking_pixel_pool(frame, cfg_.edge_margin_px, cfg_.rays_without_depth);
-  if (pool.empty() || cfg_.iterations == 0) return res;
+  if (pool.empty() || iterations == 0) return res;
   const render::LossConfig loss = cfg_.loss(renderer.config());
 
   // Pose parameters: [qw qx qy qz | tx ty tz], Adam groups with separate learning rates.
@@ -89,7 +96,7 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
   field::DenseAdam<double> adam_q(0, 4, {cfg_.lr_rotation, cfg_.adam_beta1, cfg_.adam_beta2, 1e-8});
   field::DenseAdam<double> adam_t(4, 7, {cfg_.lr_translation, cfg_.adam_beta1, cfg_.adam_beta2, 1e-8});
   double best = std::numeric_limits<double>::infinity();
-  int total_iterations = cfg_.iterations;
+  int total_iterations = iterations;
   for (int it = 0; it < total_iterations; ++it) {
     draw_frame_rays(frame, cam, pool, cfg_.rays, pose, rng, &rays_, &dcx_, &dcy_, &dcz_);
     grads_.resize(cfg_.rays);
@@ -102,10 +109,10 @@ TrackResult Tracker::track(const field::SceneField<float>& field, render::Render
     if (it == 0) res.first_loss = st.loss;
     // An uncertain frame (image uncertainty of the last regular iteration above beta_unc) goes on
     // with the same Adam state, as the release's doubling does (docs/method.md, "Tracking").
-    if (it + 1 == cfg_.iterations && cfg_.uncertain_iteration_factor > 1 &&
+    if (it + 1 == iterations && cfg_.uncertain_iteration_factor > 1 &&
         res.image_uncertainty > uncertainty_threshold_) {
-      total_iterations = cfg_.iterations * cfg_.uncertain_iteration_factor;
-      res.extra_iterations = total_iterations - cfg_.iterations;
+      total_iterations = iterations * cfg_.uncertain_iteration_factor;
+      res.extra_iterations = total_iterations - iterations;
     }
     // The loss belongs to the pose the rays were built from (before this iteration's update). An
     // iteration whose loss has no term (no confident ray: the masks of docs/method.md, "Losses",

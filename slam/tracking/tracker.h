@@ -63,9 +63,12 @@ class Tracker {
       : cfg_(cfg), uncertainty_threshold_(uncertainty_threshold) {}
   const TrackingOptions& config() const { return cfg_; }
   double uncertainty_threshold() const { return uncertainty_threshold_; }
+  // `without_velocity`: the start pose is the previous frame's only because no velocity is known
+  // yet (frame 1 under tracking.constant_velocity); such a frame is tracked for
+  // tracking.iterations_without_velocity iterations.
   TrackResult track(const field::SceneField<float>& field, render::Renderer<float>& renderer,
                     const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& init_world_from_cam,
-                    Rng& rng);
+                    Rng& rng, bool without_velocity = false);
 
  private:
   TrackingOptions cfg_;

@@ -12,6 +12,12 @@ namespace unislam {
 struct TrackingOptions {
   bool enabled = true;             // false: constant-velocity poses only (a broken-pipeline check)
   int iterations = 8;
+  // Frame 1 starts from frame 0's pose: the constant-velocity prediction needs two earlier poses,
+  // so the whole first inter-frame motion (on the synthetic paths up to 1.5 cm and 1.2 degrees,
+  // more than 8 Adam steps of 1e-3-2e-3 can cover) is left to the optimiser. That frame is tracked
+  // for this many iterations instead (0: tracking.iterations like every frame; docs/method.md,
+  // "Tracking"). Not in the paper or the reference code.
+  int iterations_without_velocity = 100;
   int rays = 2000;
   int edge_margin_px = 0;          // rays drawn from the image minus this border
   // Rays are drawn from every pixel (true; those without valid depth are sampled to the scene box

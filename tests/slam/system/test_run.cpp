@@ -43,6 +43,7 @@ class SlamRun : public ::testing::Test {
     o.field.log2_table_appearance = 14;
     o.tracking.rays = 256;
     o.tracking.iterations = 4;
+    o.tracking.iterations_without_velocity = 9;
     o.mapping.rays = 512;
     o.mapping.iterations = 4;
     o.mapping.first_frame_iterations = 30;
@@ -254,6 +255,9 @@ TEST_F(SlamRun, BadFramesAreRecordedAndHandled) {
   // Frame 8 (no valid depth) is read but not tracked.
   EXPECT_TRUE(test::JsonEq(st, "/frames/8/tracking/handling", "no valid depth: constant-velocity pose"));
   EXPECT_TRUE(test::JsonEq(st, "/frames/8/tracking/iterations", 0));
+  // Frame 1 has no constant-velocity prediction and gets tracking.iterations_without_velocity.
+  for (int i : {1, 2, 3, 5, 6, 7, 9, 13})
+    EXPECT_TRUE(test::JsonEq(st, "/frames/" + std::to_string(i) + "/tracking/iterations", i == 1 ? 9 : 4)) << i;
   auto cfg = read_file(dir + "/config.resolved.yaml");
   ASSERT_TRUE(cfg.ok());
   EXPECT_EQ(cfg->find("bounds: []"), std::string::npos);  // estimated bounds were written back

@@ -270,6 +270,41 @@ TEST_F(TrackerOnRoom, AnUncertainFrameGetsExtraIterationsExactlyAboveTheThreshol
   EXPECT_EQ(plain.uncertainty_threshold(), std::numeric_limits<double>::infinity());
 }
 
+// Frame 1 starts without a velocity prediction and is tracked for
+// tracking.iterations_without_velocity iterations, the same loop run longer (the oracle's first
+// 10 iterations); every other frame, or that key at 0, gets tracking.iterations. Started 2 cm
+// and 1 degree off, the longer run ends nearer the truth.
+TEST_F(TrackerOnRoom, AFrameWithoutVelocityGetsItsOwnIterationCount) {
+  const RgbdFrame& frame = frames_[2];
+  const SE3d start = offset_pose(frame.world_from_cam_gt, 2.0, 1.0);
+  TrackingOptions c;
+  c.iterations = 4;
+  c.iterations_without_velocity = 10;
+  c.rays = 256;
+  const Iterates want = reference_iterates(*field_, frame, cam_, start, c, 10, 9);
+  struct Case {
+    int without_velocity_iterations;
+    bool without_velocity;
+    int iterations;
+  };
+  for (const Case& k : {Case{10, true, 10}, Case{10, false, 4}, Case{0, true, 4}, Case{2, true, 2}}) {
+    TrackingOptions o = c;
+    o.iterations_without_velocity = k.without_velocity_iterations;
+    Tracker tracker(o);
+    render::Renderer<float> renderer;
+    Rng rng(9);
+    const TrackResult r = tracker.track(*field_, renderer, frame, cam_, start, rng, k.without_velocity);
+    const std::string what = "iterations_without_velocity " + std::to_string(k.without_velocity_iterations) +
+                             (k.without_velocity ? ", frame without velocity" : ", frame with velocity");
+    EXPECT_EQ(r.iterations, k.iterations) << what;
+    EXPECT_EQ(r.extra_iterations, 0) << what;
+    EXPECT_LT(pose_difference(r.world_from_cam, want.best(k.iterations)), 1e-12) << what;
+  }
+  const double err4 = (want.best(4).translation() - frame.world_from_cam_gt.translation()).norm();
+  const double err10 = (want.best(10).translation() - frame.world_from_cam_gt.translation()).norm();
+  EXPECT_LT(err10, err4);
+}
+
 // A depth of 5 cm puts a pixel's samples in the empty space in front of the camera: no confident
 // ray there, so with the tracking masks such a ray takes no loss at all.
 RgbdFrame with_short_depth(const RgbdFrame& frame, bool (*where)(int x, int y)) {
@@ -389,7 +424,8 @@ TEST(Tracker, OptionsAreValidatedNamingTheKey) {
            {"tracking.adam_beta1", [](TrackingOptions* o) { o->adam_beta1 = -0.1; }},
            {"tracking.adam_beta2", [](TrackingOptions* o) { o->adam_beta2 = 1.0; }},
            {"tracking.adam_beta2", [](TrackingOptions* o) { o->adam_beta2 = NAN; }},
-           {"tracking.uncertain_iteration_factor", [](TrackingOptions* o) { o->uncertain_iteration_factor = 0; }}}) {
+           {"tracking.uncertain_iteration_factor", [](TrackingOptions* o) { o->uncertain_iteration_factor = 0; }},
+           {"tracking.iterations_without_velocity", [](TrackingOptions* o) { o->iterations_without_velocity = -1; }}}) {
     TrackingOptions o;
     set(&o);
     const Status s = o.Check();
