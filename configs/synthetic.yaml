@@ -26,6 +26,7 @@ render:
 tracking:
   iterations: 8
   rays: 2000
+  iterations_without_velocity: 100   # frame 1, which has no constant-velocity prediction (docs/method.md)
   edge_margin_px: 0
   lr_translation: 0.002
   lr_rotation: 0.001

@@ -26,6 +26,7 @@ render:
 tracking:
   iterations: 20
   rays: 4000
+  iterations_without_velocity: 100   # frame 1, which has no constant-velocity prediction (docs/method.md)
   edge_margin_px: 20
   lr_translation: 0.01
   lr_rotation: 0.005
