@@ -51,6 +51,7 @@ render::LossConfig MappingOptions::loss(const render::RenderOptions& render) con
   c.pixel_uncertainty_threshold = render.pixel_uncertainty_threshold;
   c.weights = weights;
   c.reweight = reweight;
+  c.rgb_weight_without_depth = rgb_weight_without_depth;
   return c;
 }
 
@@ -66,6 +67,9 @@ Status MappingOptions::Check() const {
         non_negative("mapping.local_ba_cooldown_frames", local_ba_cooldown_frames),
         non_negative("mapping.llco_cooldown_frames", llco_cooldown_frames)})
     if (!s.ok()) return s;
+  if (!(rgb_weight_without_depth >= 0 && rgb_weight_without_depth <= 1))
+    return Status::Error("option 'mapping.rgb_weight_without_depth' must be in [0, 1], got " +
+                         std::to_string(rgb_weight_without_depth));
   if (!(keyframe_pixel_fraction > 0 && keyframe_pixel_fraction <= 1))
     return Status::Error("option 'mapping.keyframe_pixel_fraction' must be in (0, 1]");
   if (!(loop_threshold > 0 && loop_threshold <= 1))

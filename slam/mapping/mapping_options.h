@@ -54,6 +54,9 @@ struct MappingOptions {
   FieldOptimizerMode field_optimizer = FieldOptimizerMode::kPersistent;
   render::LossWeights weights = render::LossWeights::mapping();
   render::Reweighting reweight = render::Reweighting::mapping();
+  // The colour loss weight of a ray without valid depth (1: the paper; see
+  // render::LossConfig::rgb_weight_without_depth).
+  double rgb_weight_without_depth = 1.0;
   double keyframe_pixel_fraction = 0.1;
   BaStrategy ba = BaStrategy::kGlobalLocalLlco;
   bool optimize_keyframe_poses = true;  // BA refines keyframe poses (never a window's oldest)

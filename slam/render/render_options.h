@@ -55,6 +55,12 @@ struct LossConfig {
   // Rays without valid depth take L_rgb and count in the image uncertainty: always in mapping, in
   // tracking only when this is set (tracking.rays_without_depth; docs/method.md, "Tracking").
   bool tracking_rays_without_depth = false;
+  // The colour loss of a ray without valid depth is multiplied by this (mapping.rgb_weight_without_depth;
+  // 1: every ray alike, the paper; 0: such rays take no colour loss at all). Such a ray's colour
+  // can only be explained by density the field creates along it, e.g. in an opening onto a far
+  // backdrop; a low weight keeps that space empty, so the ray stays unexplained (p low) and the
+  // tracking mask can act on it (docs/method.md, "Losses").
+  double rgb_weight_without_depth = 1.0;
   static LossConfig tracking();      // tracking weights and mask, outliers dropped
   static LossConfig mapping();
   Status Check() const;

@@ -113,6 +113,7 @@ struct Renderer<T>::Plan {
   double threshold = 0;
   // Scale of each mean's gradient (set by classify): 2 w_term / |set| (rgb also / 3).
   T k_rgb = 0, k_dep = 0, k_c = 0, k_t = 0, k_fs = 0;
+  T rgb_weight_without_depth = 1;  // LossConfig::rgb_weight_without_depth
   const T* p_geo() const { return field->params().data() + field->geometry_grid_offset(); }
   const T* p_app() const { return field->params().data() + field->appearance_grid_offset(); }
   const T* p_gm() const { return field->params().data() + field->geometry_mlp_offset(); }
@@ -140,6 +141,8 @@ Status LossConfig::Check() const {
   if (!(center_frac > 0 && center_frac < 1)) return Status::Error("loss center_frac must be in (0, 1)");
   if (!(pixel_uncertainty_threshold >= 0)) return Status::Error("pixel_uncertainty_threshold must be >= 0");
   if (!(outlier_factor > 0) || !std::isfinite(outlier_factor)) return Status::Error("outlier_factor must be > 0");
+  if (!(rgb_weight_without_depth >= 0 && rgb_weight_without_depth <= 1))
+    return Status::Error("rgb_weight_without_depth must be in [0, 1], got " + std::to_string(rgb_weight_without_depth));
   return Status::Ok();
 }
 
@@ -387,16 +390,19 @@ void Renderer<T>::classify(Plan* pp, StepStats* st) {
     if (valid) ++st->valid_depth_rays;
     // A ray without valid depth takes only L_rgb (its SDF and depth sets stay empty below).
     const bool takes_loss = valid || !p.tracking || loss.tracking_rays_without_depth;
+    // At weight 0 a ray without depth takes no colour loss (and no backward); it still counts in
+    // the image uncertainty above.
+    const bool takes_rgb = valid || loss.rgb_weight_without_depth > 0;
     if (takes_loss) {
       unc_sum += beta_m;
       ++unc_count;
       if (cf) ++st->confident_rays;
     }
     const bool base_in = keep[r] && takes_loss;
-    ray_rgb_in_[r] = base_in && (!loss.reweight.rgb || cf);
+    ray_rgb_in_[r] = base_in && takes_rgb && (!loss.reweight.rgb || cf);
     ray_depth_in_[r] = valid && keep[r] && (!loss.reweight.depth || cf);
     ray_sdf_in_[r] = valid && keep[r] && (!loss.reweight.sdf || cf);
-    const bool rgb_masked = base_in && loss.reweight.rgb && !cf;
+    const bool rgb_masked = base_in && takes_rgb && loss.reweight.rgb && !cf;
     const bool geometry_masked = valid && keep[r] && (loss.reweight.depth || loss.reweight.sdf) && !cf;
     st->masked_rays += rgb_masked || geometry_masked;
     ray_pose_[r] = p.pose && (!p.pose_rays || p.pose_rays[r]) ? 1 : 0;
@@ -414,6 +420,7 @@ void Renderer<T>::classify(Plan* pp, StepStats* st) {
   st->mean_pixel_uncertainty = unc_count ? unc_sum / unc_count : 0.0;
   // Scale factors of each mean (empty sets contribute 0, never NaN).
   p.k_rgb = static_cast<T>(loss.weights.rgb * 2.0 * inv_count(st->rgb_rays) / 3.0);
+  p.rgb_weight_without_depth = static_cast<T>(loss.rgb_weight_without_depth);
   p.k_dep = static_cast<T>(loss.weights.depth * 2.0 * inv_count(st->depth_rays));
   p.k_c = static_cast<T>(loss.weights.center * 2.0 * inv_count(st->center_samples));
   p.k_t = static_cast<T>(loss.weights.tail * 2.0 * inv_count(st->tail_samples));
@@ -595,10 +602,11 @@ void Renderer<T>::losses_and_backward(const Plan& p, StepStats* st) {
         const T target[3] = {rays.r[r], rays.g[r], rays.b[r]};
         RayOutputs<T> g;
         if (ray_rgb_in_[r]) {
+          const T wr = ray_valid_[r] ? T(1) : p.rgb_weight_without_depth;
           for (int c = 0; c < 3; ++c) {
             const T e = out.rgb[c] - target[c];
-            lsum[0] += static_cast<double>(e * e);
-            g.rgb[c] = p.k_rgb * e;
+            lsum[0] += static_cast<double>(wr * e * e);
+            g.rgb[c] = p.k_rgb * wr * e;
           }
         }
         if (ray_depth_in_[r]) {

@@ -101,6 +101,9 @@ void visit(SlamOptions& o, V& v) {
     "call, betas 0.9/0.999, eps 1e-8: the reference code)");
   visit_weights("mapping.weights", m.weights, v);
   visit_reweight("mapping.reweight", m.reweight, v);
+  v("mapping.rgb_weight_without_depth", m.rgb_weight_without_depth,
+    "colour loss weight, in [0, 1], of a mapping ray without valid depth (1: like every ray, the paper; "
+    "0: none, so an opening onto a far backdrop stays empty and unexplained)");
   v("mapping.keyframe_pixel_fraction", m.keyframe_pixel_fraction, "fraction of valid pixels a keyframe stores");
   v("mapping.ba", m.ba, "BA strategy: none | global | local | global+local | global+local+llco");
   v("mapping.optimize_keyframe_poses", m.optimize_keyframe_poses, "refine keyframe poses in BA (never a window's oldest)");

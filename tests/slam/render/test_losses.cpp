@@ -96,11 +96,18 @@ LossConfig only(int term) {
 
 // Central differences of the mapping loss `lc` w.r.t. decoder weights, beta and touched rows of
 // both encodings (one when shared) against the mapping step's gradients.
-void expect_parameter_gradients_match(SceneField<double> field, const LossConfig& lc, const std::string& what) {
+// With `some_without_depth`, every third ray has no valid depth (0 or NaN): such a ray's
+// importance samples are placed from its stratified pass's weights, which move with the
+// parameters (the analytic gradient holds the samples fixed), so that case needs
+// `render.n_surface` = 0 to be checked by differences.
+void expect_parameter_gradients_match(SceneField<double> field, const LossConfig& lc, const std::string& what,
+                                      bool some_without_depth = false, const RenderOptions& ro = {}) {
   Rng rng(8);
-  const Pixels px = make_pixels(40, rng);
+  Pixels px = make_pixels(40, rng);
+  if (some_without_depth)
+    for (int i = 0; i < 40; i += 3) px.depth[i] = (i % 2 == 0) ? 0.0 : std::nan("");
   const RayBatch<double> rays = make_rays(test_pose(), px);
-  Renderer<double> renderer;
+  Renderer<double> renderer(ro);
   const uint64_t seed = 99;
   const StepStats st = renderer.mapping_step(&field, rays, lc, seed);
   ASSERT_GT(st.loss, 0.0);
@@ -463,6 +470,55 @@ TEST(Losses, TrackingRaysWithoutDepthTakeOnlyTheColourLoss) {
   std::array<double, 4> dq;
   std::array<double, 3> dt;
   expect_pose_gradient_matches(field, renderer, px, pose, lc, seed, on_grads, &dq, &dt);
+}
+
+// mapping.rgb_weight_without_depth: the colour error of a mapping ray without valid depth is
+// weighted by w in L_rgb (the mean still over every colour ray); at w = 0 such a ray takes no loss
+// and no gradient. Oracles: the rendered colours of the same samples, and central finite
+// differences of the weighted loss.
+TEST(Losses, MappingColourWeightOfRaysWithoutDepth) {
+  SceneField<double> field(test_field_config(), 12);
+  Rng rng(13);
+  Pixels px = make_pixels(40, rng);
+  for (int i = 0; i < 40; i += 2) px.depth[i] = (i % 4 == 0) ? 0.0 : std::nan("");
+  const PoseParams pose = test_pose();
+  const RayBatch<double> rays = make_rays(pose, px);
+  Renderer<double> renderer;
+  uint64_t seed = 21;
+  RayRenders<double> out;
+  renderer.render_rays(field, rays, &out, &seed);
+  double e_valid = 0, e_missing = 0;
+  for (int i = 0; i < 40; ++i) {
+    const double e = (out.r[i] - px.r[i]) * (out.r[i] - px.r[i]) + (out.g[i] - px.g[i]) * (out.g[i] - px.g[i]) +
+                     (out.b[i] - px.b[i]) * (out.b[i] - px.b[i]);
+    (i % 2 == 0 ? e_missing : e_valid) += e;
+  }
+  ASSERT_GT(e_missing, 0.0);
+  LossConfig lc = LossConfig::mapping();
+  lc.pixel_uncertainty_threshold = 1.0;  // every ray confident
+  for (double w : {1.0, 0.3, 0.0}) {
+    lc.rgb_weight_without_depth = w;
+    SceneField<double> f = field;
+    RayGrads<double> g;
+    const StepStats st = renderer.mapping_step(&f, rays, lc, seed, &g);
+    const int rgb_rays = w > 0 ? 40 : 20;
+    EXPECT_EQ(st.rgb_rays, rgb_rays) << "w " << w;
+    EXPECT_NEAR(st.rgb, (e_valid + w * e_missing) / (3.0 * rgb_rays), 1e-12) << "w " << w;
+    double missing_grad = 0;
+    for (int i = 0; i < 40; i += 2) missing_grad += std::abs(g.d_ox[i]) + std::abs(g.d_dx[i]);
+    if (w > 0)
+      EXPECT_GT(missing_grad, 0.0) << "w " << w;
+    else
+      EXPECT_EQ(missing_grad, 0.0);
+  }
+  LossConfig rgb_only = only(0);
+  rgb_only.rgb_weight_without_depth = 0.3;
+  RenderOptions stratified_only;
+  stratified_only.n_surface = 0;  // fixed sample positions (see expect_parameter_gradients_match)
+  expect_parameter_gradients_match(SceneField<double>(test_field_config(), 21), rgb_only,
+                                   "rgb, weight 0.3 without depth", true, stratified_only);
+  lc.rgb_weight_without_depth = 1.5;
+  EXPECT_FALSE(lc.Check().ok());
 }
 
 // Bundle adjustment with some poses fixed: rays not flagged in pose_rays get zero gradients,
