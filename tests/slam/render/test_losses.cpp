@@ -416,15 +416,21 @@ TEST(Losses, PoseChainMatchesFiniteDifferences) {
   }
 }
 
+// 40 pixels, the even ones without valid depth (0 or NaN, alternately).
+Pixels pixels_half_without_depth() {
+  Rng rng(13);
+  Pixels px = make_pixels(40, rng);
+  for (int i = 0; i < 40; i += 2) px.depth[i] = (i % 4 == 0) ? 0.0 : std::nan("");
+  return px;
+}
+
 // tracking.rays_without_depth: a tracking ray without valid depth takes the colour loss (its
 // samples to the box exit, as mapping draws them) and nothing else; off, it takes no loss at all.
 // Oracles: the rendered colours of the same samples, the mapping step's ray gradients (mapping
 // always gives such rays L_rgb) and central finite differences of the pose.
 TEST(Losses, TrackingRaysWithoutDepthTakeOnlyTheColourLoss) {
   SceneField<double> field(test_field_config(), 12);
-  Rng rng(13);
-  Pixels px = make_pixels(40, rng);
-  for (int i = 0; i < 40; i += 2) px.depth[i] = (i % 4 == 0) ? 0.0 : std::nan("");
+  const Pixels px = pixels_half_without_depth();
   const PoseParams pose = test_pose();
   const RayBatch<double> rays = make_rays(pose, px);
   Renderer<double> renderer;
@@ -478,9 +484,7 @@ TEST(Losses, TrackingRaysWithoutDepthTakeOnlyTheColourLoss) {
 // differences of the weighted loss.
 TEST(Losses, MappingColourWeightOfRaysWithoutDepth) {
   SceneField<double> field(test_field_config(), 12);
-  Rng rng(13);
-  Pixels px = make_pixels(40, rng);
-  for (int i = 0; i < 40; i += 2) px.depth[i] = (i % 4 == 0) ? 0.0 : std::nan("");
+  const Pixels px = pixels_half_without_depth();
   const PoseParams pose = test_pose();
   const RayBatch<double> rays = make_rays(pose, px);
   Renderer<double> renderer;
