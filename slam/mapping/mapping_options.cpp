@@ -67,9 +67,6 @@ Status MappingOptions::Check() const {
         non_negative("mapping.local_ba_cooldown_frames", local_ba_cooldown_frames),
         non_negative("mapping.llco_cooldown_frames", llco_cooldown_frames)})
     if (!s.ok()) return s;
-  if (!(rgb_weight_without_depth >= 0 && rgb_weight_without_depth <= 1))
-    return Status::Error("option 'mapping.rgb_weight_without_depth' must be in [0, 1], got " +
-                         std::to_string(rgb_weight_without_depth));
   if (!(keyframe_pixel_fraction > 0 && keyframe_pixel_fraction <= 1))
     return Status::Error("option 'mapping.keyframe_pixel_fraction' must be in (0, 1]");
   if (!(loop_threshold > 0 && loop_threshold <= 1))
