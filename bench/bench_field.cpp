@@ -1,9 +1,10 @@
 // Hash grid, tri-plane and decoder throughput (docs/performance.md targets: forward >= 10 / 7 M samples/s per
-// core at 2^16 / 2^19, backward >= 6 M/s, MLP forward+backward >= 3 M samples/s per core).
+// core at 2^16 / 2^19 (the 2^19 one 70 % of BM_GatherLimit), backward >= 6 M/s, MLP forward+backward >= 3 M samples/s per core).
 // Single-threaded kernels: the counters are per core.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cstring>
 #include <utility>
 #include <vector>
 
@@ -60,6 +61,45 @@ void BM_HashGridForward(benchmark::State& state) {
   state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kBatch) * state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_HashGridForward)->Arg(16)->Arg(19)->Unit(benchmark::kMillisecond);
+
+// The gather limit the forward is measured against, in the same run: for every sample, 8 independent
+// loads of one 8-byte row (F = 2 floats) per level from uniformly random rows, indices streamed
+// from a precomputed list, level by level over the batch as the forward goes; no interpolation and
+// no hashing. Arg 1 = 0: each level's rows from that level's part of the grid's table (the same
+// row counts and offsets as the grid, so the same footprint: at 2^19, 16 levels of up to 4 MB that
+// do not stay cache resident together). Arg 1 = 1: every level's rows from one 2^19-row (4 MB)
+// region, which stays cache resident from level to level (the "~10 M samples/s" roof of a single
+// resident table). The counter is samples per second.
+void BM_GatherLimit(benchmark::State& state) {
+  HashGrid<float> grid(replica_grid(static_cast<int>(state.range(0))));
+  const bool one_region = state.range(1) != 0;
+  Rng rng(2);
+  std::vector<float> table(grid.num_params());
+  grid.init_params(table.data(), rng);
+  const int L = grid.num_levels();
+  std::vector<uint32_t> rows(static_cast<size_t>(L) * kBatch * 8);
+  for (int l = 0; l < L; ++l) {
+    const int src = one_region ? L - 1 : l;
+    for (int64_t i = 0; i < kBatch * 8; ++i)
+      rows[l * kBatch * 8 + i] = static_cast<uint32_t>(
+          grid.level_row_offset(src) + static_cast<int64_t>(rng.uniform_int(grid.level_rows(src))));
+  }
+  std::vector<uint64_t> row_bits(grid.num_rows());  // the table's rows as 8-byte words (F = 2)
+  std::memcpy(row_bits.data(), table.data(), row_bits.size() * sizeof(uint64_t));
+  const uint64_t* table_rows = row_bits.data();
+  std::vector<uint64_t> sums(kBatch);
+  for (auto _ : state) {
+    for (int l = 0; l < L; ++l) {
+      const uint32_t* r = rows.data() + static_cast<size_t>(l) * kBatch * 8;
+      for (int64_t i = 0; i < kBatch; ++i, r += 8)  // 8 corner loads, combined so none is dead
+        sums[i] += (table_rows[r[0]] ^ table_rows[r[1]]) + (table_rows[r[2]] ^ table_rows[r[3]]) +
+                   (table_rows[r[4]] ^ table_rows[r[5]]) + (table_rows[r[6]] ^ table_rows[r[7]]);
+    }
+    benchmark::DoNotOptimize(sums.data());
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(kBatch) * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_GatherLimit)->Args({16, 0})->Args({19, 0})->Args({19, 1})->Unit(benchmark::kMillisecond);
 
 void BM_HashGridForwardWithJacobian(benchmark::State& state) {
   HashGrid<float> grid(replica_grid(static_cast<int>(state.range(0))));
