@@ -151,6 +151,11 @@ void BM_MappingIteration(benchmark::State& state) {
   RayGrads<float> rg;
   uint64_t seed = 0;
   StepStats st;
+  // One step before the timing: the copied field's and the fresh optimiser's pages are touched
+  // for the first time there (a few hundred ms), which would dominate short runs (a repetition
+  // of the default minimum time holds only a few iterations).
+  renderer.mapping_step(&field, b.rays, LossConfig::mapping(), ++seed, &rg);
+  opt.step(&field);
   for (auto _ : state) {
     st = renderer.mapping_step(&field, b.rays, LossConfig::mapping(), ++seed, &rg);
     opt.step(&field);
