@@ -4,7 +4,6 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
-#include <cstring>
 #include <utility>
 #include <vector>
 
@@ -74,8 +73,6 @@ void BM_GatherLimit(benchmark::State& state) {
   HashGrid<float> grid(replica_grid(static_cast<int>(state.range(0))));
   const bool one_region = state.range(1) != 0;
   Rng rng(2);
-  std::vector<float> table(grid.num_params());
-  grid.init_params(table.data(), rng);
   const int L = grid.num_levels();
   std::vector<uint32_t> rows(static_cast<size_t>(L) * kBatch * 8);
   for (int l = 0; l < L; ++l) {
@@ -84,8 +81,8 @@ void BM_GatherLimit(benchmark::State& state) {
       rows[l * kBatch * 8 + i] = static_cast<uint32_t>(
           grid.level_row_offset(src) + static_cast<int64_t>(rng.uniform_int(grid.level_rows(src))));
   }
-  std::vector<uint64_t> row_bits(grid.num_rows());  // the table's rows as 8-byte words (F = 2)
-  std::memcpy(row_bits.data(), table.data(), row_bits.size() * sizeof(uint64_t));
+  // The table's rows as 8-byte words (F = 2); their values do not matter to the loads.
+  const std::vector<uint64_t> row_bits(grid.num_rows(), 1);
   const uint64_t* table_rows = row_bits.data();
   std::vector<uint64_t> sums(kBatch);
   for (auto _ : state) {
