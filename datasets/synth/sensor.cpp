@@ -19,6 +19,17 @@ constexpr double kMoverCameraClearance = 0.6;
 constexpr double kOpeningFreeDepth = 0.8;
 constexpr int kOpeningCandidates = 24;  // seeded window candidates scored by visibility
 
+// The window's size and height on the wall, each drawn uniformly from its range (m).
+struct WindowShape {
+  double width_lo, width_hi, height_lo, height_hi, bottom_lo, bottom_hi;
+};
+// A window at the usual height, its sill at 0.7-1.0 m; tried first.
+constexpr WindowShape kSillWindow{0.8, 1.5, 0.9, 1.3, 0.7, 1.0};
+// A high window above desks and low furniture (sill at 1.0-1.3 m), tried only when the camera
+// path sees no sill window: a room whose looked-at walls are lined with desks still gets an
+// opening in view.
+constexpr WindowShape kHighWindow{1.2, 2.0, 0.9, 1.2, 1.0, 1.2};
+
 Vec3f face_normal(const TriangleMesh& m, int32_t f) {
   const auto& t = m.faces[static_cast<size_t>(f)];
   const Vec3f a = m.vertices[t[0]], b = m.vertices[t[1]], c = m.vertices[t[2]];
@@ -109,13 +120,15 @@ struct OpeningCandidate {
 
 // One seeded try at a window where no furniture stands in front of it; false when this try's
 // rectangle does not fit or is blocked.
-bool try_opening(Rng& rng, const SensorWorld& w, OpeningCandidate* out) {
+bool try_opening(Rng& rng, const SensorWorld& w, const WindowShape& shape, OpeningCandidate* out) {
   const SynthScene& s = w.statics;
   const Vec3d hi = s.room_hi;
   const int wall = static_cast<int>(rng.uniform_int(4));
   const WallFrame wf = wall_frame(wall, hi);
   const double len = hi[wf.along_axis];
-  const double width = rng.uniform(0.8, 1.5), height = rng.uniform(0.9, 1.3), bottom = rng.uniform(0.7, 1.0);
+  const double width = rng.uniform(shape.width_lo, shape.width_hi);
+  const double height = rng.uniform(shape.height_lo, shape.height_hi);
+  const double bottom = rng.uniform(shape.bottom_lo, shape.bottom_hi);
   if (len < width + 0.8 || bottom + height > hi.z() - 0.3) return false;
   const double centre = rng.uniform(width / 2 + 0.4, len - width / 2 - 0.4);
   // The wall's faces and its grid lines (vertex coordinates along the wall and in z).
@@ -204,28 +217,40 @@ std::pair<int, int> opening_visibility(const OpeningCandidate& c, const RayCaste
   return {points, frames};
 }
 
-// Cuts a window into a wall where no furniture stands in front of it, among the first
-// kOpeningCandidates seeded candidates the one the camera path sees best (a window nobody looks
-// at exercises nothing); its edges lie on the wall quad's grid lines, so whole faces go. Returns
-// false when no spot was found.
+// Among the first kOpeningCandidates seeded candidates of `shape` (more, up to 300 tries, while
+// none is seen at all), the one the camera path sees best, into `best` when it is seen better
+// than `*best_points`.
+void search_opening(Rng rng, const SensorWorld& w, const WindowShape& shape, const RayCaster& uncut,
+                    const std::vector<SE3d>& poses, const PinholeCamera& cam, OpeningCandidate* best,
+                    int* best_points, int* best_frames) {
+  int candidates = 0;
+  for (int attempt = 0; attempt < 300 && (candidates < kOpeningCandidates || *best_points <= 0); ++attempt) {
+    OpeningCandidate c;
+    if (!try_opening(rng, w, shape, &c)) continue;
+    ++candidates;
+    const auto [points, frames] = opening_visibility(c, uncut, w.statics, poses, cam);
+    if (points > *best_points) {
+      *best_points = points;
+      *best = std::move(c);
+      *best_frames = frames;
+    }
+  }
+}
+
+// Cuts a window into a wall where no furniture stands in front of it, the candidate the camera
+// path sees best (a window nobody looks at exercises nothing): sill windows first, high windows
+// when no sill window is seen; its edges lie on the wall quad's grid lines, so whole faces go.
+// Returns false when no spot was found.
 bool cut_opening(Rng rng, const std::vector<SE3d>& poses, const PinholeCamera& cam, SensorWorld* w) {
   SynthScene& s = w->statics;
   const RayCaster uncut(s.mesh);
   OpeningCandidate best;
-  int best_points = -1, candidates = 0;
-  // Past kOpeningCandidates only while no candidate is seen at all.
-  for (int attempt = 0; attempt < 300 && (candidates < kOpeningCandidates || best_points <= 0); ++attempt) {
-    OpeningCandidate c;
-    if (!try_opening(rng, *w, &c)) continue;
-    ++candidates;
-    const auto [points, frames] = opening_visibility(c, uncut, s, poses, cam);
-    if (points > best_points) {
-      best_points = points;
-      best = std::move(c);
-      w->opening.frames_in_view = frames;
-    }
-  }
+  int best_points = -1, best_frames = 0;
+  search_opening(rng, *w, kSillWindow, uncut, poses, cam, &best, &best_points, &best_frames);
+  if (best_points <= 0)
+    search_opening(rng.fork(0), *w, kHighWindow, uncut, poses, cam, &best, &best_points, &best_frames);
   if (best_points < 0) return false;
+  w->opening.frames_in_view = best_frames;
   const WallFrame wf = wall_frame(best.wall, s.room_hi);
   std::vector<bool> keep(s.mesh.faces.size(), true);
   for (size_t f : best.wall_faces) {

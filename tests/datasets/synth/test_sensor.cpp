@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <nlohmann/json.hpp>
 
 #include "core/fileutil.h"
@@ -433,25 +434,36 @@ TEST(SensorDepth, MaterialsRangeAndIncidenceInvalidate) {
 }
 
 // The window is placed where the path looks: on room's default 200-frame loop the first free
-// stretch of wall is never in view, the chosen window is, and the frames show its backdrop.
+// stretch of wall is never in view, the chosen window is, and the frames show its backdrop. On
+// office the walls the path looks at are lined with desks and the free wall (x = 0) is never in
+// view, so no window at sill height is seen; the high window above the desks is.
 TEST(SensorVariant, TheWindowIsWhereThePathLooks) {
-  SequenceOptions o;
-  o.scene = "room";
-  o.frames = 200;
-  o.width = 160;
-  o.height = 120;
-  o.degraded = o.sensor = true;
-  auto plan = plan_sequence(o);
-  ASSERT_TRUE(plan.ok()) << plan.status().message();
-  const Opening& op = plan->sensor->opening;
-  EXPECT_GT(op.frames_in_view, 20);
-  int frames_with_backdrop = 0;
-  for (int k = 0; k < o.frames; k += 10) {
-    SurfaceShares shares;
-    render_sequence_frame(*plan, k, &shares);
-    frames_with_backdrop += shares.backdrop > 0;
+  for (const char* scene : {"room", "office"}) {
+    SCOPED_TRACE(scene);
+    SequenceOptions o;
+    o.scene = scene;
+    o.frames = 200;
+    o.width = 160;
+    o.height = 120;
+    o.degraded = o.sensor = true;
+    auto plan = plan_sequence(o);
+    ASSERT_TRUE(plan.ok()) << plan.status().message();
+    const Opening& op = plan->sensor->opening;
+    EXPECT_GT(op.frames_in_view, 20);
+    int frames_with_backdrop = 0;
+    for (int k = 0; k < o.frames; k += 10) {
+      SurfaceShares shares;
+      render_sequence_frame(*plan, k, &shares);
+      frames_with_backdrop += shares.backdrop > 0;
+    }
+    EXPECT_GE(frames_with_backdrop, 2);
+    if (std::string(scene) == "room") {
+      EXPECT_LT(op.lo.z(), 1.0 + 1e-3);  // a sill window
+    } else {
+      EXPECT_GE(op.lo.z(), 1.0 - 0.1);  // a high window (its sill snapped down to a grid line)
+      EXPECT_NE(op.wall, 0);
+    }
   }
-  EXPECT_GE(frames_with_backdrop, 2);
 }
 
 TEST(SensorVariant, OptionsAreChecked) {
