@@ -25,7 +25,7 @@ struct WindowShape {
 };
 // A window at the usual height, its sill at 0.7-1.0 m; tried first.
 constexpr WindowShape kSillWindow{0.8, 1.5, 0.9, 1.3, 0.7, 1.0};
-// A high window above desks and low furniture (sill at 1.0-1.3 m), tried only when the camera
+// A high window above desks and low furniture (sill at 1.0-1.2 m), tried only when the camera
 // path sees no sill window: a room whose looked-at walls are lined with desks still gets an
 // opening in view.
 constexpr WindowShape kHighWindow{1.2, 2.0, 0.9, 1.2, 1.0, 1.2};
