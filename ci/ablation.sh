@@ -40,6 +40,10 @@ fi
 threads=()
 [ -n "${THREADS:-}" ] && threads=(--threads "$THREADS")
 "$BIN" --log-level warning matrix plan "$root/configs/matrix/ablation.yaml" --out "$OUT" "${sets[@]}" >&2
-"$BIN" --log-level warning "${threads[@]}" matrix local "$OUT" --jobs "$JOBS" >&2
+# A failed cell (row e) collapses at 640x480, docs/ablation.md) still leaves the others' tables:
+# report them, list the failed cells as missing, and exit with matrix local's status.
+status=0
+"$BIN" --log-level warning "${threads[@]}" matrix local "$OUT" --jobs "$JOBS" >&2 || status=$?
 "$BIN" matrix report "$OUT" >&2
 echo "$OUT/report/tables.md"
+exit "$status"
