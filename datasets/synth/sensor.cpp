@@ -217,23 +217,24 @@ std::pair<int, int> opening_visibility(const OpeningCandidate& c, const RayCaste
   return {points, frames};
 }
 
+// The best window candidate found so far and how well the camera path sees it (points < 0:
+// none found yet).
+struct OpeningChoice {
+  OpeningCandidate candidate;
+  int points = -1, frames = 0;
+};
+
 // Among the first kOpeningCandidates seeded candidates of `shape` (more, up to 300 tries, while
-// none is seen at all), the one the camera path sees best, into `best` when it is seen better
-// than `*best_points`.
+// none is seen at all), the one the camera path sees best, into `best` when it is seen better.
 void search_opening(Rng rng, const SensorWorld& w, const WindowShape& shape, const RayCaster& uncut,
-                    const std::vector<SE3d>& poses, const PinholeCamera& cam, OpeningCandidate* best,
-                    int* best_points, int* best_frames) {
+                    const std::vector<SE3d>& poses, const PinholeCamera& cam, OpeningChoice* best) {
   int candidates = 0;
-  for (int attempt = 0; attempt < 300 && (candidates < kOpeningCandidates || *best_points <= 0); ++attempt) {
+  for (int attempt = 0; attempt < 300 && (candidates < kOpeningCandidates || best->points <= 0); ++attempt) {
     OpeningCandidate c;
     if (!try_opening(rng, w, shape, &c)) continue;
     ++candidates;
     const auto [points, frames] = opening_visibility(c, uncut, w.statics, poses, cam);
-    if (points > *best_points) {
-      *best_points = points;
-      *best = std::move(c);
-      *best_frames = frames;
-    }
+    if (points > best->points) *best = {std::move(c), points, frames};
   }
 }
 
@@ -244,13 +245,12 @@ void search_opening(Rng rng, const SensorWorld& w, const WindowShape& shape, con
 bool cut_opening(Rng rng, const std::vector<SE3d>& poses, const PinholeCamera& cam, SensorWorld* w) {
   SynthScene& s = w->statics;
   const RayCaster uncut(s.mesh);
-  OpeningCandidate best;
-  int best_points = -1, best_frames = 0;
-  search_opening(rng, *w, kSillWindow, uncut, poses, cam, &best, &best_points, &best_frames);
-  if (best_points <= 0)
-    search_opening(rng.fork(0), *w, kHighWindow, uncut, poses, cam, &best, &best_points, &best_frames);
-  if (best_points < 0) return false;
-  w->opening.frames_in_view = best_frames;
+  OpeningChoice choice;
+  search_opening(rng, *w, kSillWindow, uncut, poses, cam, &choice);
+  if (choice.points <= 0) search_opening(rng.fork(0), *w, kHighWindow, uncut, poses, cam, &choice);
+  if (choice.points < 0) return false;
+  w->opening.frames_in_view = choice.frames;
+  const OpeningCandidate& best = choice.candidate;
   const WallFrame wf = wall_frame(best.wall, s.room_hi);
   std::vector<bool> keep(s.mesh.faces.size(), true);
   for (size_t f : best.wall_faces) {
