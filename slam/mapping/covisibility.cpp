@@ -59,13 +59,13 @@ std::vector<double> covisibility_scores(const std::vector<Vec3d>& points_in_worl
   return s;
 }
 
-std::vector<int> select_local_window(const std::vector<double>& scores, int window) {
+std::vector<int> select_local_window(const std::vector<double>& scores, int window, bool overlap_only) {
   // Only keyframes that overlap the current frame (paper 3.4: "only keyframes that visually
   // overlap"); a short overlap list gives a short window, never one padded with keyframes that
   // see nothing of the current frame (which would turn local BA into global BA).
   std::vector<int> order;
   for (size_t k = 0; k < scores.size(); ++k)
-    if (scores[k] > 0) order.push_back(static_cast<int>(k));
+    if (scores[k] > 0 || !overlap_only) order.push_back(static_cast<int>(k));
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
     if (scores[a] != scores[b]) return scores[a] > scores[b];
     return a > b;

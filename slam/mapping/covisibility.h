@@ -31,8 +31,9 @@ std::vector<double> covisibility_scores(const std::vector<Vec3d>& points_in_worl
 // Activated local BA window: up to `window - 1` keyframes that overlap the current frame (score
 // > 0), the highest scores first (ties broken by the more recent keyframe), returned in
 // increasing keyframe order; fewer, or none, when fewer overlap. The current frame is added by
-// the caller.
-std::vector<int> select_local_window(const std::vector<double>& scores, int window);
+// the caller. With `overlap_only` false (mapping.local_window_overlap_only) the highest scores
+// fill the window even at 0, as this project did before it followed the reference code.
+std::vector<int> select_local_window(const std::vector<double>& scores, int window, bool overlap_only = true);
 
 struct LoopCandidate {
   bool found = false;

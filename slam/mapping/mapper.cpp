@@ -20,6 +20,52 @@ struct Source {
   std::array<double, 4> d_q{};  // this iteration's pose gradient
   std::array<double, 3> d_t{};
 };
+
+// One iteration's rays, drawn uniformly with replacement from the seeded stream: each source's
+// range [ray_begin, ray_end) of the picks and, per ray, its pixel's index within the source. A
+// source's rays are contiguous (the pose backward works on ray ranges) and sorted (sequential
+// access to the stored pixels).
+//
+// Equal shares (docs/method.md, "One mapping call"): each of the F sources gets floor(n / F)
+// rays from its own pixels, whatever its pixel count, so the current frame (all its pixels)
+// does not outweigh a keyframe (its stored fraction) as a pooled draw would. The n mod F rays
+// left over go one each to n mod F consecutive sources (cyclically) starting at
+// (it * (n mod F)) mod F: over iterations every source gets the same number, and with n < F
+// every source gets rays within ceil(F / n) iterations.
+void draw_equal_shares(int it, std::vector<Source>* sources, std::vector<int64_t>* picks, Rng& rng) {
+  const int64_t n = static_cast<int64_t>(picks->size());
+  const int64_t n_sources = static_cast<int64_t>(sources->size());
+  const int64_t share = n / n_sources, extra = n % n_sources;
+  const int64_t first_extra = (static_cast<int64_t>(it) * extra) % n_sources;
+  int64_t begin = 0;
+  for (int64_t j = 0; j < n_sources; ++j) {
+    Source& s = (*sources)[j];
+    const bool gets_extra = (j - first_extra + n_sources) % n_sources < extra;
+    s.ray_begin = begin;
+    s.ray_end = begin + share + (gets_extra ? 1 : 0);
+    begin = s.ray_end;
+    for (int64_t r = s.ray_begin; r < s.ray_end; ++r)
+      (*picks)[r] = static_cast<int64_t>(rng.uniform_int(static_cast<uint64_t>(s.pool_size)));
+    std::sort(picks->begin() + s.ray_begin, picks->begin() + s.ray_end);
+  }
+}
+
+// mapping.equal_ray_shares = false: every ray picks uniformly from the pooled pixels of all
+// sources (the project's earlier draw), so a source's expected share is its pixel count over the
+// pool's.
+void draw_pooled(std::vector<Source>* sources, std::vector<int64_t>* picks, Rng& rng) {
+  int64_t pool = 0;
+  for (const Source& s : *sources) pool += s.pool_size;
+  for (int64_t& p : *picks) p = static_cast<int64_t>(rng.uniform_int(static_cast<uint64_t>(pool)));
+  std::sort(picks->begin(), picks->end());  // the rays of one source become contiguous
+  int64_t pool_begin = 0;
+  for (Source& s : *sources) {
+    s.ray_begin = std::lower_bound(picks->begin(), picks->end(), pool_begin) - picks->begin();
+    s.ray_end = std::lower_bound(picks->begin(), picks->end(), pool_begin + s.pool_size) - picks->begin();
+    for (int64_t r = s.ray_begin; r < s.ray_end; ++r) (*picks)[r] -= pool_begin;
+    pool_begin += s.pool_size;
+  }
+}
 }  // namespace
 
 MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<float>* optimizer,
@@ -47,50 +93,32 @@ MapResult Mapper::run(field::SceneField<float>* field, field::FieldOptimizer<flo
   // fixes the first pose of each BA window): keyframe 0 in global BA, the oldest keyframe of a
   // local BA or LLCO window, so that a local window cannot float away from the map around it.
   // It is the oldest keyframe that takes rays; with none, the current frame itself.
+  // With mapping.fix_window_oldest false only keyframe 0 is held (the project's earlier rule).
   int oldest = -1;
   for (const Source& s : sources)
     if (oldest < 0 || s.keyframe < oldest) oldest = s.keyframe;
-  for (Source& s : sources) s.optimise = optimize_poses_ && s.keyframe != oldest;
+  const int held = opt_.fix_window_oldest ? oldest : 0;
+  for (Source& s : sources) s.optimise = optimize_poses_ && s.keyframe != held;
   if (current && current->depth_m.pixel_count() > 0) {
     Source s;
     s.keyframe = -1;
     s.pool_size = static_cast<int64_t>(current->depth_m.pixel_count());
     s.pose = PoseParams::from_se3(*current_pose);
-    s.optimise = optimize_poses_ && !current_is_first && oldest >= 0;
+    s.optimise = optimize_poses_ && !current_is_first && (oldest >= 0 || !opt_.fix_window_oldest);
     s.adam = field::DenseAdam<double>(0, 7, pose_adam);
     sources.push_back(std::move(s));
   }
   if (sources.empty() || iterations <= 0) return res;
   for (const auto& s : sources) res.poses_optimized += s.optimise ? 1 : 0;
 
-  // Equal shares (docs/method.md, "One mapping call"): each of the F sources gets floor(n / F)
-  // rays from its own pixels, whatever its pixel count, so the current frame (all its pixels)
-  // does not outweigh a keyframe (its stored fraction) as a pooled draw would. The n mod F rays
-  // left over go one each to n mod F consecutive sources (cyclically) starting at
-  // (it * (n mod F)) mod F: over iterations every source gets the same number, and with n < F
-  // every source gets rays within ceil(F / n) iterations.
   const int n = opt_.rays;
-  const int64_t n_sources = static_cast<int64_t>(sources.size());
-  const int64_t share = n / n_sources, extra = n % n_sources;
   const render::LossConfig loss = opt_.loss(renderer.config());
   std::vector<int64_t> picks(n);  // per ray: the index of its pixel within its source
   for (int it = 0; it < iterations; ++it) {
-    const int64_t first_extra = (static_cast<int64_t>(it) * extra) % n_sources;
-    int64_t begin = 0;
-    for (int64_t j = 0; j < n_sources; ++j) {
-      Source& s = sources[j];
-      const bool gets_extra = (j - first_extra + n_sources) % n_sources < extra;
-      s.ray_begin = begin;
-      s.ray_end = begin + share + (gets_extra ? 1 : 0);
-      begin = s.ray_end;
+    if (opt_.equal_ray_shares) draw_equal_shares(it, &sources, &picks, rng);
+    else draw_pooled(&sources, &picks, rng);
+    for (const Source& s : sources)
       (s.window_slot >= 0 ? res.keyframe_rays[s.window_slot] : res.current_rays) += s.ray_end - s.ray_begin;
-      // Uniform with replacement from the source's own pixels, from the seeded stream. A
-      // source's rays stay contiguous (the pose backward works on ray ranges) and sorted
-      // (sequential access to the stored pixels).
-      for (int64_t r = s.ray_begin; r < s.ray_end; ++r)
-        picks[r] = static_cast<int64_t>(rng.uniform_int(static_cast<uint64_t>(s.pool_size)));
-      std::sort(picks.begin() + s.ray_begin, picks.begin() + s.ray_end);
-    }
     rays_.resize(n);
     dcx_.resize(n);
     dcy_.resize(n);

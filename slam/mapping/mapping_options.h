@@ -52,6 +52,12 @@ struct MappingOptions {
   double lr_decoder = 5e-3;        // beta learns with the decoders
   double lr_pose = 1e-3;
   FieldOptimizerMode field_optimizer = FieldOptimizerMode::kPersistent;
+  // The reference code's window details (docs/slam.md "Reference-code switches"); each false is
+  // this project's earlier behaviour, kept so that the change can be measured.
+  bool equal_ray_shares = true;           // false: rays drawn from the window's pooled pixels
+  bool local_window_overlap_only = true;  // false: the top scores fill the window, even at 0
+  bool fix_window_oldest = true;          // false: only keyframe 0 is held, local windows float
+  bool non_keyframes_follow = true;       // false: frames that are not keyframes keep their tracked pose
   render::LossWeights weights = render::LossWeights::mapping();
   render::Reweighting reweight = render::Reweighting::mapping();
   // The colour loss weight of a ray without valid depth (1: the paper; see

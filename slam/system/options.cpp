@@ -99,6 +99,17 @@ void visit(SlamOptions& o, V& v) {
   v("mapping.field_optimizer", m.field_optimizer,
     "field Adam: persistent (one for the run, betas 0.9/0.99, eps 1e-15) | per_call (reset every mapping "
     "call, betas 0.9/0.999, eps 1e-8: the reference code)");
+  v("mapping.equal_ray_shares", m.equal_ray_shares,
+    "every frame of a mapping window gets an equal share of the rays (the reference code); false: rays "
+    "drawn uniformly from the window's pooled pixels, so the current frame takes ~10x a keyframe's share");
+  v("mapping.local_window_overlap_only", m.local_window_overlap_only,
+    "a local BA window takes only keyframes that overlap the current frame (co-visibility > 0); false: the "
+    "highest scores fill it even at 0");
+  v("mapping.fix_window_oldest", m.fix_window_oldest,
+    "every BA window holds its oldest pose fixed (the reference code); false: only keyframe 0 is held");
+  v("mapping.non_keyframes_follow", m.non_keyframes_follow,
+    "frames that are not keyframes move with the keyframe before them when BA moves it (Co-SLAM's "
+    "relative poses); false: they keep their tracked pose");
   visit_weights("mapping.weights", m.weights, v);
   visit_reweight("mapping.reweight", m.reweight, v);
   v("mapping.rgb_weight_without_depth", m.rgb_weight_without_depth,

@@ -309,7 +309,7 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
     for (size_t j = 0; j < window.size(); ++j) {
       const int k = window[j];
       set_pose(kfs_[k].frame_index, kfs_[k].world_from_cam);
-      follow_keyframe(k, window_before[j], i);
+      if (opt_.mapping.non_keyframes_follow) follow_keyframe(k, window_before[j], i);
     }
     mapped = true;
   };
@@ -326,7 +326,9 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
   totals_.periodic_replaced += plan.periodic_replaced;
   if (plan.cooled_down) fst->cooled_down = plan.local_ba_triggered ? "local_ba" : "llco";
   if (plan.extra == ExtraMapping::kLocalBa) {
-    run_map(MappingEventType::kLocalBa, mapper_, select_local_window(scores, opt_.mapping.local_window), local_iters);
+    run_map(MappingEventType::kLocalBa, mapper_,
+            select_local_window(scores, opt_.mapping.local_window, opt_.mapping.local_window_overlap_only),
+            local_iters);
     totals_.local_ba++;
   } else if (plan.extra == ExtraMapping::kLlco) {
     run_map(MappingEventType::kLlco, mapper_, loop_window(loop, kfs_), local_iters);
@@ -340,7 +342,7 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
     if (uses_global_ba(ba) || ba == BaStrategy::kNone) {
       for (size_t k = 0; k < kfs_.size(); ++k) window.push_back(static_cast<int>(k));
     } else {
-      window = select_local_window(scores, opt_.mapping.local_window);
+      window = select_local_window(scores, opt_.mapping.local_window, opt_.mapping.local_window_overlap_only);
     }
     run_map(ba == BaStrategy::kNone  ? MappingEventType::kMapping
             : uses_global_ba(ba)     ? MappingEventType::kGlobalBa

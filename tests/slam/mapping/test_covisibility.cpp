@@ -103,6 +103,16 @@ TEST(BaWindows, LocalWindowDropsKeyframesThatDoNotOverlap) {
   EXPECT_TRUE(select_local_window({}, 20).empty());
 }
 
+// mapping.local_window_overlap_only = false (the project's earlier rule): the highest scores fill
+// the window even at 0, the more recent keyframe first among the zeros.
+TEST(BaWindows, WithoutTheOverlapRuleZeroScoresFillTheWindow) {
+  const std::vector<double> scores = {0.1, 0.9, 0.5, 0.9, 0.0, 0.7, 0.0};
+  EXPECT_EQ(select_local_window(scores, 20, false), (std::vector<int>{0, 1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(select_local_window(scores, 7, false), (std::vector<int>{0, 1, 2, 3, 5, 6}));
+  EXPECT_EQ(select_local_window({0.0, 0.0, 0.0}, 3, false), (std::vector<int>{1, 2}));
+  EXPECT_EQ(select_local_window(scores, 5, false), select_local_window(scores, 5, true));
+}
+
 TEST(BaWindows, LoopNeedsAnOldEnoughKeyframeAboveTheThreshold) {
   KeyframeDatabase db;
   Rng rng(1);

@@ -150,6 +150,33 @@ TEST_F(MapperOnRoom, TheOldestPoseOfALocalWindowIsHeld) {
   EXPECT_LT(translation_between(s.truth[0], current), translation_between(s.truth[0], current_start));
 }
 
+// mapping.fix_window_oldest = false (the project's earlier rule): only keyframe 0 is held, so
+// the same local window as above floats: keyframe 1 moves too, towards its true pose.
+TEST_F(MapperOnRoom, WithoutTheAnchorRuleOnlyKeyframeZeroIsHeld) {
+  MappedRoom s = *fitted_;
+  const SE3d kf1 = perturbed(s.truth[1]), kf2 = perturbed(s.truth[2]), current_start = perturbed(s.truth[0]);
+  s.kfs[1].world_from_cam = kf1;
+  s.kfs[2].world_from_cam = kf2;
+  SE3d current = current_start;
+  MappingOptions mc;
+  mc.rays = 1024;
+  mc.fix_window_oldest = false;
+  Mapper ba(mc, /*optimize_poses=*/true);
+  render::Renderer<float> renderer;
+  MapResult r = ba.run(&s.field, &s.opt, renderer, &s.kfs, {2, 1}, &s.frames[0], &current, false, s.cam, 30, s.rng);
+  EXPECT_EQ(r.poses_optimized, 3);
+  EXPECT_LT(translation_between(s.truth[1], s.kfs[1].world_from_cam), translation_between(s.truth[1], kf1));
+  // Keyframe 0 stays held in a global window, and a window of the current frame alone moves it.
+  const SE3d kf0 = s.kfs[0].world_from_cam;
+  r = ba.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, &s.frames[0], &current, false, s.cam, 3, s.rng);
+  EXPECT_EQ(r.poses_optimized, 3);
+  EXPECT_EQ(s.kfs[0].world_from_cam.matrix(), kf0.matrix());
+  const SE3d before = current;
+  r = ba.run(&s.field, &s.opt, renderer, &s.kfs, {}, &s.frames[0], &current, false, s.cam, 3, s.rng);
+  EXPECT_EQ(r.poses_optimized, 1);
+  EXPECT_NE(current.matrix(), before.matrix());
+}
+
 // With no keyframe in the window the current frame is the window's oldest pose and is held: the
 // call maps the field around it and moves no pose.
 TEST_F(MapperOnRoom, AWindowOfTheCurrentFrameAloneHoldsItsPose) {
@@ -282,6 +309,31 @@ TEST(Mapper, EveryFrameOfTheWindowGetsAnEqualShareOfTheRays) {
   r = m.run(&s.field, &s.opt, renderer, &s.kfs, {0, empty, 1}, &s.frames[2], &current, false, s.cam, 3, s.rng);
   EXPECT_EQ(r.keyframe_rays, (std::vector<int64_t>{1022, 0, 1022}));
   EXPECT_EQ(r.current_rays, 1022);
+}
+
+// mapping.equal_ray_shares = false (the project's earlier draw): every ray picks from the pooled
+// pixels, so a frame's expected share is its pixel count over the pool's: 3072 / (3072 + 3 x 922)
+// = 52.6 % for the current frame, 15.8 % for each keyframe. Over 20 iterations of 1022 rays the
+// binomial standard deviation of a share is 0.35 % (current) and 0.26 % (keyframe); the test
+// allows 2 %.
+TEST(Mapper, APooledDrawGivesEachFrameItsPixelShare) {
+  MappedRoom s;
+  MappingOptions mc;
+  mc.rays = 1022;
+  mc.equal_ray_shares = false;
+  Mapper m(mc, /*optimize_poses=*/false);
+  render::Renderer<float> renderer;
+  SE3d current = s.truth[2];
+  const MapResult r = m.run(&s.field, &s.opt, renderer, &s.kfs, {0, 1, 2}, &s.frames[2], &current, false, s.cam, 20, s.rng);
+  const double total = 1022.0 * 20;
+  int64_t sum = r.current_rays;
+  const double pool = 3072.0 + static_cast<double>(s.kfs[0].pixels.size() + s.kfs[1].pixels.size() + s.kfs[2].pixels.size());
+  EXPECT_NEAR(r.current_rays / total, 3072.0 / pool, 0.02);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(r.keyframe_rays[k] / total, s.kfs[k].pixels.size() / pool, 0.02) << "keyframe " << k;
+    sum += r.keyframe_rays[k];
+  }
+  EXPECT_EQ(sum, 1022 * 20);
 }
 
 // With fewer rays than frames (n < F) the rotation still reaches every frame: 3 rays over 4

@@ -212,6 +212,27 @@ TEST(SlamOptions, EnumKeysRoundTripByName) {
     EXPECT_NE(options_to_yaml(*o2).find(std::string("field_optimizer: ") + fo + "\n"), std::string::npos) << fo;
   }
   EXPECT_EQ(preset_options("paper", "replica")->mapping.field_optimizer, FieldOptimizerMode::kPersistent);
+  // The reference code's window details default on in every preset; each key reads and writes.
+  for (const char* key : {"equal_ray_shares", "local_window_overlap_only", "fix_window_oldest", "non_keyframes_follow"}) {
+    for (const char* family : {"synthetic", "replica", "scannet", "tum"})
+      for (const char* preset : {"paper", "fast"})
+        EXPECT_NE(options_to_yaml(*preset_options(preset, family)).find(std::string("  ") + key + ": true\n"),
+                  std::string::npos)
+            << key << " " << preset << " " << family;
+    auto o6 = preset_options("paper", "replica");
+    auto cfg = Config::parse(std::string("mapping:\n  ") + key + ": false\n", "w.yaml");
+    ASSERT_TRUE(apply_config(*cfg, &*o6).ok()) << key;
+    EXPECT_NE(options_to_yaml(*o6).find(std::string("  ") + key + ": false\n"), std::string::npos) << key;
+  }
+  {
+    auto o7 = preset_options("paper", "replica");
+    auto cfg = Config::parse("mapping:\n  equal_ray_shares: false\n  fix_window_oldest: false\n", "w.yaml");
+    ASSERT_TRUE(apply_config(*cfg, &*o7).ok());
+    EXPECT_FALSE(o7->mapping.equal_ray_shares);
+    EXPECT_FALSE(o7->mapping.fix_window_oldest);
+    EXPECT_TRUE(o7->mapping.local_window_overlap_only);
+    EXPECT_TRUE(o7->mapping.non_keyframes_follow);
+  }
   auto bad_fo = Config::parse("mapping:\n  field_optimizer: fresh\n", "f.yaml");
   auto o4 = preset_options("paper", "replica");
   const Status s5 = apply_config(*bad_fo, &*o4);

@@ -132,6 +132,38 @@ TEST(Strategy, FramesThatAreNotKeyframesMoveWithTheirKeyframe) {
   EXPECT_GE(moved, checked / 2);
 }
 
+// mapping.non_keyframes_follow = false (the project's earlier rule): the same pair of runs as
+// above, and every frame that is not a keyframe keeps exactly the pose tracking gave it, while
+// keyframes still move.
+TEST(Strategy, WithoutFollowingFramesThatAreNotKeyframesKeepTheirTrackedPose) {
+  const test::TempDir tmp;
+  const test::RoomSequence seq(test::room_camera(kWidth, kHeight), slow_walk(24), /*unreadable=*/{9});
+  SlamOptions o = room_options();
+  o.mapping.non_keyframes_follow = false;
+  o.system.checkpoint_every = 12;
+  RunControl stop;
+  stop.stop_after_frames = 12;
+  ASSERT_FALSE(run_slam(o, seq, tmp.file("early"), stop).ok());  // stopped on request
+  ASSERT_TRUE(run_slam(o, seq, tmp.file("full"), RunControl{}).ok());
+  const RunCheckpoint early = read_run_checkpoint(tmp.file("early"));
+  const RunCheckpoint full = read_run_checkpoint(tmp.file("full"));
+  ASSERT_EQ(early.poses.size(), 12u);
+  ASSERT_EQ(full.poses.size(), 24u);
+  std::set<int> keyframe_frames;
+  for (const Keyframe& kf : full.keyframes.all()) keyframe_frames.insert(kf.frame_index);
+  int checked = 0, keyframes_moved = 0;
+  for (int j = 1; j < 12; ++j) {
+    if (keyframe_frames.count(j)) {
+      keyframes_moved += max_abs_difference(early.poses[j], full.poses[j]) > 1e-6;
+      continue;
+    }
+    EXPECT_EQ(early.poses[j].matrix(), full.poses[j].matrix()) << "frame " << j;
+    ++checked;
+  }
+  EXPECT_GE(checked, 4);
+  EXPECT_GE(keyframes_moved, 1);
+}
+
 // A camera near the room's centre looking at yaw `yaw_rad` and 20 degrees down (world y is down
 // in the room's views), so that it sees two walls and the floor: a view that constrains all six
 // degrees of freedom. The eye moves with the yaw on a 15 cm circle, so one yaw is one pose.
