@@ -92,72 +92,74 @@ std::vector<SE3d> slow_walk(int frames) {
   return poses;
 }
 
-// Frames that are not keyframes move with the keyframe before them (docs/method.md, "One
-// mapping call"): a run stopped after frame 11 (its checkpoint holds every pose as it was then)
-// and the same run carried on to frame 23 are the same run up to frame 11 (the synchronous mode
-// is deterministic). Between the two, BA moved the keyframes of frames 0-11; every frame there
-// that is not a keyframe must have kept its pose relative to the keyframe before it, the frame
-// that could not be read (9, constant-velocity pose) included.
-TEST(Strategy, FramesThatAreNotKeyframesMoveWithTheirKeyframe) {
-  const test::TempDir tmp;
+// A slow walk of 24 frames (frame 9 unreadable) run twice with options `o`: stopped after frame
+// 11 (its checkpoint holds every pose as it was then) and carried on to frame 23. The two are the
+// same run up to frame 11 (the synchronous mode is deterministic); between them, BA moved the
+// keyframes of frames 0-11.
+struct StoppedAndFull {
+  RunCheckpoint early, full;
+  std::set<int> keyframe_frames;  // of the full run
+  nlohmann::json full_stats;
+};
+StoppedAndFull run_stopped_and_full(SlamOptions o, const test::TempDir& tmp) {
+  StoppedAndFull r;
   const test::RoomSequence seq(test::room_camera(kWidth, kHeight), slow_walk(24), /*unreadable=*/{9});
-  SlamOptions o = room_options();
   o.system.checkpoint_every = 12;
   RunControl stop;
   stop.stop_after_frames = 12;
-  ASSERT_FALSE(run_slam(o, seq, tmp.file("early"), stop).ok());  // stopped on request
-  ASSERT_TRUE(run_slam(o, seq, tmp.file("full"), RunControl{}).ok());
-  const RunCheckpoint early = read_run_checkpoint(tmp.file("early"));
-  const RunCheckpoint full = read_run_checkpoint(tmp.file("full"));
-  ASSERT_EQ(early.poses.size(), 12u);
-  ASSERT_EQ(full.poses.size(), 24u);
-  EXPECT_TRUE(test::JsonEq(read_stats(tmp.file("full")), "/frames/9/handling", "skipped with the constant-velocity pose"));
+  EXPECT_FALSE(run_slam(o, seq, tmp.file("early"), stop).ok());  // stopped on request
+  EXPECT_TRUE(run_slam(o, seq, tmp.file("full"), RunControl{}).ok());
+  r.early = read_run_checkpoint(tmp.file("early"));
+  r.full = read_run_checkpoint(tmp.file("full"));
+  r.full_stats = read_stats(tmp.file("full"));
+  for (const Keyframe& kf : r.full.keyframes.all()) r.keyframe_frames.insert(kf.frame_index);
+  EXPECT_EQ(r.early.poses.size(), 12u);
+  EXPECT_EQ(r.full.poses.size(), 24u);
+  return r;
+}
 
-  std::set<int> keyframe_frames;
-  for (const Keyframe& kf : full.keyframes.all()) keyframe_frames.insert(kf.frame_index);
-  ASSERT_EQ(keyframe_frames.count(9), 0u);
+// Frames that are not keyframes move with the keyframe before them (docs/method.md, "One
+// mapping call"): every frame of 0-11 that is not a keyframe must have kept its pose relative to
+// the keyframe before it between the stopped and the full run, the frame that could not be read
+// (9, constant-velocity pose) included.
+TEST(Strategy, FramesThatAreNotKeyframesMoveWithTheirKeyframe) {
+  const test::TempDir tmp;
+  const StoppedAndFull r = run_stopped_and_full(room_options(), tmp);
+  ASSERT_EQ(r.full.poses.size(), 24u);
+  EXPECT_TRUE(test::JsonEq(r.full_stats, "/frames/9/handling", "skipped with the constant-velocity pose"));
+  ASSERT_EQ(r.keyframe_frames.count(9), 0u);
   int checked = 0, moved = 0;
   for (int j = 1; j < 12; ++j) {
-    if (keyframe_frames.count(j)) continue;
-    const int k = *std::prev(keyframe_frames.lower_bound(j));  // the keyframe before frame j
-    const SE3d rel_early = inverse(early.poses[k]) * early.poses[j];
-    const SE3d rel_full = inverse(full.poses[k]) * full.poses[j];
+    if (r.keyframe_frames.count(j)) continue;
+    const int k = *std::prev(r.keyframe_frames.lower_bound(j));  // the keyframe before frame j
+    const SE3d rel_early = inverse(r.early.poses[k]) * r.early.poses[j];
+    const SE3d rel_full = inverse(r.full.poses[k]) * r.full.poses[j];
     EXPECT_LT(max_abs_difference(rel_early, rel_full), 1e-9) << "frame " << j << ", keyframe frame " << k;
     ++checked;
     // ... while the keyframe itself moved (else this test would check nothing).
-    moved += max_abs_difference(early.poses[k], full.poses[k]) > 1e-6;
+    moved += max_abs_difference(r.early.poses[k], r.full.poses[k]) > 1e-6;
   }
   std::printf("%d frames that are not keyframes checked, %d of them after a keyframe that moved\n", checked, moved);
   EXPECT_GE(checked, 4);
   EXPECT_GE(moved, checked / 2);
 }
 
-// mapping.non_keyframes_follow = false (the project's earlier rule): the same pair of runs as
-// above, and every frame that is not a keyframe keeps exactly the pose tracking gave it, while
-// keyframes still move.
+// mapping.non_keyframes_follow = false (the project's earlier rule): the same pair of runs, and
+// every frame that is not a keyframe keeps exactly the pose tracking gave it, while keyframes
+// still move.
 TEST(Strategy, WithoutFollowingFramesThatAreNotKeyframesKeepTheirTrackedPose) {
   const test::TempDir tmp;
-  const test::RoomSequence seq(test::room_camera(kWidth, kHeight), slow_walk(24), /*unreadable=*/{9});
   SlamOptions o = room_options();
   o.mapping.non_keyframes_follow = false;
-  o.system.checkpoint_every = 12;
-  RunControl stop;
-  stop.stop_after_frames = 12;
-  ASSERT_FALSE(run_slam(o, seq, tmp.file("early"), stop).ok());  // stopped on request
-  ASSERT_TRUE(run_slam(o, seq, tmp.file("full"), RunControl{}).ok());
-  const RunCheckpoint early = read_run_checkpoint(tmp.file("early"));
-  const RunCheckpoint full = read_run_checkpoint(tmp.file("full"));
-  ASSERT_EQ(early.poses.size(), 12u);
-  ASSERT_EQ(full.poses.size(), 24u);
-  std::set<int> keyframe_frames;
-  for (const Keyframe& kf : full.keyframes.all()) keyframe_frames.insert(kf.frame_index);
+  const StoppedAndFull r = run_stopped_and_full(o, tmp);
+  ASSERT_EQ(r.full.poses.size(), 24u);
   int checked = 0, keyframes_moved = 0;
   for (int j = 1; j < 12; ++j) {
-    if (keyframe_frames.count(j)) {
-      keyframes_moved += max_abs_difference(early.poses[j], full.poses[j]) > 1e-6;
+    if (r.keyframe_frames.count(j)) {
+      keyframes_moved += max_abs_difference(r.early.poses[j], r.full.poses[j]) > 1e-6;
       continue;
     }
-    EXPECT_EQ(early.poses[j].matrix(), full.poses[j].matrix()) << "frame " << j;
+    EXPECT_EQ(r.early.poses[j].matrix(), r.full.poses[j].matrix()) << "frame " << j;
     ++checked;
   }
   EXPECT_GE(checked, 4);
