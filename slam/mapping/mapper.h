@@ -5,7 +5,9 @@
 // pixels: a keyframe's stored ones, every pixel of the current frame (whose invalid-depth
 // pixels take the two-pass sampling path). The window's oldest pose is never optimised: that of
 // its oldest keyframe with stored pixels (keyframe 0 in global BA), or the current frame's when
-// no keyframe takes part; it anchors the window to the map around it.
+// no keyframe takes part; it anchors the window to the map around it. Both are the defaults of
+// switches that restore the project's earlier rules for measurement: mapping.equal_ray_shares
+// (false: a pooled draw) and mapping.fix_window_oldest (false: only keyframe 0 is held).
 #pragma once
 
 #include <vector>
