@@ -399,7 +399,10 @@ Status RunState::checkpoint(size_t next_frame) {
   c.totals = totals_;
   c.totals.elapsed_s = elapsed_s();
   c.fingerprint = fingerprint_;
-  return write_checkpoint(ckpt_dir_, c, *field_, optimizer_.get(), kfs_);
+  const double t0 = now_s();
+  Status s = write_checkpoint(ckpt_dir_, c, *field_, optimizer_.get(), kfs_);
+  totals_.checkpoint_s += now_s() - t0;  // part of the frame loop's time, of no frame's
+  return s;
 }
 
 Status RunState::finish() {

@@ -192,6 +192,33 @@ TEST_F(SlamRun, GlobalBaCountsOnlyThePeriodicMappingsThatWereGlobalBa) {
   }
 }
 
+// totals.checkpoint_s is the time of the intermediate checkpoints: part of the frame loop and of
+// no frame, so at most the loop's time outside the frames' own times; 0 when none is written
+// (checkpoint_every 0: only the final one, after the loop).
+TEST_F(SlamRun, CheckpointTimeIsTheLoopsTimeOutsideTheFrames) {
+  auto src = open_dataset(root_ + "/data", "auto");
+  ASSERT_TRUE(src.ok()) << src.status().message();
+  for (const int every : {5, 0}) {
+    SlamOptions o = small_options();
+    o.system.checkpoint_every = every;
+    o.mesh.write = false;
+    const std::string dir = root_ + "/ckpt-time-" + std::to_string(every);
+    ASSERT_TRUE(run_slam(o, **src, dir, RunControl{}).ok()) << every;
+    const auto st = nlohmann::json::parse(read_file(dir + "/stats.json").value());
+    double frames_s = 0;
+    for (const auto& f : st.at("frames")) frames_s += f.at("ms").get<double>() / 1e3;
+    const auto& t = st.at("totals");
+    const double checkpoint_s = t.at("checkpoint_s").get<double>();
+    const double outside_frames_s = t.at("loop_s").get<double>() - frames_s;
+    if (every == 0) {
+      EXPECT_EQ(checkpoint_s, 0.0);
+    } else {  // checkpoints after frames 4 and 9, each writing a field of 2^14-row tables
+      EXPECT_GT(checkpoint_s, 0.0);
+      EXPECT_LE(checkpoint_s, outside_frames_s + 1e-6);
+    }
+  }
+}
+
 // The two-thread loop is not deterministic, so it is checked for completeness and sanity: every
 // frame gets a finite pose near the ground truth of this easy sequence, and an interrupted
 // threaded run resumes from its checkpoint to the end.
