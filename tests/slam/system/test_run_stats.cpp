@@ -192,7 +192,8 @@ TEST(RunStatsCodec, KeysAreTheDocumentedOnes) {
       "frames[].tracking.handling", "frames[].tracking.iterations", "frames[].tracking.masked_fraction",
       "frames[].tracking.ms", "frames[].tracking.rays",
       "frames[].uncertainty", "frames[].uncertainty_at_tracking", "frames[].valid_depth_fraction", "label", "mode",
-      "preset", "seed", "threads", "totals", "totals.checkpoint_s", "totals.cooled_down", "totals.elapsed_s", "totals.failed_frames",
+      "preset", "seed", "threads", "totals", "totals.checkpoint_s", "totals.cooled_down", "totals.elapsed_s",
+      "totals.failed_frames",
       "totals.fps", "totals.fps_with_outputs", "totals.frames", "totals.global_ba", "totals.keyframe_bytes",
       "totals.keyframes", "totals.llco", "totals.llco_triggers", "totals.local_ba", "totals.local_ba_triggers",
       "totals.loop_s", "totals.mapping_iterations", "totals.mapping_iterations_per_frame",
@@ -247,8 +248,9 @@ TEST(RunStatsCodec, OnlyTheKeysOlderFilesLackMayBeAbsent) {
   const RunStats full = full_stats();
   const json j = to_json(full);
   const std::set<std::string> optional_in_totals = {
-      "retracking_s", "retracking_iterations", "checkpoint_s", "local_ba_triggers", "llco_triggers", "cooled_down",
-      "periodic_replaced", "max_mapping_iterations_per_frame", "periodic_mappings", "tracking_extra_iterations",
+      "retracking_s", "retracking_iterations", "checkpoint_s", "local_ba_triggers", "llco_triggers",
+      "cooled_down", "periodic_replaced", "max_mapping_iterations_per_frame", "periodic_mappings",
+      "tracking_extra_iterations",
       "skipped_nonfinite_tracking_steps", "skipped_nonfinite_mapping_steps", "skipped_nonfinite_retracking_steps",
       "skipped_nonfinite_steps"};
   for (auto it = j["totals"].begin(); it != j["totals"].end(); ++it) {
