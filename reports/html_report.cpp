@@ -15,6 +15,7 @@
 #include "eval/traj_pipeline.h"
 #include "reports/figures.h"
 #include "reports/mask_report.h"
+#include "reports/tracking_report.h"
 #include "reports/pareto.h"
 #include "reports/svg_plot.h"
 #include "slam/system/run_stats.h"
@@ -364,6 +365,16 @@ std::string run_section(size_t index, const RunRecord& r, const std::string& out
                           : "No frames marked: the data records no frame surfaces (only `unislam synth --variant "
                             "sensor` does)."));
     if (!surfaces_error.empty()) h += missing("frames seeing the window, glass or the moving object: " + surfaces_error);
+    auto burst = read_burst_steps(stats->dataset.root + "/synth.json");
+    if (!burst) h += missing("the fast-motion burst: " + burst.status().message());
+    const std::optional<std::pair<int, int>> b = burst ? *burst : std::nullopt;
+    h += figure(tracking_diagnosis_plot(*stats, b),
+                "Tracking per frame (stats.json frames[].tracking, docs/slam.md \"Hard frames\"): how far the "
+                "optimisation moved its start and how far ICP moved the constant-velocity prediction, the median "
+                "depth residual, the share of tracking rays in unmapped space and the iterations. " +
+                    tracking_diagnosis_sentence(*stats) + ". " +
+                    (b ? "Shaded: the frames reached by the fast-motion burst (synth.json path.burst_begin, burst_end)."
+                       : "No burst marked: the data records none."));
   } else {
     h += missing("per-frame plots: " + stats.status().message());
   }

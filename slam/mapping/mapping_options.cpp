@@ -69,6 +69,8 @@ Status MappingOptions::Check() const {
     if (!s.ok()) return s;
   if (!(keyframe_pixel_fraction > 0 && keyframe_pixel_fraction <= 1))
     return Status::Error("option 'mapping.keyframe_pixel_fraction' must be in (0, 1]");
+  if (!(unmapped_fraction >= 0 && unmapped_fraction <= 1))
+    return Status::Error("option 'mapping.unmapped_fraction' must be in [0, 1]");
   if (!(loop_threshold > 0 && loop_threshold <= 1))
     return Status::Error("option 'mapping.loop_threshold' must be in (0, 1]");
   if (Status s = covisibility.Check(); !s.ok()) return s;

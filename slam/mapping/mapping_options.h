@@ -74,6 +74,10 @@ struct MappingOptions {
   // Bounds on the extra mapping of strategic BA; replace_periodic = false with both cooldowns
   // 0 is the paper's schedule.
   bool replace_periodic = false;     // a local BA / LLCO on a periodic-mapping frame replaces it
+  // A frame whose tracking found more than this fraction of its valid-depth rays in unmapped
+  // space (accumulated weight < 0.5) is mapped at once, as the periodic mapping would, instead of
+  // waiting for the next periodic frame (beyond the paper; 0: off, the paper's fixed interval).
+  double unmapped_fraction = 0;
   int local_ba_cooldown_frames = 0;  // frames after a local BA during which none is activated
   int llco_cooldown_frames = 0;      // frames after an LLCO during which none runs
   CovisibilityOptions covisibility;  // mapping.covisibility.*

@@ -61,6 +61,12 @@ struct LossConfig {
   // backdrop; a low weight keeps that space empty, so the ray stays unexplained (p low) and the
   // tracking mask can act on it (docs/method.md, "Losses").
   double rgb_weight_without_depth = 1.0;
+  // Huber thresholds (beyond the paper; tracking.huber_depth_m, tracking.huber_rgb): a residual e
+  // beyond delta enters as 2 delta |e| - delta^2 instead of e^2 (the same value and slope at
+  // |e| = delta), so a moving object's rays pull the pose with a bounded force. 0: the squared
+  // loss of the paper's equations.
+  double huber_depth = 0;
+  double huber_rgb = 0;
   static LossConfig tracking();      // tracking weights and mask, outliers dropped
   static LossConfig mapping();
   Status Check() const;

@@ -25,6 +25,7 @@
 #include <string>
 
 #include "core/parallel.h"
+#include "slam/render/robust_loss.h"
 
 namespace unislam::render {
 
@@ -114,6 +115,7 @@ struct Renderer<T>::Plan {
   // Scale of each mean's gradient (set by classify): 2 w_term / |set| (rgb also / 3).
   T k_rgb = 0, k_dep = 0, k_c = 0, k_t = 0, k_fs = 0;
   T rgb_weight_without_depth = 1;  // LossConfig::rgb_weight_without_depth
+  T huber_rgb = 0, huber_depth = 0;  // LossConfig::huber_* (0: squared)
   const T* p_geo() const { return field->params().data() + field->geometry_grid_offset(); }
   const T* p_app() const { return field->params().data() + field->appearance_grid_offset(); }
   const T* p_gm() const { return field->params().data() + field->geometry_mlp_offset(); }
@@ -141,6 +143,8 @@ Status LossConfig::Check() const {
   if (!(center_frac > 0 && center_frac < 1)) return Status::Error("loss center_frac must be in (0, 1)");
   if (!(pixel_uncertainty_threshold >= 0)) return Status::Error("pixel_uncertainty_threshold must be >= 0");
   if (!(outlier_factor > 0) || !std::isfinite(outlier_factor)) return Status::Error("outlier_factor must be > 0");
+  if (!(huber_depth >= 0 && std::isfinite(huber_depth))) return Status::Error("huber_depth_m must be >= 0");
+  if (!(huber_rgb >= 0 && std::isfinite(huber_rgb))) return Status::Error("huber_rgb must be >= 0");
   if (!(rgb_weight_without_depth >= 0 && rgb_weight_without_depth <= 1))
     return Status::Error("rgb_weight_without_depth must be in [0, 1], got " + std::to_string(rgb_weight_without_depth));
   return Status::Ok();
@@ -364,15 +368,23 @@ void Renderer<T>::classify(Plan* pp, StepStats* st) {
   const int S = p.S;
   st->rays = R;
   std::vector<uint8_t> keep(R, 1);
+  std::vector<T> res;
+  res.reserve(R);
+  for (int64_t r = 0; r < R; ++r)
+    if (ray_valid_[r]) {
+      res.push_back(std::abs(rays.depth[r] - ray_depth_[r]));
+      st->low_weight_rays += ray_p_[r] < static_cast<T>(StepStats::kLowWeight);
+    }
+  T median = 0;
+  if (!res.empty()) {
+    auto mid = res.begin() + static_cast<int64_t>(res.size()) / 2;
+    std::nth_element(res.begin(), mid, res.end());
+    median = *mid;
+    st->median_depth_residual = static_cast<double>(median);
+  }
   if (loss.drop_depth_outliers) {
-    std::vector<T> res;
-    res.reserve(R);
-    for (int64_t r = 0; r < R; ++r)
-      if (ray_valid_[r]) res.push_back(std::abs(rays.depth[r] - ray_depth_[r]));
     if (!res.empty()) {
-      auto mid = res.begin() + static_cast<int64_t>(res.size()) / 2;
-      std::nth_element(res.begin(), mid, res.end());
-      const T limit = static_cast<T>(loss.outlier_factor) * *mid;
+      const T limit = static_cast<T>(loss.outlier_factor) * median;
       for (int64_t r = 0; r < R; ++r)
         if (ray_valid_[r] && std::abs(rays.depth[r] - ray_depth_[r]) > limit) {
           keep[r] = 0;
@@ -421,6 +433,8 @@ void Renderer<T>::classify(Plan* pp, StepStats* st) {
   // Scale factors of each mean (empty sets contribute 0, never NaN).
   p.k_rgb = static_cast<T>(loss.weights.rgb * 2.0 * inv_count(st->rgb_rays) / 3.0);
   p.rgb_weight_without_depth = static_cast<T>(loss.rgb_weight_without_depth);
+  p.huber_rgb = static_cast<T>(loss.huber_rgb);
+  p.huber_depth = static_cast<T>(loss.huber_depth);
   p.k_dep = static_cast<T>(loss.weights.depth * 2.0 * inv_count(st->depth_rays));
   p.k_c = static_cast<T>(loss.weights.center * 2.0 * inv_count(st->center_samples));
   p.k_t = static_cast<T>(loss.weights.tail * 2.0 * inv_count(st->tail_samples));
@@ -605,14 +619,16 @@ void Renderer<T>::losses_and_backward(const Plan& p, StepStats* st) {
           const T wr = ray_valid_[r] ? T(1) : p.rgb_weight_without_depth;
           for (int c = 0; c < 3; ++c) {
             const T e = out.rgb[c] - target[c];
-            lsum[0] += static_cast<double>(wr * e * e);
-            g.rgb[c] = p.k_rgb * wr * e;
+            // e^2 (the paper) or its Huber form beyond huber_rgb: the value and half its slope.
+            const T psi = huber_half_slope(e, p.huber_rgb);
+            lsum[0] += static_cast<double>(p.huber_rgb > 0 ? wr * huber_value(e, p.huber_rgb) : wr * e * e);
+            g.rgb[c] = p.k_rgb * wr * psi;
           }
         }
         if (ray_depth_in_[r]) {
           const T e = out.depth - rays.depth[r];
-          lsum[1] += static_cast<double>(e * e);
-          g.depth = p.k_dep * e;
+          lsum[1] += static_cast<double>(huber_value(e, p.huber_depth));
+          g.depth = p.k_dep * huber_half_slope(e, p.huber_depth);
         }
         T* d_s = p.backward ? ws.d_s.data() + lq : nullptr;
         if (d_s) {

@@ -45,6 +45,13 @@ struct StepStats {
   int64_t masked_rays = 0;
   int64_t rgb_rays = 0, depth_rays = 0, center_samples = 0, tail_samples = 0, fs_samples = 0;
   double mean_pixel_uncertainty = 0;     // image-level beta: mean beta_m over the batch
+  // Tracking diagnosis (stats.json per frame): the median |rendered - measured depth| over the
+  // valid-depth rays (metres, before any outlier is dropped), and the valid-depth rays whose
+  // accumulated weight p (the composite opacity) is below kLowWeight: rays into space the map
+  // has not filled yet (unmapped).
+  double median_depth_residual = 0;
+  int64_t low_weight_rays = 0;
+  static constexpr double kLowWeight = 0.5;
   // Work actually done: samples in the batch, samples whose colour was evaluated, samples that
   // went through the backward; and the compositing weight the colour of a ray left out (sum of
   // the skipped samples' w over rays whose colour was needed: mean and largest per ray).

@@ -88,8 +88,45 @@ void visit(SlamOptions& o, V& v) {
   v("tracking.uncertain_iteration_factor", t.uncertain_iteration_factor,
     "a frame whose image uncertainty exceeds mapping.uncertainty_threshold is tracked for this x "
     "iterations (1 = off, 2 = the release's doubling)");
+  v("tracking.init", t.init,
+    "start of the pose optimisation: velocity (the constant-velocity prediction, the paper) | icp "
+    "(that prediction refined by point-to-plane ICP of the depth against the previous frame's; "
+    "beyond the paper, docs/method.md)");
+  v("tracking.icp_min_shift_m", t.icp_min_shift_m,
+    "the ICP pose is offered as the start only when it moved the prediction more than this (m) or "
+    "icp_min_shift_deg (0 and 0: always)");
+  v("tracking.icp_min_shift_deg", t.icp_min_shift_deg, "see tracking.icp_min_shift_m (degrees)");
+  v("tracking.icp.levels", t.icp.levels, "ICP pyramid levels (each halves the resolution)");
+  v("tracking.icp.finest_width_px", t.icp.finest_width_px, "ICP works at the first level at most this wide");
+  v("tracking.icp.iterations_per_level", t.icp.iterations_per_level, "ICP Gauss-Newton steps per level");
+  v("tracking.icp.max_distance_m", t.icp.max_distance_m,
+    "ICP correspondence distance at the coarsest level (halved per finer level)");
+  v("tracking.icp.min_distance_m", t.icp.min_distance_m, "ICP correspondence distance at the finest level (floor)");
+  v("tracking.icp.huber_m", t.icp.huber_m, "Huber threshold of the ICP point-to-plane residual (m)");
+  v("tracking.icp.trim_sigmas", t.icp.trim_sigmas,
+    "ICP leaves out residuals beyond this many robust sigmas of the previous iteration (0 = off)");
+  v("tracking.icp.min_inlier_fraction", t.icp.min_inlier_fraction,
+    "ICP result used only when this fraction of the frame's depth pixels found a correspondence");
+  v("tracking.converge_translation_m", t.converge_translation_m,
+    "stop a frame once a pose update moves less than this and converge_rotation_rad (0 = fixed count, the paper)");
+  v("tracking.converge_rotation_rad", t.converge_rotation_rad, "see tracking.converge_translation_m");
+  v("tracking.escalate_iterations", t.escalate_iterations,
+    "extra iterations for a hard frame (not converged, unmapped, high residual, large motion); 0 = never (the paper)");
+  v("tracking.escalate_ray_factor", t.escalate_ray_factor, "rays x this on an escalated frame");
+  v("tracking.escalate_unmapped_fraction", t.escalate_unmapped_fraction,
+    "escalate when more of the valid rays than this have accumulated weight < 0.5");
+  v("tracking.escalate_residual_m", t.escalate_residual_m, "escalate when the median depth residual exceeds this (m)");
+  v("tracking.large_motion_m", t.large_motion_m,
+    "escalate when the ICP start moved more than this from the constant-velocity prediction (m)");
+  v("tracking.recover_residual_m", t.recover_residual_m,
+    "re-track from every start when the median depth residual stays above this; a frame still above is "
+    "neither mapped nor a keyframe (0 = off, the paper)");
+  v("tracking.huber_depth_m", t.huber_depth_m, "Huber threshold of the tracking depth residual (0 = squared, the paper)");
+  v("tracking.huber_rgb", t.huber_rgb, "Huber threshold of the tracking colour residual (0 = squared, the paper)");
   auto& m = o.mapping;
   v("mapping.every", m.every, "global BA every n frames");
+  v("mapping.unmapped_fraction", m.unmapped_fraction,
+    "map a frame at once when more of its tracking rays than this fall in unmapped space (0 = off, the paper)");
   v("mapping.rays", m.rays, "rays per mapping iteration");
   v("mapping.iterations", m.iterations, "iterations per mapping call");
   v("mapping.first_frame_iterations", m.first_frame_iterations, "iterations on the first frame");

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "core/build_info.h"
 #include "core/fileutil.h"
@@ -192,40 +193,144 @@ Status RunState::initialise(size_t i, const RgbdFrame& frame, FrameStats* fst) {
   init.last_loss = mr.last_loss;
   kfs_.add(frame, pose0, rng_);
   set_pose(i, pose0);
+  if (opt_.tracking.init == "icp") remember_depth(i, frame);
   fst->events = std::vector<MappingEvent>{init};
   fst->keyframes = kfs_.size();
   return Status::Ok();
 }
 
+const DepthImage* RunState::previous_depth(size_t i) {
+  if (i == 0) return nullptr;
+  if (prev_depth_index_ != static_cast<int64_t>(i) - 1) {
+    // Not the frame tracked just before (a resumed run, or a frame that could not be read):
+    // read it again, so that a resumed run starts frame i from the same reference.
+    auto fr = source_.frame(i - 1);
+    if (!fr) return nullptr;
+    prev_depth_ = std::move(fr->depth_m);
+    prev_depth_index_ = static_cast<int64_t>(i) - 1;
+  }
+  return &prev_depth_;
+}
+
+void RunState::remember_depth(size_t i, const RgbdFrame& frame) {
+  prev_depth_ = frame.depth_m;
+  prev_depth_index_ = static_cast<int64_t>(i);
+}
+
+namespace {
+
+// The start's ICP record and the hint it gives the tracker.
+void record_icp(const DepthIcpResult& icp, const SE3d& predicted, TrackingStats* ts) {
+  ts->icp_ran = true;
+  ts->icp_valid = icp.valid;
+  ts->icp_iterations = icp.iterations;
+  ts->icp_inlier_fraction = icp.inlier_fraction;
+  ts->icp_rmse_m = icp.rmse_m;
+  ts->icp_shift_m = translation_between(predicted, icp.world_from_cam);
+  ts->icp_shift_deg = rotation_angle_between(predicted, icp.world_from_cam) * 180.0 / M_PI;
+}
+
+}  // namespace
+
 TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::SceneField<float>& field,
-                             render::Renderer<float>& renderer, Rng& rng, FrameStats* fst, const SE3d* predicted_in) {
+                             render::Renderer<float>& renderer, Rng& rng, FrameStats* fst, const SE3d* predicted_in,
+                             const SE3d* previous_in) {
   TrackOutcome out;
   const SE3d predicted = predicted_in ? *predicted_in : predict(i);
+  const SE3d previous = previous_in ? *previous_in : (i > 0 ? pose(i - 1) : SE3d::Identity());
   out.pose = predicted;
   out.uncertainty = last_uncertainty_;
   out.valid_depth = frame.valid_depth_count();
   fst->valid_depth_fraction = static_cast<double>(out.valid_depth) / std::max<size_t>(1, frame.depth_m.pixel_count());
   if (out.valid_depth == 0) totals_.no_depth_frames++;
-  if (opt_.tracking.enabled && out.valid_depth > 0) {
+  const TrackingOptions& to = opt_.tracking;
+  if (to.enabled && out.valid_depth > 0) {
     const double t0 = now_s();
+    TrackingStats ts;
     // Frame 1 has no constant-velocity prediction (predict()): more iterations cover the motion.
-    const bool without_velocity = i == 1 && opt_.tracking.constant_velocity;
-    const TrackResult tr = tracker_.track(field, renderer, frame, cam_, predicted, rng, without_velocity);
+    TrackingHints hints;
+    hints.without_velocity = i == 1 && to.constant_velocity;
+    // The start (tracking.init): the prediction, or ICP of the depth against the previous frame's.
+    SE3d start = predicted;
+    ts.start = i >= 2 && to.constant_velocity ? "velocity" : "previous";
+    std::optional<SE3d> icp_start;
+    if (to.init == "icp") {
+      if (const DepthImage* ref = previous_depth(i)) {
+        const DepthIcpResult icp = align_depth_icp(frame.depth_m, *ref, cam_, previous, predicted, to.icp);
+        record_icp(icp, predicted, &ts);
+        const bool moved = (to.icp_min_shift_m <= 0 && to.icp_min_shift_deg <= 0) ||
+                           (to.icp_min_shift_m > 0 && ts.icp_shift_m > to.icp_min_shift_m) ||
+                           (to.icp_min_shift_deg > 0 && ts.icp_shift_deg > to.icp_min_shift_deg);
+        if (icp.valid && moved) {
+          icp_start = icp.world_from_cam;
+          // The map decides between the two starts: the one with the lower tracking loss on the
+          // same rays (frame-to-frame ICP drifts where the geometry constrains it weakly, and
+          // the prediction misses fast motion).
+          const std::vector<double> l = tracker_.start_losses(field, renderer, frame, cam_, {predicted, *icp_start}, rng);
+          ts.icp_loss = std::isfinite(l[1]) ? l[1] : -1.0;  // -1: no loss term there
+          ts.velocity_loss = std::isfinite(l[0]) ? l[0] : -1.0;
+          if (l[1] < l[0]) {
+            start = *icp_start;
+            ts.start = "icp";
+            hints.large_motion = to.large_motion_m > 0 && ts.icp_shift_m > to.large_motion_m;
+            totals_.icp_starts++;
+          }
+        }
+      }
+    }
+    TrackResult tr = tracker_.track(field, renderer, frame, cam_, start, rng, hints);
+    SE3d tr_start = start;
+    // Failure detection (tracking.recover_residual_m): track again from the other starts with the
+    // raised budget, keep the lowest loss.
+    if (to.recover_residual_m > 0 && tr.tracked && tr.median_depth_residual_m > to.recover_residual_m) {
+      // Every start again, the first one included (now with the raised budget).
+      std::vector<std::pair<const char*, SE3d>> starts{{"previous", previous}};
+      if (i >= 2 && to.constant_velocity) starts.emplace_back("velocity", predicted);
+      if (icp_start) starts.emplace_back("icp", *icp_start);
+      for (const auto& [name, s0] : starts) {
+        TrackResult again = tracker_.track(field, renderer, frame, cam_, s0, rng, hints, /*escalated=*/true);
+        tr.rays_drawn += again.rays_drawn;  // the work of every attempt is counted
+        tr.masked_rays += again.masked_rays;
+        const int before = tr.iterations;
+        if (again.tracked && again.best_loss < tr.best_loss) {
+          again.iterations += before;
+          again.rays_drawn = tr.rays_drawn;
+          again.masked_rays = tr.masked_rays;
+          tr = again;
+          tr_start = s0;
+          ts.start = name;
+        } else {
+          tr.iterations += again.iterations;
+        }
+      }
+      const bool recovered = tr.median_depth_residual_m <= to.recover_residual_m;
+      ts.recovery = recovered ? "recovered" : "failed";
+      (recovered ? totals_.recovered_frames : totals_.unrecovered_frames)++;
+    }
     const double dt = now_s() - t0;
     totals_.tracking_s += dt;
     totals_.tracking_iters += tr.iterations;
     totals_.tracking_extra_iters += tr.extra_iterations;
     totals_.skipped_nonfinite_tracking_steps += tr.skipped_nonfinite_steps;
+    totals_.escalated_frames += !tr.escalation.empty();
     out.pose = tr.world_from_cam;
     out.tracked = tr.tracked;
     out.uncertainty = tr.image_uncertainty;
-    TrackingStats ts;
+    out.unmapped_fraction = tr.unmapped_fraction;
+    out.unrecovered = ts.recovery == "failed";
     ts.iterations = tr.iterations;
     ts.extra_iterations = tr.extra_iterations;
     ts.first_loss = tr.first_loss;
     ts.best_loss = tr.best_loss;
+    ts.last_loss = tr.last_loss;
+    ts.converged = tr.converged;
+    ts.escalation = tr.escalation;
     ts.rays = tr.rays_used;
     ts.masked_fraction = tr.rays_drawn > 0 ? static_cast<double>(tr.masked_rays) / static_cast<double>(tr.rays_drawn) : 0.0;
+    ts.pose_change_m = translation_between(tr_start, tr.world_from_cam);
+    ts.pose_change_deg = rotation_angle_between(tr_start, tr.world_from_cam) * 180.0 / M_PI;
+    ts.unmapped_fraction = tr.unmapped_fraction;
+    ts.median_depth_residual_m = tr.median_depth_residual_m;
     ts.ms = dt * 1e3;
     fst->tracking = ts;
   } else {
@@ -233,6 +338,7 @@ TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::Scen
     ts.handling = out.valid_depth == 0 ? "no valid depth: constant-velocity pose" : "tracking disabled";
     fst->tracking = ts;
   }
+  if (to.init == "icp") remember_depth(i, frame);
   fst->uncertainty = out.uncertainty;
   last_uncertainty_ = out.uncertainty;
   set_pose(i, out.pose);
@@ -318,8 +424,22 @@ std::vector<MappingEvent> RunState::map(size_t i, const RgbdFrame& frame, const 
   const LoopCandidate loop = uses_llco(opt_.mapping.ba) ? detect_loop(scores, kfs_, static_cast<int>(i), opt_.mapping.loop_threshold,
                                                      opt_.mapping.loop_min_gap_frames)
                                        : LoopCandidate{};
-  const FrameSchedule plan =
+  FrameSchedule plan =
       schedule_frame(opt_.mapping, static_cast<int64_t>(i), uncertain, loop.found, &schedule_history_);
+  // A frame that looks into space the map has not filled is mapped now, not at the next
+  // periodic frame (mapping.unmapped_fraction; beyond the paper).
+  if (!plan.periodic && plan.extra == ExtraMapping::kNone && opt_.mapping.unmapped_fraction > 0 && tracked.tracked &&
+      tracked.unmapped_fraction > opt_.mapping.unmapped_fraction) {
+    plan.periodic = true;
+    totals_.unmapped_mappings++;
+    fst->mapped_for_unmapped_space = true;
+  }
+  // A frame whose tracking failed and was not recovered (tracking.recover_residual_m) is neither
+  // mapped nor made a keyframe: its pose would write the map at the wrong place.
+  if (tracked.unrecovered) {
+    plan.extra = ExtraMapping::kNone;
+    plan.periodic = false;
+  }
   totals_.local_ba_triggers += plan.local_ba_triggered;
   totals_.llco_triggers += plan.llco_triggered;
   totals_.cooled_down += plan.cooled_down;

@@ -38,6 +38,8 @@ struct TrackOutcome {
   bool tracked = false;
   double uncertainty = 0;
   size_t valid_depth = 0;
+  double unmapped_fraction = 0;  // the tracker's first iteration (mapping.unmapped_fraction)
+  bool unrecovered = false;      // failed tracking.recover_residual_m: neither mapped nor a keyframe
 };
 
 class RunState {
@@ -59,10 +61,11 @@ class RunState {
   SE3d predict(size_t i) const;
   // Optimises the pose of frame i against `field` (the live field, or the tracking thread's
   // snapshot) with `renderer` and `rng`; fills the tracking part of `fst`.
-  // `predicted`: the initial pose (default: predict(i) from the shared trajectory).
+  // `predicted`: the initial pose (default: predict(i) from the shared trajectory); `previous`:
+  // frame i - 1's pose, the reference of tracking.init = icp (default: the shared trajectory's).
   TrackOutcome track(size_t i, const RgbdFrame& frame, const field::SceneField<float>& field,
                      render::Renderer<float>& renderer, Rng& rng, FrameStats* fst,
-                     const SE3d* predicted = nullptr);
+                     const SE3d* predicted = nullptr, const SE3d* previous = nullptr);
   // The mapping part of the algorithm box for frame i: co-visibility with every keyframe, then
   // local BA (uncertain frame) or LLCO (old co-visible keyframe), then constant mapping every n
   // frames; refined poses are written back, and each frame that is not a keyframe moves with the
@@ -130,6 +133,13 @@ class RunState {
   MappingScheduleHistory schedule_history_;
   double segment_start_ = 0;
   double last_uncertainty_ = 0;  // the tracking stage's, for frames it cannot track
+  // The tracking stage's reference depth for tracking.init = icp: frame prev_depth_index_'s.
+  DepthImage prev_depth_;
+  int64_t prev_depth_index_ = -1;
+  // Frame i - 1's depth (read again from the source when it is not the one kept); nullptr when
+  // it cannot be read.
+  const DepthImage* previous_depth(size_t i);
+  void remember_depth(size_t i, const RgbdFrame& frame);
 
   field::SceneFieldConfig field_config(const std::vector<double>& b) const;
   // After a mapping moved keyframe k from `before` to its pose now: applies the same motion to

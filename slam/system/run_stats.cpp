@@ -47,8 +47,17 @@ MappingEvent read_event(const json& j, const std::string& path) {
 
 json tracking_json(const TrackingStats& t) {
   if (!t.handling.empty()) return {{"iterations", t.iterations}, {"handling", t.handling}};
-  return {{"iterations", t.iterations}, {"first_loss", t.first_loss}, {"best_loss", t.best_loss}, {"rays", t.rays},
-          {"ms", t.ms}, {"extra_iterations", t.extra_iterations}, {"masked_fraction", t.masked_fraction}};
+  json o = {{"iterations", t.iterations}, {"first_loss", t.first_loss}, {"best_loss", t.best_loss}, {"rays", t.rays},
+            {"ms", t.ms}, {"extra_iterations", t.extra_iterations}, {"masked_fraction", t.masked_fraction},
+            {"start", t.start}, {"last_loss", t.last_loss}, {"converged", t.converged},
+            {"escalation", t.escalation}, {"pose_change_m", t.pose_change_m},
+            {"pose_change_deg", t.pose_change_deg}, {"unmapped_fraction", t.unmapped_fraction},
+            {"median_depth_residual_m", t.median_depth_residual_m}, {"recovery", t.recovery}};
+  if (t.icp_ran)
+    o["icp"] = {{"valid", t.icp_valid},        {"iterations", t.icp_iterations}, {"inlier_fraction", t.icp_inlier_fraction},
+                {"rmse_m", t.icp_rmse_m},      {"shift_m", t.icp_shift_m},       {"shift_deg", t.icp_shift_deg},
+                {"loss", t.icp_loss},          {"velocity_loss", t.velocity_loss}};
+  return o;
 }
 
 TrackingStats read_tracking(const json& j, const std::string& path) {
@@ -67,6 +76,36 @@ TrackingStats read_tracking(const json& j, const std::string& path) {
     t.extra_iterations = r.int64_or("extra_iterations", 0);
     // Written since the masked fraction is recorded; 0 before.
     t.masked_fraction = r.num_or("masked_fraction", 0.0);
+    // Written since the per-frame diagnosis of hard frames (docs/slam.md); absent before: the
+    // defaults (empty start and escalation, no ICP, zeros).
+    bool diagnosis = false;  // any of its keys: then all of them
+    for (const char* k : {"start", "last_loss", "converged", "escalation", "pose_change_m", "pose_change_deg",
+                          "unmapped_fraction", "median_depth_residual_m", "recovery", "icp"})
+      diagnosis |= r.find(k) != nullptr;
+    if (diagnosis) {
+      t.start = r.str("start");
+      t.last_loss = r.num("last_loss");
+      t.converged = r.boolean("converged");
+      t.escalation = r.str("escalation");
+      t.pose_change_m = r.num("pose_change_m");
+      t.pose_change_deg = r.num("pose_change_deg");
+      t.unmapped_fraction = r.num("unmapped_fraction");
+      t.median_depth_residual_m = r.num("median_depth_residual_m");
+      t.recovery = r.str("recovery");
+      if (const json* icp = r.find("icp")) {
+        ObjectReader ir(*icp, r.path("icp"));
+        t.icp_ran = true;
+        t.icp_valid = ir.boolean("valid");
+        t.icp_iterations = ir.int64("iterations");
+        t.icp_inlier_fraction = ir.num("inlier_fraction");
+        t.icp_rmse_m = ir.num("rmse_m");
+        t.icp_shift_m = ir.num("shift_m");
+        t.icp_shift_deg = ir.num("shift_deg");
+        t.icp_loss = ir.num("loss");
+        t.velocity_loss = ir.num("velocity_loss");
+        ir.done();
+      }
+    }
   }
   r.done();
   return t;
@@ -108,6 +147,10 @@ FrameStats read_frame(const json& j, const std::string& path) {
   if (const json* p = r.find("periodic_replaced")) {
     f.periodic_replaced = as_bool(*p, r.path("periodic_replaced"));
     if (!f.periodic_replaced) fail(r.path("periodic_replaced"), "written only when true");
+  }
+  if (const json* p = r.find("mapped_for_unmapped_space")) {
+    f.mapped_for_unmapped_space = as_bool(*p, r.path("mapped_for_unmapped_space"));
+    if (!f.mapped_for_unmapped_space) fail(r.path("mapped_for_unmapped_space"), "written only when true");
   }
   if (const json* ev = r.find("events")) {
     const std::string ep = r.path("events");
@@ -155,6 +198,11 @@ void put_totals(const RunTotals& t, json* j) {
   o["failed_frames"] = t.failed_frames;
   o["no_depth_frames"] = t.no_depth_frames;
   o["elapsed_s"] = t.elapsed_s;
+  o["icp_starts"] = t.icp_starts;
+  o["escalated_frames"] = t.escalated_frames;
+  o["recovered_frames"] = t.recovered_frames;
+  o["unrecovered_frames"] = t.unrecovered_frames;
+  o["unmapped_mappings"] = t.unmapped_mappings;
 }
 
 RunTotals read_totals(ObjectReader& r) {
@@ -190,6 +238,12 @@ RunTotals read_totals(ObjectReader& r) {
   // global_ba counted every periodic mapping, which is therefore the count. (A checkpoint of a
   // strategy without global BA corrects global_ba itself: checkpoint.cpp.)
   t.periodic_mappings = r.int32_or("periodic_mappings", t.global_ba);
+  // Written since the hard-frame handling (docs/slam.md); 0 before.
+  t.icp_starts = r.int32_or("icp_starts", 0);
+  t.escalated_frames = r.int32_or("escalated_frames", 0);
+  t.recovered_frames = r.int32_or("recovered_frames", 0);
+  t.unrecovered_frames = r.int32_or("unrecovered_frames", 0);
+  t.unmapped_mappings = r.int32_or("unmapped_mappings", 0);
   return t;
 }
 
@@ -290,6 +344,7 @@ json to_json(const FrameStats& f) {
   if (f.covisibility_best) j["covisibility_best"] = *f.covisibility_best;
   if (f.cooled_down) j["cooled_down"] = *f.cooled_down;
   if (f.periodic_replaced) j["periodic_replaced"] = true;
+  if (f.mapped_for_unmapped_space) j["mapped_for_unmapped_space"] = true;
   if (f.events) {
     json ev = json::array();
     for (const MappingEvent& e : *f.events) ev.push_back(event_json(e));

@@ -51,6 +51,26 @@ struct TrackingStats {
   // Fraction of the frame's tracking rays (all iterations) that the pixel-uncertainty mask
   // excluded from the tracking loss; 0 with the tracking masks off.
   double masked_fraction = 0;
+  // The diagnosis of hard frames (beyond the paper; docs/slam.md, "Per frame"). Files written
+  // before it read as the defaults (an empty `start` and no ICP).
+  std::string start;                // the start the kept pose came from: velocity | previous | icp
+  bool icp_ran = false;             // tracking.init = icp ran on this frame (the icp_* members)
+  bool icp_valid = false;
+  int64_t icp_iterations = 0;
+  double icp_inlier_fraction = 0, icp_rmse_m = 0;
+  double icp_shift_m = 0, icp_shift_deg = 0;  // how far ICP moved the prediction
+  // The tracking loss at the ICP pose and at the prediction on the same rays (a valid ICP only;
+  // the lower one is the start; -1: no loss term there).
+  double icp_loss = 0, velocity_loss = 0;
+  double last_loss = 0;
+  bool converged = false;           // stopped on tracking.converge_*
+  std::string escalation;           // why the budget was raised; empty when not
+  double pose_change_m = 0, pose_change_deg = 0;  // what the optimisation moved the start by
+  double unmapped_fraction = 0;     // first iteration's valid rays with weight < 0.5
+  double median_depth_residual_m = 0;
+  // tracking.recover_residual_m: "recovered" (tracked again, now below it) or "failed" (still
+  // above: the frame is neither mapped nor a keyframe); empty when no re-tracking ran.
+  std::string recovery;
   bool operator==(const TrackingStats&) const = default;
 };
 
@@ -80,6 +100,7 @@ struct FrameStats {
   std::optional<double> covisibility_best;    // best co-visibility score with a keyframe
   std::optional<std::string> cooled_down;     // "local_ba" or "llco": triggered but suppressed
   bool periodic_replaced = false;             // written only when true
+  bool mapped_for_unmapped_space = false;     // mapping.unmapped_fraction; written only when true
   std::optional<std::vector<MappingEvent>> events;  // read frames (may be empty)
   std::optional<uint64_t> keyframes;                // keyframes after the frame (read frames)
   bool operator==(const FrameStats&) const = default;
@@ -112,6 +133,11 @@ struct RunTotals {
   // (tracking: the tracking thread; mapping calls and re-tracking: the mapping thread).
   int64_t skipped_nonfinite_tracking_steps = 0, skipped_nonfinite_mapping_steps = 0,
           skipped_nonfinite_retracking_steps = 0;
+  // Hard frames (beyond the paper; docs/slam.md): frames whose start came from a valid ICP,
+  // frames whose tracking budget was raised, frames tracked again from other starts (recovered:
+  // below tracking.recover_residual_m after it; unrecovered: not mapped, not keyframes), and
+  // mappings run because a frame looked into unmapped space (mapping.unmapped_fraction).
+  int icp_starts = 0, escalated_frames = 0, recovered_frames = 0, unrecovered_frames = 0, unmapped_mappings = 0;
   bool operator==(const RunTotals&) const = default;
 };
 

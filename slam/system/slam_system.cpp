@@ -239,7 +239,7 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
         history[i] = predicted;
       } else {
         if (control.before_tracking) control.before_tracking(i);
-        r.tracked = st.track(i, *fr, track_field, track_renderer, st.rng(), &r.fst, &predicted);
+        r.tracked = st.track(i, *fr, track_field, track_renderer, st.rng(), &r.fst, &predicted, &history[i - 1]);
         history[i] = r.tracked.pose;
         size_t mapped;
         {

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "core/camera.h"
@@ -37,6 +38,23 @@ struct TrackResult {
   // frame's masked fraction in stats.json.
   int64_t rays_drawn = 0, masked_rays = 0;
   int skipped_nonfinite_steps = 0;  // iterations with a non-finite loss or gradient: no step
+  // Diagnosis and the adaptive budget (beyond the paper; docs/slam.md, "Per frame"):
+  double last_loss = 0;                // the last iteration's loss
+  double last_step_m = 0, last_step_rad = 0;  // the last Adam update of the pose
+  bool converged = false;              // stopped early: an update below tracking.converge_*
+  // The regular budget was raised (tracking.escalate_*): the reason, empty when not.
+  std::string escalation;
+  int rays_per_iteration = 0;          // of the last iteration (raised by an escalation)
+  // First iteration: valid-depth rays with accumulated weight below StepStats::kLowWeight over
+  // the valid-depth rays (the frame looks into space the map has not filled).
+  double unmapped_fraction = 0;
+  double median_depth_residual_m = 0;  // the best iteration's median |rendered - measured depth|
+};
+
+// What may raise a frame's budget (TrackingOptions' escalate_* keys, read by Tracker::track).
+struct TrackingHints {
+  bool without_velocity = false;  // frame 1: no velocity known yet (see Tracker::track)
+  bool large_motion = false;      // the start moved far from the constant-velocity prediction
 };
 
 // The tracking ray pool of a frame: row-major indices of the pixels inside the margin, those with
@@ -68,7 +86,20 @@ class Tracker {
   // tracking.iterations_without_velocity iterations.
   TrackResult track(const field::SceneField<float>& field, render::Renderer<float>& renderer,
                     const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& init_world_from_cam,
-                    Rng& rng, bool without_velocity = false);
+                    Rng& rng, bool without_velocity = false) {
+    return track(field, renderer, frame, cam, init_world_from_cam, rng, TrackingHints{without_velocity, false});
+  }
+  // `escalated`: start with the raised budget (a re-tracking from another start).
+  TrackResult track(const field::SceneField<float>& field, render::Renderer<float>& renderer,
+                    const RgbdFrame& frame, const PinholeCamera& cam, const SE3d& init_world_from_cam,
+                    Rng& rng, const TrackingHints& hints, bool escalated = false);
+  // The tracking loss of each start on one set of tracking.rays rays (the same pixels and the
+  // same sample jitter for every start, drawn from one seed taken from `rng`); infinity for a
+  // start whose loss has no term. How tracking.init = icp picks between the constant-velocity
+  // prediction and the ICP pose (beyond the paper).
+  std::vector<double> start_losses(const field::SceneField<float>& field, render::Renderer<float>& renderer,
+                                   const RgbdFrame& frame, const PinholeCamera& cam,
+                                   const std::vector<SE3d>& starts, Rng& rng);
 
  private:
   TrackingOptions cfg_;

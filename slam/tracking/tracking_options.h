@@ -1,8 +1,11 @@
 // The tracking.* config section (paper 3.3, supp. A.1).
 #pragma once
 
+#include <string>
+
 #include "core/status.h"
 #include "slam/render/render_options.h"
+#include "slam/tracking/depth_icp.h"
 
 namespace unislam {
 
@@ -37,6 +40,44 @@ struct TrackingOptions {
   // (mapping.uncertainty_threshold) is tracked for (factor - 1) x iterations more with the same
   // Adam state: 2 is the release's doubling, 1 turns it off.
   int uncertain_iteration_factor = 1;
+  // Where the pose optimisation starts (beyond the paper; docs/method.md, "Beyond the paper"):
+  // "velocity" the constant-velocity prediction (the paper); "icp" that prediction refined by
+  // projective point-to-plane ICP of the frame's depth against the previous frame's
+  // (depth_icp.h), falling back to the prediction where ICP finds no valid alignment.
+  std::string init = "velocity";
+  // With tracking.init = icp, the ICP pose is offered as the start only when it moved the
+  // prediction by more than this (metres) or icp_min_shift_deg: where the two agree, the
+  // prediction is kept, so the frame is tracked as the paper tracks it, and frame-to-frame ICP
+  // cannot add its own drift (0 and 0: always offered).
+  double icp_min_shift_m = 0;
+  double icp_min_shift_deg = 0;
+  DepthIcpOptions icp;               // tracking.icp.*
+  // The adaptive budget (beyond the paper; docs/method.md). A frame stops before its iterations
+  // are spent once an Adam update moves the pose less than both converge_* values (0: never,
+  // the paper's fixed count). After the regular iterations, a frame is escalated when it has not
+  // converged (only with converge_* set), when more than escalate_unmapped_fraction of its first
+  // iteration's valid-depth rays have an accumulated weight below 0.5 (space the map has not
+  // filled), when its best median depth residual exceeds escalate_residual_m, or when its start
+  // moved more than large_motion_m from the constant-velocity prediction (tracking.init = icp):
+  // it then goes on for escalate_iterations more iterations with escalate_ray_factor x the rays
+  // (0 iterations: never escalate, the paper).
+  double converge_translation_m = 0;
+  double converge_rotation_rad = 0;
+  int escalate_iterations = 0;
+  int escalate_ray_factor = 2;
+  double escalate_unmapped_fraction = 0.2;
+  double escalate_residual_m = 0.03;
+  double large_motion_m = 0.02;
+  // Failure detection (beyond the paper): a frame whose best median depth residual still exceeds
+  // this after tracking is tracked again from the other starts (the previous pose, the
+  // constant-velocity prediction, the ICP start) with the escalated budget, keeping the best by
+  // loss; a frame still above it is not recovered and is neither mapped nor made a keyframe
+  // (0: off, the paper).
+  double recover_residual_m = 0;
+  // Robust tracking terms (beyond the paper): Huber thresholds on the depth residual (metres)
+  // and on each colour channel's residual; 0 keeps the paper's squared loss.
+  double huber_depth_m = 0;
+  double huber_rgb = 0;
   // The renderer's tracking loss for these options, with the render section's mask threshold.
   render::LossConfig loss(const render::RenderOptions& render) const;
   Status Check() const;             // names the offending tracking.* key

@@ -45,7 +45,15 @@ class HtmlReport : public ::testing::Test {
       FrameStats f;
       f.frame = static_cast<uint64_t>(i);
       f.uncertainty = std::pow(10.0, -1.0 - i);
-      if (i > 0) f.tracking = TrackingStats{10, "", 1.0, 0.5, 20.0 + i, 100, 0, 0.01 * i};
+      if (i > 0) {
+        f.tracking = TrackingStats{};
+        f.tracking->iterations = 10;
+        f.tracking->first_loss = 1.0;
+        f.tracking->best_loss = 0.5;
+        f.tracking->ms = 20.0 + i;
+        f.tracking->rays = 100;
+        f.tracking->masked_fraction = 0.01 * i;
+      }
       std::vector<MappingEvent> ev;
       MappingEvent e;
       e.ms = 30;
@@ -117,18 +125,23 @@ TEST_F(HtmlReport, HoldsEveryTableAndEachPlot) {
   EXPECT_EQ(h.rfind("<!DOCTYPE html>", 0), 0u);
   EXPECT_NE(h.find("<title>test &amp; report</title>"), std::string::npos);
   for (const auto& t : tables) EXPECT_NE(h.find("<table id=\"table-" + t.id() + "\">"), std::string::npos) << t.id();
-  // Full run: trajectory, ATE, uncertainty, speed, timing, masked fraction, two map colour bars;
-  // bare run: uncertainty, timing and masked fraction (it has stats.json only).
-  EXPECT_EQ(count(h, "<svg "), 8u + 3u);
+  // Full run: trajectory, ATE, uncertainty, speed, timing, masked fraction, the three tracking
+  // diagnosis plots, two map colour bars; bare run: uncertainty, timing, masked fraction and the
+  // tracking diagnosis (it has stats.json only).
+  EXPECT_EQ(count(h, "<svg "), 11u + 6u);
+  const std::set<std::string> in_both = {"Time per frame", "Image uncertainty and mapping events",
+                                         "Tracking rays masked by the pixel uncertainty",
+                                         "Pose moved by tracking and by ICP; median depth residual",
+                                         "Tracking rays in unmapped space (accumulated weight &lt; 0.5)",
+                                         "Tracking iterations per frame"};
   for (const char* title : {"Trajectory, top-down", "ATE over frames", "Image uncertainty and mapping events",
                             "Camera speed (ground truth)", "Time per frame",
-                            "Tracking rays masked by the pixel uncertainty"}) {
+                            "Tracking rays masked by the pixel uncertainty",
+                            "Pose moved by tracking and by ICP; median depth residual",
+                            "Tracking rays in unmapped space (accumulated weight &lt; 0.5)",
+                            "Tracking iterations per frame"}) {
     const std::string t = title;
-    EXPECT_EQ(count(h, ">" + t), t == "Time per frame" || t == "Image uncertainty and mapping events" ||
-                                         t == "Tracking rays masked by the pixel uncertainty"
-                                     ? 2u
-                                     : 1u)
-        << title;
+    EXPECT_EQ(count(h, ">" + t), in_both.count(t) ? 2u : 1u) << title;
   }
   // Neither run's data is a sensor-variant sequence: no frames marked, said so; the picture is
   // the last rendered frame's, its caption with that frame's masked fraction (0.01 x 4).

@@ -12,6 +12,7 @@
 #include "core/parallel.h"
 #include "core/rng.h"
 #include "slam/render/renderer.h"
+#include "slam/render/robust_loss.h"
 #include "slam/tracking/pose.h"
 #include "tests/support/gradient_check.h"
 
@@ -573,6 +574,66 @@ TEST(Losses, DeterministicForAnyThreadCount) {
   set_num_threads(0);
   ASSERT_EQ(g1.size(), g2.size());
   for (size_t k = 0; k < g1.size(); ++k) ASSERT_EQ(g1[k], g2[k]) << k;
+}
+
+}  // namespace
+}  // namespace unislam::render
+
+namespace unislam::render {
+namespace {
+
+// LossConfig::huber_depth / huber_rgb (tracking.huber_*): the pose gradient of the Huber form
+// against central differences with residuals on both sides of the thresholds; thresholds above
+// every residual give the squared loss bit for bit; and each Huber term is at most its square
+// (rho(e) <= e^2, equality below the threshold), so the total drops when residuals exceed it.
+TEST(Losses, HuberTrackingTermsMatchFiniteDifferencesAndBoundTheSquare) {
+  SceneField<double> field(test_field_config(), 21);
+  Rng rng(22);
+  Pixels px = make_pixels(50, rng);
+  for (int i = 0; i < 50; i += 5) px.depth[i] += 0.3;  // some large depth residuals
+  const PoseParams pose = test_pose();
+  Renderer<double> renderer;
+  LossConfig plain = LossConfig::tracking();
+  plain.pixel_uncertainty_threshold = 1.0;
+  plain.drop_depth_outliers = false;  // the Huber form alone bounds their pull
+  const uint64_t seed = 23;
+  const StepStats sq = renderer.evaluate_loss(field, make_rays(pose, px), plain, seed, true);
+  ASSERT_GT(sq.depth, 0.0);
+  ASSERT_GT(sq.rgb, 0.0);
+
+  LossConfig wide = plain;
+  wide.huber_depth = 1e3;
+  wide.huber_rgb = 1e3;
+  const StepStats same = renderer.evaluate_loss(field, make_rays(pose, px), wide, seed, true);
+  EXPECT_EQ(same.loss, sq.loss);
+
+  LossConfig hub = plain;
+  hub.huber_depth = 0.05;  // below the 0.3 m residuals, above most of the others
+  hub.huber_rgb = 0.1;
+  const StepStats h = renderer.evaluate_loss(field, make_rays(pose, px), hub, seed, true);
+  EXPECT_LT(h.depth, sq.depth);
+  EXPECT_LE(h.rgb, sq.rgb);
+  EXPECT_EQ(h.center, sq.center);  // the SDF terms are not touched
+  RayBatch<double> rays = make_rays(pose, px);
+  RayGrads<double> rg;
+  renderer.tracking_step(field, rays, hub, seed, &rg);
+  std::array<double, 4> dq;
+  std::array<double, 3> dt;
+  expect_pose_gradient_matches(field, renderer, px, pose, hub, seed, rg, &dq, &dt);
+}
+
+TEST(Losses, HuberFormAndHalfSlopeFollowTheirDefinition) {
+  // rho(e) = e^2 inside, 2 d |e| - d^2 outside; rho'(e) / 2 = e inside, d sign(e) outside;
+  // continuous at |e| = d; d = 0 is the square.
+  EXPECT_DOUBLE_EQ(huber_value(0.3, 0.5), 0.09);
+  EXPECT_DOUBLE_EQ(huber_value(-2.0, 0.5), 2 * 0.5 * 2.0 - 0.25);
+  EXPECT_DOUBLE_EQ(huber_half_slope(-2.0, 0.5), -0.5);
+  EXPECT_DOUBLE_EQ(huber_half_slope(0.3, 0.5), 0.3);
+  EXPECT_NEAR(huber_value(0.5 + 1e-12, 0.5), 0.25, 1e-11);
+  EXPECT_DOUBLE_EQ(huber_value(7.0, 0.0), 49.0);
+  EXPECT_DOUBLE_EQ(huber_half_slope(7.0, 0.0), 7.0);
+  const double e = 1.7, d = 0.4, step = 1e-6;
+  EXPECT_NEAR((huber_value(e + step, d) - huber_value(e - step, d)) / (2 * step), 2 * huber_half_slope(e, d), 1e-8);
 }
 
 }  // namespace

@@ -59,7 +59,35 @@ RunStats full_stats() {
   f1.timestamp = 0.033;
   f1.ms = 40.25;
   f1.valid_depth_fraction = 0.75;
-  f1.tracking = TrackingStats{6, "", 0.09, 0.07, 3.5, 512, 3, 0.125};
+  f1.tracking = TrackingStats{};
+  {
+    TrackingStats& t = *f1.tracking;
+    t.iterations = 6;
+    t.first_loss = 0.09;
+    t.best_loss = 0.07;
+    t.ms = 3.5;
+    t.rays = 512;
+    t.extra_iterations = 3;
+    t.masked_fraction = 0.125;
+    // The hard-frame diagnosis, every member away from its default.
+    t.start = "icp";
+    t.icp_ran = t.icp_valid = true;
+    t.icp_iterations = 17;
+    t.icp_inlier_fraction = 0.875;
+    t.icp_rmse_m = 0.0042;
+    t.icp_shift_m = 0.031;
+    t.icp_shift_deg = 1.5;
+    t.icp_loss = 0.061;
+    t.velocity_loss = 0.25;
+    t.last_loss = 0.075;
+    t.converged = true;
+    t.escalation = "unmapped";
+    t.pose_change_m = 0.004;
+    t.pose_change_deg = 0.2;
+    t.unmapped_fraction = 0.375;
+    t.median_depth_residual_m = 0.0125;
+    t.recovery = "recovered";
+  }
   f1.uncertainty = 0.0021;
   f1.retracking = RetrackingStats{4, 0.08, 0.06, 2.5, 2};
   f1.uncertainty_at_tracking = 0.0031;
@@ -67,6 +95,7 @@ RunStats full_stats() {
   f1.covisibility_best = 0.82;
   f1.cooled_down = "llco";
   f1.periodic_replaced = true;
+  f1.mapped_for_unmapped_space = true;
   f1.events = std::vector<MappingEvent>{event(MappingEventType::kLocalBa, 2), event(MappingEventType::kLlco, 3),
                                         event(MappingEventType::kGlobalBa, 4), event(MappingEventType::kLocalMapping, 5),
                                         event(MappingEventType::kMapping, 6)};
@@ -76,7 +105,8 @@ RunStats full_stats() {
   f2.timestamp = 0.066;
   f2.ms = 3.0;
   f2.valid_depth_fraction = 0.0;
-  f2.tracking = TrackingStats{0, "no valid depth: constant-velocity pose", 0, 0, 0, 0, 0, 0};
+  f2.tracking = TrackingStats{};
+  f2.tracking->handling = "no valid depth: constant-velocity pose";
   f2.uncertainty = 0.0021;
   f2.covisibility_best = 0.0;
   f2.events = std::vector<MappingEvent>{};
@@ -109,6 +139,11 @@ RunStats full_stats() {
   t.checkpoint_s = 1.25;
   t.retracking_iters = 4;
   t.tracking_extra_iters = 3;
+  t.icp_starts = 8;
+  t.escalated_frames = 9;
+  t.recovered_frames = 10;
+  t.unrecovered_frames = 11;
+  t.unmapped_mappings = 12;
   t.skipped_nonfinite_tracking_steps = 2;
   t.skipped_nonfinite_mapping_steps = 5;
   t.skipped_nonfinite_retracking_steps = 1;
@@ -190,7 +225,15 @@ TEST(RunStatsCodec, KeysAreTheDocumentedOnes) {
       "frames[].timestamp", "frames[].tracking", "frames[].tracking.best_loss",
       "frames[].tracking.extra_iterations", "frames[].tracking.first_loss",
       "frames[].tracking.handling", "frames[].tracking.iterations", "frames[].tracking.masked_fraction",
-      "frames[].tracking.ms", "frames[].tracking.rays",
+      "frames[].tracking.ms", "frames[].tracking.rays", "frames[].tracking.start", "frames[].tracking.last_loss",
+      "frames[].tracking.converged", "frames[].tracking.escalation", "frames[].tracking.pose_change_m",
+      "frames[].tracking.pose_change_deg", "frames[].tracking.unmapped_fraction",
+      "frames[].tracking.median_depth_residual_m", "frames[].tracking.recovery", "frames[].tracking.icp",
+      "frames[].tracking.icp.valid", "frames[].tracking.icp.iterations", "frames[].tracking.icp.inlier_fraction",
+      "frames[].tracking.icp.rmse_m", "frames[].tracking.icp.shift_m", "frames[].tracking.icp.shift_deg",
+      "frames[].tracking.icp.loss", "frames[].tracking.icp.velocity_loss", "frames[].mapped_for_unmapped_space",
+      "totals.icp_starts", "totals.escalated_frames", "totals.recovered_frames", "totals.unrecovered_frames",
+      "totals.unmapped_mappings",
       "frames[].uncertainty", "frames[].uncertainty_at_tracking", "frames[].valid_depth_fraction", "label", "mode",
       "preset", "seed", "threads", "totals", "totals.checkpoint_s", "totals.cooled_down", "totals.elapsed_s",
       "totals.failed_frames",
@@ -252,7 +295,8 @@ TEST(RunStatsCodec, OnlyTheKeysOlderFilesLackMayBeAbsent) {
       "cooled_down", "periodic_replaced", "max_mapping_iterations_per_frame", "periodic_mappings",
       "tracking_extra_iterations",
       "skipped_nonfinite_tracking_steps", "skipped_nonfinite_mapping_steps", "skipped_nonfinite_retracking_steps",
-      "skipped_nonfinite_steps"};
+      "skipped_nonfinite_steps", "icp_starts", "escalated_frames", "recovered_frames", "unrecovered_frames",
+      "unmapped_mappings"};
   for (auto it = j["totals"].begin(); it != j["totals"].end(); ++it) {
     json dropped = j;
     dropped["totals"].erase(it.key());
@@ -287,6 +331,25 @@ TEST(RunStatsCodec, OnlyTheKeysOlderFilesLackMayBeAbsent) {
   ASSERT_TRUE(from_json(unmasked, &out).ok());
   EXPECT_EQ(out.frames[1].tracking->masked_fraction, 0.0);
   EXPECT_EQ(out.frames[1].tracking->rays, 512);
+  // Before the hard-frame diagnosis a tracked frame had none of its keys: the defaults; one of
+  // them without the others is a file of no version, and the first missing one is named.
+  json plain = j;
+  for (const char* k : {"start", "last_loss", "converged", "escalation", "pose_change_m", "pose_change_deg",
+                        "unmapped_fraction", "median_depth_residual_m", "recovery", "icp"})
+    plain["frames"][1]["tracking"].erase(k);
+  ASSERT_TRUE(from_json(plain, &out).ok());
+  TrackingStats before;
+  before.iterations = 6;
+  before.first_loss = 0.09;
+  before.best_loss = 0.07;
+  before.ms = 3.5;
+  before.rays = 512;
+  before.extra_iterations = 3;
+  before.masked_fraction = 0.125;
+  EXPECT_EQ(*out.frames[1].tracking, before);
+  json partial = j;
+  partial["frames"][1]["tracking"].erase("start");
+  EXPECT_EQ(from_json(partial, &out).message(), "key 'frames[1].tracking.start': missing");
   // Frames: only frame, timestamp and ms are always there.
   for (const char* key : {"frame", "timestamp", "ms"}) {
     json dropped = j;

@@ -380,3 +380,124 @@ TEST(Strategy, LlcoFiresWhenThePathComesBack) {
 
 }  // namespace
 }  // namespace unislam
+
+namespace unislam {
+namespace {
+
+// Hard frames (beyond the paper; docs/slam.md, "Hard frames"), end to end on the analytic room.
+
+// The largest position error of frames [from, poses.size()) against `truth`.
+double max_position_error(const std::vector<SE3d>& poses, const std::vector<SE3d>& truth, size_t from) {
+  double e = 0;
+  for (size_t i = from; i < poses.size(); ++i) e = std::max(e, translation_between(poses[i], truth[i]));
+  return e;
+}
+
+// A slow turn with one jump: frame 8 lies 8 cm and 4 degrees past where the turn would put it,
+// and the walk goes on from there (a fast-motion burst of one step). The constant-velocity start
+// misses the jump and the regular budget cannot cover it (8 Adam steps of about 2 mm); ICP of
+// the frame's depth against the previous frame's finds it (tracking.init = icp).
+TEST(Strategy, AJumpIsTrackedFromTheGeometricStartAndLostWithoutIt) {
+  // Into a corner (three walls in view: a single wall leaves ICP a direction it cannot observe),
+  // turning slowly.
+  std::vector<SE3d> truth = corner_views(yaws_from_rates(std::vector<double>(14, 0.01)));
+  SE3d jump = SE3d::Identity();
+  jump.translation() = Vec3d(0.048, -0.038, 0.051);
+  jump.linear() = so3_exp(4 * M_PI / 180 * Vec3d(0.36, 0.8, -0.48));
+  for (size_t i = 8; i < truth.size(); ++i) truth[i] = truth[i] * jump;
+  const test::RoomSequence seq(test::room_camera(kWidth, kHeight), truth);
+  const test::TempDir tmp;
+  double err[2];
+  for (int k = 0; k < 2; ++k) {
+    SlamOptions o = room_options();
+    o.tracking.init = k == 0 ? "velocity" : "icp";
+    o.system.checkpoint_every = 100;  // the final checkpoint holds every pose
+    const std::string dir = tmp.file(o.tracking.init);
+    ASSERT_TRUE(run_slam(o, seq, dir, RunControl{}).ok());
+    err[k] = max_position_error(read_run_checkpoint(dir).poses, truth, 8);
+    const nlohmann::json st = read_stats(dir);
+    if (k == 1) {
+      const nlohmann::json& t8 = st.at("frames").at(8).at("tracking");
+      EXPECT_EQ(t8.at("start").get<std::string>(), "icp");
+      EXPECT_GT(t8.at("icp").at("shift_m").get<double>(), 0.05);  // the jump, found by ICP
+      EXPECT_GT(st.at("totals").at("icp_starts").get<int>(), 0);
+    } else {
+      EXPECT_EQ(st.at("frames").at(8).at("tracking").count("icp"), 0u);
+    }
+  }
+  std::printf("largest position error from the jump on: velocity start %.1f mm, ICP start %.1f mm\n", err[0] * 1e3,
+              err[1] * 1e3);
+  EXPECT_GT(err[0], 0.03);  // the plain start leaves most of the 8 cm
+  EXPECT_LT(err[1], 0.01);
+}
+
+// tracking.recover_residual_m below any residual a frame can reach: every tracked frame is
+// tracked again from each start (the previous pose, and the constant-velocity prediction from
+// frame 2 on), recorded as failed, and neither mapped nor made a keyframe, so the run's only
+// keyframe is frame 0. With the bound at a metre nothing is re-tracked and frames are mapped.
+TEST(Strategy, AFrameThatFailsTrackingIsTrackedAgainAndNotMadeAKeyframe) {
+  const test::RoomSequence seq(test::room_camera(kWidth, kHeight), slow_walk(9));
+  const test::TempDir tmp;
+  SlamOptions o = room_options();
+  o.system.checkpoint_every = 100;
+  o.tracking.iterations_without_velocity = 0;
+  o.tracking.recover_residual_m = 1e-9;
+  ASSERT_TRUE(run_slam(o, seq, tmp.file("failing"), RunControl{}).ok());
+  const nlohmann::json st = read_stats(tmp.file("failing"));
+  const RunCheckpoint ck = read_run_checkpoint(tmp.file("failing"));
+  ASSERT_EQ(ck.keyframes.size(), 1u);
+  EXPECT_EQ(ck.keyframes[0].frame_index, 0);
+  for (size_t i = 1; i < 9; ++i) {
+    const nlohmann::json& f = st.at("frames").at(i);
+    EXPECT_EQ(f.at("tracking").at("recovery").get<std::string>(), "failed") << i;
+    EXPECT_TRUE(f.at("events").empty()) << i;
+    // The first tracking and one re-tracking per start, each of tracking.iterations.
+    EXPECT_EQ(f.at("tracking").at("iterations").get<int>(), 8 * (i == 1 ? 2 : 3)) << i;
+  }
+  EXPECT_TRUE(test::JsonEq(st, "/totals/unrecovered_frames", 8));
+  EXPECT_TRUE(test::JsonEq(st, "/totals/recovered_frames", 0));
+
+  o.tracking.recover_residual_m = 1.0;
+  ASSERT_TRUE(run_slam(o, seq, tmp.file("holding"), RunControl{}).ok());
+  const nlohmann::json st2 = read_stats(tmp.file("holding"));
+  EXPECT_GT(read_run_checkpoint(tmp.file("holding")).keyframes.size(), 1u);
+  EXPECT_EQ(st2.at("frames").at(3).at("tracking").at("recovery").get<std::string>(), "");
+  EXPECT_TRUE(test::JsonEq(st2, "/totals/unrecovered_frames", 0));
+}
+
+// mapping.unmapped_fraction: with the periodic mapping pushed past the end of the run, a frame is
+// mapped exactly when its tracking found more of its rays than the bound in unmapped space; the
+// turn into the unseen part of the room makes such frames, the calm start none. Off (0), no
+// frame past the first is mapped.
+TEST(Strategy, FramesLookingIntoUnmappedSpaceAreMappedAtOnce) {
+  std::vector<double> rates(6, 0.01);
+  for (int k = 0; k < 10; ++k) rates.push_back(0.12);
+  const std::vector<double> yaws = yaws_from_rates(rates);
+  const test::RoomSequence seq(test::room_camera(kWidth, kHeight), corner_views(yaws));
+  const test::TempDir tmp;
+  SlamOptions o = room_options();
+  o.mapping.every = 1000;
+  o.mapping.ba = BaStrategy::kNone;  // no activated local BA either: only the new rule maps
+  o.mapping.unmapped_fraction = 0.1;
+  ASSERT_TRUE(run_slam(o, seq, tmp.file("on"), RunControl{}).ok());
+  const nlohmann::json st = read_stats(tmp.file("on"));
+  int mapped = 0;
+  for (size_t i = 1; i < yaws.size(); ++i) {
+    const nlohmann::json& f = st.at("frames").at(i);
+    const double u = f.at("tracking").at("unmapped_fraction").get<double>();
+    const bool m = !f.at("events").empty();
+    EXPECT_EQ(m, u > 0.1) << "frame " << i << ", unmapped fraction " << u;
+    EXPECT_EQ(f.value("mapped_for_unmapped_space", false), m) << i;
+    mapped += m;
+  }
+  std::printf("%d of %zu frames mapped for unmapped space\n", mapped, yaws.size() - 1);
+  EXPECT_GE(mapped, 2);
+  EXPECT_TRUE(test::JsonEq(st, "/totals/unmapped_mappings", mapped));
+  o.mapping.unmapped_fraction = 0;
+  ASSERT_TRUE(run_slam(o, seq, tmp.file("off"), RunControl{}).ok());
+  const nlohmann::json off = read_stats(tmp.file("off"));
+  for (size_t i = 1; i < yaws.size(); ++i) EXPECT_TRUE(off.at("frames").at(i).at("events").empty()) << i;
+}
+
+}  // namespace
+}  // namespace unislam

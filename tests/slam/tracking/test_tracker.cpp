@@ -17,6 +17,7 @@
 #include "core/rng.h"
 #include "core/se3.h"
 #include "slam/field/adam.h"
+#include "slam/tracking/depth_icp.h"
 #include "slam/tracking/tracker.h"
 #include "tests/support/analytic_room.h"
 
@@ -268,6 +269,130 @@ TEST_F(TrackerOnRoom, AnUncertainFrameGetsExtraIterationsExactlyAboveTheThreshol
   // The default never extends.
   Tracker plain(c);
   EXPECT_EQ(plain.uncertainty_threshold(), std::numeric_limits<double>::infinity());
+}
+
+// The adaptive budget (tracking.converge_*, tracking.escalate_*): a frame escalated for a high
+// residual goes on for escalate_iterations more iterations with escalate_ray_factor x the rays,
+// the same Adam state (its first iterations are the plain tracker's); without the key it stops
+// at the regular count; a convergence bound no step can miss stops it after one iteration.
+TEST_F(TrackerOnRoom, AHardFrameIsEscalatedAndAConvergedOneStops) {
+  const RgbdFrame& frame = frames_[1];
+  const SE3d start = offset_pose(frame.world_from_cam_gt, 2.0, 1.0);
+  TrackingOptions c;
+  c.iterations = 4;
+  c.rays = 256;
+  c.escalate_iterations = 6;
+  c.escalate_ray_factor = 3;
+  c.escalate_unmapped_fraction = 1.0;  // never the reason here
+  c.escalate_residual_m = 1e-9;        // every frame has a residual above it
+  {
+    Tracker tracker(c);
+    render::Renderer<float> renderer;
+    Rng rng(5);
+    const TrackResult r = tracker.track(*field_, renderer, frame, cam_, start, rng);
+    EXPECT_EQ(r.escalation, "residual");
+    EXPECT_EQ(r.iterations, 10);
+    EXPECT_EQ(r.rays_per_iteration, 768);
+    EXPECT_FALSE(r.converged);
+  }
+  {
+    TrackingOptions o = c;
+    o.escalate_residual_m = 1.0;  // no frame's median residual is a metre
+    Tracker tracker(o);
+    render::Renderer<float> renderer;
+    Rng rng(5);
+    const TrackResult r = tracker.track(*field_, renderer, frame, cam_, start, rng);
+    EXPECT_EQ(r.escalation, "");
+    EXPECT_EQ(r.iterations, 4);
+    EXPECT_EQ(r.rays_per_iteration, 256);
+    // The plain loop: the oracle's best of 4.
+    const Iterates want = reference_iterates(*field_, frame, cam_, start, o, 4, 5);
+    EXPECT_LT(pose_difference(r.world_from_cam, want.best(4)), 1e-12);
+    EXPECT_GT(r.median_depth_residual_m, 0.0);
+    EXPECT_LT(r.median_depth_residual_m, 0.1);
+    EXPECT_EQ(r.unmapped_fraction, 0.0);  // every ray ends on a fitted wall
+  }
+  {
+    TrackingOptions o = c;
+    o.converge_translation_m = 1.0;  // a metre and a radian: the first update is below both
+    o.converge_rotation_rad = 1.0;
+    Tracker tracker(o);
+    render::Renderer<float> renderer;
+    Rng rng(5);
+    const TrackResult r = tracker.track(*field_, renderer, frame, cam_, start, rng);
+    EXPECT_TRUE(r.converged);
+    EXPECT_EQ(r.iterations, 1);
+    EXPECT_EQ(r.escalation, "");
+    EXPECT_GT(r.last_step_m, 0.0);
+  }
+  {
+    TrackingOptions o = c;
+    o.converge_translation_m = 1e-12;  // never met: the frame is escalated for it
+    o.converge_rotation_rad = 1e-12;
+    o.escalate_residual_m = 1.0;
+    Tracker tracker(o);
+    render::Renderer<float> renderer;
+    Rng rng(5);
+    const TrackResult r = tracker.track(*field_, renderer, frame, cam_, start, rng);
+    EXPECT_EQ(r.escalation, "not converged");
+    EXPECT_EQ(r.iterations, 10);
+  }
+}
+
+// Tracker::start_losses scores starts on the same rays: two equal starts score equally, the
+// truth lower than a start 2 cm and 1 degree off.
+TEST_F(TrackerOnRoom, StartLossesRankTheTruthFirstOnTheSameRays) {
+  const RgbdFrame& frame = frames_[1];
+  const SE3d truth = frame.world_from_cam_gt;
+  Tracker tracker(config());
+  render::Renderer<float> renderer;
+  Rng rng(3);
+  const std::vector<double> l =
+      tracker.start_losses(*field_, renderer, frame, cam_, {offset_pose(truth, 2.0, 1.0), truth, truth}, rng);
+  ASSERT_EQ(l.size(), 3u);
+  EXPECT_EQ(l[1], l[2]);
+  EXPECT_LT(l[1], 0.5 * l[0]);
+}
+
+// A jump far larger than what the constant-velocity start and the regular budget absorb (8 cm and
+// 4 degrees, where 6 Adam steps move the pose by about 1 cm): the neural tracker alone ends far
+// from the truth; started from the ICP of the frame's depth against the previous view's, it
+// ends at the truth.
+// The room's views of the fixture see one wall each, which leaves ICP a direction it cannot
+// observe (it refuses them: test_depth_icp.cpp); this test fits its own field to two views into a
+// corner, where three walls meet.
+TEST(Tracker, AJumpIsRecoveredFromTheGeometricStartOnly) {
+  const PinholeCamera cam_ = test::room_camera();
+  const SE3d previous = test::look_at(Vec3d(0.0, -0.1, 0.05), Vec3d(1, 1, 1));
+  SE3d truth = previous;
+  truth.translation() += Vec3d(0.048, -0.038, 0.051);  // 8 cm
+  truth.linear() = so3_exp(4 * M_PI / 180 * Vec3d(0.36, 0.8, -0.48)) * previous.linear();
+  const RgbdFrame frame = test::trace_room_frame(cam_, truth, 5);
+  const RgbdFrame ref = test::trace_room_frame(cam_, previous, 4);
+  auto field = std::make_unique<SceneField<float>>(test::room_field_config(), 1);
+  {
+    FieldOptimizer<float> opt(*field, FieldOptimizerConfig());
+    Rng fit_rng(2);
+    test::fit_room_field(field.get(), &opt, {ref, frame}, cam_, 100, 256, fit_rng);
+  }
+  const SceneField<float>* field_ = field.get();
+  TrackingOptions c;
+  c.iterations = 6;
+  c.rays = 512;
+  Tracker tracker(c);
+  render::Renderer<float> renderer;
+  Rng rng(4);
+  const TrackResult plain = tracker.track(*field_, renderer, frame, cam_, previous, rng);
+  const DepthIcpResult icp = align_depth_icp(frame.depth_m, ref.depth_m, cam_, previous, previous, c.icp);
+  ASSERT_TRUE(icp.valid) << icp.why_invalid;
+  const TrackResult geometric = tracker.track(*field_, renderer, frame, cam_, icp.world_from_cam, rng);
+  const double e_plain = translation_between(truth, plain.world_from_cam);
+  const double e_icp = translation_between(truth, icp.world_from_cam);
+  const double e_geometric = translation_between(truth, geometric.world_from_cam);
+  std::fprintf(stderr, "jump of 80 mm: plain start ends %.1f mm off, ICP %.1f mm, ICP + tracking %.1f mm\n",
+               e_plain * 1e3, e_icp * 1e3, e_geometric * 1e3);
+  EXPECT_GT(e_plain, 0.05);      // most of the jump is left
+  EXPECT_LT(e_geometric, 0.01);  // within the fitted field's own error (the tests above)
 }
 
 // Frame 1 starts without a velocity prediction and is tracked for
