@@ -30,6 +30,13 @@ tracking:
   edge_margin_px: 0
   lr_translation: 0.002
   lr_rotation: 0.001
+  # Beyond the paper (docs/method.md): the ICP start where it moves the prediction by more than
+  # 1 cm or 1 degree and scores a lower loss, and Huber tracking terms; velocity / 0 / 0 is the paper.
+  init: icp
+  icp_min_shift_m: 0.01
+  icp_min_shift_deg: 1.0
+  huber_depth_m: 0.05
+  huber_rgb: 0.1
 mapping:
   every: 4                     # constant mapping with global BA every n frames
   rays: 4000

@@ -398,6 +398,17 @@ SlamOptions preset_options(Preset preset, DatasetFamily family) {
       o.render.learn_beta = false;
       break;
   }
+  // Tracking on hard frames (beyond the paper; docs/method.md, "Beyond the paper"), in both
+  // presets and every family: the geometric start where it moves the constant-velocity
+  // prediction by more than 1 cm or 1 degree and scores a lower loss, and Huber tracking terms.
+  // Measured on the synthetic clean, degraded and sensor sequences (docs/slam.md, "Hard frames:
+  // measured"); --set tracking.init=velocity --set tracking.huber_depth_m=0 --set
+  // tracking.huber_rgb=0 gives the paper's tracking.
+  o.tracking.init = "icp";
+  o.tracking.icp_min_shift_m = 0.01;
+  o.tracking.icp_min_shift_deg = 1.0;
+  o.tracking.huber_depth_m = 0.05;
+  o.tracking.huber_rgb = 0.1;
   if (preset == Preset::kFast) {
     // CPU real-time: fewer rays, iterations and samples, smaller tables and at most one
     // activated local BA every other frame, chosen from the measured accuracy/speed front
