@@ -393,18 +393,23 @@ double max_position_error(const std::vector<SE3d>& poses, const std::vector<SE3d
   return e;
 }
 
-// A slow turn with one jump: frame 8 lies 8 cm and 4 degrees past where the turn would put it,
-// and the walk goes on from there (a fast-motion burst of one step). The constant-velocity start
-// misses the jump and the regular budget cannot cover it (8 Adam steps of about 2 mm); ICP of
-// the frame's depth against the previous frame's finds it (tracking.init = icp).
-TEST(Strategy, AJumpIsTrackedFromTheGeometricStartAndLostWithoutIt) {
+// A slow turn with a burst: frames 8, 9 and 10 each step 5 cm and 2.5 degrees further than the
+// turn (a fast-motion burst of three steps), then the turn goes on slowly. The constant-velocity
+// start misses the burst's first and last step by 5 cm and the regular budget cannot cover that
+// (8 Adam steps of about 2 mm); ICP of the frame's depth against the previous frame's finds it
+// (tracking.init = icp).
+TEST(Strategy, ABurstIsTrackedFromTheGeometricStartAndLostWithoutIt) {
   // Into a corner (three walls in view: a single wall leaves ICP a direction it cannot observe),
   // turning slowly.
-  std::vector<SE3d> truth = corner_views(yaws_from_rates(std::vector<double>(14, 0.01)));
-  SE3d jump = SE3d::Identity();
-  jump.translation() = Vec3d(0.048, -0.038, 0.051);
-  jump.linear() = so3_exp(4 * M_PI / 180 * Vec3d(0.36, 0.8, -0.48));
-  for (size_t i = 8; i < truth.size(); ++i) truth[i] = truth[i] * jump;
+  std::vector<SE3d> truth = corner_views(yaws_from_rates(std::vector<double>(16, 0.01)));
+  SE3d step = SE3d::Identity();
+  step.translation() = Vec3d(0.03, -0.024, 0.032);  // 5 cm
+  step.linear() = so3_exp(2.5 * M_PI / 180 * Vec3d(0.36, 0.8, -0.48));
+  SE3d offset = SE3d::Identity();
+  for (size_t i = 8; i < truth.size(); ++i) {
+    if (i <= 10) offset = offset * step;
+    truth[i] = truth[i] * offset;
+  }
   const test::RoomSequence seq(test::room_camera(kWidth, kHeight), truth);
   const test::TempDir tmp;
   double err[2];
@@ -417,18 +422,23 @@ TEST(Strategy, AJumpIsTrackedFromTheGeometricStartAndLostWithoutIt) {
     err[k] = max_position_error(read_run_checkpoint(dir).poses, truth, 8);
     const nlohmann::json st = read_stats(dir);
     if (k == 1) {
-      const nlohmann::json& t8 = st.at("frames").at(8).at("tracking");
-      EXPECT_EQ(t8.at("start").get<std::string>(), "icp");
-      EXPECT_GT(t8.at("icp").at("shift_m").get<double>(), 0.05);  // the jump, found by ICP
-      EXPECT_GT(st.at("totals").at("icp_starts").get<int>(), 0);
+      for (int f : {8, 11}) {  // the burst's first step and the step after it
+        const nlohmann::json& t = st.at("frames").at(f).at("tracking");
+        EXPECT_EQ(t.at("start").get<std::string>(), "icp") << f;
+        EXPECT_GT(t.at("icp").at("shift_m").get<double>(), 0.04) << f;  // the 5 cm ICP found
+      }
+      EXPECT_GE(st.at("totals").at("icp_starts").get<int>(), 2);
     } else {
       EXPECT_EQ(st.at("frames").at(8).at("tracking").count("icp"), 0u);
     }
   }
-  std::printf("largest position error from the jump on: velocity start %.1f mm, ICP start %.1f mm\n", err[0] * 1e3,
-              err[1] * 1e3);
-  EXPECT_GT(err[0], 0.03);  // the plain start leaves most of the 8 cm
-  EXPECT_LT(err[1], 0.01);
+  std::printf("largest position error from the burst on: velocity start %.1f mm, ICP start %.1f mm\n",
+              err[0] * 1e3, err[1] * 1e3);
+  // Measured: 58 mm with the plain start (29-58 mm on frames 8-14), 15 mm with ICP (3-15 mm on
+  // the same frames; 7 mm already before the burst: 256 rays on 80x60 frames).
+  EXPECT_GT(err[0], 0.04);
+  EXPECT_LT(err[1], 0.025);
+  EXPECT_LT(err[1], 0.5 * err[0]);
 }
 
 // tracking.recover_residual_m below any residual a frame can reach: every tracked frame is
