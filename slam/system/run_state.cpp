@@ -193,28 +193,28 @@ Status RunState::initialise(size_t i, const RgbdFrame& frame, FrameStats* fst) {
   init.last_loss = mr.last_loss;
   kfs_.add(frame, pose0, rng_);
   set_pose(i, pose0);
-  if (opt_.tracking.init == "icp") remember_depth(i, frame);
+  if (opt_.tracking.init == "icp") remember_pyramid(i, make_depth_pyramid(frame.depth_m, cam_, opt_.tracking.icp));
   fst->events = std::vector<MappingEvent>{init};
   fst->keyframes = kfs_.size();
   return Status::Ok();
 }
 
-const DepthImage* RunState::previous_depth(size_t i) {
+const DepthPyramid* RunState::previous_pyramid(size_t i) {
   if (i == 0) return nullptr;
-  if (prev_depth_index_ != static_cast<int64_t>(i) - 1) {
+  if (prev_pyramid_index_ != static_cast<int64_t>(i) - 1) {
     // Not the frame tracked just before (a resumed run, or a frame that could not be read):
     // read it again, so that a resumed run starts frame i from the same reference.
     auto fr = source_.frame(i - 1);
     if (!fr) return nullptr;
-    prev_depth_ = std::move(fr->depth_m);
-    prev_depth_index_ = static_cast<int64_t>(i) - 1;
+    prev_pyramid_ = make_depth_pyramid(fr->depth_m, cam_, opt_.tracking.icp);
+    prev_pyramid_index_ = static_cast<int64_t>(i) - 1;
   }
-  return &prev_depth_;
+  return &prev_pyramid_;
 }
 
-void RunState::remember_depth(size_t i, const RgbdFrame& frame) {
-  prev_depth_ = frame.depth_m;
-  prev_depth_index_ = static_cast<int64_t>(i);
+void RunState::remember_pyramid(size_t i, DepthPyramid pyramid) {
+  prev_pyramid_ = std::move(pyramid);
+  prev_pyramid_index_ = static_cast<int64_t>(i);
 }
 
 namespace {
@@ -244,6 +244,7 @@ TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::Scen
   fst->valid_depth_fraction = static_cast<double>(out.valid_depth) / std::max<size_t>(1, frame.depth_m.pixel_count());
   if (out.valid_depth == 0) totals_.no_depth_frames++;
   const TrackingOptions& to = opt_.tracking;
+  DepthPyramid pyramid;  // this frame's, the next frame's ICP reference
   if (to.enabled && out.valid_depth > 0) {
     const double t0 = now_s();
     TrackingStats ts;
@@ -255,8 +256,9 @@ TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::Scen
     ts.start = i >= 2 && to.constant_velocity ? "velocity" : "previous";
     std::optional<SE3d> icp_start;
     if (to.init == "icp") {
-      if (const DepthImage* ref = previous_depth(i)) {
-        const DepthIcpResult icp = align_depth_icp(frame.depth_m, *ref, cam_, previous, predicted, to.icp);
+      pyramid = make_depth_pyramid(frame.depth_m, cam_, to.icp);
+      if (const DepthPyramid* ref = previous_pyramid(i)) {
+        const DepthIcpResult icp = align_depth_icp(pyramid, *ref, previous, predicted, to.icp);
         record_icp(icp, predicted, &ts);
         const bool moved = (to.icp_min_shift_m <= 0 && to.icp_min_shift_deg <= 0) ||
                            (to.icp_min_shift_m > 0 && ts.icp_shift_m > to.icp_min_shift_m) ||
@@ -338,7 +340,8 @@ TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::Scen
     ts.handling = out.valid_depth == 0 ? "no valid depth: constant-velocity pose" : "tracking disabled";
     fst->tracking = ts;
   }
-  if (to.init == "icp") remember_depth(i, frame);
+  if (to.init == "icp")
+    remember_pyramid(i, pyramid.levels.empty() ? make_depth_pyramid(frame.depth_m, cam_, to.icp) : std::move(pyramid));
   fst->uncertainty = out.uncertainty;
   last_uncertainty_ = out.uncertainty;
   set_pose(i, out.pose);

@@ -133,13 +133,14 @@ class RunState {
   MappingScheduleHistory schedule_history_;
   double segment_start_ = 0;
   double last_uncertainty_ = 0;  // the tracking stage's, for frames it cannot track
-  // The tracking stage's reference depth for tracking.init = icp: frame prev_depth_index_'s.
-  DepthImage prev_depth_;
-  int64_t prev_depth_index_ = -1;
-  // Frame i - 1's depth (read again from the source when it is not the one kept); nullptr when
-  // it cannot be read.
-  const DepthImage* previous_depth(size_t i);
-  void remember_depth(size_t i, const RgbdFrame& frame);
+  // The tracking stage's ICP reference for tracking.init = icp: frame prev_pyramid_index_'s
+  // depth pyramid.
+  DepthPyramid prev_pyramid_;
+  int64_t prev_pyramid_index_ = -1;
+  // Frame i - 1's pyramid (made again from the source when it is not the one kept); nullptr
+  // when that frame cannot be read.
+  const DepthPyramid* previous_pyramid(size_t i);
+  void remember_pyramid(size_t i, DepthPyramid pyramid);
 
   field::SceneFieldConfig field_config(const std::vector<double>& b) const;
   // After a mapping moved keyframe k from `before` to its pose now: applies the same motion to

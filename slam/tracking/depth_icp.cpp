@@ -61,12 +61,7 @@ PinholeCamera downsample_camera(const PinholeCamera& cam) {
 
 namespace {
 
-// One pyramid level of the reference: points and normals in the reference camera frame.
-struct RefLevel {
-  PinholeCamera cam;
-  int w = 0, h = 0;
-  std::vector<Vec3f> point, normal;  // normal (0, 0, 0) where none
-};
+using RefLevel = DepthPyramid::Level;
 
 Vec3d back_project(const PinholeCamera& c, double u, double v, double z) {
   return {(u - c.cx) / c.fx * z, (v - c.cy) / c.fy * z, z};
@@ -74,6 +69,7 @@ Vec3d back_project(const PinholeCamera& c, double u, double v, double z) {
 
 RefLevel make_ref_level(const DepthImage& d, const PinholeCamera& cam, const DepthIcpOptions& opt) {
   RefLevel L;
+  L.depth = d;
   L.cam = cam;
   L.w = d.width;
   L.h = d.height;
@@ -162,39 +158,60 @@ StepSystem build_system(const DepthImage& cur, const PinholeCamera& cur_cam, con
 
 }  // namespace
 
-DepthIcpResult align_depth_icp(const DepthImage& depth_m, const DepthImage& ref_depth_m, const PinholeCamera& cam_in,
+DepthPyramid make_depth_pyramid(const DepthImage& depth_m, const PinholeCamera& cam_in, const DepthIcpOptions& opt) {
+  DepthPyramid pyr;
+  PinholeCamera cam = cam_in;
+  cam.distortion = Distortion{};  // the frames served are undistorted (frame_source.h)
+  pyr.width = depth_m.width;
+  pyr.height = depth_m.height;
+  // Down to the finest level used, then the coarser ones.
+  DepthImage d = depth_m;
+  while (cam.width > opt.finest_width_px && cam.width >= 16) {
+    d = downsample_depth(d, opt.max_depth_jump_fraction);
+    cam = downsample_camera(cam);
+  }
+  pyr.levels.push_back(make_ref_level(d, cam, opt));
+  for (int l = 1; l < opt.levels && cam.width >= 16; ++l) {
+    d = downsample_depth(d, opt.max_depth_jump_fraction);
+    cam = downsample_camera(cam);
+    pyr.levels.push_back(make_ref_level(d, cam, opt));
+  }
+  return pyr;
+}
+
+DepthIcpResult align_depth_icp(const DepthImage& depth_m, const DepthImage& ref_depth_m, const PinholeCamera& cam,
                                const SE3d& ref_world_from_cam, const SE3d& init_world_from_cam,
                                const DepthIcpOptions& opt) {
-  DepthIcpResult res;
-  res.world_from_cam = init_world_from_cam;
   if (depth_m.width != ref_depth_m.width || depth_m.height != ref_depth_m.height || depth_m.empty()) {
+    DepthIcpResult res;
+    res.world_from_cam = init_world_from_cam;
     res.why_invalid = "the reference depth has another size";
     return res;
   }
-  PinholeCamera cam = cam_in;
-  cam.distortion = Distortion{};  // the frames served are undistorted (frame_source.h)
-  // The pyramid, finest used level first.
-  std::vector<DepthImage> cur{depth_m}, ref{ref_depth_m};
-  std::vector<PinholeCamera> cams{cam};
-  while (cams.back().width > opt.finest_width_px && cams.back().width >= 16) {
-    cur[0] = downsample_depth(cur[0], opt.max_depth_jump_fraction);
-    ref[0] = downsample_depth(ref[0], opt.max_depth_jump_fraction);
-    cams[0] = downsample_camera(cams[0]);
+  return align_depth_icp(make_depth_pyramid(depth_m, cam, opt), make_depth_pyramid(ref_depth_m, cam, opt),
+                         ref_world_from_cam, init_world_from_cam, opt);
+}
+
+DepthIcpResult align_depth_icp(const DepthPyramid& cur_pyr, const DepthPyramid& ref_pyr, const SE3d& ref_world_from_cam,
+                               const SE3d& init_world_from_cam, const DepthIcpOptions& opt) {
+  DepthIcpResult res;
+  res.world_from_cam = init_world_from_cam;
+  if (cur_pyr.width != ref_pyr.width || cur_pyr.height != ref_pyr.height || cur_pyr.levels.empty() ||
+      cur_pyr.levels.size() != ref_pyr.levels.size()) {
+    res.why_invalid = "the reference depth has another size";
+    return res;
   }
-  for (int l = 1; l < opt.levels && cams.back().width >= 16; ++l) {
-    cur.push_back(downsample_depth(cur.back(), opt.max_depth_jump_fraction));
-    ref.push_back(downsample_depth(ref.back(), opt.max_depth_jump_fraction));
-    cams.push_back(downsample_camera(cams.back()));
-  }
+  auto cur = [&](size_t l) -> const DepthImage& { return cur_pyr.levels[l].depth; };
+  auto cams = [&](size_t l) -> const PinholeCamera& { return cur_pyr.levels[l].cam; };
   SE3d ref_from_cur = inverse(ref_world_from_cam) * init_world_from_cam;
-  const int n_levels = static_cast<int>(cams.size());
+  const int n_levels = static_cast<int>(cur_pyr.levels.size());
   StepSystem last;
   for (int l = n_levels - 1; l >= 0; --l) {
-    const RefLevel rl = make_ref_level(ref[l], cams[l], opt);
+    const RefLevel& rl = ref_pyr.levels[l];
     const double max_dist = std::max(opt.min_distance_m, opt.max_distance_m / std::pow(2.0, n_levels - 1 - l));
     double max_residual = std::numeric_limits<double>::infinity();
     for (int it = 0; it < opt.iterations_per_level; ++it) {
-      last = build_system(cur[l], cams[l], rl, ref_from_cur, max_dist, max_residual, opt);
+      last = build_system(cur(l), cams(l), rl, ref_from_cur, max_dist, max_residual, opt);
       max_residual = last.trim_bound(opt.trim_sigmas);
       if (last.inliers < 6) break;
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(last.A);
@@ -209,11 +226,8 @@ DepthIcpResult align_depth_icp(const DepthImage& depth_m, const DepthImage& ref_
     }
   }
   // The finest level's fit at the final estimate decides validity.
-  {
-    const RefLevel rl = make_ref_level(ref[0], cams[0], opt);
-    last = build_system(cur[0], cams[0], rl, ref_from_cur, opt.min_distance_m,
-                        std::numeric_limits<double>::infinity(), opt);
-  }
+  last = build_system(cur(0), cams(0), ref_pyr.levels[0], ref_from_cur, opt.min_distance_m,
+                      std::numeric_limits<double>::infinity(), opt);
   res.inliers = last.inliers;
   res.inlier_fraction = last.used > 0 ? static_cast<double>(last.inliers) / static_cast<double>(last.used) : 0.0;
   res.rmse_m = last.inliers > 0 ? std::sqrt(last.sq_sum / static_cast<double>(last.inliers)) : 0.0;

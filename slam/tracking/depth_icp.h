@@ -66,11 +66,30 @@ struct DepthIcpResult {
   std::string why_invalid;     // empty when valid
 };
 
+// A frame's depth pyramid as ICP uses it, both as the frame aligned and as the next frame's
+// reference: the finest level used first, each with its intrinsics and the points and normals
+// in its camera frame (normal (0, 0, 0) where none). Building it is the depth part of the cost,
+// so the run keeps the previous frame's.
+struct DepthPyramid {
+  struct Level {
+    DepthImage depth;
+    PinholeCamera cam;
+    int w = 0, h = 0;
+    std::vector<Vec3f> point, normal;
+  };
+  int width = 0, height = 0;  // of the input image
+  std::vector<Level> levels;
+};
+DepthPyramid make_depth_pyramid(const DepthImage& depth_m, const PinholeCamera& cam, const DepthIcpOptions& opt);
+
 // Aligns `depth_m` (the current frame, metres, 0 = invalid) to `ref_depth_m` taken at
 // `ref_world_from_cam`, both with camera `cam`, starting from `init_world_from_cam`.
 DepthIcpResult align_depth_icp(const DepthImage& depth_m, const DepthImage& ref_depth_m, const PinholeCamera& cam,
                                const SE3d& ref_world_from_cam, const SE3d& init_world_from_cam,
                                const DepthIcpOptions& opt);
+// The same on pyramids made with the same options (the arithmetic is identical).
+DepthIcpResult align_depth_icp(const DepthPyramid& cur, const DepthPyramid& ref, const SE3d& ref_world_from_cam,
+                               const SE3d& init_world_from_cam, const DepthIcpOptions& opt);
 
 // One pyramid step: each 2x2 block becomes the mean of its valid depths when they agree within
 // max_jump_fraction of their minimum (else the minimum, the nearer surface), 0 when none is valid.
