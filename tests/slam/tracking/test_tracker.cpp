@@ -285,11 +285,14 @@ TEST_F(TrackerOnRoom, AHardFrameIsEscalatedAndAConvergedOneStops) {
   c.escalate_ray_factor = 3;
   c.escalate_unmapped_fraction = 1.0;  // never the reason here
   c.escalate_residual_m = 1e-9;        // every frame has a residual above it
-  {
-    Tracker tracker(c);
+  auto track = [&](const TrackingOptions& o) {
+    Tracker tracker(o);
     render::Renderer<float> renderer;
     Rng rng(5);
-    const TrackResult r = tracker.track(*field_, renderer, frame, cam_, start, rng);
+    return tracker.track(*field_, renderer, frame, cam_, start, rng);
+  };
+  {
+    const TrackResult r = track(c);
     EXPECT_EQ(r.escalation, "residual");
     EXPECT_EQ(r.iterations, 10);
     EXPECT_EQ(r.rays_per_iteration, 768);
@@ -298,10 +301,7 @@ TEST_F(TrackerOnRoom, AHardFrameIsEscalatedAndAConvergedOneStops) {
   {
     TrackingOptions o = c;
     o.escalate_residual_m = 1.0;  // no frame's median residual is a metre
-    Tracker tracker(o);
-    render::Renderer<float> renderer;
-    Rng rng(5);
-    const TrackResult r = tracker.track(*field_, renderer, frame, cam_, start, rng);
+    const TrackResult r = track(o);
     EXPECT_EQ(r.escalation, "");
     EXPECT_EQ(r.iterations, 4);
     EXPECT_EQ(r.rays_per_iteration, 256);
@@ -316,10 +316,7 @@ TEST_F(TrackerOnRoom, AHardFrameIsEscalatedAndAConvergedOneStops) {
     TrackingOptions o = c;
     o.converge_translation_m = 1.0;  // a metre and a radian: the first update is below both
     o.converge_rotation_rad = 1.0;
-    Tracker tracker(o);
-    render::Renderer<float> renderer;
-    Rng rng(5);
-    const TrackResult r = tracker.track(*field_, renderer, frame, cam_, start, rng);
+    const TrackResult r = track(o);
     EXPECT_TRUE(r.converged);
     EXPECT_EQ(r.iterations, 1);
     EXPECT_EQ(r.escalation, "");
@@ -330,10 +327,7 @@ TEST_F(TrackerOnRoom, AHardFrameIsEscalatedAndAConvergedOneStops) {
     o.converge_translation_m = 1e-12;  // never met: the frame is escalated for it
     o.converge_rotation_rad = 1e-12;
     o.escalate_residual_m = 1.0;
-    Tracker tracker(o);
-    render::Renderer<float> renderer;
-    Rng rng(5);
-    const TrackResult r = tracker.track(*field_, renderer, frame, cam_, start, rng);
+    const TrackResult r = track(o);
     EXPECT_EQ(r.escalation, "not converged");
     EXPECT_EQ(r.iterations, 10);
   }
