@@ -69,5 +69,36 @@ void BM_DepthIcp(benchmark::State& state) {
 }
 BENCHMARK(BM_DepthIcp)->Arg(320)->Arg(160)->Unit(benchmark::kMillisecond);
 
+// An easy frame as the presets see it: the same pair, started at the true pose (a right
+// constant-velocity prediction), with the presets' tracking.icp.agree_* (5 mm, 0.5 degrees),
+// so the coarse levels confirm the start and the finest level is skipped.
+void BM_DepthIcpRightPrediction(benchmark::State& state) {
+  PinholeCamera cam;
+  cam.width = 640;
+  cam.height = 480;
+  cam.fx = cam.fy = 525;
+  cam.cx = 319.5;
+  cam.cy = 239.5;
+  const SE3d ref_pose = look_into_corner(Vec3d(0.1, 0.2, -0.3));
+  SE3d cur_pose = ref_pose;
+  cur_pose.translation() += Vec3d(0.018, -0.012, 0.02);
+  cur_pose.linear() = so3_exp(2 * M_PI / 180 * Vec3d(0.36, 0.8, -0.48)) * ref_pose.linear();
+  const DepthImage cur = box_depth(cam, cur_pose);
+  DepthIcpOptions opt;
+  opt.agree_m = 0.005;
+  opt.agree_deg = 0.5;
+  const DepthPyramid ref = make_depth_pyramid(box_depth(cam, ref_pose), cam, opt);
+  int64_t skipped = 0;
+  for (auto _ : state) {
+    const DepthPyramid pyr = make_depth_pyramid(cur, cam, opt);
+    const DepthIcpResult r = align_depth_icp(pyr, ref, ref_pose, cur_pose, opt);
+    benchmark::DoNotOptimize(r.world_from_cam);
+    skipped += r.agrees_with_start;
+  }
+  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["skipped"] = static_cast<double>(skipped) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_DepthIcpRightPrediction)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace unislam

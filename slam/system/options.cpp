@@ -105,6 +105,10 @@ void visit(SlamOptions& o, V& v) {
   v("tracking.icp.huber_m", t.icp.huber_m, "Huber threshold of the ICP point-to-plane residual (m)");
   v("tracking.icp.trim_sigmas", t.icp.trim_sigmas,
     "ICP leaves out residuals beyond this many robust sigmas of the previous iteration (0 = off)");
+  v("tracking.icp.agree_m", t.icp.agree_m,
+    "ICP skips its finest level when the coarser ones moved the prediction by at most this (m) and agree_deg "
+    "(0 and 0: every level)");
+  v("tracking.icp.agree_deg", t.icp.agree_deg, "see tracking.icp.agree_m (degrees)");
   v("tracking.icp.min_inlier_fraction", t.icp.min_inlier_fraction,
     "ICP result used only when this fraction of the frame's depth pixels found a correspondence");
   v("tracking.converge_translation_m", t.converge_translation_m,

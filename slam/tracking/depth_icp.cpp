@@ -19,6 +19,8 @@ Status DepthIcpOptions::Check() const {
   if (!(min_distance_m > 0) || !(min_distance_m <= max_distance_m)) return bad("min_distance_m", "in (0, max_distance_m]");
   if (!(huber_m > 0) || !std::isfinite(huber_m)) return bad("huber_m", "> 0");
   if (!(trim_sigmas >= 0) || !std::isfinite(trim_sigmas)) return bad("trim_sigmas", ">= 0");
+  if (!(agree_m >= 0) || !std::isfinite(agree_m)) return bad("agree_m", ">= 0");
+  if (!(agree_deg >= 0) || !std::isfinite(agree_deg)) return bad("agree_deg", ">= 0");
   if (!(min_inlier_fraction >= 0 && min_inlier_fraction <= 1)) return bad("min_inlier_fraction", "in [0, 1]");
   return Status::Ok();
 }
@@ -206,7 +208,18 @@ DepthIcpResult align_depth_icp(const DepthPyramid& cur_pyr, const DepthPyramid& 
   SE3d ref_from_cur = inverse(ref_world_from_cam) * init_world_from_cam;
   const int n_levels = static_cast<int>(cur_pyr.levels.size());
   StepSystem last;
+  const SE3d ref_from_start = ref_from_cur;
   for (int l = n_levels - 1; l >= 0; --l) {
+    // The coarse levels agree with the start: the finest level would refine a pose that is not
+    // going to be used (DepthIcpOptions::agree_*); the result says so and is not valid.
+    if (l == 0 && n_levels > 1 && (opt.agree_m > 0 || opt.agree_deg > 0) &&
+        translation_between(ref_from_start, ref_from_cur) <= opt.agree_m &&
+        rotation_angle_between(ref_from_start, ref_from_cur) * 180.0 / M_PI <= opt.agree_deg) {
+      res.agrees_with_start = true;
+      res.why_invalid = "agrees with the start at the coarse levels";
+      res.world_from_cam = ref_world_from_cam * ref_from_cur;  // the coarse estimate, for the record
+      return res;
+    }
     const RefLevel& rl = ref_pyr.levels[l];
     const double max_dist = std::max(opt.min_distance_m, opt.max_distance_m / std::pow(2.0, n_levels - 1 - l));
     double max_residual = std::numeric_limits<double>::infinity();

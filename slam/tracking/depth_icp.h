@@ -53,17 +53,26 @@ struct DepthIcpOptions {
   double min_inlier_fraction = 0.3;
   double min_eigenvalue_ratio = 1e-4;
   double convergence_twist = 1e-5;  // a level stops when |step| (m and rad together) is below
+  // When the coarser levels' estimate lies within agree_m and agree_deg of the start, the finest
+  // level is skipped and the result is not valid (agrees_with_start): the caller keeps its start
+  // anyway where the two agree (tracking.icp_min_shift_*), and the finest level is most of the
+  // cost. 0 and 0: always run every level.
+  double agree_m = 0;
+  double agree_deg = 0;
   Status Check() const;
 };
 
 struct DepthIcpResult {
-  SE3d world_from_cam = SE3d::Identity();  // the estimate (the start when !valid)
+  // The estimate: the start when !valid, except when agrees_with_start (the coarse levels'
+  // estimate, so that the caller can record how far it is from the start).
+  SE3d world_from_cam = SE3d::Identity();
   bool valid = false;
   int iterations = 0;         // Gauss-Newton steps over all levels
   double inlier_fraction = 0;  // finest level, last iteration
   double rmse_m = 0;           // RMS point-to-plane residual of the inliers, finest level
   int64_t inliers = 0;
   std::string why_invalid;     // empty when valid
+  bool agrees_with_start = false;  // stopped before the finest level (DepthIcpOptions::agree_*)
 };
 
 // A frame's depth pyramid as ICP uses it, both as the frame aligned and as the next frame's

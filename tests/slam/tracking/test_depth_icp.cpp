@@ -57,6 +57,33 @@ TEST(DepthIcp, RecoversAJumpFromThePreviousFramesDepth) {
   }
 }
 
+// DepthIcpOptions::agree_*: a frame where the start is right (no motion) stops before the finest
+// level, not valid, with the coarse estimate at the start; the same frame with the keys at 0,
+// and a jump larger than them, run every level and are valid.
+TEST(DepthIcp, AStartTheCoarseLevelsConfirmSkipsTheFinestLevel) {
+  const PinholeCamera cam = icp_camera();
+  const SE3d pose = test::look_at(Vec3d(0.1, -0.1, 0.05), Vec3d(1, 1, 1));
+  const RgbdFrame frame = test::trace_room_frame(cam, pose, 0);
+  DepthIcpOptions agree;
+  agree.agree_m = 0.005;
+  agree.agree_deg = 0.5;
+  const DepthIcpResult skipped = align_depth_icp(frame.depth_m, frame.depth_m, cam, pose, pose, agree);
+  EXPECT_TRUE(skipped.agrees_with_start);
+  EXPECT_FALSE(skipped.valid);
+  EXPECT_LT(translation_between(skipped.world_from_cam, pose), 0.005);
+  const DepthIcpResult full = align_depth_icp(frame.depth_m, frame.depth_m, cam, pose, pose, DepthIcpOptions{});
+  EXPECT_FALSE(full.agrees_with_start);
+  EXPECT_TRUE(full.valid);
+  // Fewer steps when the finest level is skipped (every level takes at least one).
+  EXPECT_LT(skipped.iterations, full.iterations);
+  const SE3d truth = moved(pose, 8.0, 5.0);
+  const RgbdFrame jumped = test::trace_room_frame(cam, truth, 1);
+  const DepthIcpResult far = align_depth_icp(jumped.depth_m, frame.depth_m, cam, pose, pose, agree);
+  EXPECT_FALSE(far.agrees_with_start);
+  ASSERT_TRUE(far.valid) << far.why_invalid;
+  EXPECT_LT(translation_between(truth, far.world_from_cam), 0.002);
+}
+
 TEST(DepthIcp, AViewOfOnePlaneIsDegenerate) {
   // Close to a wall, looking straight at it: only the wall is in view, so a translation in the
   // wall's plane and a rotation about its normal leave every residual unchanged.
@@ -114,6 +141,9 @@ TEST(DepthIcp, OptionsAreValidatedNamingTheKey) {
   o = DepthIcpOptions{};
   o.min_distance_m = 1.0;  // above max_distance_m
   EXPECT_NE(o.Check().message().find("tracking.icp.min_distance_m"), std::string::npos);
+  o = DepthIcpOptions{};
+  o.agree_deg = -1;
+  EXPECT_NE(o.Check().message().find("tracking.icp.agree_deg"), std::string::npos);
   EXPECT_TRUE(DepthIcpOptions{}.Check().ok());
 }
 
