@@ -163,7 +163,7 @@ StepSystem build_system(const DepthImage& cur, const PinholeCamera& cur_cam, con
 DepthPyramid make_depth_pyramid(const DepthImage& depth_m, const PinholeCamera& cam_in, const DepthIcpOptions& opt) {
   DepthPyramid pyr;
   PinholeCamera cam = cam_in;
-  cam.distortion = Distortion{};  // the frames served are undistorted (frame_source.h)
+  cam.distortion = Distortion{};  // the frames served are undistorted (datasets/frame_source.h)
   pyr.width = depth_m.width;
   pyr.height = depth_m.height;
   // Down to the finest level used, then the coarser ones.
