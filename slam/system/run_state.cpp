@@ -232,6 +232,73 @@ void record_icp(const DepthIcpResult& icp, const SE3d& predicted, TrackingStats*
 
 }  // namespace
 
+RunState::StartChoice RunState::choose_start(size_t i, const RgbdFrame& frame, const field::SceneField<float>& field,
+                                             render::Renderer<float>& renderer, Rng& rng, const SE3d& predicted,
+                                             const SE3d& previous, DepthPyramid* pyramid, TrackingStats* ts_out) {
+  const TrackingOptions& to = opt_.tracking;
+  TrackingStats& ts = *ts_out;
+  StartChoice sc;
+  // Frame 1 has no constant-velocity prediction (predict()): more iterations cover the motion.
+  sc.hints.without_velocity = i == 1 && to.constant_velocity;
+  // The start (tracking.init): the prediction, or ICP of the depth against the previous frame's.
+  sc.start = predicted;
+  ts.start = i >= 2 && to.constant_velocity ? "velocity" : "previous";
+  if (to.init != "icp") return sc;
+  *pyramid = make_depth_pyramid(frame.depth_m, cam_, to.icp);
+  const DepthPyramid* ref = previous_pyramid(i);
+  if (!ref) return sc;
+  const DepthIcpResult icp = align_depth_icp(*pyramid, *ref, previous, predicted, to.icp);
+  record_icp(icp, predicted, &ts);
+  const bool moved = (to.icp_min_shift_m <= 0 && to.icp_min_shift_deg <= 0) ||
+                     (to.icp_min_shift_m > 0 && ts.icp_shift_m > to.icp_min_shift_m) ||
+                     (to.icp_min_shift_deg > 0 && ts.icp_shift_deg > to.icp_min_shift_deg);
+  if (!icp.valid || !moved) return sc;
+  sc.icp = icp.world_from_cam;
+  // The map decides between the two starts: the one with the lower tracking loss on the same rays
+  // (frame-to-frame ICP drifts where the geometry constrains it weakly, and the prediction misses
+  // fast motion).
+  const std::vector<double> l = tracker_.start_losses(field, renderer, frame, cam_, {predicted, *sc.icp}, rng);
+  ts.icp_loss = std::isfinite(l[1]) ? l[1] : -1.0;  // -1: no loss term there
+  ts.velocity_loss = std::isfinite(l[0]) ? l[0] : -1.0;
+  if (l[1] < l[0]) {
+    sc.start = *sc.icp;
+    ts.start = "icp";
+    sc.hints.large_motion = to.large_motion_m > 0 && ts.icp_shift_m > to.large_motion_m;
+    totals_.icp_starts++;
+  }
+  return sc;
+}
+
+void RunState::recover(size_t i, const RgbdFrame& frame, const field::SceneField<float>& field,
+                       render::Renderer<float>& renderer, Rng& rng, const StartChoice& sc, const SE3d& predicted,
+                       const SE3d& previous, TrackResult* tr_io, SE3d* tr_start, TrackingStats* ts) {
+  const TrackingOptions& to = opt_.tracking;
+  TrackResult& tr = *tr_io;
+  // Every start again, the first one included (now with the raised budget); the lowest loss wins.
+  std::vector<std::pair<const char*, SE3d>> starts{{"previous", previous}};
+  if (i >= 2 && to.constant_velocity) starts.emplace_back("velocity", predicted);
+  if (sc.icp) starts.emplace_back("icp", *sc.icp);
+  for (const auto& [name, s0] : starts) {
+    TrackResult again = tracker_.track(field, renderer, frame, cam_, s0, rng, sc.hints, /*escalated=*/true);
+    tr.rays_drawn += again.rays_drawn;  // the work of every attempt is counted
+    tr.masked_rays += again.masked_rays;
+    const int before = tr.iterations;
+    if (again.tracked && again.best_loss < tr.best_loss) {
+      again.iterations += before;
+      again.rays_drawn = tr.rays_drawn;
+      again.masked_rays = tr.masked_rays;
+      tr = again;
+      *tr_start = s0;
+      ts->start = name;
+    } else {
+      tr.iterations += again.iterations;
+    }
+  }
+  const bool recovered = tr.median_depth_residual_m <= to.recover_residual_m;
+  ts->recovery = recovered ? "recovered" : "failed";
+  (recovered ? totals_.recovered_frames : totals_.unrecovered_frames)++;
+}
+
 TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::SceneField<float>& field,
                              render::Renderer<float>& renderer, Rng& rng, FrameStats* fst, const SE3d* predicted_in,
                              const SE3d* previous_in) {
@@ -248,67 +315,11 @@ TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::Scen
   if (to.enabled && out.valid_depth > 0) {
     const double t0 = now_s();
     TrackingStats ts;
-    // Frame 1 has no constant-velocity prediction (predict()): more iterations cover the motion.
-    TrackingHints hints;
-    hints.without_velocity = i == 1 && to.constant_velocity;
-    // The start (tracking.init): the prediction, or ICP of the depth against the previous frame's.
-    SE3d start = predicted;
-    ts.start = i >= 2 && to.constant_velocity ? "velocity" : "previous";
-    std::optional<SE3d> icp_start;
-    if (to.init == "icp") {
-      pyramid = make_depth_pyramid(frame.depth_m, cam_, to.icp);
-      if (const DepthPyramid* ref = previous_pyramid(i)) {
-        const DepthIcpResult icp = align_depth_icp(pyramid, *ref, previous, predicted, to.icp);
-        record_icp(icp, predicted, &ts);
-        const bool moved = (to.icp_min_shift_m <= 0 && to.icp_min_shift_deg <= 0) ||
-                           (to.icp_min_shift_m > 0 && ts.icp_shift_m > to.icp_min_shift_m) ||
-                           (to.icp_min_shift_deg > 0 && ts.icp_shift_deg > to.icp_min_shift_deg);
-        if (icp.valid && moved) {
-          icp_start = icp.world_from_cam;
-          // The map decides between the two starts: the one with the lower tracking loss on the
-          // same rays (frame-to-frame ICP drifts where the geometry constrains it weakly, and
-          // the prediction misses fast motion).
-          const std::vector<double> l = tracker_.start_losses(field, renderer, frame, cam_, {predicted, *icp_start}, rng);
-          ts.icp_loss = std::isfinite(l[1]) ? l[1] : -1.0;  // -1: no loss term there
-          ts.velocity_loss = std::isfinite(l[0]) ? l[0] : -1.0;
-          if (l[1] < l[0]) {
-            start = *icp_start;
-            ts.start = "icp";
-            hints.large_motion = to.large_motion_m > 0 && ts.icp_shift_m > to.large_motion_m;
-            totals_.icp_starts++;
-          }
-        }
-      }
-    }
-    TrackResult tr = tracker_.track(field, renderer, frame, cam_, start, rng, hints);
-    SE3d tr_start = start;
-    // Failure detection (tracking.recover_residual_m): track again from the other starts with the
-    // raised budget, keep the lowest loss.
-    if (to.recover_residual_m > 0 && tr.tracked && tr.median_depth_residual_m > to.recover_residual_m) {
-      // Every start again, the first one included (now with the raised budget).
-      std::vector<std::pair<const char*, SE3d>> starts{{"previous", previous}};
-      if (i >= 2 && to.constant_velocity) starts.emplace_back("velocity", predicted);
-      if (icp_start) starts.emplace_back("icp", *icp_start);
-      for (const auto& [name, s0] : starts) {
-        TrackResult again = tracker_.track(field, renderer, frame, cam_, s0, rng, hints, /*escalated=*/true);
-        tr.rays_drawn += again.rays_drawn;  // the work of every attempt is counted
-        tr.masked_rays += again.masked_rays;
-        const int before = tr.iterations;
-        if (again.tracked && again.best_loss < tr.best_loss) {
-          again.iterations += before;
-          again.rays_drawn = tr.rays_drawn;
-          again.masked_rays = tr.masked_rays;
-          tr = again;
-          tr_start = s0;
-          ts.start = name;
-        } else {
-          tr.iterations += again.iterations;
-        }
-      }
-      const bool recovered = tr.median_depth_residual_m <= to.recover_residual_m;
-      ts.recovery = recovered ? "recovered" : "failed";
-      (recovered ? totals_.recovered_frames : totals_.unrecovered_frames)++;
-    }
+    const StartChoice sc = choose_start(i, frame, field, renderer, rng, predicted, previous, &pyramid, &ts);
+    TrackResult tr = tracker_.track(field, renderer, frame, cam_, sc.start, rng, sc.hints);
+    SE3d tr_start = sc.start;
+    if (to.recover_residual_m > 0 && tr.tracked && tr.median_depth_residual_m > to.recover_residual_m)
+      recover(i, frame, field, renderer, rng, sc, predicted, previous, &tr, &tr_start, &ts);
     const double dt = now_s() - t0;
     totals_.tracking_s += dt;
     totals_.tracking_iters += tr.iterations;

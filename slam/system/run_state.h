@@ -10,6 +10,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -141,6 +142,21 @@ class RunState {
   // when that frame cannot be read.
   const DepthPyramid* previous_pyramid(size_t i);
   void remember_pyramid(size_t i, DepthPyramid pyramid);
+  // Where frame i's tracking starts (tracking.init: the prediction, or the ICP pose when it is
+  // offered and scores a lower loss); makes the frame's pyramid; fills the start part of *ts.
+  struct StartChoice {
+    SE3d start = SE3d::Identity();
+    std::optional<SE3d> icp;  // the ICP pose when it was offered
+    TrackingHints hints;
+  };
+  StartChoice choose_start(size_t i, const RgbdFrame& frame, const field::SceneField<float>& field,
+                           render::Renderer<float>& renderer, Rng& rng, const SE3d& predicted, const SE3d& previous,
+                           DepthPyramid* pyramid, TrackingStats* ts);
+  // tracking.recover_residual_m: frame i tracked again from every start; *tr becomes the best by
+  // loss (iterations and rays of every attempt counted), *tr_start its start.
+  void recover(size_t i, const RgbdFrame& frame, const field::SceneField<float>& field,
+               render::Renderer<float>& renderer, Rng& rng, const StartChoice& sc, const SE3d& predicted,
+               const SE3d& previous, TrackResult* tr, SE3d* tr_start, TrackingStats* ts);
 
   field::SceneFieldConfig field_config(const std::vector<double>& b) const;
   // After a mapping moved keyframe k from `before` to its pose now: applies the same motion to
