@@ -42,18 +42,30 @@ SE3d look_into_corner(const Vec3d& eye) {
   return p;
 }
 
-void BM_DepthIcp(benchmark::State& state) {
+// The benchmarks' frame pair: 640x480, the current frame 3 cm and 2 degrees from the reference.
+struct IcpPair {
   PinholeCamera cam;
-  cam.width = 640;
-  cam.height = 480;
-  cam.fx = cam.fy = 525;
-  cam.cx = 319.5;
-  cam.cy = 239.5;
-  const SE3d ref_pose = look_into_corner(Vec3d(0.1, 0.2, -0.3));
-  SE3d cur_pose = ref_pose;
-  cur_pose.translation() += Vec3d(0.018, -0.012, 0.02);
-  cur_pose.linear() = so3_exp(2 * M_PI / 180 * Vec3d(0.36, 0.8, -0.48)) * ref_pose.linear();
-  const DepthImage cur = box_depth(cam, cur_pose);
+  SE3d ref_pose, cur_pose;
+  DepthImage cur;
+  IcpPair() {
+    cam.width = 640;
+    cam.height = 480;
+    cam.fx = cam.fy = 525;
+    cam.cx = 319.5;
+    cam.cy = 239.5;
+    ref_pose = look_into_corner(Vec3d(0.1, 0.2, -0.3));
+    cur_pose = ref_pose;
+    cur_pose.translation() += Vec3d(0.018, -0.012, 0.02);
+    cur_pose.linear() = so3_exp(2 * M_PI / 180 * Vec3d(0.36, 0.8, -0.48)) * ref_pose.linear();
+    cur = box_depth(cam, cur_pose);
+  }
+};
+
+void BM_DepthIcp(benchmark::State& state) {
+  const IcpPair pair;
+  const PinholeCamera& cam = pair.cam;
+  const SE3d &ref_pose = pair.ref_pose, &cur_pose = pair.cur_pose;
+  const DepthImage& cur = pair.cur;
   DepthIcpOptions opt;
   opt.finest_width_px = static_cast<int>(state.range(0));
   const DepthPyramid ref = make_depth_pyramid(box_depth(cam, ref_pose), cam, opt);
@@ -69,21 +81,14 @@ void BM_DepthIcp(benchmark::State& state) {
 }
 BENCHMARK(BM_DepthIcp)->Arg(320)->Arg(160)->Unit(benchmark::kMillisecond);
 
-// An easy frame as the presets see it: the same pair, started at the true pose (a right
-// constant-velocity prediction), with the presets' tracking.icp.agree_* (5 mm, 0.5 degrees),
-// so the coarse levels confirm the start and the finest level is skipped.
+// An easy frame: the same pair, started at the true pose (a right
+// constant-velocity prediction), with tracking.icp.agree_* at 5 mm and 0.5 degrees (measured,
+// not in the presets), so the coarse levels confirm the start and the finest level is skipped.
 void BM_DepthIcpRightPrediction(benchmark::State& state) {
-  PinholeCamera cam;
-  cam.width = 640;
-  cam.height = 480;
-  cam.fx = cam.fy = 525;
-  cam.cx = 319.5;
-  cam.cy = 239.5;
-  const SE3d ref_pose = look_into_corner(Vec3d(0.1, 0.2, -0.3));
-  SE3d cur_pose = ref_pose;
-  cur_pose.translation() += Vec3d(0.018, -0.012, 0.02);
-  cur_pose.linear() = so3_exp(2 * M_PI / 180 * Vec3d(0.36, 0.8, -0.48)) * ref_pose.linear();
-  const DepthImage cur = box_depth(cam, cur_pose);
+  const IcpPair pair;
+  const PinholeCamera& cam = pair.cam;
+  const SE3d &ref_pose = pair.ref_pose, &cur_pose = pair.cur_pose;
+  const DepthImage& cur = pair.cur;
   DepthIcpOptions opt;
   opt.agree_m = 0.005;
   opt.agree_deg = 0.5;

@@ -107,13 +107,13 @@ struct StepSystem {
   Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
   int64_t used = 0, inliers = 0;
   double sq_sum = 0;
-  std::vector<double> abs_residuals;  // of the inliers
+  std::vector<double>* abs_residuals = nullptr;  // of the inliers (build_system's buffer)
   // The trimming bound for the next iteration: trim_sigmas x 1.4826 x median |r| (infinity
   // when trimming is off or there is no inlier).
   double trim_bound(double sigmas) {
-    if (!(sigmas > 0) || abs_residuals.empty()) return std::numeric_limits<double>::infinity();
-    auto mid = abs_residuals.begin() + static_cast<int64_t>(abs_residuals.size()) / 2;
-    std::nth_element(abs_residuals.begin(), mid, abs_residuals.end());
+    if (!(sigmas > 0) || abs_residuals->empty()) return std::numeric_limits<double>::infinity();
+    auto mid = abs_residuals->begin() + static_cast<int64_t>(abs_residuals->size()) / 2;
+    std::nth_element(abs_residuals->begin(), mid, abs_residuals->end());
     return sigmas * 1.4826 * *mid;
   }
 };
@@ -121,10 +121,13 @@ struct StepSystem {
 // The Huber-weighted normal equations of the point-to-plane residual r = n . (p' - q), p' = T p,
 // for the left increment T <- exp(xi) T with xi = [rho; phi]: d r / d rho = n, d r / d phi =
 // p' x n (n . (phi x p') = phi . (p' x n)).
+// `residuals`: the inliers' |r| go here (the caller's buffer, reused across iterations).
 StepSystem build_system(const DepthImage& cur, const PinholeCamera& cur_cam, const RefLevel& ref,
-                        const SE3d& ref_from_cur, double max_dist, double max_residual, const DepthIcpOptions& opt) {
+                        const SE3d& ref_from_cur, double max_dist, double max_residual, const DepthIcpOptions& opt,
+                        std::vector<double>* residuals) {
   StepSystem s;
-  s.abs_residuals.reserve(static_cast<size_t>(cur.width) * cur.height);
+  s.abs_residuals = residuals;
+  residuals->clear();
   const Mat3d R = ref_from_cur.linear();
   const Vec3d t = ref_from_cur.translation();
   for (int y = 0; y < cur.height; ++y)
@@ -144,7 +147,7 @@ StepSystem build_system(const DepthImage& cur, const PinholeCamera& cur_cam, con
       if ((p - q).norm() > max_dist) continue;
       const double r = n.dot(p - q);
       if (std::abs(r) > max_residual) continue;
-      s.abs_residuals.push_back(std::abs(r));
+      s.abs_residuals->push_back(std::abs(r));
       ++s.inliers;
       s.sq_sum += r * r;
       const double w = std::abs(r) <= opt.huber_m ? 1.0 : opt.huber_m / std::abs(r);
@@ -209,6 +212,7 @@ DepthIcpResult align_depth_icp(const DepthPyramid& cur_pyr, const DepthPyramid& 
   const int n_levels = static_cast<int>(cur_pyr.levels.size());
   StepSystem last;
   const SE3d ref_from_start = ref_from_cur;
+  std::vector<double> residuals;  // build_system's, one allocation for every level
   for (int l = n_levels - 1; l >= 0; --l) {
     // The coarse levels agree with the start: the finest level would refine a pose that is not
     // going to be used (DepthIcpOptions::agree_*); the result says so and is not valid.
@@ -224,7 +228,7 @@ DepthIcpResult align_depth_icp(const DepthPyramid& cur_pyr, const DepthPyramid& 
     const double max_dist = std::max(opt.min_distance_m, opt.max_distance_m / std::pow(2.0, n_levels - 1 - l));
     double max_residual = std::numeric_limits<double>::infinity();
     for (int it = 0; it < opt.iterations_per_level; ++it) {
-      last = build_system(cur(l), cams(l), rl, ref_from_cur, max_dist, max_residual, opt);
+      last = build_system(cur(l), cams(l), rl, ref_from_cur, max_dist, max_residual, opt, &residuals);
       max_residual = last.trim_bound(opt.trim_sigmas);
       if (last.inliers < 6) break;
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(last.A);
@@ -240,7 +244,7 @@ DepthIcpResult align_depth_icp(const DepthPyramid& cur_pyr, const DepthPyramid& 
   }
   // The finest level's fit at the final estimate decides validity.
   last = build_system(cur(0), cams(0), ref_pyr.levels[0], ref_from_cur, opt.min_distance_m,
-                      std::numeric_limits<double>::infinity(), opt);
+                      std::numeric_limits<double>::infinity(), opt, &residuals);
   res.inliers = last.inliers;
   res.inlier_fraction = last.used > 0 ? static_cast<double>(last.inliers) / static_cast<double>(last.used) : 0.0;
   res.rmse_m = last.inliers > 0 ? std::sqrt(last.sq_sum / static_cast<double>(last.inliers)) : 0.0;
