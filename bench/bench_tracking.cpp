@@ -64,7 +64,7 @@ struct IcpPair {
 void BM_DepthIcp(benchmark::State& state) {
   const IcpPair pair;
   const PinholeCamera& cam = pair.cam;
-  const SE3d &ref_pose = pair.ref_pose, &cur_pose = pair.cur_pose;
+  const SE3d& ref_pose = pair.ref_pose;
   const DepthImage& cur = pair.cur;
   DepthIcpOptions opt;
   opt.finest_width_px = static_cast<int>(state.range(0));
