@@ -511,3 +511,41 @@ TEST(Strategy, FramesLookingIntoUnmappedSpaceAreMappedAtOnce) {
 
 }  // namespace
 }  // namespace unislam
+
+namespace unislam {
+namespace {
+
+// tracking.icp_min_shift_m / _deg: where ICP moves the prediction by no more than the gate, its
+// pose is not offered (no loss is evaluated there, `icp.loss` stays 0) and the frame starts from
+// the prediction; with the gate at 0 every valid ICP pose is offered and some win.
+TEST(Strategy, TheIcpPoseIsOfferedOnlyPastTheShiftGate) {
+  const test::RoomSequence seq(test::room_camera(kWidth, kHeight),
+                               corner_views(yaws_from_rates(std::vector<double>(10, 0.01))));
+  const test::TempDir tmp;
+  SlamOptions o = room_options();
+  ASSERT_EQ(o.tracking.init, "icp");  // the preset's
+  o.tracking.icp_min_shift_m = 0.01;
+  o.tracking.icp_min_shift_deg = 1.0;
+  ASSERT_TRUE(run_slam(o, seq, tmp.file("gated"), RunControl{}).ok());
+  const nlohmann::json gated = read_stats(tmp.file("gated"));
+  int below = 0;
+  for (size_t i = 2; i < 10; ++i) {
+    const nlohmann::json& t = gated.at("frames").at(i).at("tracking");
+    ASSERT_TRUE(t.contains("icp")) << i;
+    const nlohmann::json& icp = t.at("icp");
+    if (icp.at("shift_m").get<double>() > 0.01 || icp.at("shift_deg").get<double>() > 1.0) continue;
+    ++below;
+    EXPECT_EQ(icp.at("loss").get<double>(), 0.0) << i;
+    EXPECT_NE(t.at("start").get<std::string>(), "icp") << i;
+  }
+  EXPECT_GE(below, 6);  // a slow turn: ICP agrees with the prediction on (nearly) every frame
+  o.tracking.icp_min_shift_m = 0;
+  o.tracking.icp_min_shift_deg = 0;
+  ASSERT_TRUE(run_slam(o, seq, tmp.file("open"), RunControl{}).ok());
+  const nlohmann::json open = read_stats(tmp.file("open"));
+  EXPECT_GT(open.at("totals").at("icp_starts").get<int>(), 0);
+  EXPECT_GT(open.at("frames").at(5).at("tracking").at("icp").at("loss").get<double>(), 0.0);
+}
+
+}  // namespace
+}  // namespace unislam
