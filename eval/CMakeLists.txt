@@ -9,7 +9,7 @@ unislam_add_library(unislam_eval
   SOURCES stats.cpp association.cpp trajectory_metrics.cpp surface_sampling.cpp knn.cpp
           recon_metrics.cpp icp.cpp culling.cpp depth_l1.cpp image_metrics.cpp
           protocol.cpp input_file.cpp result_json.cpp text_table.cpp traj_pipeline.cpp mesh_pipeline.cpp
-          depth_pipeline.cpp render_pipeline.cpp $<TARGET_OBJECTS:unislam_eval_cgal>
+          depth_pipeline.cpp render_pipeline.cpp unseen_points.cpp $<TARGET_OBJECTS:unislam_eval_cgal>
   DEPS unislam_core nlohmann_json::nlohmann_json
   PRIVATE_DEPS nanoflann::nanoflann $<LINK_ONLY:CGAL::CGAL>)
 # GCC 12 false positive inside its own avx512fintrin.h on Eigen 3-vectors (cf. cmake/unislam.cmake).

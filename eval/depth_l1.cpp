@@ -45,10 +45,12 @@ bool sees_any(const PinholeCamera& k, const SE3d& world_from_cam, const std::vec
 }  // namespace
 
 Result<std::vector<SE3d>> sample_depth_l1_views(const TriangleMesh& gt, const DepthL1Options& opt, uint64_t seed,
-                                                const std::vector<Vec3f>& unseen_points) {
+                                                const std::vector<Vec3f>& unseen_points, DepthL1Redraws* redraws) {
   const Status st = check_eval_mesh(gt, "depth-l1 ground truth");
   if (!st.ok()) return st;
   if (opt.views < 1) return Status::Error("depth-l1 needs at least one view");
+  if (opt.max_rejections < 0) return Status::Error("depth-l1: max_rejections must be >= 0");
+  DepthL1Redraws count;
   auto box = oriented_bounding_box(gt.vertices, seed);
   if (!box.ok()) return box.status();
   const Vec3d ext = box->extents_m.cwiseProduct(opt.extent_scale);
@@ -56,10 +58,15 @@ Result<std::vector<SE3d>> sample_depth_l1_views(const TriangleMesh& gt, const De
   Rng rng(seed);
   std::vector<SE3d> views;
   for (int i = 0; i < opt.views; ++i) {
+    bool redrawn = false;
     for (int attempt = 0;; ++attempt) {
       if (attempt > opt.max_rejections)
-        return Status::Error("depth-l1: every sampled view of view " + std::to_string(i) +
-                             " sees an unseen point (" + std::to_string(opt.max_rejections) + " tries)");
+        return Status::Error("depth-l1: found only " + std::to_string(i) + " of the " + std::to_string(opt.views) +
+                             " views that see none of the " + std::to_string(unseen_points.size()) +
+                             " unseen points: every one of the " + std::to_string(opt.max_rejections + 1) +
+                             " poses drawn for view " + std::to_string(i) +
+                             " saw one (depth_l1.max_rejections); ask for fewer views, allow more redraws, or "
+                             "turn the unseen points off (depth_l1.use_unseen=false)");
       // trimesh.sample.volume_rectangular: uniform in the (scaled) box, then the box pose.
       Vec3d in_box;
       for (int a = 0; a < 3; ++a) in_box[a] = (rng.uniform() - 0.5) * ext[a];
@@ -76,11 +83,17 @@ Result<std::vector<SE3d>> sample_depth_l1_views(const TriangleMesh& gt, const De
       pose.linear().col(1) = y;
       pose.linear().col(2) = z;
       pose.translation() = origin;
-      if (!unseen_points.empty() && sees_any(k, pose, unseen_points)) continue;
+      if (!unseen_points.empty() && sees_any(k, pose, unseen_points)) {
+        redrawn = true;
+        ++count.draws_rejected;
+        continue;
+      }
       views.push_back(pose);
+      if (redrawn) ++count.views_redrawn;
       break;
     }
   }
+  if (redraws) *redraws = count;
   return views;
 }
 

@@ -34,13 +34,23 @@ struct DepthL1Options {
   int gt_valid_min_pixels = 100; // a view needs more than this many valid pixels
   float near_m = 0.01f, far_m = 10.0f;
   int max_rejections = 1000;     // per view, when unseen points reject poses
+  bool use_unseen = true;        // use the dataset's unseen points when present (false: numbers
+                                 // comparable with runs that had none)
   PinholeCamera camera() const;
 };
 
+// How often the view sampling redrew a pose because it saw an unseen point.
+struct DepthL1Redraws {
+  size_t views_redrawn = 0;   // views whose first pose was rejected
+  size_t draws_rejected = 0;  // rejected poses, all views together
+};
+
 // Seeded virtual views (camera-to-world) in `gt`'s OBB; poses that see any of `unseen_points`
-// (in front of the camera and inside the image) are redrawn.
+// (in front of the camera and inside the image, occlusion ignored) are redrawn, up to
+// `max_rejections` times per view. Error when a view exhausts them: never fewer views than asked.
 Result<std::vector<SE3d>> sample_depth_l1_views(const TriangleMesh& gt, const DepthL1Options& opt, uint64_t seed,
-                                                const std::vector<Vec3f>& unseen_points = {});
+                                                const std::vector<Vec3f>& unseen_points = {},
+                                                DepthL1Redraws* redraws = nullptr);
 
 struct DepthL1Result {
   double depth_l1_m = 0;           // mean over used views of the per-view mean

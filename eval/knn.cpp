@@ -2,6 +2,7 @@
 #include "eval/knn.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <nanoflann.hpp>
@@ -107,6 +108,33 @@ std::vector<float> PointKdTree::nearest_distances(const std::vector<Vec3f>& quer
   std::vector<float> d(queries.size());
   nearest(queries.data(), queries.size(), d.data(), nullptr);
   return d;
+}
+
+namespace {
+// A nanoflann result set that records nothing: each point found within the radius is flagged at
+// once (no list per query, so no allocation per query).
+struct MarkResultSet {
+  float radius_sq;
+  const uint32_t* original;
+  uint8_t* flags;
+  size_t size() const { return 0; }
+  bool full() const { return true; }
+  bool addPoint(float d2, uint32_t idx) {
+    if (d2 < radius_sq) std::atomic_ref<uint8_t>(flags[original[idx]]).store(1, std::memory_order_relaxed);
+    return true;
+  }
+  float worstDist() const { return radius_sq; }
+};
+}  // namespace
+
+void PointKdTree::mark_within(const Vec3f* queries, size_t n, float radius, uint8_t* flags) const {
+  const Tree* tree = impl_->tree.get();
+  if (!tree || n == 0 || !(radius > 0)) return;
+  const uint32_t* original = impl_->original.data();
+  parallel_for(0, static_cast<int64_t>(n), 4096, [&](int64_t lo, int64_t hi, int64_t) {
+    MarkResultSet rs{radius * radius, original, flags};
+    for (int64_t k = lo; k < hi; ++k) tree->findNeighbors(rs, queries[k].data(), nanoflann::SearchParams());
+  });
 }
 
 }  // namespace unislam::eval

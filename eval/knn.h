@@ -28,6 +28,9 @@ class PointKdTree {
   // `index_out` may be null.
   void nearest(const Vec3f* queries, size_t n, float* distance_out, int32_t* index_out) const;
   std::vector<float> nearest_distances(const std::vector<Vec3f>& queries) const;
+  // Sets flags[i] = 1 for every tree point i closer than `radius` (strictly) to some query, in
+  // parallel over the queries; other flags are left as they are. `flags` has size() entries.
+  void mark_within(const Vec3f* queries, size_t n, float radius, uint8_t* flags) const;
   size_t size() const;
   const std::vector<Vec3f>& points() const;
 

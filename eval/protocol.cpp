@@ -106,7 +106,9 @@ json to_json(const EvalProtocol& p) {
         {"gt_valid_max_m", d.gt_valid_max_m},
         {"gt_valid_min_pixels", d.gt_valid_min_pixels},
         {"near_m", short_double(d.near_m)},
-        {"far_m", short_double(d.far_m)}}},
+        {"far_m", short_double(d.far_m)},
+        {"use_unseen", d.use_unseen},
+        {"max_rejections", d.max_rejections}}},
       {"trajectory",
        {{"association", to_string(t.association.method)},
         {"max_difference_s", t.association.effective_max_difference()},
@@ -176,7 +178,7 @@ Result<EvalProtocol> protocol_from_json(const json& j) {
       auto& d = p.depth_l1;
       st = check_keys(c, {"views", "width", "height", "focal_px", "principal_px", "extent_scale", "origin_shift_m",
                           "up_hint", "target_range_m", "variant", "gt_valid_max_m", "gt_valid_min_pixels", "near_m",
-                          "far_m"},
+                          "far_m", "use_unseen", "max_rejections"},
                       "depth_l1.");
       if (!st.ok()) return st;
       if (c.contains("views")) d.views = c["views"].get<int>();
@@ -194,6 +196,8 @@ Result<EvalProtocol> protocol_from_json(const json& j) {
       if (c.contains("gt_valid_min_pixels")) d.gt_valid_min_pixels = c["gt_valid_min_pixels"].get<int>();
       if (c.contains("near_m")) d.near_m = c["near_m"].get<float>();
       if (c.contains("far_m")) d.far_m = c["far_m"].get<float>();
+      if (c.contains("use_unseen")) d.use_unseen = c["use_unseen"].get<bool>();
+      if (c.contains("max_rejections")) d.max_rejections = c["max_rejections"].get<int>();
     }
     if (j.contains("trajectory")) {
       const json& c = j["trajectory"];
@@ -266,6 +270,7 @@ Status EvalProtocol::Check() const {
   if (culling.frame_stride < 1) return Status::Error("culling.frame_stride must be >= 1");
   if (depth_l1.views < 1) return Status::Error("depth_l1.views must be >= 1");
   if (depth_l1.width < 1 || depth_l1.height < 1) return Status::Error("depth_l1 width/height must be >= 1");
+  if (depth_l1.max_rejections < 0) return Status::Error("depth_l1.max_rejections must be >= 0");
   if (Status d = check_rpe_delta(trajectory.rpe_delta, trajectory.rpe_delta_unit); !d.ok())
     return Status::Error("trajectory.rpe_delta: " + d.message());
   if (render_every < 1) return Status::Error("render_every must be >= 1");

@@ -3,10 +3,12 @@ unislam_add_test(test_eval_trajectory SOURCES test_trajectory.cpp DEPS unislam_e
 unislam_add_test(test_eval_recon SOURCES test_recon.cpp DEPS unislam_eval)
 unislam_add_test(test_eval_culling SOURCES test_culling.cpp DEPS unislam_eval)
 unislam_add_test(test_eval_depth_l1 SOURCES test_depth_l1.cpp DEPS unislam_eval)
+unislam_add_test(test_eval_unseen SOURCES test_unseen.cpp DEPS unislam_eval)
 unislam_add_test(test_eval_image SOURCES test_image.cpp DEPS unislam_eval)
 unislam_add_test(test_eval_protocol SOURCES test_protocol.cpp DEPS unislam_eval)
 unislam_add_test(test_eval_pipeline SOURCES test_pipeline.cpp DEPS unislam_eval)
 set_source_files_properties(test_trajectory.cpp test_recon.cpp test_culling.cpp test_depth_l1.cpp test_pipeline.cpp
+                            test_unseen.cpp
                             PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds")
 # The command line, end to end (needs the binary with its eval subcommand).
 unislam_add_test(test_eval_cli SOURCES test_cli.cpp DEPS unislam_eval LABELS integration TIMEOUT 300)
