@@ -1,6 +1,7 @@
 // Depth L1 view sampling (NICE-SLAM eval_recon.py get_cam_position / viewmatrix) and rendering.
 #include "eval/depth_l1.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -90,6 +91,7 @@ Result<std::vector<SE3d>> sample_depth_l1_views(const TriangleMesh& gt, const De
       }
       views.push_back(pose);
       if (redrawn) ++count.views_redrawn;
+      count.most_rejected = std::max(count.most_rejected, static_cast<size_t>(attempt));
       break;
     }
   }

@@ -33,7 +33,10 @@ struct DepthL1Options {
   double gt_valid_max_m = 19.0;
   int gt_valid_min_pixels = 100; // a view needs more than this many valid pixels
   float near_m = 0.01f, far_m = 10.0f;
-  int max_rejections = 1000;     // per view, when unseen points reject poses
+  // Poses drawn and rejected per view, at most, when unseen points reject poses. A rejection
+  // usually stops at one of the first points it projects, so even 1e5 draws take well under a
+  // second; a short sequence's unseen points can reject thousands of draws per accepted view.
+  int max_rejections = 100000;
   bool use_unseen = true;        // use the dataset's unseen points when present (false: numbers
                                  // comparable with runs that had none)
   PinholeCamera camera() const;
@@ -43,6 +46,7 @@ struct DepthL1Options {
 struct DepthL1Redraws {
   size_t views_redrawn = 0;   // views whose first pose was rejected
   size_t draws_rejected = 0;  // rejected poses, all views together
+  size_t most_rejected = 0;   // the most rejected poses of one view (headroom to max_rejections)
 };
 
 // Seeded virtual views (camera-to-world) in `gt`'s OBB; poses that see any of `unseen_points`

@@ -112,6 +112,7 @@ json to_json(const DepthEvalResult& r) {
     u["points"] = f.points.size();
     u["views_redrawn"] = r.unseen.redraws.views_redrawn;
     u["draws_rejected"] = r.unseen.redraws.draws_rejected;
+    u["most_rejected_per_view"] = r.unseen.redraws.most_rejected;
     if (f.recorded) {
       const UnseenOptions& o = f.options;
       u["recorded"] = {{"samples", o.samples},

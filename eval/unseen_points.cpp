@@ -24,8 +24,9 @@ namespace {
 constexpr const char* kTag = "unislam_unseen";
 constexpr int kFileVersion = 1;
 
-// The shortest text that reads back as the same double.
-std::string exact(double v) {
+// The shortest text that reads back as the same value (a float as a float: 0.01f is "0.01").
+template <class T>
+std::string exact(T v) {
   char buf[40];
   const auto r = std::to_chars(buf, buf + sizeof(buf), v);
   return std::string(buf, r.ptr);

@@ -1,7 +1,8 @@
 // `unislam dataset info`: what a dataset folder holds as the loaders see it (type, frames,
 // camera, depth scale, ground truth, association drops, missing files), as a table or JSON,
 // after the dataset.* options of --config / --set. `unislam dataset init`: writes a user's
-// folder's cam.json (and its frame lists when missing), docs/own-data.md.
+// folder's cam.json (and its frame lists when missing), docs/own-data.md. `unislam dataset
+// unseen`: the ground-truth mesh points no frame sees (unseen.ply), which Depth L1 avoids.
 #include <algorithm>
 #include <cstdio>
 #include <memory>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "apps/unislam/commands.h"
+#include "apps/unislam/eval_cameras.h"
 #include "core/config.h"
 #include "core/parallel.h"
 #include "core/progress.h"
@@ -242,6 +244,37 @@ int run_init(const DatasetInitArgs& a) {
   return kExitOk;
 }
 
+struct DatasetUnseenArgs {
+  std::string data, dataset = "auto", out;
+  eval::UnseenOptions opt;
+  bool json = false;
+};
+
+int run_unseen(const DatasetUnseenArgs& a) {
+  const std::string out = a.out.empty() ? a.data + "/unseen.ply" : a.out;
+  const eval::UnseenPoints u = value_or_throw(write_dataset_unseen(a.data, a.dataset, a.opt, out));
+  const double fraction = static_cast<double>(u.points.size()) / static_cast<double>(u.options.samples);
+  if (a.json) {
+    nlohmann::ordered_json j;
+    j["out"] = out;
+    j["points"] = u.points.size();
+    j["samples"] = u.options.samples;
+    j["unseen_fraction"] = fraction;
+    j["seed"] = u.options.seed;
+    j["frame_stride"] = u.options.frame_stride;
+    j["pixel_stride"] = u.options.pixel_stride;
+    j["seen_radius_m"] = u.options.seen_radius_m;
+    j["frames_used"] = u.frames_used;
+    j["frames_total"] = u.frames_total;
+    std::printf("%s\n", j.dump().c_str());
+  } else {
+    std::printf("wrote %zu unseen points of %zu samples (%.1f %%) to %s: every %d-th of %zu frames, seen radius %g m\n",
+                u.points.size(), u.options.samples, 100.0 * fraction, out.c_str(), u.options.frame_stride,
+                u.frames_total, u.options.seen_radius_m);
+  }
+  return kExitOk;
+}
+
 CommandRegistrar reg({"dataset", [](CLI::App& app) -> std::function<int()> {
   auto* sub = app.add_subcommand("dataset", "inspect dataset folders (replica, tum, scannet, synthetic) or set up your own");
   sub->require_subcommand(1);
@@ -281,9 +314,29 @@ CommandRegistrar reg({"dataset", [](CLI::App& app) -> std::function<int()> {
       ->capture_default_str();
   init->add_flag("--force", ia->init.force, "overwrite an existing cam.json");
   init->add_flag("--json", ia->json, "print one JSON object to stdout");
-  return [opt, info, ia, init]() -> int {
+
+  auto* unseen = sub->add_subcommand(
+      "unseen", "write the ground-truth mesh points no frame sees (unseen.ply; Depth L1 avoids them), docs/evaluation.md");
+  auto ua = std::make_shared<DatasetUnseenArgs>();
+  eval::UnseenOptions& u = ua->opt;
+  unseen->add_option("--data", ua->data, "dataset folder with mesh.ply and ground-truth poses")->required();
+  unseen->add_option("--dataset", ua->dataset, "replica|tum|scannet|synthetic|auto")->capture_default_str();
+  unseen->add_option("--out", ua->out, "output file (default DATA/unseen.ply)");
+  unseen->add_option("--samples", u.samples, "area-weighted samples of the mesh")->capture_default_str();
+  unseen->add_option("--seed", u.seed, "their seed")->capture_default_str();
+  unseen->add_option("--frame-stride", u.frame_stride, "cast the pixels of every k-th frame")->capture_default_str();
+  unseen->add_option("--pixel-stride", u.pixel_stride, "every n-th pixel row and column of those")->capture_default_str();
+  unseen->add_option("--radius", u.seen_radius_m, "a sample closer than this to a seen pixel's hit is seen (m)")
+      ->capture_default_str();
+  unseen->add_option("--depth-margin", u.depth_margin_m,
+                     "a pixel sees its hit only when the hit's depth <= the measured depth + this (m)")
+      ->capture_default_str();
+  unseen->add_option("--far", u.far_m, "hits beyond this z-depth see nothing (m)")->capture_default_str();
+  unseen->add_flag("--json", ua->json, "print one JSON summary object to stdout");
+  return [opt, info, ia, init, ua, unseen]() -> int {
     if (info->parsed()) return run_info(*opt);
     if (init->parsed()) return run_init(*ia);
+    if (unseen->parsed()) return run_unseen(*ua);
     return kExitUsage;
   };
 }, /*order=*/40});

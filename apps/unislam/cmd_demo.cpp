@@ -194,7 +194,10 @@ int demo_command(const DemoArgs& a) {
       fs::remove_all(data, ec);  // a partial sequence: no stale frame may mix into the new one
       ProgressBar bar(a.frames, "synth " + v.name);
       value_or_throw(synth::write_sequence(so, data, [&] { bar.tick(); }));
+      bar.finish();
     }
+    // Its unseen points, as `unislam synth` writes them (also for a cache made before them).
+    if (!fs::exists(data + "/unseen.ply")) value_or_throw(write_dataset_unseen(data, "auto", eval::UnseenOptions{}));
     // 2. Run the SLAM.
     log_info("demo: running Uni-SLAM (" + a.preset + ") on " + v.name);
     auto src = value_or_throw(open_dataset(data, "auto"));
@@ -260,7 +263,9 @@ int demo_command(const DemoArgs& a) {
         // As `eval depth-l1 --views N` treats N (negative: the protocol's count; 0 was refused
         // before any work).
         if (a.depth_views > 0) p->depth_l1.views = a.depth_views;
-        const eval::DepthEvalInputs in{culled + "/gt_culled.ply", culled + "/rec_culled.ply"};
+        // The views avoid the points no frame saw (data/unseen.ply, written with the sequence).
+        eval::DepthEvalInputs in{culled + "/gt_culled.ply", culled + "/rec_culled.ply"};
+        in.dataset_dir = data;
         return as_json(eval::evaluate_depth_l1(in, *p));
       };
       if (step("eval mesh of " + run + "/mesh.ply", mesh_json, eval::metric_file_path(run, eval::MetricKind::kMesh)))
@@ -381,8 +386,9 @@ int demo_command(const DemoArgs& a) {
         "pictures are taken at the rendered frame that sees most of them. Trajectories are scored after SE(3) "
         "alignment; meshes under the co-slam protocol with ground-truth poses for culling; rendering on every " +
         std::to_string(a.render_every) + "th frame from the model alone. Depth L1 renders the culled meshes from random virtual views, "
-        "so on a short sequence it mostly measures where the two meshes' unobserved holes differ, not the "
-        "surface error (docs/evaluation.md). Raw metrics: `runs/*/metrics/*.json`; the same tables as LaTeX, CSV and "
+        "redrawn while they see a point of the ground truth that no frame saw (the sequence's unseen.ply; the "
+        "table's caption says whether it was used): without them it mostly measures where the two meshes' "
+        "unobserved holes differ, not the surface error (docs/evaluation.md). Raw metrics: `runs/*/metrics/*.json`; the same tables as LaTeX, CSV and "
         "JSON: `tables.tex`, `tables.csv`, `tables.json`; with per-run plots (trajectory coloured by ATE, ATE, "
         "uncertainty and events against camera speed, time per frame): `report.html`.\n\n";
   md += "## Tables\n\n";

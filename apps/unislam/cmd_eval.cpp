@@ -97,11 +97,11 @@ int run_mesh(const MeshOptions& o) {
 }
 
 struct DepthOptions {
-  std::string gt, rec, protocol = "nice-slam", poses_in, poses_out, variant, unseen;
+  std::string gt, rec, protocol = "nice-slam", poses_in, poses_out, variant, unseen, data;
   std::vector<std::string> overrides;
   int views = -1;
   long long seed = -1;
-  bool no_icp = false, json = false;
+  bool no_icp = false, no_unseen = false, json = false;
 };
 
 int run_depth(const DepthOptions& o) {
@@ -112,7 +112,12 @@ int run_depth(const DepthOptions& o) {
   }
   if (!o.variant.empty() && !parse_depth_l1_variant(o.variant, &p.depth_l1.variant))
     throw InputError("--variant: expected all-pixels|gt-valid, got " + o.variant);
-  return print_result(value_or_throw(evaluate_depth_l1({o.gt, o.rec, o.poses_in, o.poses_out, o.unseen}, p)), o.json);
+  if (o.no_unseen) {
+    if (!o.unseen.empty()) throw InputError("--no-unseen contradicts --unseen " + o.unseen);
+    p.depth_l1.use_unseen = false;
+  }
+  return print_result(
+      value_or_throw(evaluate_depth_l1({o.gt, o.rec, o.poses_in, o.poses_out, o.unseen, o.data}, p)), o.json);
 }
 
 struct RenderOptions {
@@ -182,7 +187,13 @@ CommandRegistrar reg({"eval", [](CLI::App& app) -> std::function<int()> {
   d->add_option("--poses-in", depth->poses_in, "read the views from this file (one 4x4 per line)");
   d->add_option("--poses-out", depth->poses_out, "write the views used to this file");
   d->add_option("--variant", depth->variant, "all-pixels|gt-valid (protocol default)");
-  d->add_option("--unseen", depth->unseen, "points (x y z lines or PLY) no view may see");
+  d->add_option("--unseen", depth->unseen,
+                "points no view may see: unseen.ply, a PLY's vertices or x y z lines (default: DATA/unseen.ply, "
+                "else unseen.ply beside --gt, when present)");
+  d->add_option("--data", depth->data, "dataset folder whose unseen.ply the views avoid");
+  d->add_flag("--no-unseen", depth->no_unseen,
+              "sample views without unseen points (as --set depth_l1.use_unseen=false), for numbers comparable "
+              "with runs that had none");
   d->add_flag("--no-icp", depth->no_icp, "do not ICP-align the reconstruction first");
   d->add_option("--set", depth->overrides, "protocol override key.path=value (repeatable)");
   d->add_flag("--json", depth->json, "print one JSON object to stdout");

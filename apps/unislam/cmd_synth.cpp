@@ -1,11 +1,15 @@
-// `unislam synth`: renders a synthetic RGB-D sequence with exact ground truth (docs/synth.md).
+// `unislam synth`: renders a synthetic RGB-D sequence with exact ground truth (docs/synth.md),
+// then its unseen points (unseen.ply: mesh points no frame's valid depth sees, as `unislam
+// dataset unseen` derives them from the written frames).
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "apps/unislam/commands.h"
+#include "apps/unislam/eval_cameras.h"
 #include "core/log.h"
 #include "core/progress.h"
 #include "core/status.h"
@@ -16,6 +20,8 @@ namespace {
 
 struct SynthCliOptions {
   synth::SequenceOptions seq;
+  eval::UnseenOptions unseen;
+  bool no_unseen = false;
   std::string out;
   std::string size = "640x480";
   std::string variant = "clean";
@@ -70,6 +76,15 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
   sub->add_option("--blur-samples", s.degrade.blur_samples, "colour motion-blur samples in the burst (0/1 = off)")
       ->capture_default_str()->group(g);
   sub->add_option("--blur-exposure", s.degrade.blur_exposure, "shutter time as a fraction of the frame interval")
+      ->capture_default_str()->group(g);
+
+  g = "Unseen points (unseen.ply, as `unislam dataset unseen`)";
+  sub->add_flag("--no-unseen", opt->no_unseen, "do not write unseen.ply")->group(g);
+  sub->add_option("--unseen-samples", opt->unseen.samples, "area-weighted samples of the mesh")
+      ->capture_default_str()->group(g);
+  sub->add_option("--unseen-frame-stride", opt->unseen.frame_stride, "cast the pixels of every k-th frame")
+      ->capture_default_str()->group(g);
+  sub->add_option("--unseen-radius", opt->unseen.seen_radius_m, "a sample closer than this to a seen hit is seen (m)")
       ->capture_default_str()->group(g);
 
   g = "Sensor variant (also uses the degraded options)";
@@ -158,6 +173,10 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
     auto summary = synth::write_sequence(seq, opt->out, [&bar]() { bar.tick(); });
     bar.finish();
     if (!summary) throw InputError(summary.status());
+    // From the frames as written: the valid-depth masks of the depth images (0 = none, which
+    // the sensor variant's dark, glossy, far and steep surfaces get) decide what was seen.
+    std::optional<eval::UnseenPoints> unseen;
+    if (!opt->no_unseen) unseen = value_or_throw(write_dataset_unseen(opt->out, "auto", opt->unseen));
     if (opt->json) {
       nlohmann::ordered_json j;
       j["out"] = opt->out;
@@ -172,11 +191,22 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
       j["burst_begin"] = summary->burst_begin;
       j["burst_end"] = summary->burst_end;
       j["min_clearance_m"] = summary->min_clearance_m;
+      if (unseen) {
+        j["unseen_points"] = unseen->points.size();
+        j["unseen_fraction"] = static_cast<double>(unseen->points.size()) / static_cast<double>(unseen->options.samples);
+      } else {
+        j["unseen_points"] = nullptr;
+        j["unseen_fraction"] = nullptr;
+      }
       std::printf("%s\n", j.dump().c_str());
     } else {
       std::printf("wrote %d frames of scene '%s' (%s, %s, %dx%d, %zu triangles) to %s\n", summary->frames,
                   seq.scene.c_str(), opt->variant.c_str(), opt->format.c_str(), seq.width, seq.height,
                   summary->triangles, opt->out.c_str());
+      if (unseen)
+        std::printf("unseen.ply: %zu of %zu mesh samples (%.1f %%) seen by no frame\n", unseen->points.size(),
+                    unseen->options.samples,
+                    100.0 * static_cast<double>(unseen->points.size()) / static_cast<double>(unseen->options.samples));
     }
     return kExitOk;
   };

@@ -7,6 +7,7 @@
 #include "core/trajectory.h"
 #include "datasets/dataset.h"
 #include "datasets/replica.h"
+#include "eval/mesh_ops.h"
 #include "eval/traj_pipeline.h"
 
 namespace unislam::app {
@@ -71,6 +72,20 @@ Status add_virtual_cameras(const std::string& path, eval::MeshCameras* cams) {
   if (!t.ok()) return t.status();
   cams->cameras.virtual_world_from_cam = std::move(t->world_from_cam);
   return Status::Ok();
+}
+
+Result<eval::UnseenPoints> write_dataset_unseen(const std::string& dir, const std::string& type,
+                                                const eval::UnseenOptions& opt, const std::string& out_path) {
+  const std::string mesh_path = dir + "/mesh.ply";
+  auto mesh = eval::read_eval_mesh(mesh_path);
+  if (!mesh.ok()) return Status::Error("unseen points need the dataset's ground-truth mesh: " + mesh.status().message());
+  auto cams = dataset_culling_cameras(dir, type);
+  if (!cams.ok()) return cams.status();
+  auto u = eval::compute_unseen_points(*mesh, cams->cameras, opt);
+  if (!u.ok()) return Status::Error(dir + ": " + u.status().message());
+  const std::string out = out_path.empty() ? dir + "/unseen.ply" : out_path;
+  if (Status s = eval::write_unseen_points(out, *u); !s.ok()) return s;
+  return u;
 }
 
 }  // namespace unislam::app

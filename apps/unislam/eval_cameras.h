@@ -1,13 +1,15 @@
 // Where `unislam eval mesh` and `unislam demo` get the cameras that cull both meshes: a dataset
 // folder (ground-truth poses, intrinsics and sensor depth), or a trajectory with a cam.json; plus
-// observation-only virtual cameras. Kept beside the commands because they need the dataset
-// loaders, which the eval library does not depend on.
+// observation-only virtual cameras; and the dataset's unseen points (unseen.ply) made from the
+// same cameras. Kept beside the commands because they need the dataset loaders, which the eval
+// library does not depend on.
 #pragma once
 
 #include <string>
 
 #include "core/status.h"
 #include "eval/mesh_pipeline.h"
+#include "eval/unseen_points.h"
 
 namespace unislam::app {
 
@@ -19,5 +21,11 @@ Result<eval::MeshCameras> trajectory_culling_cameras(const std::string& traj, co
                                                      const std::string& cam_json);
 // Adds the poses of `path` (one 4x4 per line) as virtual cameras.
 Status add_virtual_cameras(const std::string& path, eval::MeshCameras* cams);
+
+// The unseen points of a dataset folder with a ground-truth mesh (DIR/mesh.ply) and poses: its
+// ground-truth cameras and depth images (eval::compute_unseen_points), written to `out_path`
+// (empty: DIR/unseen.ply). `type` as dataset_culling_cameras.
+Result<eval::UnseenPoints> write_dataset_unseen(const std::string& dir, const std::string& type,
+                                                const eval::UnseenOptions& opt, const std::string& out_path = "");
 
 }  // namespace unislam::app

@@ -104,7 +104,9 @@ void evaluate(const MatrixPlan& plan, const MatrixCell& cell) {
       case eval::MetricKind::kDepthL1: {
         eval::EvalProtocol p = value_or_fail(eval::protocol_with_overrides(e.protocol, {}), "eval depth-l1");
         if (e.views > 0) p.depth_l1.views = e.views;
-        const eval::DepthEvalInputs in{culled + "/gt_culled.ply", culled + "/rec_culled.ply"};
+        // The views avoid the dataset's unseen points (DATA/unseen.ply) when it has them.
+        eval::DepthEvalInputs in{culled + "/gt_culled.ply", culled + "/rec_culled.ply"};
+        in.dataset_dir = data;
         write_metric(run, e.kind, eval::evaluate_depth_l1(in, p));
         break;
       }
