@@ -104,6 +104,17 @@ Result<std::vector<ResultTable>> build_ablation_tables(const std::vector<RunReco
       if (ref)
         caption += "; the paper's rows (italics) are its numbers on " + (*ref)["dataset"].get<std::string>() +
                    ", another dataset and a GPU, for the direction of each effect, not for its size";
+      // Depth L1 says whether its views avoided the unseen points (as the main tables do).
+      const auto depth_col = std::find_if(cols.begin(), cols.end(), [](const AblationColumn& c) {
+        return std::string(c.title) == "Depth L1 [cm]";
+      });
+      if (depth_col != cols.end() && used[depth_col - cols.begin()]) {
+        std::vector<RunRecord> these;
+        for (const auto& [label, text] : g.rows)
+          for (const auto& r : runs)
+            if (r.label == label && r.scene == scene) these.push_back(r);
+        if (const std::string u = depth_l1_unseen_caption(these); !u.empty()) caption += "; Depth L1: " + u;
+      }
       ResultTable t("ablation_" + g.name + "_" + scene, caption, tcols, false);
       t.set_best_among_measured(true);
       for (const auto& [label, text] : g.rows)

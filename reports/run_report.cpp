@@ -1,6 +1,7 @@
 // Run directory reader and report tables.
 #include "reports/run_report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -190,6 +191,14 @@ Result<RunRecord> read_run_dir(const std::string& dir) {
       r.depth_l1_m = f.number({"result", "depth_l1_m"});
       std::string at;
       if (const json* p = f.find({"protocol"}, &at)) r.depth_l1_text = protocol_text(*p, ProtocolPart::kDepthL1);
+      if (const json* u = f.find({"unseen_points", "used"}, &at)) {
+        r.depth_l1_unseen = jr::as_bool(*u, at);
+        if (*r.depth_l1_unseen) {
+          if (auto n = f.number({"unseen_points", "points"})) r.depth_l1_unseen_note = fmt(*n) + " points";
+        } else if (const json* why = f.find({"unseen_points", "reason"}, &at)) {
+          r.depth_l1_unseen_note = jr::as_string(*why, at);
+        }
+      }
     });
     if (!st) return st;
   }
@@ -202,6 +211,40 @@ Result<RunRecord> read_run_dir(const std::string& dir) {
     if (!st) return st;
   }
   return r;
+}
+
+std::string depth_l1_unseen_caption(const std::vector<RunRecord>& runs) {
+  std::vector<std::string> used, unused, unknown;
+  std::set<std::string> reasons;
+  auto add = [](std::vector<std::string>* to, const std::string& scene) {
+    if (std::find(to->begin(), to->end(), scene) == to->end()) to->push_back(scene);
+  };
+  for (const auto& r : runs) {
+    if (!r.depth_l1_m) continue;
+    if (!r.depth_l1_unseen) add(&unknown, r.scene);
+    else if (*r.depth_l1_unseen) add(&used, r.scene);
+    else {
+      add(&unused, r.scene);
+      reasons.insert(r.depth_l1_unseen_note);
+    }
+  }
+  auto list = [](const std::vector<std::string>& v) {
+    std::string t;
+    for (size_t i = 0; i < v.size(); ++i) t += (i ? ", " : "") + v[i];
+    return t;
+  };
+  const size_t kinds = !used.empty() + !unused.empty() + !unknown.empty();
+  if (kinds == 0) return "";
+  if (kinds == 1 && !used.empty()) return "views redrawn while they see an unseen point (the dataset's unseen.ply)";
+  if (kinds == 1 && !unused.empty())
+    return "no unseen points, so the views also see what no frame saw" +
+           (reasons.size() == 1 && !reasons.begin()->empty() ? " (" + *reasons.begin() + ")" : std::string());
+  if (kinds == 1) return "unseen points not recorded (files written before them)";
+  std::string t = "unseen points";
+  if (!used.empty()) t += " used on " + list(used);
+  if (!unused.empty()) t += std::string(used.empty() ? "" : ";") + " not used on " + list(unused);
+  if (!unknown.empty()) t += "; not recorded on " + list(unknown);
+  return t;
 }
 
 std::vector<ResultTable> build_report_tables(const std::vector<RunRecord>& runs) {
@@ -238,6 +281,7 @@ std::vector<ResultTable> build_report_tables(const std::vector<RunRecord>& runs)
   std::string depth_proto;
   for (const auto& r : runs)
     if (!r.depth_l1_text.empty()) depth_proto = "; " + r.depth_l1_text;
+  if (const std::string u = depth_l1_unseen_caption(runs); !u.empty()) depth_proto += "; " + u;
   per_scene("depth_l1", "Reconstruction: Depth L1 [cm]" + median_note + depth_proto, true, 2, 100.0,
             [](const RunRecord& r) { return r.depth_l1_m; });
   per_scene("accuracy", "Reconstruction: accuracy [cm], sample-to-sample" + median_note + proto_caption, true, 2, 100.0,

@@ -30,7 +30,16 @@ struct RunRecord {
   std::string protocol;       // protocol name of the mesh metrics
   std::string protocol_text;  // its parameters, for captions
   std::string depth_l1_text;  // the Depth L1 file's protocol parameters
+  // Whether Depth L1's views avoided the dataset's unseen points (depth_l1.json "unseen_points":
+  // "used"), and their count or why none were used; unset for files written before the key.
+  std::optional<bool> depth_l1_unseen;
+  std::string depth_l1_unseen_note;
 };
+
+// What a Depth L1 caption says about unseen points for these runs (those with a Depth L1 value):
+// used by all, by none (with the reason when all share it), or which scenes used them; "" when
+// no run has a Depth L1 value.
+std::string depth_l1_unseen_caption(const std::vector<RunRecord>& runs);
 
 // Errors when stats.json is missing or malformed (naming the file, and the key: it is read
 // through the run's codec, slam/system/run_stats.h); metrics files are optional, and so is each

@@ -107,6 +107,35 @@ TEST_F(RunReport, TablesAggregateRepeatedRunsByMedian) {
   EXPECT_FALSE(write_report_tables(tables, root_ + "/report", {"docx"}).ok());
 }
 
+// The Depth L1 caption says whether the views avoided the dataset's unseen points, per scene
+// when the runs differ, and that older files did not record it.
+TEST_F(RunReport, DepthL1CaptionSaysWhetherUnseenPointsWereUsed) {
+  auto with_depth = [&](const std::string& name, const std::string& scene, const json& unseen) {
+    const std::string dir = make_run(name, "paper", scene, 0.01, 0.01, 0.9, 25, 2);
+    json d = {{"protocol", {{"name", "co-slam"}, {"depth_l1", {{"variant", "gt-valid"}, {"views", 200}}}}},
+              {"result", {{"depth_l1_m", 0.02}}}};
+    if (!unseen.is_null()) d["unseen_points"] = unseen;
+    EXPECT_TRUE(write_file_atomic(dir + "/metrics/depth_l1.json", d.dump()).ok());
+    return read_run_dir(dir).value();
+  };
+  const json used = {{"used", true}, {"points", 1234}, {"sha256", std::string(64, 'a')}, {"views_redrawn", 3}};
+  const json off = {{"used", false}, {"reason", "turned off by the protocol (depth_l1.use_unseen=false)"}};
+  auto caption = [](const std::vector<RunRecord>& runs) { return find(build_report_tables(runs), "depth_l1")->caption(); };
+  const RunRecord a = with_depth("a", "room", used), b = with_depth("b", "office", off),
+                  c = with_depth("c", "lab", nullptr);
+  EXPECT_TRUE(a.depth_l1_unseen.value());
+  EXPECT_EQ(a.depth_l1_unseen_note, "1234 points");
+  EXPECT_NE(caption({a}).find("views redrawn while they see an unseen point"), std::string::npos) << caption({a});
+  EXPECT_NE(caption({b}).find("no unseen points, so the views also see what no frame saw (turned off by the protocol"),
+            std::string::npos)
+      << caption({b});
+  EXPECT_NE(caption({c}).find("unseen points not recorded"), std::string::npos) << caption({c});
+  EXPECT_NE(caption({a, b, c}).find("unseen points used on room; not used on office; not recorded on lab"),
+            std::string::npos)
+      << caption({a, b, c});
+  EXPECT_EQ(depth_l1_unseen_caption({read_run_dir(make_run("d", "paper", "x", 0.01, 0.01, 0.9, 25, 2)).value()}), "");
+}
+
 TEST_F(RunReport, MissingOrBrokenFilesAreNamed) {
   auto missing = read_run_dir(root_ + "/nothing");
   ASSERT_FALSE(missing.ok());
