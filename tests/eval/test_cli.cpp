@@ -15,6 +15,7 @@
 #include "core/raycaster.h"
 #include "core/rng.h"
 #include "core/trajectory.h"
+#include "eval/unseen_points.h"
 #include "tests/eval/fixtures.h"
 #include "tests/support/run_tool.h"
 #include "tests/support/temp_dir.h"
@@ -129,6 +130,53 @@ TEST_F(EvalCli, DepthL1PosesRoundTrip) {
   EXPECT_NEAR(a["result"]["depth_l1_m"].get<double>(), b["result"]["depth_l1_m"].get<double>(), 1e-6);
   const auto self = run_json("eval depth-l1 --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --views 5");
   EXPECT_LT(self["result"]["depth_l1_m"].get<double>(), 1e-9);
+}
+
+// `synth` writes unseen.ply beside mesh.ply; `dataset unseen` derives the same bytes from the
+// written frames; `eval depth-l1` uses it by default (recorded with its digest), not with
+// --no-unseen; a redraw limit it cannot meet and a corrupt file are errors (exit 1) that say so.
+TEST_F(EvalCli, SynthUnseenPointsAreUsedByDepthL1ByDefault) {
+  const std::string d = path("synth_room");
+  ASSERT_EQ(run("synth --scene room --out " + d + " --frames 100 --size 64x48").rc, 0);
+  auto u = read_unseen_points(d + "/unseen.ply");
+  ASSERT_TRUE(u.ok()) << u.status().message();
+  EXPECT_TRUE(u->recorded);
+  EXPECT_EQ(u->options.samples, 200000u);
+  EXPECT_EQ(u->options.frame_stride, 5);
+  EXPECT_EQ(u->options.seen_radius_m, 0.05);
+  EXPECT_EQ(u->frames_total, 100u);
+  EXPECT_EQ(u->frames_used, 20u);
+  // 100 frames of a room see some of it, not all.
+  EXPECT_GT(u->points.size(), 20000u);
+  EXPECT_LT(u->points.size(), 200000u);
+  ASSERT_EQ(run("dataset unseen --data " + d + " --out " + d + "/again.ply").rc, 0);
+  EXPECT_EQ(read_file(d + "/again.ply").value(), read_file(d + "/unseen.ply").value());
+
+  const std::string base = "eval depth-l1 --gt " + d + "/mesh.ply --rec " + d + "/mesh.ply --no-icp --views 3";
+  const auto used = run_json(base);
+  ASSERT_FALSE(used.is_discarded());
+  EXPECT_TRUE(used["unseen_points"]["used"].get<bool>());
+  EXPECT_EQ(used["unseen_points"]["points"].get<size_t>(), u->points.size());
+  EXPECT_EQ(used["unseen_points"]["sha256"], used["inputs"][2]["sha256"]);
+  EXPECT_EQ(used["inputs"][2]["role"], "unseen_points");
+  EXPECT_GT(used["unseen_points"]["views_redrawn"].get<int>(), 0);
+  EXPECT_EQ(used["protocol"]["depth_l1"]["use_unseen"], true);
+  const auto off = run_json(base + " --no-unseen");
+  ASSERT_FALSE(off.is_discarded());
+  EXPECT_FALSE(off["unseen_points"]["used"].get<bool>());
+  EXPECT_TRUE(test::Contains(off["unseen_points"]["reason"].get<std::string>(), "use_unseen=false"));
+  EXPECT_EQ(off["protocol"]["depth_l1"]["use_unseen"], false);
+
+  const test::ToolRun limit = test::run_unislam("--log-level quiet " + base + " --set depth_l1.max_rejections=0");
+  EXPECT_EQ(limit.rc, 1);
+  EXPECT_TRUE(test::Contains(limit.err, "found only 0 of the 3 views"));
+  std::ofstream(d + "/unseen.ply", std::ios::trunc) << "ply\nformat ascii 1.0\nelement vertex 2\n";
+  const test::ToolRun bad = test::run_unislam("--log-level quiet " + base);
+  EXPECT_EQ(bad.rc, 1);
+  EXPECT_TRUE(test::Contains(bad.err, d + "/unseen.ply"));
+  const test::ToolRun no_mesh = test::run_unislam("--log-level quiet dataset unseen --data " + path("data"));
+  EXPECT_EQ(no_mesh.rc, 1);
+  EXPECT_TRUE(test::Contains(no_mesh.err, "mesh.ply"));
 }
 
 // Progress bars on a terminal only: through `script` (a pseudo-terminal) the bars of depth-l1
