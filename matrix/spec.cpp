@@ -188,7 +188,7 @@ MatrixEvaluation evaluation(const YAML::Node& n, const std::string& key) {
   const std::string at = key + "." + kind;
   std::vector<std::string> allowed;
   if (e.kind == eval::MetricKind::kMesh) allowed = {"protocol"};
-  if (e.kind == eval::MetricKind::kDepthL1) allowed = {"protocol", "views"};
+  if (e.kind == eval::MetricKind::kDepthL1) allowed = {"protocol", "views", "unseen"};
   if (e.kind == eval::MetricKind::kRender) allowed = {"every"};
   // mesh: the default of `unislam eval mesh`; depth-l1: that of the mesh evaluation it reads.
   if (e.kind == eval::MetricKind::kMesh) e.protocol = "nice-slam";
@@ -202,6 +202,7 @@ MatrixEvaluation evaluation(const YAML::Node& n, const std::string& key) {
         fail(params["protocol"], at + ".protocol", "expected one of " + join(names, ", ") + ", got '" + e.protocol + "'");
     }
     if (params["views"]) e.views = static_cast<int>(integer(params["views"], at + ".views", 1, 100000));
+    if (params["unseen"]) e.unseen = boolean(params["unseen"], at + ".unseen");
     if (params["every"]) e.every = static_cast<int>(integer(params["every"], at + ".every", 1, 100000));
   }
   return e;
@@ -497,6 +498,8 @@ std::string resolved_spec_yaml(const MatrixSpec& s) {
     e << YAML::Flow << YAML::BeginMap << YAML::Key << eval::metric_eval_name(ev.kind) << YAML::Value << YAML::BeginMap;
     if (!ev.protocol.empty()) e << YAML::Key << "protocol" << YAML::Value << ev.protocol;
     if (ev.kind == eval::MetricKind::kDepthL1 && ev.views > 0) e << YAML::Key << "views" << YAML::Value << ev.views;
+    // Only when off: the resolved form of specs written before the key stays the same.
+    if (ev.kind == eval::MetricKind::kDepthL1 && !ev.unseen) e << YAML::Key << "unseen" << YAML::Value << false;
     if (ev.kind == eval::MetricKind::kRender) e << YAML::Key << "every" << YAML::Value << ev.every;
     e << YAML::EndMap << YAML::EndMap;
   }

@@ -51,6 +51,7 @@ struct MatrixEvaluation {
   std::string protocol;  // mesh and depth-l1: a named protocol of docs/evaluation.md
   int every = 1;         // render: frames whose number is a multiple of it
   int views = -1;        // depth-l1: virtual views (negative: the protocol's count)
+  bool unseen = true;    // depth-l1: views avoid the dataset's unseen.ply when present
 };
 
 // `report.ablations`: a table per group and scene, the group's variants as rows, the paper's

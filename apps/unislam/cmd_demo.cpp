@@ -60,6 +60,7 @@ struct DemoArgs {
   uint64_t seed = 0;
   int render_every = 10;
   int depth_views = 200;
+  bool no_unseen = false;  // Depth L1 views without the sequences' unseen points
   std::vector<std::string> sets;
 };
 
@@ -197,7 +198,7 @@ int demo_command(const DemoArgs& a) {
       bar.finish();
     }
     // Its unseen points, as `unislam synth` writes them (also for a cache made before them).
-    if (!fs::exists(data + "/unseen.ply")) value_or_throw(write_dataset_unseen(data, "auto", eval::UnseenOptions{}));
+    if (!a.no_unseen && !fs::exists(data + "/unseen.ply")) value_or_throw(write_dataset_unseen(data, "auto", eval::UnseenOptions{}));
     // 2. Run the SLAM.
     log_info("demo: running Uni-SLAM (" + a.preset + ") on " + v.name);
     auto src = value_or_throw(open_dataset(data, "auto"));
@@ -263,6 +264,7 @@ int demo_command(const DemoArgs& a) {
         // As `eval depth-l1 --views N` treats N (negative: the protocol's count; 0 was refused
         // before any work).
         if (a.depth_views > 0) p->depth_l1.views = a.depth_views;
+        if (a.no_unseen) p->depth_l1.use_unseen = false;
         // The views avoid the points no frame saw (data/unseen.ply, written with the sequence).
         eval::DepthEvalInputs in{culled + "/gt_culled.ply", culled + "/rec_culled.ply"};
         in.dataset_dir = data;
@@ -451,6 +453,9 @@ CommandRegistrar reg({"demo",
                         sub->add_option("--render-every", a->render_every, "render every k-th frame for PSNR/SSIM (>= 1)")
                             ->capture_default_str();
                         sub->add_option("--depth-views", a->depth_views, "virtual views for Depth L1 (negative: the protocol's count)")->capture_default_str();
+                        sub->add_flag("--no-unseen", a->no_unseen,
+                                      "Depth L1 views may see what no frame saw (as eval depth-l1 --no-unseen); "
+                                      "needed for very short sequences, where no view avoids the unseen points");
                         sub->add_option("--set", a->sets, "override a SLAM config key (key=value)")->take_all();
                         return [a]() { return demo_command(*a); };
                       },

@@ -104,10 +104,11 @@ void evaluate(const MatrixPlan& plan, const MatrixCell& cell) {
       case eval::MetricKind::kDepthL1: {
         eval::EvalProtocol p = value_or_fail(eval::protocol_with_overrides(e.protocol, {}), "eval depth-l1");
         if (e.views > 0) p.depth_l1.views = e.views;
+        if (!e.unseen) p.depth_l1.use_unseen = false;
         // The views avoid the dataset's unseen points (DATA/unseen.ply) when it has them. A
         // synth: recipe's folder is the matrix's own: its unseen points are made once, as
         // `unislam synth` makes them (the same bytes whichever cell writes them, atomically).
-        if (plan.spec.datasets[cell.dataset].synth && !fs::exists(data + "/unseen.ply"))
+        if (e.unseen && plan.spec.datasets[cell.dataset].synth && !fs::exists(data + "/unseen.ply"))
           value_or_fail(write_dataset_unseen(data, "auto", eval::UnseenOptions{}), "eval depth-l1");
         eval::DepthEvalInputs in{culled + "/gt_culled.ply", culled + "/rec_culled.ply"};
         in.dataset_dir = data;

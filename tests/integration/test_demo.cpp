@@ -52,6 +52,12 @@ TEST(Demo, DataIsKeyedByItsOptionsAndAFailedStepExitsOne) {
             "sensor");
   EXPECT_EQ(read_text_file(out + "/eval.log"), "");
   EXPECT_TRUE(fs::exists(out + "/runs/room-clean/metrics/mesh.json"));
+  // Depth L1's views avoided the points no frame saw (the sequence's unseen.ply), and say so.
+  EXPECT_TRUE(fs::exists(clean8 + "/unseen.ply"));
+  const auto depth = nlohmann::json::parse(read_text_file(out + "/runs/room-clean/metrics/depth_l1.json"));
+  EXPECT_TRUE(depth.at("unseen_points").at("used").get<bool>());
+  EXPECT_EQ(depth.at("unseen_points").at("path"), clean8 + "/unseen.ply");
+  EXPECT_TRUE(Contains(read_text_file(out + "/report.md"), "views redrawn while they see an unseen point"));
 
   // Another frame count: another dataset beside the first, and runs over its 9 frames.
   const ToolRun second = run_unislam("demo --out " + out + " --frames 9" + kDemo + "--set mesh.write=false");

@@ -55,6 +55,23 @@ TEST(MatrixSpec, IssueExamplePlansEightCellsSeedsOutermost) {
   EXPECT_EQ(override_text(s->variants[1].sets[0]), "tracking.reweight.rgb=false");
 }
 
+// depth-l1 uses the dataset's unseen points unless `unseen: false`; the resolved form names the
+// key only when it is off, so specs written before it resolve as they did.
+TEST(MatrixSpec, DepthL1UnseenKey) {
+  const std::string head = "datasets: [d/x]\npresets: [fast]\nseeds: [0]\nevaluations: [{mesh: {protocol: co-slam}}, ";
+  auto on = parse_spec(head + "depth-l1]\n", "f", "/");
+  auto off = parse_spec(head + "{depth-l1: {unseen: false}}]\n", "f", "/");
+  ASSERT_TRUE(on.ok() && off.ok()) << on.status().message() << off.status().message();
+  EXPECT_TRUE(on->evaluations[1].unseen);
+  EXPECT_FALSE(off->evaluations[1].unseen);
+  EXPECT_EQ(resolved_spec_yaml(*on).find("unseen"), std::string::npos);
+  EXPECT_NE(resolved_spec_yaml(*off).find("unseen: false"), std::string::npos);
+  auto back = parse_spec(resolved_spec_yaml(*off), "f", "/");
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_FALSE(back->evaluations[1].unseen);
+  EXPECT_FALSE(parse_spec(head + "{depth-l1: {unseen: maybe}}]\n", "f", "/").ok());
+}
+
 TEST(MatrixSpec, SeveralPresetsNameThePresetInLabels) {
   auto s = parse_spec("datasets: [d/x]\npresets: [fast, paper]\nseeds: [3]\nevaluations: [traj]\n", "f", "/");
   ASSERT_TRUE(s.ok()) << s.status().message();
