@@ -41,6 +41,11 @@ const PausePoint& configured_point() {
 
 bool test_pause_points_enabled() { return configured_point().enabled; }
 
+bool test_pause_point_starts_with(const std::string& prefix) {
+  const PausePoint& p = configured_point();
+  return p.enabled && p.name.rfind(prefix, 0) == 0;
+}
+
 void test_pause_point(const std::string& name) {
   const PausePoint& p = configured_point();
   if (!p.enabled || name != p.name) return;

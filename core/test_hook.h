@@ -14,6 +14,8 @@ namespace unislam {
 
 // Whether UNISLAM_TEST_PAUSE_AT is set (read once); lets callers skip building a point's name.
 bool test_pause_points_enabled();
+// Whether the configured point's name starts with `prefix` (false without the variable).
+bool test_pause_point_starts_with(const std::string& prefix);
 // Pauses forever when `name` is the configured point and this is its K-th call.
 void test_pause_point(const std::string& name);
 

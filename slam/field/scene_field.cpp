@@ -290,24 +290,33 @@ Result<SceneField<T>> SceneField<T>::read(std::istream& is, const std::string& n
 }
 
 template <class T>
-Status save_field_state(const std::string& path, const SceneField<T>& field,
-                        const FieldOptimizer<T>* optimizer) {
+std::string field_state_payload(const SceneField<T>& field, const FieldOptimizer<T>* optimizer) {
   std::ostringstream payload(std::ios::binary);
   field.write(payload);
   const uint32_t has_opt = optimizer ? 1 : 0;
   put(payload, has_opt);
   if (optimizer) optimizer->write(payload);
-  const std::string body = payload.str();
-  std::ostringstream file(std::ios::binary);
-  file.write(kMagic, sizeof(kMagic));
-  put(file, kVersion);
-  const uint32_t scalar = sizeof(T);
-  put(file, scalar);
-  const uint64_t size = body.size();
-  put(file, size);
-  put(file, fnv1a(body));
-  file << body;
-  return write_file_atomic(path, file.str());
+  return std::move(payload).str();
+}
+
+Status write_field_state_payload(const std::string& path, const std::string& payload, uint32_t scalar_bytes) {
+  std::ostringstream header(std::ios::binary);
+  header.write(kMagic, sizeof(kMagic));
+  put(header, kVersion);
+  put(header, scalar_bytes);
+  const uint64_t size = payload.size();
+  put(header, size);
+  put(header, fnv1a(payload));
+  std::string file = std::move(header).str();
+  file.reserve(file.size() + payload.size());
+  file += payload;
+  return write_file_atomic(path, file);
+}
+
+template <class T>
+Status save_field_state(const std::string& path, const SceneField<T>& field,
+                        const FieldOptimizer<T>* optimizer) {
+  return write_field_state_payload(path, field_state_payload(field, optimizer), sizeof(T));
 }
 
 template <class T>
@@ -543,6 +552,8 @@ template class SceneField<float>;
 template class SceneField<double>;
 template class FieldOptimizer<float>;
 template class FieldOptimizer<double>;
+template std::string field_state_payload<float>(const SceneField<float>&, const FieldOptimizer<float>*);
+template std::string field_state_payload<double>(const SceneField<double>&, const FieldOptimizer<double>*);
 template Status save_field_state<float>(const std::string&, const SceneField<float>&,
                                         const FieldOptimizer<float>*);
 template Status save_field_state<double>(const std::string&, const SceneField<double>&,

@@ -144,6 +144,13 @@ class FieldOptimizer {
 template <class T>
 Status save_field_state(const std::string& path, const SceneField<T>& field,
                         const FieldOptimizer<T>* optimizer);
+// The same in two steps, for a write on another thread: the payload is an in-memory copy of the
+// field and optimiser state (the part that must be taken while nothing changes them), and
+// write_field_state_payload adds the header and checksum and writes the file atomically;
+// save_field_state(p, f, o) is write_field_state_payload(p, field_state_payload(f, o), sizeof(T)).
+template <class T>
+std::string field_state_payload(const SceneField<T>& field, const FieldOptimizer<T>* optimizer);
+Status write_field_state_payload(const std::string& path, const std::string& payload, uint32_t scalar_bytes);
 template <class T>
 Status load_field_state(const std::string& path, SceneField<T>* field,
                         FieldOptimizer<T>* optimizer);

@@ -65,17 +65,16 @@ Rng::State read_rng(const json& j, const std::string& path) {
 
 bool has_checkpoint(const std::string& dir) { return fs::exists(dir + "/state.json"); }
 
-Status write_checkpoint(const std::string& dir, const Checkpoint& c, const field::SceneField<float>& field,
-                        const field::FieldOptimizer<float>* optimizer, const KeyframeDatabase& kfs) {
-  Status st = ensure_dir(dir);
-  if (!st) return st;
+CheckpointSnapshot snapshot_checkpoint(const Checkpoint& c, const field::SceneField<float>& field,
+                                       const field::FieldOptimizer<float>* optimizer, const KeyframeDatabase& kfs) {
+  CheckpointSnapshot snap;
+  snap.next_frame = c.next_frame;
   char tag[32];
   std::snprintf(tag, sizeof(tag), "%06zu", c.next_frame);
-  const std::string field_file = std::string("field_") + tag + ".bin";
-  const std::string kf_file = std::string("keyframes_") + tag + ".bin";
-  // Each data file is written atomically and durably (write_file_atomic), before the manifest.
-  if (!(st = field::save_field_state(dir + "/" + field_file, field, optimizer))) return st;
-  if (!(st = write_file_atomic(dir + "/" + kf_file, kfs.serialize()))) return st;
+  snap.field_file = std::string("field_") + tag + ".bin";
+  snap.keyframes_file = std::string("keyframes_") + tag + ".bin";
+  snap.field_payload = field::field_state_payload(field, optimizer);
+  snap.keyframes = kfs.serialize();
   json j;
   j["version"] = kCheckpointVersion;
   j["next_frame"] = c.next_frame;
@@ -89,17 +88,34 @@ Status write_checkpoint(const std::string& dir, const Checkpoint& c, const field
   for (const SE3d& p : c.poses) j["poses"].push_back(pose_json(p));
   j["frames"] = to_json(c.frames);
   j["totals"] = to_json(c.totals);
-  j["field_file"] = field_file;
-  j["keyframes_file"] = kf_file;
+  j["field_file"] = snap.field_file;
+  j["keyframes_file"] = snap.keyframes_file;
   j["fingerprint"] = c.fingerprint;
+  snap.state_json = j.dump(1) + "\n";
+  return snap;
+}
+
+Status write_checkpoint_snapshot(const std::string& dir, const CheckpointSnapshot& snap) {
+  Status st = ensure_dir(dir);
+  if (!st) return st;
+  // Each data file is written atomically and durably (write_file_atomic), before the manifest.
+  if (!(st = field::write_field_state_payload(dir + "/" + snap.field_file, snap.field_payload, sizeof(float))))
+    return st;
+  if (!(st = write_file_atomic(dir + "/" + snap.keyframes_file, snap.keyframes))) return st;
   // The manifest is the commit point: written last, atomically; older files removed after.
-  if (!(st = write_file_atomic(dir + "/state.json", j.dump(1) + "\n"))) return st;
+  if (!(st = write_file_atomic(dir + "/state.json", snap.state_json))) return st;
   for (const auto& e : fs::directory_iterator(dir)) {
     const std::string name = e.path().filename().string();
-    if ((name.rfind("field_", 0) == 0 || name.rfind("keyframes_", 0) == 0) && name != field_file && name != kf_file)
+    if ((name.rfind("field_", 0) == 0 || name.rfind("keyframes_", 0) == 0) && name != snap.field_file &&
+        name != snap.keyframes_file)
       fs::remove(e.path());
   }
   return Status::Ok();
+}
+
+Status write_checkpoint(const std::string& dir, const Checkpoint& c, const field::SceneField<float>& field,
+                        const field::FieldOptimizer<float>* optimizer, const KeyframeDatabase& kfs) {
+  return write_checkpoint_snapshot(dir, snapshot_checkpoint(c, field, optimizer, kfs));
 }
 
 Result<Checkpoint> read_checkpoint(const std::string& dir, bool strategy_has_global_ba) {

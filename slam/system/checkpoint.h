@@ -53,8 +53,23 @@ struct Checkpoint {
 // Whether `dir` holds a committed checkpoint (its state.json).
 bool has_checkpoint(const std::string& dir);
 
-// Writes the three files of `c` into `dir` (created), state.json last, then removes older data
-// files. The data file names follow from c.next_frame.
+// A checkpoint copied into memory: what write_checkpoint_snapshot puts on disk, taken at one point
+// of the frame loop so that the loop can go on changing the field while it is written.
+struct CheckpointSnapshot {
+  size_t next_frame = 0;
+  std::string field_payload;  // field::field_state_payload
+  std::string keyframes;      // KeyframeDatabase::serialize
+  std::string state_json;     // state.json's text
+  std::string field_file, keyframes_file;
+};
+
+// The snapshot of `c` with the field, optimiser and keyframes as they are now.
+CheckpointSnapshot snapshot_checkpoint(const Checkpoint& c, const field::SceneField<float>& field,
+                                       const field::FieldOptimizer<float>* optimizer, const KeyframeDatabase& kfs);
+// Writes a snapshot's three files into `dir` (created), state.json last, then removes older data
+// files. Safe on another thread: it touches only the snapshot and `dir`.
+Status write_checkpoint_snapshot(const std::string& dir, const CheckpointSnapshot& snap);
+// Both at once. The data file names follow from c.next_frame.
 Status write_checkpoint(const std::string& dir, const Checkpoint& c, const field::SceneField<float>& field,
                         const field::FieldOptimizer<float>* optimizer, const KeyframeDatabase& kfs);
 

@@ -521,6 +521,9 @@ void RunState::maybe_render(size_t i, const RgbdFrame& frame) {
 }
 
 Status RunState::checkpoint(size_t next_frame) {
+  const double t0 = now_s();
+  // The previous write first (at most one in flight): its failure stops the run here.
+  if (Status s = wait_for_checkpoint_write(); !s) return s;
   Checkpoint c;
   c.next_frame = next_frame;
   c.bounds = opt_.system.bounds;
@@ -533,15 +536,24 @@ Status RunState::checkpoint(size_t next_frame) {
   c.totals = totals_;
   c.totals.elapsed_s = elapsed_s();
   c.fingerprint = fingerprint_;
-  const double t0 = now_s();
-  Status s = write_checkpoint(ckpt_dir_, c, *field_, optimizer_.get(), kfs_);
+  auto snap = std::make_shared<const CheckpointSnapshot>(snapshot_checkpoint(c, *field_, optimizer_.get(), kfs_));
+  Status s = checkpoint_writer_.submit([dir = ckpt_dir_, snap] { return write_checkpoint_snapshot(dir, *snap); });
   totals_.checkpoint_s += now_s() - t0;  // part of the frame loop's time, of no frame's
   return s;
+}
+
+Status RunState::wait_for_checkpoint_write() {
+  if (!checkpoint_error_) return checkpoint_error_;
+  const double busy = checkpoint_writer_.busy_s();
+  checkpoint_error_ = checkpoint_writer_.wait();
+  totals_.checkpoint_write_s += checkpoint_writer_.busy_s() - busy;  // off the loop's time
+  return checkpoint_error_;
 }
 
 Status RunState::finish() {
   Status s;
   const double loop_elapsed = elapsed_s();  // tracking and mapping of every frame (the paper's FPS)
+  if (!(s = wait_for_checkpoint_write())) return s;  // before the final checkpoint replaces it
   if (!(s = write_trajectories(out_dir_, source_, poses_before(n_frames_)))) return s;
   double mesh_s = 0;
   if (opt_.mesh.write) {
@@ -572,8 +584,10 @@ Status RunState::finish() {
   stats.summary.peak_memory_bytes = peak_rss_bytes();
   stats.summary.mesh_s = mesh_s;
   if (!(s = write_run_stats(out_dir_ + "/stats.json", stats))) return s;
-  // Final checkpoint so that a finished run can be extended or inspected.
-  return checkpoint(n_frames_);
+  // Final checkpoint so that a finished run can be extended or inspected; written here, as the
+  // run's last step.
+  if (!(s = checkpoint(n_frames_))) return s;
+  return wait_for_checkpoint_write();
 }
 
 }  // namespace unislam::detail

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "core/background_writer.h"
 #include "core/camera.h"
 #include "core/rng.h"
 #include "core/se3.h"
@@ -84,8 +85,13 @@ class RunState {
   // renders/ every k frames (warnings only).
   void maybe_render(size_t i, const RgbdFrame& frame);
 
-  // The checkpoint after frames [0, next_frame).
+  // The checkpoint after frames [0, next_frame): copied into memory here, written on a second
+  // thread while the loop goes on (at most one write in flight; core/background_writer.h).
+  // Returns the previous write's error, if it failed.
   Status checkpoint(size_t next_frame);
+  // Waits for the checkpoint write in flight; its error, if it failed (then kept: every later
+  // call and checkpoint() return it again).
+  Status wait_for_checkpoint_write();
   // Trajectories, mesh, stats.json and the final checkpoint.
   Status finish();
 
@@ -134,6 +140,9 @@ class RunState {
   MappingScheduleHistory schedule_history_;
   double segment_start_ = 0;
   double last_uncertainty_ = 0;  // the tracking stage's, for frames it cannot track
+  // Writes the intermediate checkpoints; last, so that it is destroyed (joined) first.
+  BackgroundWriter checkpoint_writer_;
+  Status checkpoint_error_ = Status::Ok();  // a failed background write's
   // The tracking stage's ICP reference for tracking.init = icp: frame prev_pyramid_index_'s
   // depth pyramid.
   DepthPyramid prev_pyramid_;

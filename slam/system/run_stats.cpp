@@ -180,6 +180,7 @@ void put_totals(const RunTotals& t, json* j) {
   o["tracking_iterations"] = t.tracking_iters;
   o["retracking_s"] = t.retracking_s;
   o["checkpoint_s"] = t.checkpoint_s;
+  o["checkpoint_write_s"] = t.checkpoint_write_s;
   o["retracking_iterations"] = t.retracking_iters;
   o["tracking_extra_iterations"] = t.tracking_extra_iters;
   o["skipped_nonfinite_tracking_steps"] = t.skipped_nonfinite_tracking_steps;
@@ -222,6 +223,7 @@ RunTotals read_totals(ObjectReader& r) {
   t.retracking_iters = r.int64_or("retracking_iterations", 0);
   // Written since the checkpoints' time is counted; 0 before.
   t.checkpoint_s = r.num_or("checkpoint_s", 0.0);
+  t.checkpoint_write_s = r.num_or("checkpoint_write_s", 0.0);
   // Written since the mapping schedule has bounds (cooldowns, replacement); 0 before.
   t.local_ba_triggers = r.int32_or("local_ba_triggers", 0);
   t.llco_triggers = r.int32_or("llco_triggers", 0);

@@ -122,10 +122,14 @@ struct RunTotals {
   int64_t max_mapping_iters_frame = 0;  // the most mapping iterations one frame took (not frame 0)
   double elapsed_s = 0;  // accumulated over resumed segments
   double retracking_s = 0;  // threaded loop: frames tracked again against the live map
-  // Writing the intermediate checkpoints (system.checkpoint_every): part of the frame loop's time
-  // (loop_s) but of no frame's. A resumed run's count lacks the write of the checkpoint it resumed
-  // from, which that checkpoint's totals could not hold.
+  // The intermediate checkpoints (system.checkpoint_every) in the frame loop: copying the state
+  // into memory (and waiting for the previous write, when it is still running); part of the
+  // frame loop's time (loop_s) but of no frame's. A resumed run's count lacks the checkpoint it
+  // resumed from, which that checkpoint's totals could not hold.
   double checkpoint_s = 0;
+  // Writing them to disk, on a second thread while the loop goes on (not part of loop_s); counted
+  // when the loop next waits for the write, so a checkpoint's totals lack its own write.
+  double checkpoint_write_s = 0;
   int64_t retracking_iters = 0;
   // Tracking iterations that uncertain frames added (part of tracking_iters).
   int64_t tracking_extra_iters = 0;

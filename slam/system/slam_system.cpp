@@ -52,8 +52,14 @@ bool checkpoint_due(const RunState& st, size_t i) {
 }
 
 // Test-only pause point (core/test_hook.h): frame i is done, its checkpoint (when due) committed.
-void frame_done_point(size_t i) {
-  if (test_pause_points_enabled()) test_pause_point("frame-done:" + std::to_string(i));
+// Checkpoints are written in the background, so when a test pauses at a frame-done point the
+// loop waits here for the write in flight, which makes "committed" hold at each of them; other
+// pause points (those inside a background write) leave the loop running on, as without tests.
+void frame_done_point(RunState& st, size_t i) {
+  if (!test_pause_points_enabled()) return;
+  if (test_pause_point_starts_with("frame-done:"))
+    (void)st.wait_for_checkpoint_write();  // a failure stays with st, returned again later
+  test_pause_point("frame-done:" + std::to_string(i));
 }
 
 Status stop_requested(const RunControl& control, size_t i) {
@@ -93,7 +99,7 @@ Status sync_frame(RunState& st, const FrameSource& source, size_t i, const RunCo
     if (!s) return s;
   }
   report_progress(control, st, i, uncertainty, events);
-  frame_done_point(i);
+  frame_done_point(st, i);
   return stop_requested(control, i);
 }
 
@@ -266,7 +272,7 @@ Status threaded_loop(RunState& st, const FrameSource& source, size_t first, cons
       if ((ckpt || !stop) && !wait_until_mapped(i + 1)) break;
       if (ckpt && !(result = st.checkpoint(i + 1))) break;
       report_progress(control, st, i, uncertainty, events);
-      frame_done_point(i);
+      frame_done_point(st, i);
       if (!stop) {
         result = stop;
         break;
@@ -300,12 +306,16 @@ Status run_in_dir(const SlamOptions& opt_in, const FrameSource& source, const st
   size_t i = st.start();
   if (st.options().system.mode == RunMode::kThreaded) {
     // Up to and including the first readable frame (which creates the field), synchronously.
-    for (; i < st.n_frames() && !st.has_field(); ++i)
-      if (!(s = sync_frame(st, source, i, control))) return s;
-    if (i < st.n_frames() && !(s = threaded_loop(st, source, i, control))) return s;
+    for (; i < st.n_frames() && !st.has_field() && s; ++i) s = sync_frame(st, source, i, control);
+    if (s && i < st.n_frames()) s = threaded_loop(st, source, i, control);
   } else {
-    for (; i < st.n_frames(); ++i)
-      if (!(s = sync_frame(st, source, i, control))) return s;
+    for (; i < st.n_frames() && s; ++i) s = sync_frame(st, source, i, control);
+  }
+  if (!s) {
+    // A stopped run's last checkpoint is still being written: finish it, so that --resume has it.
+    if (Status w = st.wait_for_checkpoint_write(); !w && w.message() != s.message())
+      log_warning("the last checkpoint could not be written: " + w.message());
+    return s;
   }
   if (!st.has_field()) return Status::Error(source.summary().root + ": no frame of the dataset could be read");
   return st.finish();

@@ -36,3 +36,7 @@ add_dependencies(test_integration_matrix unislam)
 # cannot start. ci/install-deps.sh --slurm installs the packages.
 add_test(NAME test_integration_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_matrix.sh $<TARGET_FILE:unislam>)
 set_tests_properties(test_integration_slurm PROPERTIES LABELS slurm TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL ON)
+# A 10-frame fast run at 1 and at 2 threads: byte-identical traj.txt and mesh.ply.
+unislam_add_test(test_integration_threads SOURCES test_threads.cpp LABELS integration TIMEOUT 600)
+target_compile_definitions(test_integration_threads PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
+add_dependencies(test_integration_threads unislam)

@@ -1,5 +1,6 @@
 // Crash safety of a run directory: `unislam run` is killed with SIGKILL at named moments (before
-// its first checkpoint, between checkpoints, with a checkpoint's file written but not yet renamed,
+// its first checkpoint, between checkpoints, with a checkpoint's file written but not yet renamed
+// (on the background writer's thread, once while the frame loop goes on),
 // after the last checkpoint's commit, while the final outputs are written, and a resumed run killed
 // again), then resumed with --resume; the final traj.txt, traj_tum.txt and mesh.ply are
 // byte-identical to an uninterrupted run's, and no temporary file or stale checkpoint file is
@@ -11,6 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -47,6 +49,14 @@ std::vector<std::string> temp_files(const std::string& dir) {
   return out;
 }
 
+// Whether a temporary file of `name` (an atomic writer's, not yet renamed) is under `dir`.
+bool has_temp_of(const std::string& dir, const std::string& name) {
+  const std::vector<std::string> temps = temp_files(dir);
+  return std::any_of(temps.begin(), temps.end(), [&](const std::string& t) {
+    return fs::path(t).filename().string().rfind(name + ".tmp.", 0) == 0;
+  });
+}
+
 std::vector<std::string> names_in(const std::string& dir) {
   std::vector<std::string> out;
   for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
@@ -74,8 +84,10 @@ class KillResume : public ::testing::Test {
   // Starts `unislam run` into `out` with UNISLAM_TEST_PAUSE_AT=point, waits until it says it
   // paused there, and kills it with SIGKILL. Fails when it ends before reaching the point.
   // `err_text`, when given, receives what the killed run printed to stderr.
+  // `then_wait_for`, when given, is a file the run must write after pausing (on another thread)
+  // before it is killed.
   static void run_until_killed(const std::string& out, const std::string& point, const std::string& extra = "",
-                               std::string* err_text = nullptr) {
+                               std::string* err_text = nullptr, const std::string& then_wait_for = "") {
     const std::string err = out + ".stderr";
     const std::string cmd = "exec '" + std::string(UNISLAM_BIN) + "' " + run_args(out, extra) + " > /dev/null 2> '" +
                             err + "'";
@@ -96,12 +108,19 @@ class KillResume : public ::testing::Test {
       ended = !paused && waitpid(pid, &status, WNOHANG) == pid;
       if (!paused && !ended) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
+    bool written = then_wait_for.empty();
+    while (paused && !written && !ended && std::chrono::steady_clock::now() < give_up) {
+      written = fs::exists(then_wait_for);
+      ended = !written && waitpid(pid, &status, WNOHANG) == pid;
+      if (!written && !ended) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     if (!ended) {
       kill(pid, SIGKILL);
       ASSERT_EQ(waitpid(pid, &status, 0), pid);
       EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
     }
     ASSERT_TRUE(paused) << "the run never paused at " << point << "; its stderr:\n" << read_text_file(err);
+    ASSERT_TRUE(written) << "paused at " << point << ", the run never wrote " << then_wait_for;
     if (err_text) *err_text = read_text_file(err);
     fs::remove(err);
   }
@@ -165,7 +184,8 @@ TEST_F(KillResume, WhileTheCommitPointIsWritten) {
   TempDir dir;
   const std::string out = dir.file("run");
   run_until_killed(out, "before-rename:state.json@2");
-  ASSERT_EQ(temp_files(out).size(), 1u);
+  // Its temporary file, and any the frame loop (which goes on meanwhile) was writing when killed.
+  EXPECT_TRUE(has_temp_of(out, "state.json"));
   EXPECT_TRUE(Contains(read_text_file(out + "/checkpoint/state.json"), "\"next_frame\": 4"));
   const ToolRun r = resume(out);
   ASSERT_EQ(r.rc, 0) << r.err;
@@ -181,7 +201,25 @@ TEST_F(KillResume, WhileACheckpointsDataFilesAreWritten) {
   const std::string out = dir.file("run");
   run_until_killed(out, "before-rename:keyframes_000008.bin");
   EXPECT_TRUE(fs::exists(out + "/checkpoint/field_000008.bin"));
-  ASSERT_EQ(temp_files(out).size(), 1u);
+  // Its temporary file, and any the frame loop (which goes on meanwhile) was writing when killed.
+  EXPECT_TRUE(has_temp_of(out, "keyframes_000008.bin"));
+  const ToolRun r = resume(out);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, "resuming " + out + " at frame 4"));
+  expect_complete_like_reference(out);
+}
+
+// Checkpoints are written on a second thread: with the second checkpoint's field file written but
+// not renamed there, the frame loop goes on (it renders frame 10, past that checkpoint's frame 8)
+// until it is killed; the first checkpoint is still the committed one.
+TEST_F(KillResume, WhileABackgroundWriteIsInFlightAndTheLoopGoesOn) {
+  TempDir dir;
+  const std::string out = dir.file("run");
+  run_until_killed(out, "before-rename:field_000008.bin", "", nullptr, out + "/renders/color/frame000010.png");
+  EXPECT_TRUE(Contains(read_text_file(out + "/checkpoint/state.json"), "\"next_frame\": 4"));
+  EXPECT_FALSE(fs::exists(out + "/checkpoint/field_000008.bin"));
+  // The field file's temporary, and any the loop was writing when it was killed.
+  EXPECT_TRUE(has_temp_of(out, "field_000008.bin"));
   const ToolRun r = resume(out);
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_TRUE(Contains(r.err, "resuming " + out + " at frame 4"));

@@ -192,9 +192,10 @@ TEST_F(SlamRun, GlobalBaCountsOnlyThePeriodicMappingsThatWereGlobalBa) {
   }
 }
 
-// totals.checkpoint_s is the time of the intermediate checkpoints: part of the frame loop and of
-// no frame, so at most the loop's time outside the frames' own times; 0 when none is written
-// (checkpoint_every 0: only the final one, after the loop).
+// totals.checkpoint_s is the time of the intermediate checkpoints in the loop (the copy into
+// memory): part of the frame loop and of no frame, so at most the loop's time outside the frames'
+// own times; 0 when none is written (checkpoint_every 0: only the final one, after the loop).
+// totals.checkpoint_write_s is their writing on the second thread: positive when there were any.
 TEST_F(SlamRun, CheckpointTimeIsTheLoopsTimeOutsideTheFrames) {
   auto src = open_dataset(root_ + "/data", "auto");
   ASSERT_TRUE(src.ok()) << src.status().message();
@@ -210,11 +211,14 @@ TEST_F(SlamRun, CheckpointTimeIsTheLoopsTimeOutsideTheFrames) {
     const auto& t = st.at("totals");
     const double checkpoint_s = t.at("checkpoint_s").get<double>();
     const double outside_frames_s = t.at("loop_s").get<double>() - frames_s;
+    const double write_s = t.at("checkpoint_write_s").get<double>();
     if (every == 0) {
       EXPECT_EQ(checkpoint_s, 0.0);
+      EXPECT_EQ(write_s, 0.0);
     } else {  // checkpoints after frames 4 and 9, each writing a field of 2^14-row tables
       EXPECT_GT(checkpoint_s, 0.0);
       EXPECT_LE(checkpoint_s, outside_frames_s + 1e-6);
+      EXPECT_GT(write_s, 0.0);
     }
   }
 }

@@ -164,7 +164,8 @@ TEST_F(RunDir, AnUnchangedResumeIsAcceptedAndRewritesTheSameOutputs) {
   const std::string traj = read_text_file(out + "/traj.txt");
   // A stale mesh.ply (this run writes none) must not survive the resumed run.
   std::ofstream(out + "/mesh.ply") << "stale";
-  // The thread count and the checkpoint interval cannot change a result: not in the fingerprint.
+  // The thread count and the checkpoint interval are not in the fingerprint (that threads cannot
+  // change a result is tests/integration/test_threads.cpp's; this run resumes a finished one).
   const ToolRun r = run(out, "--set mesh.write=false --resume --threads 1 --set system.checkpoint_every=3");
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_TRUE(Contains(r.err, "resuming " + out + " at frame 4"));

@@ -137,6 +137,7 @@ RunStats full_stats() {
   t.elapsed_s = 9.5;
   t.retracking_s = 0.75;
   t.checkpoint_s = 1.25;
+  t.checkpoint_write_s = 2.5;
   t.retracking_iters = 4;
   t.tracking_extra_iters = 3;
   t.icp_starts = 8;
@@ -235,7 +236,7 @@ TEST(RunStatsCodec, KeysAreTheDocumentedOnes) {
       "totals.icp_starts", "totals.escalated_frames", "totals.recovered_frames", "totals.unrecovered_frames",
       "totals.unmapped_mappings",
       "frames[].uncertainty", "frames[].uncertainty_at_tracking", "frames[].valid_depth_fraction", "label", "mode",
-      "preset", "seed", "threads", "totals", "totals.checkpoint_s", "totals.cooled_down", "totals.elapsed_s",
+      "preset", "seed", "threads", "totals", "totals.checkpoint_s", "totals.checkpoint_write_s", "totals.cooled_down", "totals.elapsed_s",
       "totals.failed_frames",
       "totals.fps", "totals.fps_with_outputs", "totals.frames", "totals.global_ba", "totals.keyframe_bytes",
       "totals.keyframes", "totals.llco", "totals.llco_triggers", "totals.local_ba", "totals.local_ba_triggers",
@@ -291,7 +292,7 @@ TEST(RunStatsCodec, OnlyTheKeysOlderFilesLackMayBeAbsent) {
   const RunStats full = full_stats();
   const json j = to_json(full);
   const std::set<std::string> optional_in_totals = {
-      "retracking_s", "retracking_iterations", "checkpoint_s", "local_ba_triggers", "llco_triggers",
+      "retracking_s", "retracking_iterations", "checkpoint_s", "checkpoint_write_s", "local_ba_triggers", "llco_triggers",
       "cooled_down", "periodic_replaced", "max_mapping_iterations_per_frame", "periodic_mappings",
       "tracking_extra_iterations",
       "skipped_nonfinite_tracking_steps", "skipped_nonfinite_mapping_steps", "skipped_nonfinite_retracking_steps",
