@@ -26,7 +26,7 @@ include(cmake/unislam.cmake)
 
 # Dependencies: Debian packages only (ci/install-deps.sh).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn)
 find_package(embree 3 REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(CGAL REQUIRED)

@@ -5,8 +5,9 @@
 # llvm-symbolizer) that only ci/fuzz.sh needs; the other jobs never install it. --browser adds
 # Debian's chromium and a font for the browser test of report.html
 # (tests/integration/test_browser.cpp); --slurm adds Slurm and munge for the one-node cluster of
-# the matrix's Slurm test (tests/integration/slurm_matrix.sh). ci/test.sh passes both, ci/demo.sh
-# neither.
+# the matrix's Slurm test (tests/integration/slurm_matrix.sh); --onnx adds Debian's python3-onnx
+# and numpy for the LPIPS test, which writes a tiny ONNX network (tests/eval/test_lpips.py).
+# ci/test.sh passes all three, ci/demo.sh none.
 set -euo pipefail
 
 packages=(
@@ -20,7 +21,9 @@ for arg in "$@"; do
     --fuzz) packages+=(clang-16 libclang-rt-16-dev libfuzzer-16-dev llvm-16) ;;
     --browser) packages+=(chromium fonts-dejavu-core) ;;
     --slurm) packages+=(slurm-wlm munge) ;;
-    *) echo "install-deps: unknown argument '$arg' (expected --fuzz, --browser, --slurm or nothing)" >&2; exit 1 ;;
+    --onnx) packages+=(python3-onnx python3-numpy) ;;
+    *) echo "install-deps: unknown argument '$arg' (expected --fuzz, --browser, --slurm, --onnx or nothing)" >&2
+       exit 1 ;;
   esac
 done
 

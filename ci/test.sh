@@ -2,10 +2,12 @@
 # The README's test command: installs dependencies, builds (tests and benchmarks, warnings as
 # errors) and runs the whole ctest suite: unit, integration and slurm (ctest runs every label).
 # Chromium (install-deps.sh --browser, for the browser test of report.html) and Slurm with munge
-# (--slurm, for the matrix's one-node cluster test) come in only here.
+# (--slurm, for the matrix's one-node cluster test) and python3-onnx (--onnx, for the LPIPS test)
+# come in only here. UNISLAM_CI=1: the LPIPS test fails, rather than skips, without python3-onnx.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-"$root/ci/install-deps.sh" --browser --slurm
+"$root/ci/install-deps.sh" --browser --slurm --onnx
+export UNISLAM_CI=1
 "$root/ci/check-doc-citations.sh" --self-test  # before the build: a bad citation fails fast
 "$root/ci/check-doc-citations.sh"
 export BUILD_DIR=${BUILD_DIR:-$root/build}

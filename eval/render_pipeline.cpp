@@ -10,6 +10,7 @@
 #include "core/frame.h"
 #include "core/image_io.h"
 #include "eval/image_metrics.h"
+#include "eval/lpips.h"
 #include "eval/result_json.h"
 #include "eval/text_table.h"
 
@@ -59,8 +60,9 @@ Result<std::map<long long, FrameFiles>> list_frames(const std::string& dir) {
 std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
 // One frame's scores; the inputs it read are appended to `inputs` in the order gt, est, gt_depth.
+// LPIPS when `lpips` is given.
 Result<RenderFrameScores> score_frame(long long frame, const FrameFiles& g, const std::string& est_color,
-                                      std::vector<InputFile>* inputs) {
+                                      LpipsModel* lpips, std::vector<InputFile>* inputs) {
   auto a8 = read_rgb8(g.color);
   if (!a8.ok()) return a8.status();
   auto b8 = read_rgb8(est_color);
@@ -83,6 +85,11 @@ Result<RenderFrameScores> score_frame(long long frame, const FrameFiles& g, cons
   if (!ss.ok()) return ss.status();
   s.ssim = *ss;
   if (auto ms = ms_ssim(a, b); ms.ok()) s.ms_ssim = *ms;
+  if (lpips) {
+    auto d = lpips->distance(a, b);
+    if (!d.ok()) return Status::Error("frame " + std::to_string(frame) + ": LPIPS: " + d.status().message());
+    s.lpips = *d;
+  }
   if (!g.depth.empty()) {
     auto d = read_u16(g.depth);
     if (!d.ok()) return d.status();
@@ -103,6 +110,17 @@ Result<RenderFrameScores> score_frame(long long frame, const FrameFiles& g, cons
 
 Result<RenderEvalResult> evaluate_renders(const RenderEvalInputs& in) {
   if (in.every < 1) return Status::Error("render evaluation: every must be >= 1, got " + std::to_string(in.every));
+  // The model first: a bad model file is reported before any image is read.
+  std::optional<LpipsModel> lpips;
+  InputFile lpips_file;
+  if (!in.lpips_model.empty()) {
+    auto m = LpipsModel::load(in.lpips_model);
+    if (!m.ok()) return m.status();
+    lpips.emplace(std::move(m).value());
+    auto f = describe_input("lpips_model", in.lpips_model);
+    if (!f.ok()) return f.status();
+    lpips_file = std::move(f).value();
+  }
   auto gt = list_frames(in.gt_dir);
   if (!gt.ok()) return gt.status();
   auto est = list_frames(in.est_dir);
@@ -115,7 +133,7 @@ Result<RenderEvalResult> evaluate_renders(const RenderEvalInputs& in) {
     if (frame % in.every != 0 || g.color.empty()) continue;
     auto it = est->find(frame);
     if (it == est->end() || it->second.color.empty()) continue;
-    auto s = score_frame(frame, g, it->second.color, &r.inputs);
+    auto s = score_frame(frame, g, it->second.color, lpips ? &*lpips : nullptr, &r.inputs);
     if (!s.ok()) return s.status();
     r.frames.push_back(*s);
   }
@@ -124,7 +142,7 @@ Result<RenderEvalResult> evaluate_renders(const RenderEvalInputs& in) {
                          ") has a colour image in both " + in.gt_dir + " (" + std::to_string(gt->size()) +
                          " frames) and " + in.est_dir + " (" + std::to_string(est->size()) + " frames)");
   // Sums in frame order, then one division: the means the command line has always printed.
-  double sp = 0, sv = 0, ss = 0, sm = 0;
+  double sp = 0, sv = 0, ss = 0, sm = 0, sl = 0;
   size_t nv = 0, nm = 0;
   for (const RenderFrameScores& f : r.frames) {
     sp += f.psnr_db;
@@ -137,6 +155,7 @@ Result<RenderEvalResult> evaluate_renders(const RenderEvalInputs& in) {
       sm += *f.ms_ssim;
       ++nm;
     }
+    if (f.lpips) sl += *f.lpips;
   }
   const double n = static_cast<double>(r.frames.size());
   r.psnr_db = sp / n;
@@ -145,7 +164,16 @@ Result<RenderEvalResult> evaluate_renders(const RenderEvalInputs& in) {
   if (nm) r.ms_ssim = sm / nm;
   r.psnr_valid_depth_frames = nv;
   r.ms_ssim_frames = nm;
-  r.lpips_status = "unavailable (needs pretrained network weights, not shipped)";
+  if (lpips) {
+    r.lpips = sl / n;
+    r.lpips_model = lpips_file.path;
+    r.lpips_model_sha256 = lpips_file.sha256;
+    r.lpips_channels = lpips->channels();
+    r.lpips_status = "from the model " + lpips_file.path + ", sha256 " + lpips_file.sha256;
+    r.inputs.push_back(std::move(lpips_file));
+  } else {
+    r.lpips_status = "unavailable (needs pretrained network weights, not shipped)";
+  }
   return r;
 }
 
@@ -154,13 +182,22 @@ json to_json(const RenderEvalResult& r) {
   json j = result_header("render", nullptr, r.inputs);
   j["options"] = {{"every", r.every}, {"psnr_mse_floor", kPsnrMseFloor}, {"ssim", "skimage gaussian 11, sigma 1.5"},
                   {"ms_ssim", "pytorch_msssim 5 scales"}};
+  if (r.lpips)
+    j["options"]["lpips"] = {{"model", r.lpips_model},
+                             {"sha256", r.lpips_model_sha256},
+                             {"layers", r.lpips_channels.size()},
+                             {"channels", r.lpips_channels},
+                             {"input", "RGB scaled to [-1, 1]"},
+                             {"norm_eps", kLpipsNormEps}};
   json frames = json::array();
-  for (const RenderFrameScores& f : r.frames)
+  for (const RenderFrameScores& f : r.frames) {
     frames.push_back({{"frame", f.frame},
                       {"psnr_db", f.psnr_db},
                       {"psnr_valid_depth_db", opt(f.psnr_valid_depth_db)},
                       {"ssim", f.ssim},
                       {"ms_ssim", opt(f.ms_ssim)}});
+    if (r.lpips) frames.back()["lpips"] = opt(f.lpips);
+  }
   j["result"] = {{"frames", r.frames.size()},
                  {"psnr_db", r.psnr_db},
                  {"psnr_valid_depth_db", opt(r.psnr_valid_depth_db)},
@@ -168,7 +205,7 @@ json to_json(const RenderEvalResult& r) {
                  {"ssim", r.ssim},
                  {"ms_ssim", opt(r.ms_ssim)},
                  {"ms_ssim_frames", r.ms_ssim_frames},
-                 {"lpips", nullptr},
+                 {"lpips", opt(r.lpips)},
                  {"lpips_status", r.lpips_status},
                  {"per_frame", frames}};
   return j;
@@ -186,7 +223,10 @@ std::string to_text(const RenderEvalResult& r) {
           mean(r.psnr_valid_depth_db, 2).c_str(), r.psnr_valid_depth_frames);
   appendf(&out, "%s%12s%8zu\n", pad_right("SSIM", 26).c_str(), table_number(r.ssim, 4).c_str(), n);
   appendf(&out, "%s%12s%8zu\n", pad_right("MS-SSIM", 26).c_str(), mean(r.ms_ssim, 4).c_str(), r.ms_ssim_frames);
-  appendf(&out, "%s%12s\n", pad_right("LPIPS", 26).c_str(), "n/a");
+  if (r.lpips)
+    appendf(&out, "%s%12s%8zu\n", pad_right("LPIPS", 26).c_str(), table_number(*r.lpips, 4).c_str(), n);
+  else
+    appendf(&out, "%s%12s\n", pad_right("LPIPS", 26).c_str(), "n/a");
   appendf(&out, "(LPIPS %s; PSNR capped at 100 dB; MS-SSIM needs both sides > 160 px)\n", r.lpips_status.c_str());
   return out;
 }

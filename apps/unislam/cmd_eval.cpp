@@ -121,14 +121,14 @@ int run_depth(const DepthOptions& o) {
 }
 
 struct RenderOptions {
-  std::string gt_dir, est_dir;
+  std::string gt_dir, est_dir, lpips_model;
   int every = 1;
   bool json = false;
 };
 
 int run_render(const RenderOptions& o) {
   if (o.every < 1) throw InputError("--every must be >= 1");
-  return print_result(value_or_throw(evaluate_renders({o.gt_dir, o.est_dir, o.every})), o.json);
+  return print_result(value_or_throw(evaluate_renders({o.gt_dir, o.est_dir, o.every, o.lpips_model})), o.json);
 }
 
 CommandRegistrar reg({"eval", [](CLI::App& app) -> std::function<int()> {
@@ -199,10 +199,14 @@ CommandRegistrar reg({"eval", [](CLI::App& app) -> std::function<int()> {
   d->add_flag("--json", depth->json, "print one JSON object to stdout");
 
   auto render = std::make_shared<RenderOptions>();
-  auto* r = sub->add_subcommand("render", "PSNR, SSIM, MS-SSIM of rendered images, paired by frame number");
+  auto* r = sub->add_subcommand("render", "PSNR, SSIM, MS-SSIM (and LPIPS with a model) of rendered images, "
+                                          "paired by frame number");
   r->add_option("--gt-dir", render->gt_dir, "ground-truth images (names with 'depth' are depth maps)")->required();
   r->add_option("--est-dir", render->est_dir, "rendered images")->required();
   r->add_option("--every", render->every, "use frames whose number is a multiple of N")->capture_default_str();
+  r->add_option("--lpips-model", render->lpips_model,
+                "LPIPS feature network in ONNX, converted from the public weights as docs/evaluation.md "
+                "shows (outputs feat0.., lpips_head0..); without it LPIPS is n/a");
   r->add_flag("--json", render->json, "print one JSON object to stdout");
 
   return [=]() -> int {

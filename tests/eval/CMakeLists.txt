@@ -18,3 +18,8 @@ add_dependencies(test_eval_cli unislam)
 unislam_add_test(test_eval_traj_cli SOURCES test_traj_cli.cpp DEPS unislam_core nlohmann_json::nlohmann_json)
 target_compile_definitions(test_eval_traj_cli PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
 add_dependencies(test_eval_traj_cli unislam)
+# LPIPS with a model file (`eval render --lpips-model`): a tiny ONNX network written by the test
+# with Debian's python3-onnx (ci/install-deps.sh --onnx), against numpy. Exit 77 (skipped, reason
+# on stderr) where python3-onnx is missing, except under ci/test.sh (UNISLAM_CI=1): a failure.
+add_test(NAME test_eval_lpips COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_lpips.py $<TARGET_FILE:unislam>)
+set_tests_properties(test_eval_lpips PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77)
