@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "core/parallel.h"
@@ -152,13 +153,33 @@ TriangleMesh marching_cubes(const Vec3d& lo, const Vec3d& hi, const SdfBatchFn& 
                            static_cast<float>(lo.z() + k * h));
   };
 
-  // Evaluates points in batches (the caller's function may itself be parallel).
+  // Evaluates points in batches (the caller's function may itself be parallel); with
+  // opt.within, only the points inside it, the others are NaN.
+  int64_t outside_queries = 0;
+  std::vector<uint8_t> inside;
+  std::vector<float> kept_xyz, kept_val;
+  auto evaluate_batch = [&](const float* xyz, size_t n, float* out) {
+    if (!opt.within) {
+      sdf(xyz, n, out);
+      return;
+    }
+    inside.resize(n);
+    opt.within(xyz, n, inside.data());
+    kept_xyz.clear();
+    for (size_t k = 0; k < n; ++k)
+      if (inside[k]) kept_xyz.insert(kept_xyz.end(), {xyz[3 * k], xyz[3 * k + 1], xyz[3 * k + 2]});
+    const size_t m = kept_xyz.size() / 3;
+    kept_val.resize(m);
+    if (m > 0) sdf(kept_xyz.data(), m, kept_val.data());
+    outside_queries += static_cast<int64_t>(n - m);
+    for (size_t k = 0, j = 0; k < n; ++k) out[k] = inside[k] ? kept_val[j++] : std::numeric_limits<float>::quiet_NaN();
+  };
   auto evaluate = [&](const std::vector<float>& xyz, std::vector<float>* out) {
     const size_t n = xyz.size() / 3;
     out->assign(n, 0.0f);
     for (size_t s = 0; s < n; s += opt.batch) {
       const size_t m = std::min(opt.batch, n - s);
-      sdf(xyz.data() + 3 * s, m, out->data() + s);
+      evaluate_batch(xyz.data() + 3 * s, m, out->data() + s);
     }
   };
 
@@ -304,6 +325,7 @@ TriangleMesh marching_cubes(const Vec3d& lo, const Vec3d& hi, const SdfBatchFn& 
     stats->dense_queries = dense_queries;
     stats->active_blocks = static_cast<int64_t>(active.size());
     stats->total_blocks = static_cast<int64_t>(blocks.prod());
+    stats->outside_queries = outside_queries;
   }
   return mesh;
 }

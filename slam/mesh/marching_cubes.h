@@ -14,6 +14,8 @@ namespace unislam {
 // Batched queries: xyz holds n points (x0 y0 z0 x1 ...) in world metres.
 using SdfBatchFn = std::function<void(const float* xyz, size_t n, float* sdf_m)>;
 using ColorBatchFn = std::function<void(const float* xyz, size_t n, float* rgb01)>;
+// inside[k] = 1 when point k may be meshed, else 0.
+using MaskBatchFn = std::function<void(const float* xyz, size_t n, uint8_t* inside)>;
 
 struct MarchingCubesOptions {
   double voxel_m = 0.01;     // cell size; 1 cm for paper-comparable tables
@@ -25,6 +27,10 @@ struct MarchingCubesOptions {
   double band_m = 0.0;
   // Points per batched query call (memory bound for the field's scratch buffers).
   size_t batch = 1 << 16;
+  // When set, only grid points inside it are passed to the function; the others are no value,
+  // like a non-finite one, so no cell touching them yields a vertex (mesh.observed_only: the space
+  // the camera looked at, observed_space.h).
+  MaskBatchFn within;
   // Empty when valid, else what is wrong.
   Status Check() const;
 };
@@ -34,6 +40,7 @@ struct MarchingCubesStats {
   int64_t dense_queries = 0;
   int64_t active_blocks = 0;
   int64_t total_blocks = 0;
+  int64_t outside_queries = 0;  // of coarse + dense, points outside `within` (not evaluated)
 };
 
 // Extracts the iso-surface inside the box [lo, hi]. Triangles are oriented with normals

@@ -174,6 +174,9 @@ void visit(SlamOptions& o, V& v) {
   v("mesh.voxel_m", o.mesh.voxel_m, "marching cubes cell in metres");
   v("mesh.write", o.mesh.write, "write mesh.ply at the end of the run");
   v("mesh.bounds", o.mesh.bounds, "marching-cubes box [xmin, xmax, ymin, ymax, zmin, zmax] (empty = system.bounds)");
+  v("mesh.observed_only", o.mesh.observed_only,
+    "mesh only space some keyframe observed (its view up to its measured depth + render.truncation_m); false = the "
+    "whole box");
   auto& s = o.system;
   v("system.mode", s.mode, "sync (deterministic) | threaded (tracking and mapping concurrently)");
   v("system.max_lead", s.max_lead, "threaded mode: frames tracking may run ahead of mapping");

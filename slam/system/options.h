@@ -22,6 +22,9 @@ struct MeshOptions {
   double voxel_m = 0.01;           // marching cubes cell
   bool write = true;               // write mesh.ply at the end of the run
   std::vector<double> bounds;      // marching-cubes box (same layout as system.bounds); empty = system.bounds
+  // Mesh only the space some keyframe observed: its view up to its measured depth plus the
+  // truncation band (slam/mesh/observed_space.h); false: the whole box, as the paper's meshes.
+  bool observed_only = true;
 };
 
 enum class RunMode { kSync, kThreaded };  // system.mode

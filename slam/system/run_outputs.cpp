@@ -25,7 +25,7 @@ Status write_trajectories(const std::string& out_dir, const FrameSource& source,
 }
 
 Status write_mesh(const std::string& path, const field::SceneField<float>& f, const std::vector<double>& b,
-                  double voxel_m) {
+                  double voxel_m, const ObservedSpace* observed, MarchingCubesStats* stats) {
   MarchingCubesOptions mo;
   mo.voxel_m = voxel_m;
   // The field takes coordinates as three planes; marching cubes hands out interleaved points.
@@ -44,6 +44,7 @@ Status write_mesh(const std::string& path, const field::SceneField<float>& f, co
     split(xyz, n);
     f.query_sdf(sx.data(), sy.data(), sz.data(), static_cast<int64_t>(n), out);
   };
+  if (observed) mo.within = [observed](const float* xyz, size_t n, uint8_t* in) { observed->contains(xyz, n, in); };
   std::vector<float> rgb_planar;
   ColorBatchFn color = [&](const float* xyz, size_t n, float* rgb) {
     split(xyz, n);
@@ -54,6 +55,7 @@ Status write_mesh(const std::string& path, const field::SceneField<float>& f, co
   };
   MarchingCubesStats ms;
   const TriangleMesh mesh = marching_cubes(Vec3d(b[0], b[2], b[4]), Vec3d(b[1], b[3], b[5]), sdf, &color, mo, &ms);
+  if (stats) *stats = ms;
   if (mesh.faces.empty()) {
     log_warning("the reconstructed mesh is empty");
     return Status::Ok();

@@ -11,6 +11,8 @@
 #include "core/status.h"
 #include "datasets/frame_source.h"
 #include "slam/field/scene_field.h"
+#include "slam/mesh/marching_cubes.h"
+#include "slam/mesh/observed_space.h"
 #include "slam/render/renderer.h"
 
 namespace unislam::detail {
@@ -21,10 +23,11 @@ namespace unislam::detail {
 Status write_trajectories(const std::string& out_dir, const FrameSource& source, const std::vector<SE3d>& poses);
 
 // `path` (PLY): marching cubes of the geometry field over `bounds` ([xmin, xmax, ymin, ymax,
-// zmin, zmax]) with `voxel_m` cells, vertex colours from the appearance field. An empty mesh is a
-// warning and writes nothing.
+// zmin, zmax]) with `voxel_m` cells, vertex colours from the appearance field. With `observed`,
+// only space it contains is queried and meshed (a grid point outside is no value, so no cell
+// touching it yields a vertex). An empty mesh is a warning and writes nothing.
 Status write_mesh(const std::string& path, const field::SceneField<float>& field, const std::vector<double>& bounds,
-                  double voxel_m);
+                  double voxel_m, const ObservedSpace* observed = nullptr, MarchingCubesStats* stats = nullptr);
 
 // The renders of frame `frame` under `dir` (color/, compare/, depth/, uncertainty/, exr/).
 Status write_renders(const std::string& dir, int frame, const RgbdFrame& input, const render::RenderedImage& img);

@@ -550,6 +550,17 @@ Status RunState::wait_for_checkpoint_write() {
   return checkpoint_error_;
 }
 
+ObservedSpace RunState::observed_space() const {
+  ObservedSpace space(cam_, opt_.render.truncation_m);
+  std::vector<PixelDepth> pixels;
+  for (const Keyframe& kf : kfs_.all()) {
+    pixels.clear();
+    for (const KeyframePixel& p : kf.pixels) pixels.push_back({static_cast<float>(p.x), static_cast<float>(p.y), p.depth_m});
+    space.add_view(kf.world_from_cam, pixels);
+  }
+  return space;
+}
+
 Status RunState::finish() {
   Status s;
   const double loop_elapsed = elapsed_s();  // tracking and mapping of every frame (the paper's FPS)
@@ -559,8 +570,19 @@ Status RunState::finish() {
   if (opt_.mesh.write) {
     const double t0 = now_s();
     const auto& b = opt_.mesh.bounds.empty() ? opt_.system.bounds : opt_.mesh.bounds;
-    if (!(s = write_mesh(out_dir_ + "/mesh.ply", *field_, b, opt_.mesh.voxel_m))) return s;
+    std::optional<ObservedSpace> observed;
+    if (opt_.mesh.observed_only) observed = observed_space();
+    MarchingCubesStats ms;
+    if (!(s = write_mesh(out_dir_ + "/mesh.ply", *field_, b, opt_.mesh.voxel_m, observed ? &*observed : nullptr, &ms)))
+      return s;
     mesh_s = now_s() - t0;
+    const int64_t points = ms.coarse_queries + ms.dense_queries;
+    log_info("mesh: " + std::to_string(ms.active_blocks) + " of " + std::to_string(ms.total_blocks) +
+             " blocks near the surface, " + std::to_string(points - ms.outside_queries) + " field queries" +
+             (observed ? " (" + std::to_string(ms.outside_queries) + " grid points outside what the " +
+                             std::to_string(observed->views()) + " keyframes observed skipped)"
+                       : "") +
+             ", " + std::to_string(mesh_s) + " s");
   }
   RunStats stats;
   stats.version = UNISLAM_VERSION;

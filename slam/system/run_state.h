@@ -24,6 +24,7 @@
 #include "slam/mapping/keyframe_database.h"
 #include "slam/mapping/mapper.h"
 #include "slam/mapping/schedule.h"
+#include "slam/mesh/observed_space.h"
 #include "slam/render/renderer.h"
 #include "slam/system/options.h"
 #include "slam/system/run_dir.h"
@@ -92,6 +93,8 @@ class RunState {
   // Waits for the checkpoint write in flight; its error, if it failed (then kept: every later
   // call and checkpoint() return it again).
   Status wait_for_checkpoint_write();
+  // The space the keyframes observed, at their present poses (mesh.observed_only).
+  ObservedSpace observed_space() const;
   // Trajectories, mesh, stats.json and the final checkpoint.
   Status finish();
 

@@ -1,1 +1,2 @@
 unislam_add_test(test_mesh_marching_cubes SOURCES test_marching_cubes.cpp DEPS unislam_mesh)
+unislam_add_test(test_mesh_observed_space SOURCES test_observed_space.cpp DEPS unislam_mesh)
