@@ -122,6 +122,19 @@ bool write_all(int fd, const std::string& content) {
 
 }  // namespace
 
+Status ensure_dir_durable(const std::string& path) {
+  if (path.empty()) return Status::Ok();
+  std::vector<fs::path> created;  // outermost first
+  for (fs::path p = fs::path(path).lexically_normal(); !p.empty() && !fs::exists(p); p = p.parent_path()) {
+    created.insert(created.begin(), p);
+    if (p == p.parent_path()) break;
+  }
+  if (Status s = ensure_dir(path); !s) return s;
+  for (const fs::path& p : created)
+    if (Status s = sync_parent_dir(p.string()); !s) return s;
+  return Status::Ok();
+}
+
 Status commit_temp(const std::string& tmp, const std::string& path) {
   const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
   const bool synced = fd >= 0 && sync_fd(fd);

@@ -30,5 +30,9 @@ Result<std::string> sha256_file(const std::string& path);
 std::string sha256_hex(const std::string& bytes);
 // Creates a folder and its parents; ok if it exists.
 Status ensure_dir(const std::string& path);
+// The same, durably: each folder it creates has its entry synced to disk in its parent, so after
+// a crash or power loss a file committed inside it is not lost with a folder entry that never
+// reached the disk.
+Status ensure_dir_durable(const std::string& path);
 
 }  // namespace unislam

@@ -61,6 +61,23 @@ Rng::State read_rng(const json& j, const std::string& path) {
   return rs;
 }
 
+// state.json's text: `state` with the keyframes file's checksum, then its own over that text.
+std::string state_text(json state, const std::string& keyframes_bytes) {
+  state["keyframes_sha256"] = sha256_hex(keyframes_bytes);
+  state["state_sha256"] = sha256_hex(state.dump(1) + "\n");
+  return state.dump(1) + "\n";
+}
+
+// Whether state.json's text is what its state_sha256 says: the text without that key, as
+// state_text wrote it (nlohmann's dump of a parsed dump is the same text).
+bool state_text_intact(const json& parsed) {
+  const json* sum = parsed.contains("state_sha256") ? &parsed.at("state_sha256") : nullptr;
+  if (!sum || !sum->is_string()) return false;
+  json rest = parsed;
+  rest.erase("state_sha256");
+  return sha256_hex(rest.dump(1) + "\n") == sum->get<std::string>();
+}
+
 }  // namespace
 
 bool has_checkpoint(const std::string& dir) { return fs::exists(dir + "/state.json"); }
@@ -91,19 +108,19 @@ CheckpointSnapshot snapshot_checkpoint(const Checkpoint& c, const field::SceneFi
   j["field_file"] = snap.field_file;
   j["keyframes_file"] = snap.keyframes_file;
   j["fingerprint"] = c.fingerprint;
-  snap.state_json = j.dump(1) + "\n";
+  snap.state = std::make_shared<json>(std::move(j));
   return snap;
 }
 
 Status write_checkpoint_snapshot(const std::string& dir, const CheckpointSnapshot& snap) {
-  Status st = ensure_dir(dir);
+  Status st = ensure_dir_durable(dir);
   if (!st) return st;
   // Each data file is written atomically and durably (write_file_atomic), before the manifest.
   if (!(st = field::write_field_state_payload(dir + "/" + snap.field_file, snap.field_payload, sizeof(float))))
     return st;
   if (!(st = write_file_atomic(dir + "/" + snap.keyframes_file, snap.keyframes))) return st;
   // The manifest is the commit point: written last, atomically; older files removed after.
-  if (!(st = write_file_atomic(dir + "/state.json", snap.state_json))) return st;
+  if (!(st = write_file_atomic(dir + "/state.json", state_text(*snap.state, snap.keyframes)))) return st;
   for (const auto& e : fs::directory_iterator(dir)) {
     const std::string name = e.path().filename().string();
     if ((name.rfind("field_", 0) == 0 || name.rfind("keyframes_", 0) == 0) && name != snap.field_file &&
@@ -156,9 +173,15 @@ Result<Checkpoint> read_checkpoint(const std::string& dir, bool strategy_has_glo
       if (!f.is_object()) fail("fingerprint", "expected an object of key: value");
       for (const auto& [k, v] : f.items()) c.fingerprint[k] = as_string(v, join("fingerprint", k));
     }
+    if (c.version >= 5) {
+      c.keyframes_sha256 = r.str("keyframes_sha256");
+      (void)r.str("state_sha256");  // checked below, over the whole text
+    }
     r.done();
   });
   if (!s) return error_at(path, "unreadable checkpoint: " + s.message());
+  if (c.version >= 5 && !state_text_intact(*parsed))
+    return error_at(path, "checksum mismatch: the file was changed or damaged after it was written (state_sha256)");
   if (c.version < 3 && !strategy_has_global_ba) c.totals.global_ba = 0;  // periodic mappings, none global
   return c;
 }
@@ -170,6 +193,9 @@ Status read_checkpoint_data(const std::string& dir, const Checkpoint& c, field::
   const std::string kpath = dir + "/" + c.keyframes_file;
   auto kdata = read_file(kpath);
   if (!kdata) return kdata.status();
+  if (!c.keyframes_sha256.empty() && sha256_hex(*kdata) != c.keyframes_sha256)
+    return error_at(kpath, "checksum mismatch: the file was changed or damaged after it was written (state.json's "
+                           "keyframes_sha256)");
   return kfs->deserialize(*kdata, kpath);
 }
 

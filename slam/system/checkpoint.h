@@ -13,10 +13,15 @@
 //      BA (in 1 and 2 it counted every periodic mapping)
 //   4  "fingerprint": {key: value} of what determines the run (run_dir.h), which --resume
 //      compares (absent in 1 to 3: such a checkpoint resumes unchecked, with a warning)
+//   5  "keyframes_sha256": the keyframes file's SHA-256, and "state_sha256": the SHA-256 of
+//      state.json's own text as written without that key (the field file carries its own
+//      checksum); --resume refuses a damaged file, naming it (absent in 1 to 4: unchecked)
 // Internal to unislam_system.
 #pragma once
 
 #include <map>
+#include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -31,7 +36,7 @@
 
 namespace unislam::detail {
 
-inline constexpr int kCheckpointVersion = 4;
+inline constexpr int kCheckpointVersion = 5;
 
 // state.json.
 struct Checkpoint {
@@ -46,6 +51,7 @@ struct Checkpoint {
   std::vector<FrameStats> frames;    // their records
   RunTotals totals;                  // elapsed_s: up to the checkpoint
   std::map<std::string, std::string> fingerprint;  // empty: versions 1 to 3
+  std::string keyframes_sha256;  // the keyframes file's, checked on reading it; empty: versions 1 to 4
   // The data files, relative to the checkpoint folder (set by write_checkpoint).
   std::string field_file, keyframes_file;
 };
@@ -57,9 +63,9 @@ bool has_checkpoint(const std::string& dir);
 // of the frame loop so that the loop can go on changing the field while it is written.
 struct CheckpointSnapshot {
   size_t next_frame = 0;
-  std::string field_payload;  // field::field_state_payload
-  std::string keyframes;      // KeyframeDatabase::serialize
-  std::string state_json;     // state.json's text
+  std::string field_payload;           // field::field_state_payload
+  std::string keyframes;               // KeyframeDatabase::serialize
+  std::shared_ptr<nlohmann::json> state;  // state.json without its checksums (added when written)
   std::string field_file, keyframes_file;
 };
 

@@ -91,6 +91,9 @@ Status RunState::load_checkpoint() {
   auto c = read_checkpoint(ckpt_dir_, uses_global_ba(opt_.mapping.ba));
   if (!c) return c.status();
   const std::string state = ckpt_dir_ + "/state.json";
+  if (c->version < 5)
+    log_warning(state + ": checkpoint version " + std::to_string(c->version) +
+                " has no checksums for state.json and the keyframes file; resuming without checking them");
   if (c->fingerprint.empty()) {
     log_warning(state + ": checkpoint version " + std::to_string(c->version) +
                 " has no fingerprint; resuming without checking that the options and data are the same");

@@ -106,10 +106,10 @@ TEST_F(CheckpointTest, WhatIsWrittenReadsBackExactly) {
   EXPECT_FALSE(detail::has_checkpoint(dir_));
   ASSERT_TRUE(detail::write_checkpoint(dir_, c_, field_, &optimizer_, kfs_).ok());
   ASSERT_TRUE(detail::has_checkpoint(dir_));
-  EXPECT_EQ(state().at("version"), 4);
+  EXPECT_EQ(state().at("version"), 5);
   auto r = detail::read_checkpoint(dir_, true);
   ASSERT_TRUE(r.ok()) << r.status().message();
-  EXPECT_EQ(r->version, 4);
+  EXPECT_EQ(r->version, 5);
   EXPECT_EQ(r->fingerprint, c_.fingerprint);
   EXPECT_EQ(r->next_frame, 6u);
   EXPECT_EQ(r->bounds, c_.bounds);
@@ -153,6 +153,8 @@ TEST_F(CheckpointTest, Version2ReadsAsVersion3) {
   json j = state();
   j["version"] = 2;
   j.erase("fingerprint");
+  j.erase("keyframes_sha256");
+  j.erase("state_sha256");
   j["totals"].erase("periodic_mappings");
   j.erase("last_local_ba_frame");
   j.erase("last_llco_frame");
@@ -181,7 +183,8 @@ TEST_F(CheckpointTest, Version1ReadsItsRandomStreamLayout) {
   j["rng"] = rng["s"];
   j["rng_has_spare"] = rng["has_spare"];
   j["rng_spare"] = rng["spare"];
-  for (const char* k : {"rng_mapper", "last_uncertainty", "last_local_ba_frame", "last_llco_frame", "fingerprint"})
+  for (const char* k : {"rng_mapper", "last_uncertainty", "last_local_ba_frame", "last_llco_frame", "fingerprint",
+                        "keyframes_sha256", "state_sha256"})
     j.erase(k);
   j["totals"].erase("periodic_mappings");
   for (const char* k : {"retracking_s", "retracking_iterations", "local_ba_triggers", "llco_triggers", "cooled_down",
@@ -205,6 +208,48 @@ TEST_F(CheckpointTest, Version1ReadsItsRandomStreamLayout) {
       << mixed.status().message();
 }
 
+// Version 5: state.json holds the keyframes file's SHA-256 and its own over its text without that
+// key. A value changed in state.json (still valid, every key there) or a byte of the keyframes
+// file is refused, naming the file; the same edits in a version-4 file (no checksums) are not.
+TEST_F(CheckpointTest, ChecksumsNameADamagedFile) {
+  ASSERT_TRUE(detail::write_checkpoint(dir_, c_, field_, &optimizer_, kfs_).ok());
+  const json good = state();
+  ASSERT_TRUE(good.at("keyframes_sha256").is_string());
+  ASSERT_TRUE(good.at("state_sha256").is_string());
+  json j = good;
+  j["last_uncertainty"] = good.at("last_uncertainty").get<double>() + 0.25;
+  put_state(j);
+  auto r = detail::read_checkpoint(dir_, true);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message().rfind(dir_ + "/state.json: checksum mismatch", 0), 0u) << r.status().message();
+  put_state(good);  // the same text as written: intact
+  r = detail::read_checkpoint(dir_, true);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->keyframes_sha256, good.at("keyframes_sha256").get<std::string>());
+
+  const std::string kpath = dir_ + "/" + r->keyframes_file;
+  std::string bytes = read_file(kpath).value();
+  bytes[bytes.size() / 2] ^= 0x01;
+  ASSERT_TRUE(write_file_atomic(kpath, bytes).ok());
+  field::SceneField<float> f2(small_field(), 99);
+  field::FieldOptimizer<float> o2(f2, field::FieldOptimizerConfig{});
+  KeyframeDatabase k2;
+  Status s = detail::read_checkpoint_data(dir_, *r, &f2, &o2, &k2);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message().rfind(kpath + ": checksum mismatch", 0), 0u) << s.message();
+
+  // Version 4 had no checksums: both edits read.
+  j = good;
+  j["version"] = 4;
+  j.erase("keyframes_sha256");
+  j.erase("state_sha256");
+  j["last_uncertainty"] = 0.5;
+  put_state(j);
+  r = detail::read_checkpoint(dir_, true);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_TRUE(r->keyframes_sha256.empty());
+}
+
 TEST_F(CheckpointTest, ErrorsNameTheFileAndTheKey) {
   ASSERT_TRUE(detail::write_checkpoint(dir_, c_, field_, &optimizer_, kfs_).ok());
   const json good = state();
@@ -216,10 +261,10 @@ TEST_F(CheckpointTest, ErrorsNameTheFileAndTheKey) {
     return r.ok() ? std::string() : r.status().message();
   };
   json j = good;
-  j["version"] = 5;
+  j["version"] = 6;
   std::string m = error_of(j);
   EXPECT_EQ(m.rfind(file, 0), 0u) << m;
-  EXPECT_NE(m.find("key 'version': version 5 (this unislam reads versions 1 to 4)"), std::string::npos) << m;
+  EXPECT_NE(m.find("key 'version': version 6 (this unislam reads versions 1 to 5)"), std::string::npos) << m;
   j = good;
   j.erase("fingerprint");
   EXPECT_NE(error_of(j).find("key 'fingerprint': missing"), std::string::npos);

@@ -174,6 +174,40 @@ TEST_F(RunDir, AnUnchangedResumeIsAcceptedAndRewritesTheSameOutputs) {
   EXPECT_TRUE(fs::exists(out + "/stats.json"));
 }
 
+// Every checkpoint file carries a checksum (the field file in its header, the keyframes file and
+// state.json in state.json): one byte changed on disk in any of them and --resume refuses, naming
+// the file, with exit 1; the intact copy resumes.
+TEST_F(RunDir, ResumeRefusesADamagedCheckpointFileNamingIt) {
+  TempDir dir;
+  const std::string good = dir.file("good");
+  ASSERT_EQ(run(good, "--set mesh.write=false").rc, 0);
+  const std::string ckpt = good + "/checkpoint/";
+  for (const std::string& name : {std::string("field_000004.bin"), std::string("keyframes_000004.bin"),
+                                  std::string("state.json")}) {
+    const std::string out = dir.file("damaged-" + name);
+    fs::copy(good, out, fs::copy_options::recursive);
+    const std::string path = out + "/checkpoint/" + name;
+    std::string bytes = read_text_file(path);
+    ASSERT_GT(bytes.size(), 200u) << name;
+    if (name == "state.json") {
+      // A value changed, the file still valid JSON with every key: only the checksum can tell.
+      const size_t at = bytes.find("\"last_uncertainty\": ");
+      ASSERT_NE(at, std::string::npos);
+      const size_t digit = bytes.find_first_of("0123456789", at + 20);
+      bytes[digit] = bytes[digit] == '7' ? '8' : '7';
+    } else {
+      bytes[bytes.size() - 17] ^= 0x10;  // inside the payload
+    }
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+    const ToolRun r = run(out, "--set mesh.write=false --resume");
+    EXPECT_EQ(r.rc, 1) << name << ": " << r.err;
+    EXPECT_TRUE(Contains(r.err, "unislam: error: " + path + ": ")) << name << ": " << r.err;
+    EXPECT_TRUE(Contains(r.err, "checksum mismatch")) << name << ": " << r.err;
+  }
+  const ToolRun intact = run(good, "--set mesh.write=false --resume");
+  EXPECT_EQ(intact.rc, 0) << intact.err;
+}
+
 TEST_F(RunDir, ResumeWithoutACheckpointStartsFromTheFirstFrame) {
   TempDir dir;
   const std::string out = dir.file("run");
