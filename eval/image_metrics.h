@@ -3,7 +3,8 @@
 // use_sample_covariance=False, data_range 1: per-channel mean after cropping 5 px from each
 // side) and MS-SSIM (pytorch_msssim: 5 scales, valid 11-tap Gaussian, 2x2 average pooling with
 // zero padding of odd sizes, relu on cs of the first 4 scales and on the last scale's SSIM).
-// LPIPS needs pretrained weights that are not shipped: reported as unavailable.
+// LPIPS needs pretrained weights that are not shipped: eval/lpips.h runs a network the user
+// converted (`eval render --lpips-model`), otherwise it is reported as unavailable.
 #pragma once
 
 #include <stddef.h>  // core/image.h uses size_t without including it

@@ -374,6 +374,10 @@ TEST_F(Pipeline, RenderScoresPairByFrameNumber) {
   EXPECT_NE(none.status().message().find("no image pairs"), std::string::npos);
   EXPECT_FALSE(evaluate_renders({path("gt"), path("missing"), 1}).ok());
   EXPECT_FALSE(evaluate_renders({path("gt"), path("est"), 0}).ok());
+  // A missing LPIPS model is an error naming it (the model itself: tests/eval/test_lpips.py).
+  auto no_model = evaluate_renders({path("gt"), path("est"), 1, path("missing.onnx")});
+  ASSERT_FALSE(no_model.ok());
+  EXPECT_NE(no_model.status().message().find(path("missing.onnx") + ": no such file"), std::string::npos);
 }
 
 // ---------------------------------------------------------------------------------------------
