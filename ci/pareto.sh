@@ -131,6 +131,6 @@ for scene in $SCENES; do
   done
 done
 if [ ${#finished[@]} -eq 0 ]; then echo "no finished runs to report" >&2; exit 1; fi
-"$BIN" report --pareto "${finished[@]}" --out "$OUT/report" >&2
+"$BIN" report --pareto "${finished[@]}" --out "$OUT/report" --overwrite >&2
 echo "$OUT/report/pareto.md"
 if [ "$failed" -gt 0 ]; then echo "$failed run(s) failed" >&2; exit 1; fi

@@ -1,7 +1,7 @@
 # core: the shared vocabulary every other layer uses.
 unislam_add_library(unislam_core
   SOURCES status.cpp log.cpp parallel.cpp progress.cpp se3.cpp camera.cpp frame.cpp
-          image_io.cpp fileutil.cpp background_writer.cpp test_hook.cpp trajectory.cpp mesh.cpp raycaster.cpp config.cpp
+          image_io.cpp fileutil.cpp output_dir.cpp background_writer.cpp test_hook.cpp trajectory.cpp mesh.cpp raycaster.cpp config.cpp
           build_info.cpp
   DEPS Eigen3::Eigen Threads::Threads
   PRIVATE_DEPS embree ${OpenCV_LIBS} OpenEXR::OpenEXR yaml-cpp TBB::tbb)

@@ -93,7 +93,7 @@ int run_info(const DatasetInfoOptions& opt) {
   if (!opt.config.empty()) cfg = value_or_throw(Config::load(opt.config));
   for (const auto& s : opt.sets) {
     if (s.rfind("dataset.", 0) != 0)
-      throw InputError("--set " + s + ": dataset info takes dataset.* keys only (e.g. --set dataset.stride=2)");
+      throw UsageError("--set " + s + ": dataset info takes dataset.* keys only (e.g. --set dataset.stride=2)");
     ok_or_throw(cfg.set_from_string(s, "--set"));
   }
   ok_or_throw(apply_dataset_config(cfg, &options));

@@ -4,7 +4,8 @@
 // metrics files are exactly what a user gets), and writes DIR/report.md with the tables and pictures and
 // DIR/report.html with the tables and the per-run plots (reports/html_report.h). Every argument
 // is checked before any work; the synthesised data is cached in DIR/data/ under a name made of
-// every option that shapes it; a step that fails (an evaluation, an empty mesh) still
+// every option that shapes it (a folder holding anything but an earlier demo is refused, and
+// --overwrite empties an earlier demo's first); a step that fails (an evaluation, an empty mesh) still
 // leaves the report, and makes the demo exit 1.
 #include <algorithm>
 #include <chrono>
@@ -24,6 +25,7 @@
 #include "core/fileutil.h"
 #include "core/image_io.h"
 #include "core/log.h"
+#include "core/output_dir.h"
 #include "core/parallel.h"
 #include "core/progress.h"
 #include "core/status.h"
@@ -61,6 +63,7 @@ struct DemoArgs {
   int render_every = 10;
   int depth_views = 200;
   bool no_unseen = false;  // Depth L1 views without the sequences' unseen points
+  bool overwrite = false;  // empty a folder holding an earlier demo first (its data cache too)
   std::vector<std::string> sets;
 };
 
@@ -91,7 +94,7 @@ bool eval_to_file(const std::string& what, const EvalJson& evaluate, const std::
       error = "error: " + j.status().message();
     }
   } catch (const std::exception& e) {
-    error = std::string("internal error: ") + e.what();
+    error = std::string("error: internal error: ") + e.what();
   }
   log << "unislam: " << error << "\n";
   log_warning("evaluation failed (see " + log_path + "): " + what);
@@ -147,16 +150,16 @@ void check_demo_args(const DemoArgs& a, int* w, int* h) {
   int n = 0;
   if (std::sscanf(a.size.c_str(), "%dx%d%n", w, h, &n) != 2 || n != static_cast<int>(a.size.size()) || *w < 32 ||
       *h < 32)
-    throw InputError("--size: expected WxH with both >= 32, got '" + a.size + "'");
-  if (a.frames < 2) throw InputError("--frames must be >= 2, got " + std::to_string(a.frames));
+    throw UsageError("--size: expected WxH with both >= 32, got '" + a.size + "'");
+  if (a.frames < 2) throw UsageError("--frames must be >= 2, got " + std::to_string(a.frames));
   if (a.render_every < 1)
-    throw InputError("--render-every must be >= 1 (the demo scores the renders of every k-th frame), got " +
+    throw UsageError("--render-every must be >= 1 (the demo scores the renders of every k-th frame), got " +
                      std::to_string(a.render_every));
   if (a.depth_views == 0)
-    throw InputError("--depth-views must be > 0 (or negative for the protocol's count), got 0");
+    throw UsageError("--depth-views must be > 0 (or negative for the protocol's count), got 0");
   for (VariantKind kind : kVariants) {
     const Status s = sequence_options(a, *w, *h, kind).Check();
-    if (!s) throw InputError("--scene/--frames/--size: " + s.message());
+    if (!s) throw UsageError("--scene/--frames/--size: " + s.message());
   }
   // The SLAM options as the runs will build them (the synthetic family), so a bad --preset or
   // --set stops the demo before the data is made.
@@ -170,7 +173,16 @@ int demo_command(const DemoArgs& a) {
   const auto t_start = std::chrono::steady_clock::now();
   int w = 0, h = 0;
   check_demo_args(a, &w, &h);
-  ok_or_throw(ensure_dir(a.out));
+  // The demo writes only into a new or empty folder or one an earlier demo wrote (whose data
+  // cache it reuses, as documented); --overwrite empties the latter first.
+  OutputDirRule rule;
+  rule.holds = "an earlier demo";
+  rule.holds_none = "no earlier demo";
+  rule.markers = {"report.md", "report.html", "data", "runs", "eval.log"};
+  rule.keep_own = true;
+  std::string notice;
+  ok_or_throw(prepare_output_dir(a.out, rule, a.overwrite, &notice));
+  if (!notice.empty()) log_info("demo: " + notice);
   const std::string log_path = a.out + "/eval.log";
   struct Variant {
     std::string name;
@@ -444,7 +456,12 @@ CommandRegistrar reg({"demo",
                             "the window in 55-82; the sensor sequence makes the demo about 1.4 times as long as with\n"
                             "two sequences.");
                         auto a = std::make_shared<DemoArgs>();
-                        sub->add_option("--out", a->out, "output folder")->capture_default_str();
+                        sub->add_option("--out", a->out,
+                                        "output folder: new, empty, or an earlier demo's (its data cache is reused)")
+                            ->capture_default_str();
+                        sub->add_flag("--overwrite", a->overwrite,
+                                      "empty --out first when it holds an earlier demo (never a folder that holds "
+                                      "none of report.md, report.html, data/, runs/, eval.log)");
                         sub->add_option("--preset", a->preset, "fast|paper")->capture_default_str();
                         sub->add_option("--scene", a->scene, "synthetic scene (unislam synth --list)")->capture_default_str();
                         sub->add_option("--frames", a->frames, "frames per sequence (>= 2)")->capture_default_str();

@@ -50,17 +50,17 @@ struct TrajOptions {
 int run_traj(const TrajOptions& o) {
   TrajEvalProtocol p;
   if (!parse_alignment(o.align, &p.options.alignment))
-    throw InputError("--align: expected se3|sim3|none, got " + o.align);
+    throw UsageError("--align: expected se3|sim3|none, got " + o.align);
   p.auto_association = o.assoc == "auto";
   if (!p.auto_association && !parse_association_method(o.assoc, &p.options.association.method))
-    throw InputError("--assoc: expected index|tum|nearest|auto, got " + o.assoc);
+    throw UsageError("--assoc: expected index|tum|nearest|auto, got " + o.assoc);
   p.options.association.max_difference_s = o.max_dt;
-  if (!std::isfinite(o.t_offset)) throw InputError("--t-offset: expected a finite number of seconds");
+  if (!std::isfinite(o.t_offset)) throw UsageError("--t-offset: expected a finite number of seconds");
   p.options.association.est_time_offset_s = o.t_offset;
   if (!parse_rpe_delta_unit(o.rpe_unit, &p.options.rpe_delta_unit))
-    throw InputError("--rpe-delta-unit: expected f|m|d (frames, metres, degrees), got " + o.rpe_unit);
+    throw UsageError("--rpe-delta-unit: expected f|m|d (frames, metres, degrees), got " + o.rpe_unit);
   if (Status d = check_rpe_delta(o.rpe_delta, p.options.rpe_delta_unit); !d.ok())
-    throw InputError("--rpe-delta: " + d.message());
+    throw UsageError("--rpe-delta: " + d.message());
   p.options.rpe_delta = o.rpe_delta;
   return print_result(value_or_throw(evaluate_trajectory_files({o.gt, o.est, o.gt_format, o.est_format}, p)), o.json);
 }
@@ -77,11 +77,11 @@ struct MeshOptions {
 int run_mesh(const MeshOptions& o) {
   EvalProtocol p = make_protocol(o.protocol, o.overrides, o.seed, o.no_icp);
   if (o.samples >= 0) {
-    if (o.samples == 0) throw InputError("--samples must be > 0");
+    if (o.samples == 0) throw UsageError("--samples must be > 0");
     p.samples = static_cast<size_t>(o.samples);
   }
   if (!o.culling.empty() && !parse_culling_mode(o.culling, &p.culling.mode))
-    throw InputError("--culling: expected none|frustum|occlusion|virtual-cams|sensor-depth, got " + o.culling);
+    throw UsageError("--culling: expected none|frustum|occlusion|virtual-cams|sensor-depth, got " + o.culling);
   MeshEvalInputs in;
   in.gt_path = o.gt;
   in.rec_path = o.rec;
@@ -89,7 +89,7 @@ int run_mesh(const MeshOptions& o) {
   if (!o.data.empty()) {
     in.cameras = value_or_throw(dataset_culling_cameras(o.data, o.dataset_type));
   } else if (!o.traj.empty()) {
-    if (o.cam.empty()) throw InputError("--traj needs --cam cam.json (width height fx fy cx cy)");
+    if (o.cam.empty()) throw UsageError("--traj needs --cam cam.json (width height fx fy cx cy)");
     in.cameras = value_or_throw(trajectory_culling_cameras(o.traj, o.traj_format, o.cam));
   }
   if (!o.virtual_cams.empty()) ok_or_throw(add_virtual_cameras(o.virtual_cams, &in.cameras));
@@ -107,13 +107,13 @@ struct DepthOptions {
 int run_depth(const DepthOptions& o) {
   EvalProtocol p = make_protocol(o.protocol, o.overrides, o.seed, o.no_icp);
   if (o.views >= 0) {
-    if (o.views == 0) throw InputError("--views must be > 0");
+    if (o.views == 0) throw UsageError("--views must be > 0");
     p.depth_l1.views = o.views;
   }
   if (!o.variant.empty() && !parse_depth_l1_variant(o.variant, &p.depth_l1.variant))
-    throw InputError("--variant: expected all-pixels|gt-valid, got " + o.variant);
+    throw UsageError("--variant: expected all-pixels|gt-valid, got " + o.variant);
   if (o.no_unseen) {
-    if (!o.unseen.empty()) throw InputError("--no-unseen contradicts --unseen " + o.unseen);
+    if (!o.unseen.empty()) throw UsageError("--no-unseen contradicts --unseen " + o.unseen);
     p.depth_l1.use_unseen = false;
   }
   return print_result(
@@ -127,7 +127,7 @@ struct RenderOptions {
 };
 
 int run_render(const RenderOptions& o) {
-  if (o.every < 1) throw InputError("--every must be >= 1");
+  if (o.every < 1) throw UsageError("--every must be >= 1");
   return print_result(value_or_throw(evaluate_renders({o.gt_dir, o.est_dir, o.every, o.lpips_model})), o.json);
 }
 

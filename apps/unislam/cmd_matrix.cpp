@@ -62,7 +62,7 @@ struct LocalArgs {
 };
 
 int local_command(const LocalArgs& a) {
-  if (a.jobs < 1) throw InputError("--jobs must be >= 1, got " + std::to_string(a.jobs));
+  if (a.jobs < 1) throw UsageError("--jobs must be >= 1, got " + std::to_string(a.jobs));
   const MatrixPlan plan = value_or_throw(load_plan(a.dir));
   LocalOptions o;
   o.exe = self_exe();

@@ -7,6 +7,8 @@
 
 #include "apps/unislam/commands.h"
 #include "core/fileutil.h"
+#include "core/log.h"
+#include "core/output_dir.h"
 #include "core/status.h"
 #include "reports/html_report.h"
 #include "reports/pareto.h"
@@ -22,7 +24,20 @@ struct ReportArgs {
   std::string formats = "md,tex,csv,json";
   std::string reference;
   bool pareto = false;
+  bool overwrite = false;
 };
+
+// report's output folder: its own files mark it; any other non-empty folder is refused.
+void prepare_report_out(const ReportArgs& a) {
+  OutputDirRule rule;
+  rule.holds = "a report";
+  rule.holds_none = "no report";
+  rule.markers = {"tables.md", "tables.tex", "tables.csv", "tables.json", "report.html",
+                  "pareto.md", "pareto.csv", "pareto.png"};
+  std::string notice;
+  ok_or_throw(prepare_output_dir(a.out, rule, a.overwrite, &notice));
+  if (!notice.empty()) log_info("report: " + notice);
+}
 
 std::vector<std::string> split_commas(const std::string& s) {
   std::vector<std::string> out;
@@ -38,6 +53,7 @@ int report_command(const ReportArgs& a) {
   for (const auto& d : a.runs) runs.push_back(value_or_throw(read_run_dir(d)));
   if (a.pareto) {
     const ParetoStudy study = value_or_throw(build_pareto_study(runs));
+    prepare_report_out(a);
     ok_or_throw(write_pareto(study, a.out));
     std::printf("%zu runs, %zu configurations, %zu scene(s): pareto.md, pareto.csv, pareto.png written to %s\n",
                 runs.size(), study.rows.size(), study.scenes.size(), a.out.c_str());
@@ -52,10 +68,11 @@ int report_command(const ReportArgs& a) {
   std::vector<std::string> formats = split_commas(a.formats);
   for (const auto& f : formats)
     if (f != "md" && f != "tex" && f != "csv" && f != "json" && f != "html")
-      throw InputError("--formats: unknown report format '" + f + "' (expected md, tex, csv, json or html)");
+      throw UsageError("--formats: unknown report format '" + f + "' (expected md, tex, csv, json or html)");
   const auto html = std::find(formats.begin(), formats.end(), "html");
   const bool want_html = html != formats.end();
   formats.erase(std::remove(formats.begin(), formats.end(), "html"), formats.end());
+  prepare_report_out(a);
   ok_or_throw(write_report_tables(tables, a.out, formats));
   if (want_html) {
     HtmlReportOptions options;
@@ -95,7 +112,10 @@ CommandRegistrar reg({"report",
                             "missing.");
                         auto a = std::make_shared<ReportArgs>();
                         sub->add_option("runs", a->runs, "run directories (stats.json, metrics/*.json)")->required();
-                        sub->add_option("--out", a->out, "output folder")->capture_default_str();
+                        sub->add_option("--out", a->out, "output folder: new or empty, or a report's with --overwrite")
+                            ->capture_default_str();
+                        sub->add_flag("--overwrite", a->overwrite,
+                                      "empty --out first when it holds a report (never a folder that holds none)");
                         auto* formats =
                             sub->add_option("--formats", a->formats,
                                             "comma list of md, tex, csv, json, html (report.html: the tables and "

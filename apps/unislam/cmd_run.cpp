@@ -33,9 +33,9 @@ int run_command(const RunArgs& a) {
     for (const auto& [k, doc] : dataset_option_keys()) std::printf("%-40s %s\n", k.c_str(), doc.c_str());
     return kExitOk;
   }
-  if (a.data.empty()) throw InputError("--data is required");
-  if (a.frames < 0) throw InputError("--frames must be >= 0 (0 = all frames), got " + std::to_string(a.frames));
-  if (a.threads < 0) throw InputError("--threads must be >= 0 (0 = all cores), got " + std::to_string(a.threads));
+  if (a.data.empty()) throw UsageError("--data is required");
+  if (a.frames < 0) throw UsageError("--frames must be >= 0 (0 = all frames), got " + std::to_string(a.frames));
+  if (a.threads < 0) throw UsageError("--threads must be >= 0 (0 = all cores), got " + std::to_string(a.threads));
   Config cfg;
   if (!a.config.empty()) cfg = value_or_throw(Config::load(a.config));
   for (const auto& s : a.sets) ok_or_throw(cfg.set_from_string(s, "--set"));

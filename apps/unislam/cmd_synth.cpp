@@ -11,6 +11,7 @@
 #include "apps/unislam/commands.h"
 #include "apps/unislam/eval_cameras.h"
 #include "core/log.h"
+#include "core/output_dir.h"
 #include "core/progress.h"
 #include "core/status.h"
 #include "datasets/synth/sequence.h"
@@ -28,14 +29,29 @@ struct SynthCliOptions {
   std::string format = "replica";
   bool list = false;
   bool json = false;
+  bool overwrite = false;
 };
+
+// synth's output folder: a sequence of its own is marked by synth.json (written last); any
+// other folder, a dataset of the user's included, is never written into or cleared.
+OutputDirRule synth_out_rule() {
+  OutputDirRule r;
+  r.holds = "a synthetic sequence";
+  r.holds_none = "no synthetic sequence";
+  r.markers = {"synth.json"};
+  return r;
+}
 
 CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
   auto* sub = app.add_subcommand("synth", "render a synthetic RGB-D sequence with exact ground truth");
   auto opt = std::make_shared<SynthCliOptions>();
   synth::SequenceOptions& s = opt->seq;
   sub->add_option("--scene", s.scene, "scene name (see --list)")->capture_default_str();
-  sub->add_option("--out", opt->out, "output folder (created)");
+  sub->add_option("--out", opt->out,
+                  "output folder: new or empty, or one holding a sequence of synth's with --overwrite");
+  sub->add_flag("--overwrite", opt->overwrite,
+                "replace the sequence --out holds (its files are removed first; never a folder that holds no "
+                "synth.json)");
   sub->add_option("--frames", s.frames, "number of frames")->capture_default_str();
   sub->add_option("--size", opt->size, "image size WxH")->capture_default_str();
   sub->add_option("--variant", opt->variant,
@@ -140,11 +156,11 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
       return kExitOk;
     }
     synth::SequenceOptions seq = opt->seq;
-    if (opt->out.empty()) throw InputError("synth: --out DIR is required");
+    if (opt->out.empty()) throw UsageError("synth: --out DIR is required");
     int w = 0, h = 0;
     char extra = 0;
     if (std::sscanf(opt->size.c_str(), "%dx%d%c", &w, &h, &extra) != 2)
-      throw InputError("synth: --size '" + opt->size + "': expected WxH, e.g. 640x480");
+      throw UsageError("synth: --size '" + opt->size + "': expected WxH, e.g. 640x480");
     seq.width = w;
     seq.height = h;
     if (opt->variant == "clean") {
@@ -155,7 +171,7 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
       seq.degraded = true;
       seq.sensor = opt->variant == "sensor";
     } else {
-      throw InputError("synth: --variant '" + opt->variant + "': expected clean, degraded or sensor");
+      throw UsageError("synth: --variant '" + opt->variant + "': expected clean, degraded or sensor");
     }
     if (!seq.sensor)
       for (const CLI::Option* o : sensor_opts)
@@ -165,10 +181,15 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
     } else if (opt->format == "tum") {
       seq.format = synth::OutputFormat::kTum;
     } else {
-      throw InputError("synth: --format '" + opt->format + "': expected replica or tum");
+      throw UsageError("synth: --format '" + opt->format + "': expected replica or tum");
     }
     const std::string bad = seq.Check().message();
-    if (!bad.empty()) throw InputError("synth: " + bad);
+    if (!bad.empty()) throw UsageError("synth: " + bad);
+    // Before any work: a folder holding anything but a sequence of ours is refused; ours is
+    // emptied with --overwrite, so no frame or pose of the old sequence mixes into the new one.
+    std::string notice;
+    ok_or_throw(prepare_output_dir(opt->out, synth_out_rule(), opt->overwrite, &notice));
+    if (!notice.empty()) log_info("synth: " + notice);
     ProgressBar bar(seq.frames, "synth " + seq.scene);
     auto summary = synth::write_sequence(seq, opt->out, [&bar]() { bar.tick(); });
     bar.finish();

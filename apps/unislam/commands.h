@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,14 @@ namespace unislam::app {
 constexpr int kExitOk = 0;
 constexpr int kExitBadInput = 1;
 constexpr int kExitUsage = 2;
+
+// A command line that cannot be run as given: a missing or bad option value, found after CLI11
+// parsed it (an unknown option or subcommand is CLI11's). main.cpp prints it as every error,
+// "unislam: error: MESSAGE", and exits kExitUsage; the message names the option and the value.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 struct Command {
   std::string name;

@@ -7,6 +7,7 @@
 
 #include "core/fileutil.h"
 #include "core/log.h"
+#include "core/output_dir.h"
 #include "slam/system/checkpoint.h"
 
 namespace unislam {
@@ -90,19 +91,6 @@ namespace {
 // The files a finished run writes, which a resumed run writes again.
 constexpr const char* kFinalOutputs[] = {"traj.txt", "traj_kitti.txt", "traj_tum.txt", "mesh.ply", "stats.json"};
 
-// Removes everything inside `dir` (not `dir` itself).
-Status empty_folder(const std::string& dir) {
-  std::error_code ec;
-  std::vector<fs::path> entries;
-  for (const auto& e : fs::directory_iterator(dir, ec)) entries.push_back(e.path());
-  if (ec) return error_at(dir, "cannot list folder: " + ec.message());
-  for (const fs::path& p : entries) {
-    fs::remove_all(p, ec);
-    if (ec) return error_at(p.string(), "cannot remove: " + ec.message());
-  }
-  return Status::Ok();
-}
-
 }  // namespace
 
 Result<bool> prepare_run_dir(const std::string& dir, bool resume, bool overwrite, std::string* notice) {
@@ -117,9 +105,11 @@ Result<bool> prepare_run_dir(const std::string& dir, bool resume, bool overwrite
     if (resume) *notice = dir + " holds no checkpoint to resume: starting from the first frame";
     return false;
   }
+  // The generic rule (core/output_dir.h): a run's own output is marked by these entries.
+  auto state = output_dir_state(dir, {"config.resolved.yaml", "checkpoint"});
+  if (!state) return state.status();
   const bool has_ckpt = has_checkpoint(dir + "/checkpoint");
-  const bool is_run = has_ckpt || fs::exists(dir + "/config.resolved.yaml", ec) || fs::exists(dir + "/checkpoint", ec);
-  if (!is_run)
+  if (*state != OutputDirState::kOwn && !has_ckpt)
     return error_at(dir, "the folder is not empty and holds no unislam run (no config.resolved.yaml or "
                          "checkpoint/ in it): choose an empty or new --out");
   if (resume && has_ckpt) return true;  // cleaned once the checkpoint is known to match

@@ -16,6 +16,7 @@
 #include "core/fileutil.h"
 #include "core/frame.h"
 #include "core/image_io.h"
+#include "core/output_dir.h"
 #include "core/rng.h"
 #include "tests/support/temp_dir.h"
 
@@ -550,6 +551,42 @@ TEST(FileUtil, CommitTempMovesTheFileIntoPlace) {
   ASSERT_FALSE(missing.ok());
   EXPECT_TRUE(Contains(missing.message(), "cannot sync " + tmp)) << missing.message();
   EXPECT_EQ(*read_file(path), "payload");
+}
+
+// core/output_dir.h: new or empty folders are created; the own output is refused, kept (a
+// documented cache) or emptied with --overwrite; anything else is refused and left as it was.
+TEST(OutputDir, RulesForNewOwnAndForeignFolders) {
+  TempDir dir;
+  OutputDirRule rule;
+  rule.holds = "a thing";
+  rule.holds_none = "no thing";
+  rule.markers = {"thing.json"};
+  std::string notice;
+  const std::string fresh = dir.file("a/b");
+  ASSERT_TRUE(prepare_output_dir(fresh, rule, false, &notice).ok());
+  EXPECT_TRUE(fs::is_directory(fresh));
+  EXPECT_EQ(notice, "");
+  std::ofstream(fresh + "/thing.json") << "{}";
+  std::ofstream(fresh + "/old.txt") << "old";
+  Status s = prepare_output_dir(fresh, rule, false, &notice);
+  EXPECT_EQ(s.message(), fresh + ": the folder already holds a thing (thing.json): pass --overwrite to replace it, "
+                                 "or choose another --out");
+  EXPECT_TRUE(fs::exists(fresh + "/old.txt"));
+  rule.keep_own = true;
+  EXPECT_TRUE(prepare_output_dir(fresh, rule, false, &notice).ok());
+  EXPECT_TRUE(fs::exists(fresh + "/old.txt"));
+  ASSERT_TRUE(prepare_output_dir(fresh, rule, true, &notice).ok());
+  EXPECT_EQ(notice, "clearing " + fresh + " (--overwrite)");
+  EXPECT_TRUE(fs::is_empty(fresh));
+  std::ofstream(fresh + "/mine.txt") << "mine";
+  for (bool overwrite : {false, true}) {
+    s = prepare_output_dir(fresh, rule, overwrite, &notice);
+    EXPECT_EQ(s.message(), fresh + ": the folder is not empty and holds no thing (no thing.json in it): choose an "
+                                   "empty or new --out (--overwrite empties only a folder that holds a thing)");
+    EXPECT_TRUE(fs::exists(fresh + "/mine.txt"));
+  }
+  s = prepare_output_dir(fresh + "/mine.txt", rule, true, &notice);
+  EXPECT_EQ(s.message(), fresh + "/mine.txt: the output is a file, expected a folder");
 }
 
 }  // namespace

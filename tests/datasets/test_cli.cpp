@@ -270,7 +270,7 @@ TEST(DatasetsCli, InfoAppliesDatasetKeysFromSetAndConfig) {
   EXPECT_EQ(j["intrinsics"]["cx"], (15.5 + 0.5) / 2 - 0.5 - 1);
   EXPECT_EQ(j["depth_scale"], 2000.0);
   r = run_unislam("dataset info --path " + dir.path() + " --set tracking.iterations=3");
-  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.rc, 2);  // a usage error: a bad option value
   EXPECT_EQ(r.err, "unislam: error: --set tracking.iterations=3: dataset info takes dataset.* keys only (e.g. --set "
                    "dataset.stride=2)\n");
   r = run_unislam("dataset info --path " + dir.path() + " --set dataset.stride=-1");
@@ -312,14 +312,59 @@ TEST(SynthCli, SensorVariantOptions) {
     EXPECT_NE(help.out.find(o), std::string::npos) << o;
   TempDir dir;
   ToolRun r = run_unislam("synth --out " + dir.path() + " --variant bogus");
-  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.rc, 2);  // a usage error: a bad option value
   EXPECT_EQ(r.err, "unislam: error: synth: --variant 'bogus': expected clean, degraded or sensor\n");
   r = run_unislam("synth --out " + dir.path() + " --variant sensor --max-range 0");
-  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.rc, 2);  // a usage error: a bad option value
   EXPECT_EQ(r.err, "unislam: error: synth: sensor: max_range_m must be in (0.1, 20] m\n");
   r = run_unislam("synth --out " + dir.path() + " --frames 2 --size 32x24 --variant degraded --max-range 3");
   EXPECT_EQ(r.rc, 0) << r.err;
   EXPECT_NE(r.err.find("synth: --max-range has no effect on the degraded variant"), std::string::npos) << r.err;
+}
+
+// synth writes only into a new or empty folder, or replaces a sequence of its own with
+// --overwrite (its files removed first, so no frame or pose of the old one is left); a folder
+// holding anything else is never written into or cleared.
+TEST(SynthCli, OutHoldingAnotherSequenceIsRefusedUnlessOverwrite) {
+  TempDir dir;
+  const std::string out = dir.file("seq");
+  ToolRun r = run_unislam("--log-level warning synth --frames 6 --size 32x24 --no-unseen --out " + out);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const std::string traj6 = test::read_text_file(out + "/traj.txt");
+  const std::string synth6 = test::read_text_file(out + "/synth.json");
+  r = run_unislam("--log-level warning synth --frames 3 --size 32x24 --no-unseen --out " + out);
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: " + out + ": the folder already holds a synthetic sequence (synth.json): pass "
+                   "--overwrite to replace it, or choose another --out\n");
+  EXPECT_EQ(test::read_text_file(out + "/traj.txt"), traj6);
+  EXPECT_EQ(test::read_text_file(out + "/synth.json"), synth6);
+  EXPECT_TRUE(std::filesystem::exists(out + "/results/frame000005.jpg"));
+  // --overwrite: only the new sequence, which `dataset info` reads without complaint.
+  r = run_unislam("--log-level warning synth --frames 3 --size 32x24 --no-unseen --overwrite --out " + out);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out + "/results/frame000005.jpg"));
+  EXPECT_FALSE(std::filesystem::exists(out + "/results/depth000003.png"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/results/frame000002.jpg"));
+  r = run_unislam("dataset info --json --path " + out);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["frames"], 3);
+  // A folder that holds no sequence of synth's: refused, --overwrite or not, and left as it was.
+  const std::string other = dir.file("other");
+  test::write_text(other + "/notes.txt", "mine");
+  for (const char* flag : {"", " --overwrite"}) {
+    r = run_unislam("--log-level warning synth --frames 2 --size 32x24 --no-unseen --out " + other + flag);
+    EXPECT_EQ(r.rc, 1) << flag;
+    EXPECT_EQ(r.err, "unislam: error: " + other + ": the folder is not empty and holds no synthetic sequence (no "
+                     "synth.json in it): choose an empty or new --out (--overwrite empties only a folder that holds "
+                     "a synthetic sequence)\n")
+        << flag;
+    EXPECT_EQ(test::read_text_file(other + "/notes.txt"), "mine");
+    EXPECT_FALSE(std::filesystem::exists(other + "/traj.txt")) << flag;
+  }
+  // A file is no folder.
+  r = run_unislam("synth --frames 2 --size 32x24 --out " + other + "/notes.txt");
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_EQ(r.err, "unislam: error: " + other + "/notes.txt: the output is a file, expected a folder\n");
 }
 
 }  // namespace

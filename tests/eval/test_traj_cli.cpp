@@ -116,13 +116,13 @@ TEST_F(TrajCli, BadInputIsExitOneNamingFileAndLine) {
   EXPECT_EQ(bad.err, "unislam: error: " + file("data.csv") + ":3: expected 8 values as on line 2 (euroc format), got 9\n");
   // Deltas that do not fit their unit, an unknown unit, an offset without timestamps.
   const ToolRun half = run_unislam(traj("--rpe-delta 1.5"));
-  EXPECT_EQ(half.rc, 1);
+  EXPECT_EQ(half.rc, 2);  // a usage error: a bad option value
   EXPECT_EQ(half.err, "unislam: error: --rpe-delta: rpe delta in frames must be a whole number >= 1, got 1.5\n");
   const ToolRun neg = run_unislam(traj("--rpe-delta -2 --rpe-delta-unit m"));
-  EXPECT_EQ(neg.rc, 1);
+  EXPECT_EQ(neg.rc, 2);  // a usage error: a bad option value
   EXPECT_EQ(neg.err, "unislam: error: --rpe-delta: rpe delta in metres must be finite and > 0, got -2\n");
   const ToolRun unit = run_unislam(traj("--rpe-delta-unit r"));
-  EXPECT_EQ(unit.rc, 1);
+  EXPECT_EQ(unit.rc, 2);  // a usage error: a bad option value
   EXPECT_EQ(unit.err, "unislam: error: --rpe-delta-unit: expected f|m|d (frames, metres, degrees), got r\n");
   Trajectory k = gt_;
   ASSERT_TRUE(write_trajectory(file("a_kitti.txt"), k, TrajectoryFormat::kKitti).ok());

@@ -354,7 +354,7 @@ TEST(MatrixCli, CellOutOfRangeAndBadJobsExitOne) {
   EXPECT_EQ(cell.rc, 1);
   EXPECT_EQ(cell.err, "unislam: error: --cell 3: expected a cell of " + dir + ", 0 to 0\n");
   const auto jobs = run_unislam("matrix local '" + dir + "' --jobs 0");
-  EXPECT_EQ(jobs.rc, 1);
+  EXPECT_EQ(jobs.rc, 2);  // a usage error: a bad option value
   EXPECT_EQ(jobs.err, "unislam: error: --jobs must be >= 1, got 0\n");
   const auto report = run_unislam("matrix report '" + dir + "'");
   EXPECT_EQ(report.rc, 1);

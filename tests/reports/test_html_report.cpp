@@ -349,10 +349,37 @@ TEST_F(HtmlReport, ReportCommandWritesThePage) {
   EXPECT_TRUE(fs::exists(out + "/report.html"));
   EXPECT_NE(r.out.find("(with report.html)"), std::string::npos);
   const auto bad = test::run_unislam("report " + run + " --out " + out + " --formats md,pdf");
-  EXPECT_EQ(bad.rc, 1);
+  EXPECT_EQ(bad.rc, 2);  // a usage error: a bad option value
   EXPECT_NE(bad.err.find("--formats: unknown report format 'pdf' (expected md, tex, csv, json or html)"),
             std::string::npos)
       << bad.err;
+  // The folder holds a report now: a second one is refused (its files untouched) unless
+  // --overwrite, which leaves only the new report's files.
+  const auto again = test::run_unislam("report " + run + " --out " + out + " --formats csv");
+  EXPECT_EQ(again.rc, 1);
+  EXPECT_EQ(again.err, "unislam: error: " + out + ": the folder already holds a report (tables.md, tables.tex, "
+                       "tables.csv, tables.json, report.html, pareto.md, pareto.csv, pareto.png): pass --overwrite "
+                       "to replace it, or choose another --out\n");
+  EXPECT_TRUE(fs::exists(out + "/report.html"));
+  EXPECT_FALSE(fs::exists(out + "/tables.csv"));
+  const auto replaced = test::run_unislam("report " + run + " --out " + out + " --formats csv --overwrite");
+  ASSERT_EQ(replaced.rc, 0) << replaced.err;
+  EXPECT_TRUE(fs::exists(out + "/tables.csv"));
+  EXPECT_FALSE(fs::exists(out + "/tables.md"));
+  EXPECT_FALSE(fs::exists(out + "/report.html"));
+  // A folder holding anything else is refused, --overwrite or not.
+  const std::string other = root_ + "/other";
+  fs::create_directories(other);
+  std::ofstream(other + "/notes.txt") << "mine";
+  for (const char* flag : {"", " --overwrite"}) {
+    const auto foreign = test::run_unislam("report " + run + " --out " + other + flag);
+    EXPECT_EQ(foreign.rc, 1) << flag;
+    EXPECT_TRUE(test::Contains(foreign.err, "unislam: error: " + other + ": the folder is not empty and holds no "
+                                            "report (no tables.md, "))
+        << foreign.err;
+    EXPECT_FALSE(fs::exists(other + "/tables.md")) << flag;
+    EXPECT_TRUE(fs::exists(other + "/notes.txt")) << flag;
+  }
 }
 
 }  // namespace

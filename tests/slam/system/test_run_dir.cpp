@@ -294,15 +294,17 @@ TEST_F(RunDir, BadRunArgumentsAreRefused) {
   EXPECT_EQ(both.rc, 2);  // a usage error (CLI11)
   EXPECT_TRUE(Contains(both.err, "--resume excludes --overwrite"));
   const ToolRun frames = run(dir.file("b"), "--frames -1");
-  EXPECT_EQ(frames.rc, 1);
+  EXPECT_EQ(frames.rc, 2);  // a usage error: a bad option value
   EXPECT_TRUE(Contains(frames.err, "unislam: error: --frames must be >= 0 (0 = all frames), got -1\n"));
   const ToolRun threads = run(dir.file("c"), "--threads -2");
-  EXPECT_EQ(threads.rc, 1);
+  EXPECT_EQ(threads.rc, 2);
   EXPECT_TRUE(Contains(threads.err, "unislam: error: --threads must be >= 0 (0 = all cores), got -2\n"));
   for (const char* sub : {"a", "b", "c"}) EXPECT_FALSE(fs::exists(dir.file(sub))) << sub;
 }
 
-// Each bad value stops the demo before anything is made, with a message naming the option.
+// Each bad value stops the demo before anything is made, with a message naming the option: a
+// usage error (exit 2), except a preset or config key the SLAM options refuse (bad input, exit 1,
+// as for `unislam run`).
 TEST(DemoArgs, BadValuesAreRejectedBeforeAnyWork) {
   TempDir dir;
   const std::string out = dir.file("demo");
@@ -323,9 +325,29 @@ TEST(DemoArgs, BadValuesAreRejectedBeforeAnyWork) {
   };
   for (const auto& [args, message] : cases) {
     const ToolRun r = run_unislam("demo --out " + out + " " + args);
-    EXPECT_EQ(r.rc, 1) << args;
+    EXPECT_EQ(r.rc, args.rfind("--preset", 0) == 0 || args.rfind("--set", 0) == 0 ? 1 : 2) << args;
     EXPECT_TRUE(Contains(r.err, "unislam: error: " + message)) << args;
     EXPECT_FALSE(fs::exists(out)) << args << ": work was done";
+  }
+}
+
+// The demo writes only into a new or empty folder or one an earlier demo wrote (its data cache is
+// reused): a folder holding anything else is refused before any work, --overwrite or not.
+TEST(DemoArgs, AFolderHoldingNoDemoIsRefused) {
+  TempDir dir;
+  const std::string out = dir.file("mine");
+  fs::create_directories(out + "/results");
+  std::ofstream(out + "/traj.txt") << "mine\n";
+  for (const char* flag : {"", " --overwrite"}) {
+    const ToolRun r = run_unislam("demo --frames 2 --size 32x32 --out " + out + flag);
+    EXPECT_EQ(r.rc, 1) << flag;
+    EXPECT_EQ(r.err, "unislam: error: " + out + ": the folder is not empty and holds no earlier demo (no report.md, "
+                     "report.html, data, runs, eval.log in it): choose an empty or new --out (--overwrite empties "
+                     "only a folder that holds an earlier demo)\n")
+        << flag;
+    EXPECT_EQ(read_text_file(out + "/traj.txt"), "mine\n");
+    EXPECT_TRUE(fs::exists(out + "/results"));
+    EXPECT_FALSE(fs::exists(out + "/data")) << flag;
   }
 }
 
