@@ -42,8 +42,8 @@ Status prepare_output_dir(const std::string& dir, const OutputDirRule& rule, boo
     case OutputDirState::kFresh:
       return ensure_dir(dir);
     case OutputDirState::kOwn:
-      if (overwrite) {
-        *notice = "clearing " + dir + " (--overwrite)";
+      if (overwrite || rule.replace_own) {
+        *notice = overwrite ? "clearing " + dir + " (--overwrite)" : "replacing " + rule.holds + " in " + dir;
         return empty_folder(dir);
       }
       if (rule.keep_own) return Status::Ok();
@@ -52,9 +52,10 @@ Status prepare_output_dir(const std::string& dir, const OutputDirRule& rule, boo
     case OutputDirState::kForeign:
       break;
   }
-  return error_at(dir, "the folder is not empty and holds " + rule.holds_none +
-                           " (no " + marks + " in it): choose an empty or new " + rule.option +
-                           " (--overwrite empties only a folder that holds " + rule.holds + ")");
+  return error_at(dir, "the folder is not empty and holds " + rule.holds_none + " (no " + marks +
+                           " in it): choose an empty or new " + rule.option +
+                           (rule.replace_own ? std::string()
+                                             : " (--overwrite empties only a folder that holds " + rule.holds + ")"));
 }
 
 }  // namespace unislam

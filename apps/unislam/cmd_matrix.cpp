@@ -14,6 +14,7 @@
 #include "apps/unislam/matrix_cell.h"
 #include "core/fileutil.h"
 #include "core/log.h"
+#include "core/output_dir.h"
 #include "core/parallel.h"
 #include "core/status.h"
 #include "matrix/local.h"
@@ -117,6 +118,18 @@ struct ReportArgs {
 
 int report_command(const ReportArgs& a) {
   const MatrixPlan plan = value_or_throw(load_plan(a.dir));
+  // The report is made again as cells finish: an earlier matrix report in the folder is replaced
+  // (emptied first, so no table of a format or cell no longer reported is left); a folder that
+  // holds anything else is refused.
+  OutputDirRule rule;
+  rule.holds = "a matrix report";
+  rule.holds_none = "no matrix report";
+  rule.markers = {"cells.md", "tables.md", "tables.tex", "tables.csv", "tables.json", "report.html", "pareto.md"};
+  rule.replace_own = true;
+  const std::string out = a.out.empty() ? plan.dir + "/report" : a.out;
+  std::string notice;
+  ok_or_throw(prepare_output_dir(out, rule, false, &notice));
+  if (!notice.empty()) log_info("matrix report: " + notice);
   const MatrixReportResult r = value_or_throw(write_matrix_report(plan, a.out));
   std::printf("%d of %zu cells reported (%s) to %s\n", r.reported, plan.cells.size(),
               plan.spec.report.pareto ? "Pareto study" : "tables", r.out_dir.c_str());
@@ -196,7 +209,8 @@ CommandRegistrar reg({"matrix", [](CLI::App& app) -> std::function<int()> {
   auto* rep = sub->add_subcommand("report", "the tables (median of the seeds, [min, max]) of every finished "
                                             "cell, as `unislam report` writes them, and the cells missing");
   rep->add_option("dir", report->dir, "the planned matrix folder")->required();
-  rep->add_option("--out", report->out, "output folder (default DIR/report)");
+  rep->add_option("--out", report->out,
+                  "output folder (default DIR/report): new, empty or an earlier matrix report's, which is replaced");
 
   auto slurm = std::make_shared<SlurmArgs>();
   auto* sl = sub->add_subcommand("slurm", "write DIR/slurm/matrix.sbatch, a Slurm job array of one task per cell "

@@ -585,6 +585,19 @@ TEST(OutputDir, RulesForNewOwnAndForeignFolders) {
                                    "empty or new --out (--overwrite empties only a folder that holds a thing)");
     EXPECT_TRUE(fs::exists(fresh + "/mine.txt"));
   }
+  // A rule that regenerates its output replaces it without --overwrite.
+  OutputDirRule regen = rule;
+  regen.keep_own = false;
+  regen.replace_own = true;
+  const std::string own = dir.file("own");
+  fs::create_directories(own);
+  std::ofstream(own + "/thing.json") << "{}";
+  ASSERT_TRUE(prepare_output_dir(own, regen, false, &notice).ok());
+  EXPECT_EQ(notice, "replacing a thing in " + own);
+  EXPECT_TRUE(fs::is_empty(own));
+  s = prepare_output_dir(fresh, regen, false, &notice);
+  EXPECT_EQ(s.message(), fresh + ": the folder is not empty and holds no thing (no thing.json in it): choose an "
+                                 "empty or new --out");
   s = prepare_output_dir(fresh + "/mine.txt", rule, true, &notice);
   EXPECT_EQ(s.message(), fresh + "/mine.txt: the output is a file, expected a folder");
 }

@@ -359,6 +359,16 @@ TEST(MatrixCli, CellOutOfRangeAndBadJobsExitOne) {
   const auto report = run_unislam("matrix report '" + dir + "'");
   EXPECT_EQ(report.rc, 1);
   EXPECT_EQ(report.err, "unislam: error: " + dir + ": no cell is done yet (unislam matrix status " + dir + ")\n");
+  // --out onto a folder that holds no matrix report: refused and left as it was.
+  const std::string other = tmp.file("other");
+  std::filesystem::create_directories(other);
+  std::ofstream(other + "/notes.txt") << "mine";
+  const auto foreign = run_unislam("matrix report '" + dir + "' --out '" + other + "'");
+  EXPECT_EQ(foreign.rc, 1);
+  EXPECT_EQ(foreign.err, "unislam: error: " + other + ": the folder is not empty and holds no matrix report (no "
+                         "cells.md, tables.md, tables.tex, tables.csv, tables.json, report.html, pareto.md in it): "
+                         "choose an empty or new --out\n");
+  EXPECT_TRUE(std::filesystem::exists(other + "/notes.txt"));
   const auto status = run_unislam("matrix status '" + dir + "'");
   EXPECT_EQ(status.rc, 0);
   EXPECT_TRUE(Contains(status.out, "1 cells: 0 done, 0 running, 0 failed, 0 interrupted, 1 pending"));
