@@ -279,11 +279,15 @@ TEST_F(RunDir, ACheckpointWithoutFingerprintResumesWithAWarning) {
   ASSERT_EQ(run(out).rc, 0);
   const std::string state = out + "/checkpoint/state.json";
   auto j = nlohmann::json::parse(read_text_file(state));
-  j["version"] = 3;
+  j["version"] = 3;  // as a version-3 file: no fingerprint, no checksums
   j.erase("fingerprint");
+  j.erase("keyframes_sha256");
+  j.erase("state_sha256");
   std::ofstream(state) << j.dump(1);
   const ToolRun r = run(out, "--resume --set tracking.iterations=3");
   ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, state + ": checkpoint version 3 has no checksums for state.json and the keyframes "
+                                      "file; resuming without checking them"));
   EXPECT_TRUE(Contains(r.err, state + ": checkpoint version 3 has no fingerprint; resuming without checking that "
                                       "the options and data are the same"));
 }
