@@ -46,6 +46,16 @@ TEST(ObservedSpace, AViewObservesItsFrustumUpToTheDepthPlusTheMargin) {
   EXPECT_TRUE(space.contains(Vec3d(0.75, 0, 1)));   // inside it (u = 61.5)
 }
 
+// Behind a near surface within the view's deepest reach: the depth of the point's own cell decides.
+TEST(ObservedSpace, APointBehindItsPixelsDepthIsNotObserved) {
+  const PinholeCamera c = camera();
+  ObservedSpace space(c, 0.1);
+  space.add_view(SE3d::Identity(), pixels(c, 1, [](int x, int) { return x < 32 ? 2.0 : 4.0; }));
+  EXPECT_FALSE(space.contains(Vec3d(-0.6, 0, 3)));  // u = 23.5: behind the 2 m surface
+  EXPECT_TRUE(space.contains(Vec3d(-0.6, 0, 1.5)));
+  EXPECT_TRUE(space.contains(Vec3d(0.6, 0, 3)));    // u = 39.5: in front of the 4 m surface
+}
+
 TEST(ObservedSpace, InvalidDepthObservesNothingAndSparsePixelsStillCover) {
   const PinholeCamera c = camera();
   ObservedSpace space(c, 0.1);
