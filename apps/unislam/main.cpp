@@ -88,14 +88,14 @@ int main(int argc, char** argv) {
     if (subs.size() > before) runs.emplace_back(subs.back(), std::move(run));
   }
   // Each subcommand's --help names the global options too.
-  std::vector<CLI::App*> todo = app.get_subcommands({});
-  while (!todo.empty()) {
-    CLI::App* s = todo.back();
-    todo.pop_back();
+  std::vector<CLI::App*> unvisited = app.get_subcommands({});
+  while (!unvisited.empty()) {
+    CLI::App* s = unvisited.back();
+    unvisited.pop_back();
     const std::string f = s->get_footer();
     s->footer(f + (f.empty() ? "" : "\n\n") +
               "Global options: --log-level LEVEL and --threads N, before or after the subcommand.");
-    for (CLI::App* c : s->get_subcommands({})) todo.push_back(c);
+    for (CLI::App* c : s->get_subcommands({})) unvisited.push_back(c);
   }
 
   try {
