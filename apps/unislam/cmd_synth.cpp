@@ -68,6 +68,10 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
   sub->add_option("--depth-scale", s.depth_scale, "depth PNG units per metre; 0 = format default (6553.5 / 5000)")
       ->capture_default_str()->group(g);
   sub->add_option("--jpeg-quality", s.jpeg_quality, "JPEG quality of Replica colour frames")->capture_default_str()->group(g);
+  sub->add_option("--pixel-samples", s.pixel_samples,
+                  "colour rays per pixel side, averaged over the pixel's area (1 = one centre ray; depth always the "
+                  "centre ray's)")
+      ->capture_default_str()->group(g);
   sub->add_option("--max-edge", s.max_edge_m, "longest mesh edge (m)")->capture_default_str()->group(g);
   g = "Path";
   sub->add_option("--step", s.path.step_m, "translation per frame (m)")->capture_default_str()->group(g);

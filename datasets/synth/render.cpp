@@ -70,17 +70,50 @@ RgbdImage render_rgbd(const SynthScene& scene, const RayCaster& caster, const Pi
   return out;
 }
 
+PinholeCamera subpixel_camera(const PinholeCamera& cam, int n) {
+  PinholeCamera hi = cam;
+  hi.width = cam.width * n;
+  hi.height = cam.height * n;
+  hi.fx = cam.fx * n;
+  hi.fy = cam.fy * n;
+  hi.cx = cam.cx * n + 0.5 * (n - 1);
+  hi.cy = cam.cy * n + 0.5 * (n - 1);
+  return hi;
+}
+
+ImageF box_downsample(const ImageF& hi, int n) {
+  const int w = hi.width / n, h = hi.height / n, ch = hi.channels;
+  ImageF out(w, h, ch, 0.0f);
+  const float inv = 1.0f / static_cast<float>(n * n);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < ch; ++c) {
+        float sum = 0;
+        for (int t = 0; t < n; ++t)
+          for (int s = 0; s < n; ++s) sum += hi.at(n * x + s, n * y + t, c);
+        out.at(x, y, c) = sum * inv;
+      }
+  return out;
+}
+
+ImageF render_color_area(const SynthScene& scene, const RayCaster& caster, const PinholeCamera& cam,
+                         const SE3d& world_from_cam, int n) {
+  if (n <= 1) return render_rgbd(scene, caster, cam, world_from_cam).color;
+  return box_downsample(render_rgbd(scene, caster, subpixel_camera(cam, n), world_from_cam).color, n);
+}
+
 RgbdImage render_rgbd_blurred(const SynthScene& scene, const RayCaster& caster, const PinholeCamera& cam,
-                              const SE3d& from, const SE3d& to, int samples, double exposure) {
+                              const SE3d& from, const SE3d& to, int samples, double exposure, int pixel_samples) {
   RgbdImage out = render_rgbd(scene, caster, cam, to);
+  if (pixel_samples > 1) out.color = render_color_area(scene, caster, cam, to, pixel_samples);
   if (samples <= 1) return out;
   const Eigen::Matrix<double, 6, 1> twist = se3_log(inverse(from) * to);
   for (int s = 0; s + 1 < samples; ++s) {
     // Sub-exposure poses at fractions 1 - exposure * (s+1)/(samples-1) ... < 1 of the step.
     const double a = 1.0 - exposure * static_cast<double>(s + 1) / (samples - 1);
     const SE3d pose = from * se3_exp(a * twist);
-    const RgbdImage sub = render_rgbd(scene, caster, cam, pose);
-    for (size_t i = 0; i < out.color.data.size(); ++i) out.color.data[i] += sub.color.data[i];
+    const ImageF sub = render_color_area(scene, caster, cam, pose, pixel_samples);
+    for (size_t i = 0; i < out.color.data.size(); ++i) out.color.data[i] += sub.data[i];
   }
   const float inv = 1.0f / static_cast<float>(samples);
   for (float& c : out.color.data) c *= inv;

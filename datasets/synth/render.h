@@ -24,10 +24,22 @@ struct RgbdImage {
 RgbdImage render_rgbd(const SynthScene& scene, const RayCaster& caster, const PinholeCamera& cam,
                       const SE3d& world_from_cam, Image<int32_t>* prim_id = nullptr);
 
+// The camera whose pixel (n j + s, n i + t) is the centre of sub-pixel (s, t) of an n x n grid over
+// pixel (j, i) of `cam`: fx' = n fx, cx' = n cx + (n - 1) / 2 (and the same for y), so sub-pixel s
+// of pixel j sits at u = j + (s + 1/2) / n - 1/2.
+PinholeCamera subpixel_camera(const PinholeCamera& cam, int n);
+// The mean of each n x n block of `hi` (width and height multiples of n): what a pixel of a real
+// sensor integrates over its area, where a single ray through its centre aliases texture detail
+// finer than the pixel.
+ImageF box_downsample(const ImageF& hi, int n);
+// Colour of render_rgbd integrated over each pixel's area with n x n rays (n = 1: the centre ray).
+ImageF render_color_area(const SynthScene& scene, const RayCaster& caster, const PinholeCamera& cam,
+                         const SE3d& world_from_cam, int n);
+
 // Colour averaged over `samples` poses interpolated on SE(3) from `from` to `to` over the last
 // `exposure` fraction of the interval (a shutter open while the camera moves); depth at `to`.
 RgbdImage render_rgbd_blurred(const SynthScene& scene, const RayCaster& caster, const PinholeCamera& cam,
-                              const SE3d& from, const SE3d& to, int samples, double exposure);
+                              const SE3d& from, const SE3d& to, int samples, double exposure, int pixel_samples = 1);
 
 struct DegradeOptions {
   double noise_coeff = 0.0012;    // depth noise sigma(z) = noise_coeff * z^2 (m)

@@ -102,6 +102,7 @@ Status SequenceOptions::Check() const {
   if (!(fps > 0 && fps <= 1000)) return Status::Error("fps must be in (0, 1000]");
   if (!(depth_scale >= 0 && depth_scale <= 1e5)) return Status::Error("depth_scale must be 0 (format default) or in (0, 1e5]");
   if (jpeg_quality < 1 || jpeg_quality > 100) return Status::Error("jpeg_quality must be in [1, 100]");
+  if (pixel_samples < 1 || pixel_samples > 8) return Status::Error("pixel_samples must be in [1, 8]");
   if (!(max_edge_m >= 0.01 && max_edge_m <= 0.5)) return Status::Error("max_edge_m must be in [0.01, 0.5]");
   PathOptions p = path;
   p.frames = frames;
@@ -188,15 +189,18 @@ RgbdImage render_sensor_frame(const SequencePlan& plan, int k, bool fast, Surfac
   const int samples = fast && o.degrade.blur_samples > 1 ? o.degrade.blur_samples : 1;
   RgbdImage img;
   const double t_color = k + w.color_offset_frames;
-  if (samples == 1 && w.color_offset_frames == 0) {
+  const int n = o.pixel_samples;
+  if (samples == 1 && w.color_offset_frames == 0 && n == 1) {
     img.color = depth_view.rgbd.color;
   } else {
     img.color = ImageF(plan.camera.width, plan.camera.height, 3, 0.0f);
+    const PinholeCamera color_cam = n > 1 ? synth::subpixel_camera(plan.camera, n) : plan.camera;
     for (int j = 0; j < samples; ++j) {
       // Sub-exposures at the colour time and before it, over blur_exposure of the frame interval.
       const double t = samples > 1 ? t_color - o.degrade.blur_exposure * j / (samples - 1) : t_color;
-      const SensorView v = render_sensor_view(w, plan.camera, pose_at_time(poses, t), mover ? t : -1.0, /*classify=*/false);
-      for (size_t i = 0; i < img.color.data.size(); ++i) img.color.data[i] += v.rgbd.color.data[i];
+      const SensorView v = render_sensor_view(w, color_cam, pose_at_time(poses, t), mover ? t : -1.0, /*classify=*/false);
+      const ImageF sub = n > 1 ? box_downsample(v.rgbd.color, n) : v.rgbd.color;
+      for (size_t i = 0; i < img.color.data.size(); ++i) img.color.data[i] += sub.data[i];
     }
     const float inv = 1.0f / static_cast<float>(samples);
     for (float& c : img.color.data) c *= inv;
@@ -214,14 +218,20 @@ RgbdImage render_sequence_frame(const SequencePlan& plan, int k, SurfaceShares* 
   if (shares) *shares = SurfaceShares{};
   const SequenceOptions& o = plan.options;
   const auto& poses = plan.path.world_from_cam;
-  if (!o.degraded) return render_rgbd(plan.scene, *plan.caster, plan.camera, poses[k]);
+  if (!o.degraded) {
+    RgbdImage img = render_rgbd(plan.scene, *plan.caster, plan.camera, poses[k]);
+    if (o.pixel_samples > 1) img.color = render_color_area(plan.scene, *plan.caster, plan.camera, poses[k], o.pixel_samples);
+    return img;
+  }
   // The step into frame k is fast when step k-1 lies in the burst: blur its colour.
   const bool fast = k > 0 && k - 1 >= plan.path.burst_begin && k - 1 < plan.path.burst_end;
   if (plan.sensor) return render_sensor_frame(plan, k, fast, shares);
   RgbdImage img = fast && o.degrade.blur_samples > 1
                       ? render_rgbd_blurred(plan.scene, *plan.caster, plan.camera, poses[k - 1], poses[k],
-                                            o.degrade.blur_samples, o.degrade.blur_exposure)
+                                            o.degrade.blur_samples, o.degrade.blur_exposure, o.pixel_samples)
                       : render_rgbd(plan.scene, *plan.caster, plan.camera, poses[k]);
+  if (!(fast && o.degrade.blur_samples > 1) && o.pixel_samples > 1)
+    img.color = render_color_area(plan.scene, *plan.caster, plan.camera, poses[k], o.pixel_samples);
   Rng rng = Rng(o.seed ^ kNoiseStream).fork(static_cast<uint64_t>(k));
   degrade_depth(&img.depth_m, o.degrade, o.effective_depth_scale(), &rng);
   return img;
@@ -333,6 +343,7 @@ Result<SequenceSummary> write_sequence(const SequenceOptions& options, const std
   sj["fps"] = options.fps;
   sj["depth_scale"] = scale;
   sj["jpeg_quality"] = options.jpeg_quality;
+  sj["pixel_samples"] = options.pixel_samples;
   sj["max_edge_m"] = options.max_edge_m;
   sj["triangles"] = mesh.faces.size();
   sj["path"] = {{"step_m", options.path.step_m},

@@ -68,6 +68,9 @@ void visit(SlamOptions& o, V& v) {
     "docs/field.md)");
   auto& t = o.tracking;
   v("tracking.enabled", t.enabled, "optimise poses (false: constant-velocity prediction only)");
+  v("tracking.use_ground_truth", t.use_ground_truth,
+    "every frame takes the dataset's ground-truth pose instead of being tracked (an upper bound with perfect poses; "
+    "needs mapping.optimize_keyframe_poses=false; beyond the paper)");
   v("tracking.iterations", t.iterations, "pose iterations per frame");
   v("tracking.iterations_without_velocity", t.iterations_without_velocity,
     "pose iterations of frame 1, which starts from frame 0's pose without a constant-velocity "
@@ -184,6 +187,9 @@ void visit(SlamOptions& o, V& v) {
   v("system.threads", s.threads, "worker threads (0 = all cores)");
   v("system.checkpoint_every", s.checkpoint_every, "frames between checkpoints (0 = only at the end)");
   v("system.render_every", s.render_every, "write renders/ every k frames (0 = off)");
+  v("system.render_final", s.render_final,
+    "renders/ come from the final map at the final trajectory, after the last frame (false: each frame when the "
+    "loop has mapped it, from the map of that moment)");
   v("system.bounds", s.bounds, "scene box [xmin, xmax, ymin, ymax, zmin, zmax] in metres (empty = estimate)");
   v("system.bounds_margin_m", s.bounds_margin_m, "margin added to estimated bounds");
   v("system.max_frames", s.max_frames, "stop after this many frames (0 = all)");
@@ -515,6 +521,9 @@ Status SlamOptions::Check() const {
       non_negative("system.max_frames", system.max_frames)};
   for (const auto& p : problems)
     if (!p.empty()) return Status::Error(p);
+  if (tracking.use_ground_truth && mapping.optimize_keyframe_poses && mapping.ba != BaStrategy::kNone)
+    return Status::Error("option 'tracking.use_ground_truth' holds every pose at the ground truth, but BA would move "
+                         "the keyframes' poses: set mapping.optimize_keyframe_poses=false too");
   // max_lead = 1 keeps the tracker exactly one mapping behind on every frame; measured, that
   // diverged (ATE > 1 m on the clean room, docs/slam.md), where 2 and 5 track like sync mode.
   if (system.max_lead < 2)

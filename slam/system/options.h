@@ -44,6 +44,9 @@ struct SystemOptions {
   int threads = 0;                 // 0 = all cores
   int checkpoint_every = 50;       // frames between checkpoints (0 = only at the end)
   int render_every = 0;            // write renders/ every k frames (0 = off)
+  // false: frame k is rendered when the loop has mapped it, from the map as it was then; true:
+  // after the last frame, from the final map at the final trajectory (docs/evaluation.md).
+  bool render_final = false;
   std::vector<double> bounds;      // xmin xmax ymin ymax zmin zmax; empty = from the first frame
   double bounds_margin_m = 0.5;    // margin when bounds are estimated
   int max_frames = 0;              // 0 = all

@@ -161,6 +161,9 @@ Status RunState::initialise(size_t i, const RgbdFrame& frame, FrameStats* fst) {
   fst->valid_depth_fraction = static_cast<double>(valid) / std::max<size_t>(1, frame.depth_m.pixel_count());
   if (valid == 0) totals_.no_depth_frames++;
   SE3d pose0 = gt.present && gt.valid ? gt.world_from_cam : SE3d::Identity();
+  if (opt_.tracking.use_ground_truth && !source_.has_ground_truth())
+    return Status::Error(source_.summary().root + ": tracking.use_ground_truth needs ground-truth poses, and this "
+                         "dataset has none");
   if (opt_.system.bounds.empty()) {
     if (!source_.summary().bounds_path.empty()) {
       auto b = read_bounds_json(source_.summary().bounds_path);
@@ -315,7 +318,19 @@ TrackOutcome RunState::track(size_t i, const RgbdFrame& frame, const field::Scen
   if (out.valid_depth == 0) totals_.no_depth_frames++;
   const TrackingOptions& to = opt_.tracking;
   DepthPyramid pyramid;  // this frame's, the next frame's ICP reference
-  if (to.enabled && out.valid_depth > 0) {
+  if (to.use_ground_truth) {
+    // Perfect poses (an upper bound, beyond the paper): the frame is not tracked. The dataset has
+    // ground truth (checked on frame 0); a frame without a valid pose keeps the prediction.
+    const GtPose gt = source_.gt_pose(i);
+    TrackingStats ts;
+    if (gt.present && gt.valid) {
+      out.pose = gt.world_from_cam;
+      ts.handling = "ground-truth pose (tracking.use_ground_truth)";
+    } else {
+      ts.handling = "no valid ground-truth pose: constant-velocity pose";
+    }
+    fst->tracking = ts;
+  } else if (to.enabled && out.valid_depth > 0) {
     const double t0 = now_s();
     TrackingStats ts;
     const StartChoice sc = choose_start(i, frame, field, renderer, rng, predicted, previous, &pyramid, &ts);
@@ -517,10 +532,29 @@ void RunState::follow_keyframe(int k, const SE3d& before, size_t current) {
 }
 
 void RunState::maybe_render(size_t i, const RgbdFrame& frame) {
+  if (opt_.system.render_final) return;  // rendered by finish(), from the final map
   if (opt_.system.render_every <= 0 || i % static_cast<size_t>(opt_.system.render_every) != 0) return;
   const render::RenderedImage img = renderer_.render_image(*field_, cam_, pose(i));
   const Status s = write_renders(out_dir_ + "/renders", static_cast<int>(i), frame, img);
   if (!s) log_warning("renders: " + s.message());
+}
+
+Status RunState::render_final_views() {
+  const size_t every = static_cast<size_t>(opt_.system.render_every);
+  if (!opt_.system.render_final || every == 0) return Status::Ok();
+  const double t0 = now_s();
+  const std::vector<SE3d> poses = poses_before(n_frames_);
+  size_t written = 0;
+  for (size_t i = 0; i < n_frames_; i += every) {
+    auto frame = source_.frame(i);  // the input beside the render in compare/ and depth/
+    if (!frame) return frame.status();
+    const render::RenderedImage img = renderer_.render_image(*field_, cam_, poses[i]);
+    if (Status s = write_renders(out_dir_ + "/renders", static_cast<int>(i), *frame, img); !s) return s;
+    ++written;
+  }
+  log_info("renders: " + std::to_string(written) + " views from the final map at the final trajectory, " +
+           std::to_string(now_s() - t0) + " s");
+  return Status::Ok();
 }
 
 Status RunState::checkpoint(size_t next_frame) {
@@ -569,6 +603,7 @@ Status RunState::finish() {
   const double loop_elapsed = elapsed_s();  // tracking and mapping of every frame (the paper's FPS)
   if (!(s = wait_for_checkpoint_write())) return s;  // before the final checkpoint replaces it
   if (!(s = write_trajectories(out_dir_, source_, poses_before(n_frames_)))) return s;
+  if (!(s = render_final_views())) return s;
   double mesh_s = 0;
   if (opt_.mesh.write) {
     const double t0 = now_s();

@@ -85,6 +85,9 @@ class RunState {
   void record_failed_frame(size_t i, const std::string& why, FrameStats* fst);
   // renders/ every k frames (warnings only).
   void maybe_render(size_t i, const RgbdFrame& frame);
+  // With system.render_final: every render_every-th frame from the final map at the final
+  // trajectory (after the loop, before the mesh); errors name the file.
+  Status render_final_views();
 
   // The checkpoint after frames [0, next_frame): copied into memory here, written on a second
   // thread while the loop goes on (at most one write in flight; core/background_writer.h).

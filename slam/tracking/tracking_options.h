@@ -14,6 +14,10 @@ namespace unislam {
 // it runs at all), the rest by the Tracker.
 struct TrackingOptions {
   bool enabled = true;             // false: constant-velocity poses only (a broken-pipeline check)
+  // Every frame takes the dataset's ground-truth pose and is not tracked (beyond the paper: an
+  // upper bound for mapping, rendering and reconstruction with perfect poses; docs/slam.md).
+  // Needs mapping.optimize_keyframe_poses = false, else BA would move the poses again.
+  bool use_ground_truth = false;
   int iterations = 8;
   // Frame 1 starts from frame 0's pose: the constant-velocity prediction needs two earlier poses,
   // so the whole first inter-frame motion (on the synthetic paths up to 1.5 cm and 1.2 degrees,

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
 
 #include "core/raycaster.h"
 #include "core/rng.h"
@@ -101,6 +102,61 @@ TEST(SynthRender, MotionBlurAveragesSubExposures) {
   }
   EXPECT_LT(diff_blur / mean.size(), 1e-4);
   EXPECT_GT(diff_sharp / mean.size(), 1e-2);
+}
+
+TEST(SynthRender, AreaColourIsTheMeanOverASubPixelGrid) {
+  // Plane z = 3 facing the camera: sub-pixel (s, t) of pixel (j, i) on an n x n grid is the ray
+  // through (j + (s + 1/2)/n - 1/2, i + (t + 1/2)/n - 1/2), hitting 3 d; the pixel's area colour
+  // is the mean of the texture at those n^2 hits.
+  const SynthScene s = plane_scene(Vec3d(-8, -6, 3), Vec3d(16, 0, 0), Vec3d(0, 12, 0), stripes());
+  RayCaster caster(s.mesh);
+  const PinholeCamera cam = default_camera(20, 16);
+  const SE3d pose = SE3d::Identity();
+  EXPECT_EQ(render_color_area(s, caster, cam, pose, 1).data, render_rgbd(s, caster, cam, pose).color.data);
+  for (int n : {2, 3}) {
+    const ImageF area = render_color_area(s, caster, cam, pose, n);
+    ASSERT_EQ(area.width, cam.width);
+    ASSERT_EQ(area.height, cam.height);
+    double centre_diff = 0;
+    const ImageF centre = render_rgbd(s, caster, cam, pose).color;
+    for (int i = 0; i < cam.height; ++i)
+      for (int j = 0; j < cam.width; ++j) {
+        Vec3f mean = Vec3f::Zero();
+        for (int t = 0; t < n; ++t)
+          for (int u = 0; u < n; ++u) {
+            const double x = j + (u + 0.5) / n - 0.5, y = i + (t + 0.5) / n - 0.5;
+            const Vec3d d((x - cam.cx) / cam.fx, (y - cam.cy) / cam.fy, 1.0);
+            mean += shade(s.materials[0], (3.0 * d).cast<float>()) / static_cast<float>(n * n);
+          }
+        for (int c = 0; c < 3; ++c) {
+          EXPECT_NEAR(area.at(j, i, c), mean[c], 2e-3) << "n " << n << " pixel " << j << "," << i;
+          centre_diff += std::abs(centre.at(j, i, c) - area.at(j, i, c));
+        }
+      }
+    EXPECT_GT(centre_diff / (3.0 * cam.width * cam.height), 1e-3) << "n " << n;  // not the centre ray's colour
+  }
+}
+
+TEST(SynthRender, SubpixelCameraCentresTheGridOnEachPixel) {
+  const PinholeCamera cam = default_camera(64, 48);
+  const PinholeCamera hi = subpixel_camera(cam, 3);
+  EXPECT_EQ(hi.width, 192);
+  EXPECT_EQ(hi.height, 144);
+  // The middle sub-pixel of a 3 x 3 grid is the pixel's centre ray; the corner one is 1/3 px off.
+  for (const auto& [j, i] : {std::pair{0, 0}, std::pair{17, 30}, std::pair{63, 47}}) {
+    EXPECT_TRUE(hi.pixel_center_ray(3 * j + 1, 3 * i + 1).isApprox(cam.pixel_center_ray(j, i), 1e-12));
+    const Vec3d corner = hi.pixel_center_ray(3 * j, 3 * i);
+    EXPECT_NEAR(corner.x(), (j - 1.0 / 3.0 - cam.cx) / cam.fx, 1e-12);
+    EXPECT_NEAR(corner.y(), (i - 1.0 / 3.0 - cam.cy) / cam.fy, 1e-12);
+  }
+  ImageF hi_img(6, 4, 1, 0.0f);
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 6; ++x) hi_img.at(x, y) = static_cast<float>(10 * y + x);
+  const ImageF lo = box_downsample(hi_img, 2);
+  ASSERT_EQ(lo.width, 3);
+  ASSERT_EQ(lo.height, 2);
+  EXPECT_FLOAT_EQ(lo.at(0, 0), (0 + 1 + 10 + 11) / 4.0f);
+  EXPECT_FLOAT_EQ(lo.at(2, 1), (24 + 25 + 34 + 35) / 4.0f);
 }
 
 DepthImage constant_depth(int w, int h, float z) { return DepthImage(w, h, 1, z); }

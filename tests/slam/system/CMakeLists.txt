@@ -13,3 +13,7 @@ unislam_add_test(test_system_run_dir SOURCES test_run_dir.cpp DEPS nlohmann_json
 target_compile_definitions(test_system_run_dir PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>"
                            UNISLAM_TEST_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 add_dependencies(test_system_run_dir unislam)
+# tracking.use_ground_truth and system.render_final, through the built tool.
+unislam_add_test(test_system_eval_modes SOURCES test_eval_modes.cpp)
+target_compile_definitions(test_system_eval_modes PRIVATE UNISLAM_BIN="$<TARGET_FILE:unislam>")
+add_dependencies(test_system_eval_modes unislam)
