@@ -94,7 +94,7 @@ run() {  # scene seed name preset [key=value ...]
   "$BIN" --threads "$THREADS" eval traj --gt "$data/traj.txt" --est "$dir/traj.txt" --json \
     > "$dir/metrics/traj.json" 2>> "$log" ||
     { echo "$name $scene seed $seed: eval traj failed, see $log" >&2; return 1; }
-  "$BIN" --threads "$THREADS" --log-level warning eval mesh --gt "$data/mesh.ply" --rec "$dir/mesh.ply" \
+  "$BIN" --threads "$THREADS" --log-level warning eval mesh --gt "$data/mesh.ply" --est "$dir/mesh.ply" \
     --protocol co-slam --data "$data" --json > "$dir/metrics/mesh.json.tmp" 2>> "$log" ||
     { echo "$name $scene seed $seed: eval mesh failed, see $log" >&2; return 1; }
   mv "$dir/metrics/mesh.json.tmp" "$dir/metrics/mesh.json"  # the marker of a finished run

@@ -239,7 +239,7 @@ int run_init(const DatasetInitArgs& a) {
     std::printf("wrote %s (%zu frames, size checked against %s)\n%s", r.cam_json.c_str(), r.frames,
                 r.first_depth.c_str(), r.cam_json_text.c_str());
     if (r.wrote_lists) std::printf("wrote rgb.txt and depth.txt (images paired in name order)\n");
-    std::printf("next: unislam dataset info --path %s\n", a.init.root.c_str());
+    std::printf("next: unislam dataset info --data %s\n", a.init.root.c_str());
   }
   return kExitOk;
 }
@@ -280,7 +280,7 @@ CommandRegistrar reg({"dataset", [](CLI::App& app) -> std::function<int()> {
   sub->require_subcommand(1);
   auto* info = sub->add_subcommand("info", "summarise a dataset folder as the loaders see it");
   auto opt = std::make_shared<DatasetInfoOptions>();
-  info->add_option("--path", opt->path, "dataset folder")->required();
+  add_deprecated_alias(info, info->add_option("--data", opt->path, "dataset folder")->required(), "--path");
   info->add_option("--dataset", opt->dataset, "replica|tum|scannet|synthetic|auto")->capture_default_str();
   info->add_flag("--json", opt->json, "print one JSON object to stdout");
   info->add_flag("--check-all", opt->check_all,
@@ -288,7 +288,12 @@ CommandRegistrar reg({"dataset", [](CLI::App& app) -> std::function<int()> {
                      std::to_string(kDecodeAllFramesUpTo) +
                      " frames, else the first and the last; every listed file's existence and size is checked "
                      "either way)");
-  info->add_option("--max-dt", opt->max_dt, "TUM association tolerance in seconds")->capture_default_str();
+  info->add_option("--max-dt", opt->max_dt,
+                   "TUM layout: how far apart (s) a colour frame's depth image and pose may be, as `run` reads "
+                   "the folder (dataset.tum_max_time_diff_s; 0.08 as NICE-SLAM and Co-SLAM load TUM). Not "
+                   "`eval traj --max-dt`, which pairs an estimate's poses with ground truth (0.02 as TUM's "
+                   "benchmark tools)")
+      ->capture_default_str();
   info->add_option("--config", opt->config, "YAML config whose dataset.* keys apply (a run's config may be given)");
   info->add_option("--set", opt->sets, "dataset option: --set dataset.stride=2 (dataset.* keys only)")->take_all();
 
@@ -296,7 +301,7 @@ CommandRegistrar reg({"dataset", [](CLI::App& app) -> std::function<int()> {
       "init", "write cam.json for your own RGB-D folder (rgb/ + depth/, or rgb.txt + depth.txt); docs/own-data.md");
   auto ia = std::make_shared<DatasetInitArgs>();
   PinholeCamera& c = ia->init.camera;
-  init->add_option("--path", ia->init.root, "dataset folder")->required();
+  add_deprecated_alias(init, init->add_option("--data", ia->init.root, "dataset folder")->required(), "--path");
   init->add_option("--fx", c.fx, "focal length x in pixels")->required();
   init->add_option("--fy", c.fy, "focal length y in pixels")->required();
   init->add_option("--cx", c.cx, "principal point x in pixels")->required();

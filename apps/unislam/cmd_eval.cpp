@@ -148,7 +148,10 @@ CommandRegistrar reg({"eval", [](CLI::App& app) -> std::function<int()> {
   t->add_option("--align", traj->align, "se3|sim3|none")->capture_default_str();
   t->add_option("--assoc", traj->assoc, "index|tum|nearest|auto (tum when both have timestamps)")
       ->capture_default_str();
-  t->add_option("--max-dt", traj->max_dt, "association tolerance in s (default tum 0.02, nearest 0.01)");
+  t->add_option("--max-dt", traj->max_dt,
+                "how far apart (s) an estimated pose and its ground-truth pose may be (default tum 0.02, as TUM's "
+                "benchmark tools; nearest 0.01). Not `dataset info --max-dt` (0.08), which pairs a TUM folder's "
+                "colour, depth and poses as `run` loads them");
   t->add_option("--t-offset", traj->t_offset,
                  "seconds added to the estimate's timestamps before association (evo's --t_offset)")
       ->capture_default_str();
@@ -161,12 +164,13 @@ CommandRegistrar reg({"eval", [](CLI::App& app) -> std::function<int()> {
   auto mesh = std::make_shared<MeshOptions>();
   auto* m = sub->add_subcommand("mesh", "accuracy, completion, completion ratio, Chamfer-L1, F-score of a mesh");
   m->add_option("--gt", mesh->gt, "ground-truth mesh (PLY)")->required();
-  m->add_option("--rec", mesh->rec, "reconstructed mesh (PLY)")->required();
+  add_deprecated_alias(m, m->add_option("--est", mesh->rec, "estimated (reconstructed) mesh (PLY)")->required(), "--rec");
   m->add_option("--protocol", mesh->protocol, protocols)->capture_default_str();
   m->add_option("--data", mesh->data, "dataset folder: ground-truth poses, intrinsics and sensor depth for culling");
   m->add_option("--dataset", mesh->dataset_type, "replica|tum|scannet|synthetic|auto")->capture_default_str();
   m->add_option("--traj", mesh->traj, "ground-truth poses for culling (instead of --data)");
-  m->add_option("--traj-format", mesh->traj_format, "tum|replica|kitti|auto")->capture_default_str();
+  m->add_option("--traj-format", mesh->traj_format, "tum|replica|kitti|euroc|auto (as eval traj --gt-format)")
+      ->capture_default_str();
   m->add_option("--cam", mesh->cam, "cam.json with width height fx fy cx cy (with --traj)");
   m->add_option("--virtual-cams", mesh->virtual_cams, "extra observation-only cameras, one 4x4 per line");
   m->add_option("--culling", mesh->culling, "override: none|frustum|occlusion|virtual-cams|sensor-depth");
@@ -180,7 +184,7 @@ CommandRegistrar reg({"eval", [](CLI::App& app) -> std::function<int()> {
   auto depth = std::make_shared<DepthOptions>();
   auto* d = sub->add_subcommand("depth-l1", "Depth L1 between two meshes from seeded virtual views");
   d->add_option("--gt", depth->gt, "ground-truth mesh (PLY)")->required();
-  d->add_option("--rec", depth->rec, "reconstructed mesh (PLY)")->required();
+  add_deprecated_alias(d, d->add_option("--est", depth->rec, "estimated (reconstructed) mesh (PLY)")->required(), "--rec");
   d->add_option("--protocol", depth->protocol, protocols)->capture_default_str();
   d->add_option("--views", depth->views, "number of virtual views (protocol default)");
   d->add_option("--seed", depth->seed, "view sampling seed (default 0)");
@@ -201,8 +205,12 @@ CommandRegistrar reg({"eval", [](CLI::App& app) -> std::function<int()> {
   auto render = std::make_shared<RenderOptions>();
   auto* r = sub->add_subcommand("render", "PSNR, SSIM, MS-SSIM (and LPIPS with a model) of rendered images, "
                                           "paired by frame number");
-  r->add_option("--gt-dir", render->gt_dir, "ground-truth images (names with 'depth' are depth maps)")->required();
-  r->add_option("--est-dir", render->est_dir, "rendered images")->required();
+  add_deprecated_alias(
+      r, r->add_option("--gt", render->gt_dir, "folder of ground-truth images (names with 'depth' are depth maps)")
+             ->required(),
+      "--gt-dir");
+  add_deprecated_alias(r, r->add_option("--est", render->est_dir, "folder of rendered images")->required(),
+                       "--est-dir");
   r->add_option("--every", render->every, "use frames whose number is a multiple of N")->capture_default_str();
   r->add_option("--lpips-model", render->lpips_model,
                 "LPIPS feature network in ONNX, converted from the public weights as docs/evaluation.md "

@@ -1,4 +1,4 @@
-// The subcommand registry's storage.
+// The subcommand registry's storage, and the former option names kept as aliases.
 #include "apps/unislam/commands.h"
 
 namespace unislam::app {
@@ -6,6 +6,35 @@ namespace unislam::app {
 std::vector<Command>& command_registry() {
   static std::vector<Command> registry;
   return registry;
+}
+
+namespace {
+std::vector<std::string>& notices() {
+  static std::vector<std::string> n;
+  return n;
+}
+}  // namespace
+
+CLI::Option* add_deprecated_alias(CLI::App* sub, CLI::Option* current, const std::string& old_name) {
+  const std::string new_name = current->get_name();
+  // Triggered while parsing, so the value is current's before CLI11 checks required options.
+  return sub
+      ->add_option_function<std::string>(
+          old_name,
+          [current, old_name, new_name](const std::string& v) {
+            current->add_result(v);
+            notices().push_back(old_name + " is deprecated and will be removed in the next release: use " +
+                                new_name);
+          },
+          "former name of " + new_name)
+      ->group("")
+      ->trigger_on_parse();
+}
+
+std::vector<std::string> take_deprecation_notices() {
+  std::vector<std::string> out;
+  out.swap(notices());
+  return out;
 }
 
 }  // namespace unislam::app

@@ -23,6 +23,14 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// An option's former name, kept for one release: hidden from --help, its value goes to `current`
+// (whose ->required() it therefore meets) and using it leaves a notice naming the new flag, which
+// main.cpp logs as a warning once the log level is known. Both names at once are refused by
+// CLI11 as two values of one option.
+CLI::Option* add_deprecated_alias(CLI::App* sub, CLI::Option* current, const std::string& old_name);
+// The notices of the former names the command line used, in their order, and forgets them.
+std::vector<std::string> take_deprecation_notices();
+
 struct Command {
   std::string name;
   // Adds the subcommand (and its options) to the app; returns the run function, called when the

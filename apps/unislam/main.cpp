@@ -117,6 +117,7 @@ int main(int argc, char** argv) {
     return app::kExitUsage;
   }
   set_log_level(level);
+  for (const std::string& notice : app::take_deprecation_notices()) log_warning(notice);
   if (threads < 0) {
     print_error("--threads must be >= 0 (0 = all cores), got " + std::to_string(threads));
     return app::kExitUsage;

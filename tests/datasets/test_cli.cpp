@@ -26,7 +26,7 @@ TEST(DatasetsCli, InfoJsonOnReplicaWithInvalidPose) {
   auto poses = test::make_poses(4, 1);
   poses[3].matrix().setConstant(-std::numeric_limits<double>::infinity());
   test::write_replica_traj(dir.file("traj.txt"), poses);
-  const ToolRun r = run_unislam("dataset info --json --path " + dir.path());
+  const ToolRun r = run_unislam("dataset info --json --data " + dir.path());
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["type"], "replica");
@@ -44,7 +44,7 @@ TEST(DatasetsCli, InfoJsonOnReplicaWithInvalidPose) {
   EXPECT_NEAR(j["last_pose"]["t"][0].get<double>(), t.x(), 1e-9);
   EXPECT_NEAR(j["last_pose"]["t"][2].get<double>(), t.z(), 1e-9);
   // The human table names the same things.
-  const ToolRun table = run_unislam("dataset info --path " + dir.path());
+  const ToolRun table = run_unislam("dataset info --data " + dir.path());
   ASSERT_EQ(table.rc, 0) << table.err;
   EXPECT_TRUE(Contains(table.out, "invalid poses        1"));
   EXPECT_TRUE(Contains(table.out, "replica"));
@@ -64,7 +64,7 @@ TEST(DatasetsCli, InfoJsonOnTumCountsDrops) {
       ASSERT_TRUE(write_u16(dir.file(std::string("depth/") + n + ".png"), ImageU16(640, 480, 1, 5000)).ok());
     }
   }
-  const ToolRun r = run_unislam("dataset info --json --path " + dir.path());
+  const ToolRun r = run_unislam("dataset info --json --data " + dir.path());
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["type"], "tum");
@@ -81,7 +81,7 @@ TEST(DatasetsCli, InfoJsonOnTumCountsDrops) {
 TEST(DatasetsCli, InfoOnScanNetAndSynthetic) {
   TempDir scannet("scene0000_00"), synth;
   test::write_scannet(scannet.path(), 4, 2);
-  ToolRun r = run_unislam("dataset info --json --check-all --path " + scannet.path());
+  ToolRun r = run_unislam("dataset info --json --check-all --data " + scannet.path());
   ASSERT_EQ(r.rc, 0) << r.err;
   auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["type"], "scannet");
@@ -96,7 +96,7 @@ TEST(DatasetsCli, InfoOnScanNetAndSynthetic) {
   test::write_replica(synth.path(), 2, 32, 24);
   test::write_text(synth.file("cam.json"), test::cam_json(32, 24, 30, 30, 15.5, 11.5, 5000.0));
   test::write_text(synth.file("mesh.ply"), "ply\nformat ascii 1.0\nelement vertex 0\nend_header\n");
-  r = run_unislam("dataset info --json --path " + synth.path());
+  r = run_unislam("dataset info --json --data " + synth.path());
   ASSERT_EQ(r.rc, 0) << r.err;
   j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["type"], "synthetic");
@@ -104,7 +104,7 @@ TEST(DatasetsCli, InfoOnScanNetAndSynthetic) {
   EXPECT_FALSE(j.contains("bounds"));
   EXPECT_EQ(j["depth_scale"], 5000.0);
   // --dataset forces the type: the same folder read as plain Replica.
-  r = run_unislam("dataset info --json --dataset replica --path " + synth.path());
+  r = run_unislam("dataset info --json --dataset replica --data " + synth.path());
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out)["type"], "replica");
 }
@@ -114,7 +114,7 @@ TEST(DatasetsCli, InfoReportsMissingFilesAndExitsOne) {
   test::write_replica(dir.path(), 3, 32, 24);
   test::write_text(dir.file("cam.json"), test::cam_json(32, 24, 30, 30, 15.5, 11.5, 1000.0));
   std::filesystem::remove(dir.file("results/frame000001.jpg"));
-  const ToolRun r = run_unislam("dataset info --json --path " + dir.path());
+  const ToolRun r = run_unislam("dataset info --json --data " + dir.path());
   EXPECT_EQ(r.rc, 1);
   EXPECT_TRUE(Contains(r.err, "frame000001.jpg"));
   const auto j = nlohmann::json::parse(r.out);
@@ -130,7 +130,7 @@ TEST(DatasetsCli, InfoReportsEmptyFilesAndExitsOne) {
   test::write_text(dir.file("cam.json"), test::cam_json(32, 24, 30, 30, 15.5, 11.5, 1000.0));
   const std::string empty = dir.file("results/frame000001.jpg");
   test::write_text(empty, "");
-  const ToolRun r = run_unislam("dataset info --json --path " + dir.path());
+  const ToolRun r = run_unislam("dataset info --json --data " + dir.path());
   EXPECT_EQ(r.rc, 1);
   EXPECT_EQ(r.err, "unislam: error: " + empty + ": empty file (expected an image; 1 empty file(s) in all)\n");
   const auto j = nlohmann::json::parse(r.out);
@@ -138,7 +138,7 @@ TEST(DatasetsCli, InfoReportsEmptyFilesAndExitsOne) {
   EXPECT_EQ(j["frames_read"], 3);  // a small dataset: every frame decoded
   ASSERT_EQ(j["frame_errors"].size(), 1u);
   EXPECT_TRUE(Contains(j["frame_errors"][0].get<std::string>(), empty + ": empty file"));
-  const ToolRun table = run_unislam("dataset info --path " + dir.path());
+  const ToolRun table = run_unislam("dataset info --data " + dir.path());
   EXPECT_EQ(table.rc, 1);
   EXPECT_TRUE(Contains(table.out, "empty files          1\n"));
   EXPECT_TRUE(Contains(table.out, "frames read          3 (all), 1 errors\n"));
@@ -153,16 +153,16 @@ TEST(DatasetsCli, InfoDecodesSmallDatasetsFullyAndLargeOnesWithCheckAll) {
     test::write_text(d->file("cam.json"), test::cam_json(8, 6, 8, 8, 3.5, 2.5, 1000.0));
     test::write_text(d->file("results/depth000150.png"), "not a PNG");
   }
-  ToolRun r = run_unislam("dataset info --json --path " + small.path());
+  ToolRun r = run_unislam("dataset info --json --data " + small.path());
   EXPECT_EQ(r.rc, 1);
   EXPECT_TRUE(Contains(r.err, small.file("results/depth000150.png")));
   EXPECT_EQ(nlohmann::json::parse(r.out)["frames_read"], 300);
-  r = run_unislam("dataset info --json --path " + large.path());
+  r = run_unislam("dataset info --json --data " + large.path());
   EXPECT_EQ(r.rc, 0) << r.err;  // only frames 0 and 300 decoded
   EXPECT_EQ(nlohmann::json::parse(r.out)["frames_read"], 2);
-  const ToolRun table = run_unislam("dataset info --path " + large.path());
+  const ToolRun table = run_unislam("dataset info --data " + large.path());
   EXPECT_TRUE(Contains(table.out, "frames read          2 (the first and last; --check-all reads all 301), 0 errors\n"));
-  r = run_unislam("dataset info --json --check-all --path " + large.path());
+  r = run_unislam("dataset info --json --check-all --data " + large.path());
   EXPECT_EQ(r.rc, 1);
   EXPECT_TRUE(Contains(r.err, large.file("results/depth000150.png")));
   EXPECT_EQ(nlohmann::json::parse(r.out)["frames_read"], 301);
@@ -174,7 +174,7 @@ TEST(DatasetsCli, UnknownTumSequenceAndColumnMajorPosesExitOne) {
   TempDir tum("my_recording");
   test::write_text(tum.file("rgb.txt"), "1.0 rgb/a.png\n");
   test::write_text(tum.file("depth.txt"), "1.0 depth/a.png\n");
-  ToolRun r = run_unislam("dataset info --path " + tum.path());
+  ToolRun r = run_unislam("dataset info --data " + tum.path());
   EXPECT_EQ(r.rc, 1);
   EXPECT_EQ(r.err, "unislam: error: " + tum.path() +
                        ": the folder name says none of freiburg1, freiburg2, freiburg3 (or fr1, fr2, fr3), so the TUM "
@@ -184,7 +184,7 @@ TEST(DatasetsCli, UnknownTumSequenceAndColumnMajorPosesExitOne) {
   test::write_replica(replica.path(), 2, 32, 24);
   test::write_text(replica.file("cam.json"), test::cam_json(32, 24, 30, 30, 15.5, 11.5, 1000.0));
   test::write_text(replica.file("traj.txt"), "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n1 0 0 0 0 1 0 0 0 0 1 0 0.5 0 0 1\n");
-  r = run_unislam("dataset info --path " + replica.path());
+  r = run_unislam("dataset info --data " + replica.path());
   EXPECT_EQ(r.rc, 1);
   EXPECT_EQ(r.err, "unislam: error: " + replica.file("traj.txt") +
                        ":2: the last row is '0.5 0 0 1', expected '0 0 0 1' (a row-major camera-to-world matrix; is "
@@ -194,11 +194,11 @@ TEST(DatasetsCli, UnknownTumSequenceAndColumnMajorPosesExitOne) {
 TEST(DatasetsCli, BadInputExitsOneNamingTheFolder) {
   TempDir scratch;
   const std::string missing = scratch.file("nope");
-  const ToolRun r = run_unislam("dataset info --path " + missing);
+  const ToolRun r = run_unislam("dataset info --data " + missing);
   EXPECT_EQ(r.rc, 1);
   EXPECT_TRUE(Contains(r.err, missing));
   EXPECT_TRUE(r.out.empty());
-  EXPECT_EQ(run_unislam("dataset info").rc, 2);  // --path is required
+  EXPECT_EQ(run_unislam("dataset info").rc, 2);  // --data is required
 }
 
 // `unislam synth`: the sensor variant's options are listed, checked and warned about.
@@ -222,7 +222,7 @@ void write_own_folder(const std::string& root, int w, int h) {
 TEST(DatasetsCli, InitWritesCamJsonAndRefusesToOverwrite) {
   TempDir dir("my_recording");
   write_own_folder(dir.path(), 32, 24);
-  const std::string init = "dataset init --path " + dir.path() + " --fx 30 --fy 31 --cx 15.5 --cy 11.5 --depth-scale 1000";
+  const std::string init = "dataset init --data " + dir.path() + " --fx 30 --fy 31 --cx 15.5 --cy 11.5 --depth-scale 1000";
   ToolRun r = run_unislam(init + " --k1 0.05 --json");
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
@@ -235,12 +235,12 @@ TEST(DatasetsCli, InitWritesCamJsonAndRefusesToOverwrite) {
   EXPECT_EQ(r.err, "unislam: error: " + dir.file("cam.json") + ": already exists (pass --force to overwrite it)\n");
   EXPECT_EQ(run_unislam(init + " --force").rc, 0);
   // A required value missing is a usage error; a bad one, bad input.
-  EXPECT_EQ(run_unislam("dataset init --path " + dir.path() + " --fx 30 --fy 31 --cx 15.5 --cy 11.5").rc, 2);
-  r = run_unislam("dataset init --path " + dir.path() + " --fx 30 --fy -3 --cx 15.5 --cy 11.5 --depth-scale 1000 --force");
+  EXPECT_EQ(run_unislam("dataset init --data " + dir.path() + " --fx 30 --fy 31 --cx 15.5 --cy 11.5").rc, 2);
+  r = run_unislam("dataset init --data " + dir.path() + " --fx 30 --fy -3 --cx 15.5 --cy 11.5 --depth-scale 1000 --force");
   EXPECT_EQ(r.rc, 1);
   EXPECT_EQ(r.err, "unislam: error: option --fy: expected a positive finite number, got -3\n");
   // dataset info sees the folder through cam.json: type tum, its intrinsics and depth scale.
-  r = run_unislam("dataset info --json --path " + dir.path());
+  r = run_unislam("dataset info --json --data " + dir.path());
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto info = nlohmann::json::parse(r.out);
   EXPECT_EQ(info["type"], "tum");
@@ -256,7 +256,7 @@ TEST(DatasetsCli, InfoAppliesDatasetKeysFromSetAndConfig) {
                    "{\"width\": 32, \"height\": 24, \"fx\": 30, \"fy\": 30, \"cx\": 15.5, \"cy\": 11.5, "
                    "\"k1\": 0.1, \"depth_scale\": 1000}\n");
   test::write_text(dir.file("run.yaml"), "tracking:\n  iterations: 3\ndataset:\n  stride: 2\n");
-  ToolRun r = run_unislam("dataset info --json --path " + dir.path() + " --config " + dir.file("run.yaml") +
+  ToolRun r = run_unislam("dataset info --json --data " + dir.path() + " --config " + dir.file("run.yaml") +
                           " --set dataset.undistort=true --set dataset.resize_width=16 --set dataset.resize_height=12"
                           " --set dataset.crop_edge=1 --set dataset.depth_scale=2000");
   ASSERT_EQ(r.rc, 0) << r.err;
@@ -269,11 +269,11 @@ TEST(DatasetsCli, InfoAppliesDatasetKeysFromSetAndConfig) {
   EXPECT_EQ(j["intrinsics"]["fx"], 15.0);
   EXPECT_EQ(j["intrinsics"]["cx"], (15.5 + 0.5) / 2 - 0.5 - 1);
   EXPECT_EQ(j["depth_scale"], 2000.0);
-  r = run_unislam("dataset info --path " + dir.path() + " --set tracking.iterations=3");
+  r = run_unislam("dataset info --data " + dir.path() + " --set tracking.iterations=3");
   EXPECT_EQ(r.rc, 2);  // a usage error: a bad option value
   EXPECT_EQ(r.err, "unislam: error: --set tracking.iterations=3: dataset info takes dataset.* keys only (e.g. --set "
                    "dataset.stride=2)\n");
-  r = run_unislam("dataset info --path " + dir.path() + " --set dataset.stride=-1");
+  r = run_unislam("dataset info --data " + dir.path() + " --set dataset.stride=-1");
   EXPECT_EQ(r.rc, 1);
   EXPECT_EQ(r.err, "unislam: error: --set: key 'dataset.stride' expected an integer >= 1 (1 = every frame), got '-1'\n");
   // run reads the same keys: a typo stops it before any work.
@@ -287,17 +287,17 @@ TEST(DatasetsCli, OwnFolderBadCamJsonOrDepthSizeExitsOneNamingFileAndKey) {
   TempDir dir("my_recording");
   write_own_folder(dir.path(), 32, 24);
   test::write_text(dir.file("cam.json"), "{\"width\": 32, \"height\": 24, \"fx\": 30, \"fy\": 30, \"cx\": 15.5}\n");
-  ToolRun r = run_unislam("--log-level warning dataset info --path " + dir.path());
+  ToolRun r = run_unislam("--log-level warning dataset info --data " + dir.path());
   EXPECT_EQ(r.rc, 1);
   EXPECT_EQ(r.err, "unislam: error: " + dir.file("cam.json") + ": missing key 'cy' (expected a number)\n");
   test::write_text(dir.file("cam.json"),
                    "{\"width\": 32, \"height\": 24, \"fx\": 30, \"fy\": 1e999, \"cx\": 15.5, \"cy\": 11.5}\n");
-  r = run_unislam("--log-level warning dataset info --path " + dir.path());
+  r = run_unislam("--log-level warning dataset info --data " + dir.path());
   EXPECT_EQ(r.rc, 1);
   EXPECT_TRUE(Contains(r.err, dir.file("cam.json") + ": key 'fy': number out of range (expected a finite number)"))
       << r.err;
   test::write_text(dir.file("cam.json"), test::cam_json(40, 24, 30, 30, 15.5, 11.5, 1000));
-  r = run_unislam("--log-level warning dataset info --path " + dir.path());
+  r = run_unislam("--log-level warning dataset info --data " + dir.path());
   EXPECT_EQ(r.rc, 1);
   EXPECT_EQ(r.err, "unislam: error: " + dir.file("depth/0.png") + ": depth image is 32x24, expected 40x24 (width "
                    "and height of " + dir.file("cam.json") + ")\n");
@@ -345,7 +345,7 @@ TEST(SynthCli, OutHoldingAnotherSequenceIsRefusedUnlessOverwrite) {
   EXPECT_FALSE(std::filesystem::exists(out + "/results/frame000005.jpg"));
   EXPECT_FALSE(std::filesystem::exists(out + "/results/depth000003.png"));
   EXPECT_TRUE(std::filesystem::exists(out + "/results/frame000002.jpg"));
-  r = run_unislam("dataset info --json --path " + out);
+  r = run_unislam("dataset info --json --data " + out);
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out)["frames"], 3);
   // A folder that holds no sequence of synth's: refused, --overwrite or not, and left as it was.

@@ -93,7 +93,7 @@ class EvalCli : public ::testing::Test {
 
 TEST_F(EvalCli, MeshAgainstItselfIsPerfectUnderEveryProtocol) {
   for (const std::string protocol : {"nice-slam", "co-slam", "uni-slam"}) {
-    const auto j = run_json("eval mesh --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --data " +
+    const auto j = run_json("eval mesh --gt " + path("gt.ply") + " --est " + path("gt.ply") + " --data " +
                             path("data") + " --protocol " + protocol + " --samples 20000");
     ASSERT_FALSE(j.is_discarded()) << protocol;
     for (const char* variant : {"sample_to_sample", "point_to_mesh"}) {
@@ -109,7 +109,7 @@ TEST_F(EvalCli, MeshAgainstItselfIsPerfectUnderEveryProtocol) {
 }
 
 TEST_F(EvalCli, ShiftedMeshReportsTheShiftWithoutIcp) {
-  const auto j = run_json("eval mesh --gt " + path("gt.ply") + " --rec " + path("rec.ply") + " --traj " +
+  const auto j = run_json("eval mesh --gt " + path("gt.ply") + " --est " + path("rec.ply") + " --traj " +
                           path("traj.txt") + " --cam " + path("cam.json") + " --no-icp --samples 20000 --set " +
                           "completion_ratio_thresholds_m=[0.005,0.05]");
   ASSERT_FALSE(j.is_discarded());
@@ -121,14 +121,30 @@ TEST_F(EvalCli, ShiftedMeshReportsTheShiftWithoutIcp) {
   EXPECT_TRUE(j["icp"].is_null());
 }
 
+// A trajectory in any format eval traj reads culls with the same poses: EuRoC CSV too.
+TEST_F(EvalCli, MeshCullingTrajectoryMayBeEuroc) {
+  const Trajectory traj = read_trajectory(path("traj.txt"), TrajectoryFormat::kReplica).value();
+  ASSERT_TRUE(write_trajectory(path("traj_euroc.csv"), traj, TrajectoryFormat::kEuroc).ok());
+  const std::string base = "eval mesh --gt " + path("gt.ply") + " --est " + path("rec.ply") + " --cam " +
+                           path("cam.json") + " --no-icp --samples 5000";
+  const auto replica = run_json(base + " --traj " + path("traj.txt") + " --traj-format replica");
+  const auto euroc = run_json(base + " --traj " + path("traj_euroc.csv") + " --traj-format euroc");
+  ASSERT_FALSE(replica.is_discarded());
+  ASSERT_FALSE(euroc.is_discarded());
+  EXPECT_EQ(euroc["culling"], replica["culling"]);
+  EXPECT_EQ(euroc["result"], replica["result"]);
+  EXPECT_LT(euroc["culling"]["gt"]["faces_kept"].get<int>(), euroc["culling"]["gt"]["faces_in"].get<int>());
+  EXPECT_TRUE(test::Contains(test::run_unislam("eval mesh --help").out, "tum|replica|kitti|euroc|auto"));
+}
+
 TEST_F(EvalCli, DepthL1PosesRoundTrip) {
-  const std::string base = "eval depth-l1 --gt " + path("gt.ply") + " --rec " + path("rec.ply") + " --no-icp --views 10";
+  const std::string base = "eval depth-l1 --gt " + path("gt.ply") + " --est " + path("rec.ply") + " --no-icp --views 10";
   const auto a = run_json(base + " --poses-out " + path("views.txt"));
   const auto b = run_json(base + " --poses-in " + path("views.txt"));
   ASSERT_FALSE(a.is_discarded() || b.is_discarded());
   EXPECT_GT(a["result"]["depth_l1_m"].get<double>(), 0.0);
   EXPECT_NEAR(a["result"]["depth_l1_m"].get<double>(), b["result"]["depth_l1_m"].get<double>(), 1e-6);
-  const auto self = run_json("eval depth-l1 --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --views 5");
+  const auto self = run_json("eval depth-l1 --gt " + path("gt.ply") + " --est " + path("gt.ply") + " --views 5");
   EXPECT_LT(self["result"]["depth_l1_m"].get<double>(), 1e-9);
 }
 
@@ -152,7 +168,7 @@ TEST_F(EvalCli, SynthUnseenPointsAreUsedByDepthL1ByDefault) {
   ASSERT_EQ(run("dataset unseen --data " + d + " --out " + d + "/again.ply").rc, 0);
   EXPECT_EQ(read_file(d + "/again.ply").value(), read_file(d + "/unseen.ply").value());
 
-  const std::string base = "eval depth-l1 --gt " + d + "/mesh.ply --rec " + d + "/mesh.ply --no-icp --views 3";
+  const std::string base = "eval depth-l1 --gt " + d + "/mesh.ply --est " + d + "/mesh.ply --no-icp --views 3";
   const auto used = run_json(base);
   ASSERT_FALSE(used.is_discarded());
   EXPECT_TRUE(used["unseen_points"]["used"].get<bool>());
@@ -182,8 +198,8 @@ TEST_F(EvalCli, SynthUnseenPointsAreUsedByDepthL1ByDefault) {
 // Progress bars on a terminal only: through `script` (a pseudo-terminal) the bars of depth-l1
 // (per view) and mesh (per stage) are drawn on stderr; with stderr in a file there is none.
 TEST_F(EvalCli, ProgressOnATerminalOnly) {
-  const std::string depth = "eval depth-l1 --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --views 5";
-  const std::string mesh = "eval mesh --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --samples 2000";
+  const std::string depth = "eval depth-l1 --gt " + path("gt.ply") + " --est " + path("gt.ply") + " --views 5";
+  const std::string mesh = "eval mesh --gt " + path("gt.ply") + " --est " + path("gt.ply") + " --samples 2000";
   for (const std::string& args : {depth, mesh}) {
     const test::ToolRun file = test::run_unislam(args);
     EXPECT_EQ(file.rc, 0) << file.err;
@@ -250,7 +266,7 @@ TEST_F(EvalCli, RenderPairsByFrameNumber) {
     std::snprintf(name, sizeof(name), "est_img/render_%04d.png", i);
     ASSERT_TRUE(write_rgb8(path(name), img).ok());
   }
-  const auto j = run_json("eval render --gt-dir " + path("gt_img") + " --est-dir " + path("est_img") + " --every 5");
+  const auto j = run_json("eval render --gt " + path("gt_img") + " --est " + path("est_img") + " --every 5");
   ASSERT_FALSE(j.is_discarded());
   EXPECT_EQ(j["result"]["frames"], 2);
   EXPECT_EQ(j["result"]["psnr_db"].get<double>(), 100.0);
@@ -259,9 +275,9 @@ TEST_F(EvalCli, RenderPairsByFrameNumber) {
   EXPECT_TRUE(j["result"]["lpips"].is_null());
   // A different size is an error; so is having no pairs.
   ASSERT_TRUE(write_rgb8(path("est_img/render_0005.png"), ImageU8(20, 20, 3, 0)).ok());
-  EXPECT_EQ(run("eval render --gt-dir " + path("gt_img") + " --est-dir " + path("est_img") + " --every 5").rc, 1);
+  EXPECT_EQ(run("eval render --gt " + path("gt_img") + " --est " + path("est_img") + " --every 5").rc, 1);
   fs::create_directories(path("none_img"));
-  EXPECT_EQ(run("eval render --gt-dir " + path("gt_img") + " --est-dir " + path("none_img")).rc, 1);
+  EXPECT_EQ(run("eval render --gt " + path("gt_img") + " --est " + path("none_img")).rc, 1);
 }
 
 TEST_F(EvalCli, BadMeshesAreErrors) {
@@ -273,14 +289,14 @@ TEST_F(EvalCli, BadMeshesAreErrors) {
   std::ofstream(path("empty.ply")) << "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
                                       "property float z\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n";
   for (const char* m : {"bad.ply", "empty.ply", "missing.ply"}) {
-    EXPECT_EQ(run("eval mesh --gt " + path("gt.ply") + " --rec " + path(m)).rc, 1) << m;
-    EXPECT_EQ(run("eval depth-l1 --gt " + path(m) + " --rec " + path("gt.ply")).rc, 1) << m;
+    EXPECT_EQ(run("eval mesh --gt " + path("gt.ply") + " --est " + path(m)).rc, 1) << m;
+    EXPECT_EQ(run("eval depth-l1 --gt " + path(m) + " --est " + path("gt.ply")).rc, 1) << m;
   }
   // uni-slam culling without the dataset's depth is a clear error, not a silent other protocol.
-  const CliRun r = run("eval mesh --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --protocol uni-slam --traj " +
+  const CliRun r = run("eval mesh --gt " + path("gt.ply") + " --est " + path("gt.ply") + " --protocol uni-slam --traj " +
                     path("traj.txt") + " --cam " + path("cam.json"));
   EXPECT_EQ(r.rc, 1);
-  EXPECT_EQ(run("eval mesh --gt " + path("gt.ply") + " --rec " + path("gt.ply") + " --protocol eslam").rc, 1);
+  EXPECT_EQ(run("eval mesh --gt " + path("gt.ply") + " --est " + path("gt.ply") + " --protocol eslam").rc, 1);
 }
 
 }  // namespace

@@ -162,7 +162,7 @@ with tempfile.TemporaryDirectory() as tmp:
     sha = hashlib.sha256(open(model, "rb").read()).hexdigest()
 
     # JSON: mean and per frame against numpy; the model's path and sha256 recorded.
-    rc, out, err = run("--gt-dir", gt_dir, "--est-dir", est_dir, "--lpips-model", model, "--json")
+    rc, out, err = run("--gt", gt_dir, "--est", est_dir, "--lpips-model", model, "--json")
     check(rc == 0, f"eval render with the model exits 0 (rc {rc}, stderr: {err.strip()})")
     if rc == 0:
         j = json.loads(out)
@@ -183,24 +183,24 @@ with tempfile.TemporaryDirectory() as tmp:
         check(sha in j["result"]["lpips_status"], f"lpips_status names the model: {j['result']['lpips_status']}")
 
     # Text: an LPIPS row with the mean, and the model's hash under the table.
-    rc, out, err = run("--gt-dir", gt_dir, "--est-dir", est_dir, "--lpips-model", model)
+    rc, out, err = run("--gt", gt_dir, "--est", est_dir, "--lpips-model", model)
     row = [line for line in out.splitlines() if line.startswith("LPIPS ")]
     check(rc == 0 and len(row) == 1 and row[0].split()[1:] == [f"{expected_mean:.4f}", "3"],
           f"text row 'LPIPS {expected_mean:.4f} 3': {row}")
     check(sha in out, "the text output names the model's sha256")
 
     # Without the flag: unchanged (null, unavailable, no per-frame key).
-    rc, out, err = run("--gt-dir", gt_dir, "--est-dir", est_dir, "--json")
+    rc, out, err = run("--gt", gt_dir, "--est", est_dir, "--json")
     j = json.loads(out) if rc == 0 else {}
     check(rc == 0 and j["result"]["lpips"] is None and j["result"]["lpips_status"].startswith("unavailable") and
           "lpips" not in j["result"]["per_frame"][0] and "lpips" not in j["options"],
           "without --lpips-model LPIPS is null and unavailable")
-    rc, out, err = run("--gt-dir", gt_dir, "--est-dir", est_dir)
+    rc, out, err = run("--gt", gt_dir, "--est", est_dir)
     check(any(line.split() == ["LPIPS", "n/a"] for line in out.splitlines()), "without the flag the text says n/a")
 
     # Bad model files: exit 1, the message names the file and what was wrong.
     def expect_error(path, needle, what, gt=gt_dir, est=est_dir):
-        rc, out, err = run("--gt-dir", gt, "--est-dir", est, "--lpips-model", path)
+        rc, out, err = run("--gt", gt, "--est", est, "--lpips-model", path)
         ok = rc == 1 and path in err and needle in err
         check(ok, f"{what}: exit 1 naming {os.path.basename(path)} and '{needle}' (rc {rc}, stderr: {err.strip()})")
 

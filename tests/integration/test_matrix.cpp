@@ -255,9 +255,9 @@ TEST(MatrixCell, EqualsTheCommandsByHand) {
                                   "--set system.render_every=2 --set mapping.ba=none");
   ASSERT_EQ(run.rc, 0) << run.err;
   const ToolRun traj = run_unislam("eval traj --gt '" + data + "/traj.txt' --est '" + hand + "/traj.txt' --json");
-  const ToolRun mesh = run_unislam("--log-level warning eval mesh --gt '" + data + "/mesh.ply' --rec '" + hand +
+  const ToolRun mesh = run_unislam("--log-level warning eval mesh --gt '" + data + "/mesh.ply' --est '" + hand +
                                    "/mesh.ply' --protocol co-slam --data '" + data + "' --json");
-  const ToolRun render = run_unislam("eval render --gt-dir '" + data + "/results' --est-dir '" + hand +
+  const ToolRun render = run_unislam("eval render --gt '" + data + "/results' --est '" + hand +
                                      "/renders/color' --json");
   for (const ToolRun* r : {&traj, &mesh, &render}) ASSERT_EQ(r->rc, 0) << r->err;
   EXPECT_EQ(replace_all(read_text_file(mine + "/metrics/traj.json"), mine, hand), traj.out);

@@ -61,13 +61,13 @@ TEST(OwnData, DocumentedCommandsFromRecordingToReport) {
   const auto cam = nlohmann::json::parse(read_text_file(synth + "/cam.json"));
 
   // 1. dataset init: cam.json, and rgb.txt / depth.txt at the scene's 30 Hz.
-  r = run_unislam("dataset init --path " + rec + " --fx " + num(cam, "fx") + " --fy " + num(cam, "fy") + " --cx " +
+  r = run_unislam("dataset init --data " + rec + " --fx " + num(cam, "fx") + " --fy " + num(cam, "fy") + " --cx " +
                   num(cam, "cx") + " --cy " + num(cam, "cy") + " --depth-scale " + num(cam, "depth_scale"));
   ASSERT_EQ(r.rc, 0) << r.err;
   for (const char* f : {"cam.json", "rgb.txt", "depth.txt"}) EXPECT_TRUE(fs::is_regular_file(rec + "/" + f)) << f;
 
   // 2. dataset info: a TUM folder with the camera of cam.json, every frame associated.
-  r = run_unislam("--log-level warning dataset info --json --path " + rec);
+  r = run_unislam("--log-level warning dataset info --json --data " + rec);
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto info = nlohmann::json::parse(r.out);
   EXPECT_EQ(info["type"], "tum");
@@ -100,7 +100,7 @@ TEST(OwnData, DocumentedCommandsFromRecordingToReport) {
   EXPECT_TRUE(std::isfinite(traj["result"]["ate_m"]["rmse"].get<double>()));
 
   // 5. eval mesh against the scene's mesh, culled by the ground-truth cameras of cam.json.
-  r = run_unislam("--log-level warning eval mesh --gt " + synth + "/mesh.ply --rec " + run + "/mesh.ply --traj " + rec +
+  r = run_unislam("--log-level warning eval mesh --gt " + synth + "/mesh.ply --est " + run + "/mesh.ply --traj " + rec +
                   "/groundtruth.txt --cam " + rec + "/cam.json --json");
   ASSERT_EQ(r.rc, 0) << r.err;
   write_text(run + "/metrics/mesh.json", r.out);

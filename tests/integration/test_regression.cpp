@@ -47,7 +47,7 @@ Scores run_and_score(const std::string& name, const std::string& sets, bool must
   Scores s;
   s.ate_m = s.acc_m = std::numeric_limits<double>::infinity();
   const int rc_traj = sh("eval traj --gt " + data + "/traj.txt --est " + run + "/traj.txt --json > " + run + "/traj.json");
-  const int rc_mesh = sh("eval mesh --gt " + data + "/mesh.ply --rec " + run + "/mesh.ply --protocol co-slam --data " +
+  const int rc_mesh = sh("eval mesh --gt " + data + "/mesh.ply --est " + run + "/mesh.ply --protocol co-slam --data " +
                          data + " --json > " + run + "/mesh.json");
   if (must_succeed) {
     EXPECT_EQ(rc_traj, 0);

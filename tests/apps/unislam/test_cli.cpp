@@ -70,7 +70,7 @@ TEST(Cli, UsageErrorsExitTwoNamingTheToken) {
 
 TEST(Cli, BadInputExitsOneWithTheSamePrefix) {
   TempDir dir;
-  const ToolRun r = run_unislam("dataset info --path " + dir.file("nowhere"));
+  const ToolRun r = run_unislam("dataset info --data " + dir.file("nowhere"));
   EXPECT_EQ(r.rc, 1);
   EXPECT_TRUE(Contains(r.err, dir.file("nowhere")));
   EXPECT_TRUE(AllErrorLines(r.err)) << r.err;
@@ -93,6 +93,65 @@ TEST(Cli, GlobalOptionsWorkAfterTheSubcommand) {
   EXPECT_EQ(nested.rc, 0) << nested.err;
   const ToolRun run_help = run_unislam("run --threads 1 --help");
   EXPECT_EQ(run_help.rc, 0) << run_help.err;
+}
+
+// The former option names (README "One name for one thing") still work for a release: the same
+// result as the new name, and one warning on stderr naming the new flag; --help shows only the new.
+TEST(Cli, FormerOptionNamesStillWorkWithAWarning) {
+  TempDir dir;
+  const std::string data = dir.file("data");
+  ASSERT_EQ(run_unislam("--log-level warning synth --frames 4 --size 32x24 --no-unseen --out " + data).rc, 0);
+  const std::string mesh = data + "/mesh.ply", frames = data + "/results";
+  struct Alias {
+    std::string command, old_name, new_name, rest;
+  };
+  const std::vector<Alias> aliases = {
+      {"dataset info --json", "--path", "--data", data},
+      {"eval mesh --json --gt " + mesh + " --samples 2000 --no-icp", "--rec", "--est", mesh},
+      {"eval depth-l1 --json --gt " + mesh + " --views 2 --no-icp", "--rec", "--est", mesh},
+      {"eval render --json --gt " + frames, "--est-dir", "--est", frames},
+      {"eval render --json --est " + frames, "--gt-dir", "--gt", frames},
+  };
+  for (const auto& a : aliases) {
+    const ToolRun now = run_unislam(a.command + " " + a.new_name + " " + a.rest);
+    const ToolRun before = run_unislam(a.command + " " + a.old_name + " " + a.rest);
+    ASSERT_EQ(now.rc, 0) << a.command << "\n" << now.err;
+    EXPECT_EQ(before.rc, 0) << a.command << " " << a.old_name << "\n" << before.err;
+    EXPECT_EQ(before.out, now.out) << a.command << " " << a.old_name;
+    EXPECT_FALSE(Contains(now.err, "deprecated")) << a.command;
+    EXPECT_TRUE(Contains(before.err, "[warning] " + a.old_name + " is deprecated")) << before.err;
+    EXPECT_TRUE(Contains(before.err, "use " + a.new_name)) << before.err;
+    const std::string help = run_unislam(a.command.substr(0, a.command.find(" --json")) + " --help").out;
+    EXPECT_TRUE(Contains(help, a.new_name)) << a.command;
+    EXPECT_FALSE(Contains(help, a.old_name + " ")) << a.command << "\n" << help;
+  }
+  // dataset init's folder: both names write the same cam.json.
+  const std::string init = " --fx 30 --fy 30 --cx 15.5 --cy 11.5 --depth-scale 1000 --force";
+  ASSERT_EQ(run_unislam("--log-level warning synth --frames 2 --size 32x24 --no-unseen --format tum --out " +
+                        dir.file("tum")).rc, 0);
+  const ToolRun now = run_unislam("dataset init --data " + dir.file("tum") + init);
+  ASSERT_EQ(now.rc, 0) << now.err;
+  const std::string cam = test::read_text_file(dir.file("tum") + "/cam.json");
+  const ToolRun before = run_unislam("dataset init --path " + dir.file("tum") + init);
+  EXPECT_EQ(before.rc, 0) << before.err;
+  EXPECT_TRUE(Contains(before.err, "--path is deprecated and will be removed in the next release: use --data"));
+  EXPECT_EQ(test::read_text_file(dir.file("tum") + "/cam.json"), cam);
+  // The warning is a log line: --log-level error silences it.
+  const ToolRun quiet = run_unislam("--log-level error dataset info --path " + data);
+  EXPECT_EQ(quiet.rc, 0);
+  EXPECT_EQ(quiet.err, "");
+  // Both names at once are two values of one option: a usage error.
+  EXPECT_EQ(run_unislam("dataset info --data " + data + " --path " + data).rc, 2);
+}
+
+// The two --max-dt defaults differ because they are two tolerances; each --help says so.
+TEST(Cli, MaxDtHelpSaysWhyTheDefaultsDiffer) {
+  const ToolRun info = run_unislam("dataset info --help");
+  EXPECT_TRUE(Contains(info.out, "--max-dt FLOAT=0.08"));
+  EXPECT_TRUE(Contains(info.out, "Not `eval traj --max-dt`"));
+  const ToolRun traj = run_unislam("eval traj --help");
+  EXPECT_TRUE(Contains(traj.out, "default tum 0.02"));
+  EXPECT_TRUE(Contains(traj.out, "Not `dataset info --max-dt` (0.08)"));
 }
 
 TEST(Cli, EveryHelpListsTheGlobalOptions) {
