@@ -19,4 +19,12 @@ bool test_pause_point_starts_with(const std::string& prefix);
 // Pauses forever when `name` is the configured point and this is its K-th call.
 void test_pause_point(const std::string& name);
 
+// Test-only faults, the same way: with UNISLAM_TEST_FAULT_AT=NAME or NAME@K, the K-th call of
+// test_fault_point(NAME) throws std::runtime_error("test hook: fault at NAME"); without the
+// variable it returns at once. `unislam run` calls "before-tracking:I" and "before-mapping:I"
+// before frame I is tracked / mapped, on the thread doing the work (the CLI test of a
+// threaded-mode fault, tests/apps/unislam/test_cli.cpp).
+bool test_fault_points_enabled();
+void test_fault_point(const std::string& name);
+
 }  // namespace unislam

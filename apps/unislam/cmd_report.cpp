@@ -2,7 +2,9 @@
 // or with --pareto the accuracy-against-speed study of a preset's configurations (reports/pareto.h).
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "apps/unislam/commands.h"
@@ -25,6 +27,7 @@ struct ReportArgs {
   std::string reference;
   bool pareto = false;
   bool overwrite = false;
+  bool json = false;
 };
 
 // report's output folder: its own files mark it; any other non-empty folder is refused.
@@ -37,6 +40,15 @@ void prepare_report_out(const ReportArgs& a) {
   std::string notice;
   ok_or_throw(prepare_output_dir(a.out, rule, a.overwrite, &notice));
   if (!notice.empty()) log_info("report: " + notice);
+}
+
+// The regular files in `dir`, sorted: what --json lists as written.
+std::vector<std::string> files_in(const std::string& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.is_regular_file()) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 std::vector<std::string> split_commas(const std::string& s) {
@@ -55,6 +67,16 @@ int report_command(const ReportArgs& a) {
     const ParetoStudy study = value_or_throw(build_pareto_study(runs));
     prepare_report_out(a);
     ok_or_throw(write_pareto(study, a.out));
+    if (a.json) {
+      nlohmann::ordered_json j;
+      j["out"] = a.out;
+      j["runs"] = runs.size();
+      j["configurations"] = study.rows.size();
+      j["scenes"] = study.scenes;
+      j["files"] = files_in(a.out);
+      std::printf("%s\n", j.dump().c_str());
+      return kExitOk;
+    }
     std::printf("%zu runs, %zu configurations, %zu scene(s): pareto.md, pareto.csv, pareto.png written to %s\n",
                 runs.size(), study.rows.size(), study.scenes.size(), a.out.c_str());
     return kExitOk;
@@ -80,6 +102,19 @@ int report_command(const ReportArgs& a) {
                             UNISLAM_VERSION + "). Plots are drawn from each run's stats.json, metrics/traj.json and "
                             "renders/ (docs/evaluation.md, \"report.html\").");
     ok_or_throw(write_html_report(runs, tables, a.out, options));
+  }
+  if (a.json) {
+    nlohmann::ordered_json j;
+    j["out"] = a.out;
+    j["runs"] = runs.size();
+    j["table_count"] = tables.size();
+    nlohmann::ordered_json ids = nlohmann::ordered_json::array();
+    for (const auto& t : tables) ids.push_back(t.id());
+    j["tables"] = ids;
+    j["html"] = want_html;
+    j["files"] = files_in(a.out);
+    std::printf("%s\n", j.dump().c_str());
+    return kExitOk;
   }
   std::printf("%zu runs, %zu tables written to %s%s\n", runs.size(), tables.size(), a.out.c_str(),
               want_html ? " (with report.html)" : "");
@@ -114,6 +149,9 @@ CommandRegistrar reg({"report",
                         sub->add_option("runs", a->runs, "run directories (stats.json, metrics/*.json)")->required();
                         sub->add_option("--out", a->out, "output folder: new or empty, or a report's with --overwrite")
                             ->capture_default_str();
+                        sub->add_flag("--json", a->json,
+                                      "print one JSON object to stdout: the folder, the runs, the tables' ids and "
+                                      "the files written");
                         sub->add_flag("--overwrite", a->overwrite,
                                       "empty --out first when it holds a report (never a folder that holds none)");
                         auto* formats =

@@ -1,12 +1,16 @@
 // `unislam run`: the SLAM system on a dataset folder, writing a run directory.
 #include <cstdio>
+#include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "apps/unislam/commands.h"
 #include "core/config.h"
+#include "core/fileutil.h"
 #include "core/log.h"
 #include "core/progress.h"
 #include "core/status.h"
+#include "core/test_hook.h"
 #include "datasets/dataset.h"
 #include "datasets/dataset_config.h"
 #include "datasets/prefetch.h"
@@ -24,8 +28,24 @@ struct RunArgs {
   bool resume = false;
   bool overwrite = false;
   bool list_keys = false;
+  bool json = false;
   std::vector<std::string> sets;
 };
+
+// `run --json`: the run directory, its files (null when not written) and stats.json as written
+// but for its per-frame records.
+nlohmann::ordered_json run_summary_json(const std::string& dir) {
+  nlohmann::ordered_json stats = nlohmann::ordered_json::parse(value_or_throw(read_file(dir + "/stats.json")));
+  stats.erase("frames");
+  nlohmann::ordered_json j;
+  j["run_dir"] = dir;
+  nlohmann::ordered_json files;
+  for (const char* f : {"traj.txt", "traj_kitti.txt", "traj_tum.txt", "mesh.ply", "stats.json", "run.log"})
+    files[f] = std::filesystem::exists(dir + "/" + f) ? nlohmann::ordered_json(dir + "/" + f) : nullptr;
+  j["files"] = files;
+  j["stats"] = stats;
+  return j;
+}
 
 int run_command(const RunArgs& a) {
   if (a.list_keys) {
@@ -64,12 +84,20 @@ int run_command(const RunArgs& a) {
   control.on_frame = [&](const FrameReport& r) {
     char buf[160];
     std::snprintf(buf, sizeof(buf), "frame %d  %.2f fps  unc %.2e  %s", r.frame, r.fps, r.uncertainty, r.events.c_str());
-    bar.tick(1, buf);
-    if (!bar.enabled() && (r.frame % 50 == 0 || r.frame + 1 == r.frames_total)) log_info(buf);
+    bar.tick(1, buf);  // without a terminal: progress lines at a bounded rate (core/progress.h)
   };
+  // Test-only faults on either thread (core/test_hook.h): the CLI test of a threaded-mode fault.
+  if (test_fault_points_enabled()) {
+    control.before_tracking = [](size_t i) { test_fault_point("before-tracking:" + std::to_string(i)); };
+    control.before_mapping = [](size_t i) { test_fault_point("before-mapping:" + std::to_string(i)); };
+  }
   ok_or_throw(run_slam(opt, *source, a.out, control));
   bar.finish();
-  std::printf("run directory: %s\n", a.out.c_str());
+  if (a.json) {
+    std::printf("%s\n", run_summary_json(a.out).dump().c_str());
+  } else {
+    std::printf("run directory: %s\n", a.out.c_str());
+  }
   return kExitOk;
 }
 
@@ -101,6 +129,9 @@ CommandRegistrar reg({"run",
                         sub->add_option("--set", a->sets, "override a config key: --set tracking.iterations=10, --set dataset.stride=2")
                             ->take_all();
                         sub->add_flag("--list-keys", a->list_keys, "print every config key with its meaning");
+                        sub->add_flag("--json", a->json,
+                                      "print one JSON object to stdout: the run directory, its files and "
+                                      "stats.json without the per-frame records (logs stay on stderr)");
                         return [a]() { return run_command(*a); };
                       },
                       20});

@@ -1,11 +1,35 @@
 // The subcommand registry's storage, and the former option names kept as aliases.
 #include "apps/unislam/commands.h"
 
+#include <cstdio>
+
+#include "core/status.h"
+
 namespace unislam::app {
 
 std::vector<Command>& command_registry() {
   static std::vector<Command> registry;
   return registry;
+}
+
+void print_error(const std::string& message) { std::fprintf(stderr, "unislam: error: %s\n", message.c_str()); }
+
+int run_reporting_errors(const std::function<int()>& run) {
+  try {
+    return run();
+  } catch (const UsageError& e) {
+    print_error(e.what());
+    return kExitUsage;
+  } catch (const InputError& e) {
+    print_error(e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    print_error(std::string("internal error: ") + e.what());
+    return kExitBadInput;
+  } catch (...) {
+    print_error("internal error: an exception that is not a std::exception");
+    return kExitBadInput;
+  }
 }
 
 namespace {

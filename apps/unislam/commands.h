@@ -31,6 +31,15 @@ CLI::Option* add_deprecated_alias(CLI::App* sub, CLI::Option* current, const std
 // The notices of the former names the command line used, in their order, and forgets them.
 std::vector<std::string> take_deprecation_notices();
 
+// Every error the tool prints is one line: "unislam: error: MESSAGE" on stderr.
+void print_error(const std::string& message);
+
+// Runs a chosen subcommand and turns whatever it throws into its exit code and one error line:
+// UsageError 2; InputError 1; any other std::exception 1 ("internal error: WHAT"); and anything
+// else thrown 1 ("internal error: an exception that is not a std::exception"), so that no throw
+// reaches std::terminate.
+int run_reporting_errors(const std::function<int()>& run);
+
 struct Command {
   std::string name;
   // Adds the subcommand (and its options) to the app; returns the run function, called when the

@@ -14,8 +14,7 @@
 namespace {
 using namespace unislam;
 
-// Every error the tool prints is one line with this prefix.
-void print_error(const std::string& message) { std::fprintf(stderr, "unislam: error: %s\n", message.c_str()); }
+using app::print_error;
 
 // The deepest subcommand the command line chose ("unislam eval traj" -> traj), and its path.
 const CLI::App* chosen_command(const CLI::App& app, std::string* path) {
@@ -124,18 +123,7 @@ int main(int argc, char** argv) {
   }
   if (threads > 0) set_num_threads(threads);
 
-  try {
-    for (auto& [sub, run] : runs)
-      if (sub->parsed()) return run();
-  } catch (const app::UsageError& e) {
-    print_error(e.what());
-    return app::kExitUsage;
-  } catch (const InputError& e) {
-    print_error(e.what());
-    return app::kExitBadInput;
-  } catch (const std::exception& e) {
-    print_error(std::string("internal error: ") + e.what());
-    return app::kExitBadInput;
-  }
+  for (auto& [sub, run] : runs)
+    if (sub->parsed()) return app::run_reporting_errors(run);
   return app::kExitUsage;
 }

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/parallel.h"
+#include "core/progress.h"
 
 namespace unislam {
 namespace {
@@ -230,6 +231,7 @@ TriangleMesh marching_cubes(const Vec3d& lo, const Vec3d& hi, const SdfBatchFn& 
   std::vector<std::vector<uint64_t>> chunk_tris(nchunks);
   std::vector<std::vector<EdgePoint>> chunk_points(nchunks);
   int64_t dense_queries = 0;
+  ProgressBar bar(nchunks, "meshing");  // the field queries are the time (core/progress.h)
   for (int64_t ch = 0; ch < nchunks; ++ch) {
     const int64_t b0 = ch * blocks_per_chunk, b1 = std::min<int64_t>(active.size(), b0 + blocks_per_chunk);
     std::vector<float> bxyz;
@@ -283,7 +285,9 @@ TriangleMesh marching_cubes(const Vec3d& lo, const Vec3d& hi, const SdfBatchFn& 
             }
           }
     }
+    bar.tick();
   }
+  bar.finish();
 
   // 3. Merge: one vertex per distinct edge key (sorted, so the output order is deterministic).
   std::vector<EdgePoint> all;

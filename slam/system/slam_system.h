@@ -36,7 +36,8 @@ struct RunControl {
   // Test-only fault injection: called with the frame index right before that frame is tracked
   // / mapped, on the thread that does the work (the mapping thread in system.mode=threaded).
   // Tests throw from them to check that a failure on either thread ends the run with its
-  // message; nothing else sets them, and unset they change nothing.
+  // message; `unislam run` sets them only under UNISLAM_TEST_FAULT_AT (core/test_hook.h), and
+  // unset they change nothing.
   std::function<void(size_t)> before_tracking, before_mapping;
 };
 

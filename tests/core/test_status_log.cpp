@@ -3,6 +3,8 @@
 // progress bar (silent when stderr is not a terminal).
 #include <gtest/gtest.h>
 
+#include <vector>
+
 #include <regex>
 #include <sstream>
 
@@ -168,16 +170,88 @@ TEST(BuildInfo, DescribesThisBuild) {
   EXPECT_EQ(b.native, b.cxx_flags.find("-march=native") != std::string::npos) << b.cxx_flags;
 }
 
-TEST(Progress, SilentWhenStderrIsNotATerminal) {
+// Without a terminal, no bar: lines, and none for a step shorter than 10 s (the clock stands still).
+TEST(Progress, NoBarWithoutATerminalAndNoLineForAShortStep) {
   ::testing::internal::CaptureStderr();  // stderr now goes to a file: not a terminal
   {
-    ProgressBar bar(100, "frames");
+    ProgressBar bar(100, "frames", ProgressMode::kAuto, [] { return 5.0; });
     EXPECT_FALSE(bar.enabled());
     for (int i = 0; i < 100; ++i) bar.tick(1, "x");
     bar.finish();
     bar.finish();  // idempotent
+    EXPECT_EQ(bar.lines_written(), 0);
   }
   EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+}
+
+// The line rule with a clock the test drives: a line only when another tenth is done and 10 s
+// have passed since the start or the previous line; one end line when any was written.
+TEST(Progress, LinesEveryTenthAtMostEveryTenSeconds) {
+  double now = 0;
+  std::vector<std::string> lines;
+  {
+    ProgressBar bar(100, "frames", ProgressMode::kLines, [&] { return now; },
+                    [&](const std::string& l) { lines.push_back(l); });
+    for (int i = 0; i < 100; ++i) {
+      now += 3;  // 300 s in all: the time rule allows a line every 4th tick at most
+      bar.tick(1, "f" + std::to_string(i));
+    }
+    EXPECT_EQ(bar.lines_written(), 10);
+  }
+  // Every tenth (ticks 10, 20, ..., 100) is 30 s after the previous: ten lines, the last at 100 %.
+  ASSERT_EQ(lines.size(), 10u);
+  EXPECT_EQ(lines[0], "frames: 10/100 (10 %) after 30 s, about 270 s left | f9");
+  EXPECT_EQ(lines[9], "frames: 100/100 (100 %) after 300 s | f99");
+
+  // Fast ticks: the 10 s rule decides; the tenths that come too soon get no line.
+  now = 0;
+  lines.clear();
+  {
+    ProgressBar bar(1000, "blocks", ProgressMode::kLines, [&] { return now; },
+                    [&](const std::string& l) { lines.push_back(l); });
+    for (int i = 0; i < 1000; ++i) {
+      now += 1.0 / 32;  // 31.25 s in all (exact in binary)
+      bar.tick();
+    }
+  }
+  // At 10 s (32 %), 20 s (64 %) and 30 s (96 %); 100 % comes 1.25 s later, so the end line.
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_EQ(lines[0], "blocks: 320/1000 (32 %) after 10 s, about 21 s left");
+  EXPECT_EQ(lines[1], "blocks: 640/1000 (64 %) after 20 s, about 11 s left");
+  EXPECT_EQ(lines[2], "blocks: 960/1000 (96 %) after 30 s, about 1 s left");
+  EXPECT_EQ(lines[3], "blocks: 1000/1000 (100 %) after 31 s | done");
+
+  // Stopped short of the total: the end line says so.
+  now = 0;
+  lines.clear();
+  {
+    ProgressBar bar(10, "views", ProgressMode::kLines, [&] { return now; },
+                    [&](const std::string& l) { lines.push_back(l); });
+    now = 11;
+    bar.tick(3);
+    now = 12;
+    bar.tick(3);  // within 10 s of the previous line: none
+  }
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[0], "views: 3/10 (30 %) after 11 s, about 26 s left");
+  EXPECT_EQ(lines[1], "views: 6/10 (60 %) after 12 s, about 8 s left | done");
+
+  // kOff and kBar write no line.
+  for (ProgressMode m : {ProgressMode::kOff, ProgressMode::kBar}) {
+    ::testing::internal::CaptureStderr();
+    now = 0;
+    lines.clear();
+    {
+      ProgressBar bar(10, "x", m, [&] { return now; }, [&](const std::string& l) { lines.push_back(l); });
+      for (int i = 0; i < 10; ++i) {
+        now += 20;
+        bar.tick();
+      }
+    }
+    const std::string err = ::testing::internal::GetCapturedStderr();
+    EXPECT_TRUE(lines.empty());
+    EXPECT_EQ(err.empty(), m == ProgressMode::kOff);
+  }
 }
 
 }  // namespace

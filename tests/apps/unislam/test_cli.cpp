@@ -1,14 +1,24 @@
 // The command line's conventions (apps/unislam/main.cpp, README "Usage"): a usage error exits 2
 // and names the token at fault, an unknown subcommand or option is named as such (before a
 // missing required option), the global options work before or after the subcommand and every
-// --help lists them, and every error is one line starting with "unislam: error:".
+// --help lists them, and every error is one line starting with "unislam: error:". Also: the
+// former option names, `run --json` and `report --json` against the files they wrote, progress
+// lines in a pipe, a threaded-mode fault at the command line, and what any throw becomes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdlib>
+#include <functional>
 #include <filesystem>
+#include <nlohmann/json.hpp>
+#include <regex>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "apps/unislam/commands.h"
+#include "core/status.h"
 #include "tests/support/run_tool.h"
 
 #ifndef UNISLAM_BIN
@@ -161,6 +171,145 @@ TEST(Cli, EveryHelpListsTheGlobalOptions) {
     EXPECT_EQ(r.rc, 0) << sub;
     EXPECT_TRUE(Contains(r.out, "--log-level")) << sub;
     EXPECT_TRUE(Contains(r.out, "--threads")) << sub;
+  }
+}
+
+// A tiny fast run's settings: seconds, not minutes.
+const std::string kTinyRun =
+    " --preset fast --set system.threads=2 --set mesh.voxel_m=0.05 --set field.log2_table_geometry=12 "
+    "--set field.log2_table_appearance=12";
+
+// A 4-frame sequence at 32x24 in DIR/data.
+std::string tiny_sequence(const TempDir& dir) {
+  const std::string data = dir.file("data");
+  const ToolRun r = run_unislam("--log-level warning synth --frames 4 --size 32x24 --no-unseen --out " + data);
+  EXPECT_EQ(r.rc, 0) << r.err;
+  return data;
+}
+
+// `run --json` and `report --json`: one JSON object on stdout, the log on stderr, and its fields
+// are the files the commands wrote.
+TEST(Cli, RunAndReportJsonDescribeTheFilesWritten) {
+  TempDir dir;
+  const std::string data = tiny_sequence(dir), run = dir.file("run");
+  const ToolRun r = run_unislam("run --json --data " + data + " --out " + run + kTinyRun);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);  // throws (the test fails) unless stdout is one JSON value
+  ASSERT_TRUE(j.is_object());
+  EXPECT_TRUE(Contains(r.err, "[info] "));  // the log went to stderr
+  EXPECT_EQ(j.at("run_dir"), run);
+  const auto stats = nlohmann::json::parse(test::read_text_file(run + "/stats.json"));
+  EXPECT_EQ(j.at("stats").at("totals"), stats.at("totals"));
+  EXPECT_EQ(j.at("stats").at("preset"), "fast");
+  EXPECT_FALSE(j.at("stats").contains("frames"));  // the per-frame records stay in the file
+  EXPECT_EQ(j.at("stats").at("totals").at("frames"), 4);
+  EXPECT_EQ(j.at("files").at("traj.txt"), run + "/traj.txt");
+  const std::string traj = test::read_text_file(j.at("files").at("traj.txt").get<std::string>());
+  EXPECT_EQ(std::count(traj.begin(), traj.end(), '\n'), 4);
+  EXPECT_TRUE(fs::exists(j.at("files").at("mesh.ply").get<std::string>()));
+  EXPECT_EQ(j.at("files").at("stats.json"), run + "/stats.json");
+
+  const std::string out = dir.file("report");
+  const ToolRun rep = run_unislam("report --json --formats md,csv,json " + run + " --out " + out);
+  ASSERT_EQ(rep.rc, 0) << rep.err;
+  const auto k = nlohmann::json::parse(rep.out);
+  EXPECT_EQ(k.at("out"), out);
+  EXPECT_EQ(k.at("runs"), 1);
+  ASSERT_FALSE(k.at("files").empty());
+  for (const auto& f : k.at("files")) EXPECT_TRUE(fs::exists(out + "/" + f.get<std::string>())) << f;
+  size_t in_dir = 0;
+  for (const auto& e : fs::directory_iterator(out)) in_dir += e.is_regular_file();
+  EXPECT_EQ(k.at("files").size(), in_dir);
+  // The tables listed are those of tables.json.
+  const auto tables = nlohmann::json::parse(test::read_text_file(out + "/tables.json"));
+  ASSERT_EQ(k.at("tables").size(), tables.size());
+  for (size_t i = 0; i < tables.size(); ++i) EXPECT_EQ(k.at("tables").at(i), tables.at(i).at("id"));
+  EXPECT_EQ(k.at("tables").size(), k.at("table_count").get<size_t>());
+}
+
+// Progress without a terminal (core/progress.h): stderr into a file, and a test clock that moves
+// 4 s per reading, so that the lines do not depend on the machine's speed. Lines appear for the
+// frame loop, at most 10 plus the end line per step, each another tenth on from the previous
+// and at least 10 s after it.
+TEST(Cli, ProgressLinesInAPipeAtABoundedRate) {
+  TempDir dir;
+  const std::string data = dir.file("data");
+  ASSERT_EQ(run_unislam("--log-level warning synth --frames 12 --size 32x24 --no-unseen --out " + data).rc, 0);
+  setenv("UNISLAM_TEST_PROGRESS_CLOCK", "4", 1);
+  const ToolRun r = run_unislam("run --data " + data + " --out " + dir.file("run") + kTinyRun);
+  unsetenv("UNISLAM_TEST_PROGRESS_CLOCK");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  static const std::regex line(R"(\[info\] unislam run: (\d+)/12 \((\d+) %\) after (\d+) s.*)");
+  std::istringstream in(r.err);
+  std::string l;
+  std::vector<int> done, secs;
+  bool end_line = false;
+  while (std::getline(in, l)) {
+    std::smatch m;
+    if (!std::regex_match(l, m, line)) continue;
+    EXPECT_FALSE(end_line) << "a line after the end line: " << l;
+    end_line = Contains(l, "| done");
+    done.push_back(std::stoi(m[1]));
+    secs.push_back(std::stoi(m[3]));
+  }
+  ASSERT_GE(done.size(), 2u) << r.err;
+  EXPECT_LE(done.size(), 11u);
+  EXPECT_EQ(done.back(), 12);  // the loop's last line says it finished
+  for (size_t i = 1; i < done.size(); ++i) {
+    if (i + 1 == done.size() && end_line) break;  // the end line keeps neither rule
+    EXPECT_GT(done[i] * 10 / 12, done[i - 1] * 10 / 12) << "no new tenth at line " << i;
+    EXPECT_GE(secs[i] - secs[i - 1], 10) << "two lines within 10 s at line " << i;
+  }
+  EXPECT_GE(secs.front(), 10);
+  // The run's stdout is the result only.
+  EXPECT_EQ(r.out, "run directory: " + dir.file("run") + "\n");
+}
+
+// A fault on either thread of system.mode=threaded (core/test_hook.h UNISLAM_TEST_FAULT_AT)
+// ends `unislam run` with exit 1 and one error line naming the thread, the frame and the fault.
+TEST(Cli, ThreadedModeFaultExitsOneWithItsMessage) {
+  TempDir dir;
+  const std::string data = tiny_sequence(dir);
+  struct Fault {
+    std::string point, message;
+  };
+  for (const Fault& f : {Fault{"before-mapping:2", "unislam: error: mapping thread failed on frame 2: test hook: "
+                                                   "fault at before-mapping:2\n"},
+                         Fault{"before-tracking:2", "unislam: error: internal error: test hook: fault at "
+                                                    "before-tracking:2\n"}}) {
+    setenv("UNISLAM_TEST_FAULT_AT", f.point.c_str(), 1);
+    const ToolRun r = run_unislam("--log-level error run --data " + data + " --out " + dir.file(f.point) + kTinyRun +
+                                  " --set system.mode=threaded");
+    unsetenv("UNISLAM_TEST_FAULT_AT");
+    EXPECT_EQ(r.rc, 1) << f.point << "\n" << r.err;
+    EXPECT_EQ(r.err, f.message) << f.point;
+    EXPECT_EQ(r.out, "") << f.point;
+  }
+}
+
+// Whatever a subcommand throws becomes an exit code and one error line; a throw that is not a
+// std::exception too, instead of std::terminate.
+TEST(TopLevel, EveryThrowBecomesAnExitCodeAndOneErrorLine) {
+  struct NotAnException {};
+  struct Case {
+    std::function<int()> run;
+    int rc;
+    std::string err;
+  };
+  const std::vector<Case> cases = {
+      {[] { return 0; }, 0, ""},
+      {[]() -> int { throw app::UsageError("--x: bad"); }, 2, "unislam: error: --x: bad\n"},
+      {[]() -> int { throw InputError("f.txt: missing"); }, 1, "unislam: error: f.txt: missing\n"},
+      {[]() -> int { throw std::logic_error("broken"); }, 1, "unislam: error: internal error: broken\n"},
+      {[]() -> int { throw 42; }, 1, "unislam: error: internal error: an exception that is not a std::exception\n"},
+      {[]() -> int { throw NotAnException{}; }, 1,
+       "unislam: error: internal error: an exception that is not a std::exception\n"},
+  };
+  for (const auto& c : cases) {
+    ::testing::internal::CaptureStderr();
+    const int rc = app::run_reporting_errors(c.run);
+    EXPECT_EQ(::testing::internal::GetCapturedStderr(), c.err);
+    EXPECT_EQ(rc, c.rc) << c.err;
   }
 }
 
