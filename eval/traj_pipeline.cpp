@@ -28,19 +28,28 @@ Result<TrajEvalResult> evaluate_trajectory_files(const TrajEvalInputs& in, const
   if (!gt.ok()) return gt.status();
   auto est = load_trajectory(in.est_path, in.est_format);
   if (!est.ok()) return est.status();
-  TrajEvalResult r;
-  r.options = protocol.options;
-  if (protocol.auto_association)
-    r.options.association.method =
-        gt->has_timestamps && est->has_timestamps ? AssociationMethod::kTumGreedy : AssociationMethod::kIndex;
-  auto ev = evaluate_trajectory(*gt, *est, r.options);
-  if (!ev.ok()) return Status::Error(in.est_path + " vs " + in.gt_path + ": " + ev.status().message());
-  r.evaluation = std::move(ev).value();
+  auto evaluated = evaluate_trajectories(*gt, *est, protocol, in.gt_path, in.est_path);
+  if (!evaluated.ok()) return evaluated.status();
+  TrajEvalResult r = std::move(evaluated).value();
   for (const auto& [role, path] : {std::pair{"gt", in.gt_path}, std::pair{"est", in.est_path}}) {
     auto f = describe_input(role, path);
     if (!f.ok()) return f.status();
     r.inputs.push_back(std::move(f).value());
   }
+  return r;
+}
+
+Result<TrajEvalResult> evaluate_trajectories(const Trajectory& gt, const Trajectory& est,
+                                             const TrajEvalProtocol& protocol, const std::string& gt_name,
+                                             const std::string& est_name) {
+  TrajEvalResult r;
+  r.options = protocol.options;
+  if (protocol.auto_association)
+    r.options.association.method =
+        gt.has_timestamps && est.has_timestamps ? AssociationMethod::kTumGreedy : AssociationMethod::kIndex;
+  auto ev = evaluate_trajectory(gt, est, r.options);
+  if (!ev.ok()) return Status::Error(est_name + " vs " + gt_name + ": " + ev.status().message());
+  r.evaluation = std::move(ev).value();
   return r;
 }
 

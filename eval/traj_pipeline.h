@@ -39,6 +39,11 @@ struct TrajEvalResult {
 // Error (naming the file) when a file cannot be read or parsed, or (naming both) when no pair
 // can be associated or the alignment is degenerate.
 Result<TrajEvalResult> evaluate_trajectory_files(const TrajEvalInputs& in, const TrajEvalProtocol& protocol);
+// The same on trajectories already in memory (the Python module's arrays, docs/python.md): no
+// inputs are recorded, and `gt_name` / `est_name` stand for the files in the error.
+Result<TrajEvalResult> evaluate_trajectories(const Trajectory& gt, const Trajectory& est,
+                                             const TrajEvalProtocol& protocol, const std::string& gt_name,
+                                             const std::string& est_name);
 
 // The result file: result_header("trajectory") with the options and the metrics.
 nlohmann::json to_json(const TrajEvalResult& r);

@@ -5,16 +5,15 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/unislam/commands.h"
-#include "core/config.h"
 #include "core/fileutil.h"
 #include "core/log.h"
 #include "core/progress.h"
 #include "core/status.h"
 #include "core/test_hook.h"
-#include "datasets/dataset.h"
 #include "datasets/dataset_config.h"
 #include "datasets/prefetch.h"
 #include "slam/system/options.h"
+#include "slam/system/run_setup.h"
 #include "slam/system/slam_system.h"
 
 namespace unislam::app {
@@ -56,25 +55,12 @@ int run_command(const RunArgs& a) {
   if (a.data.empty()) throw UsageError("--data is required");
   if (a.frames < 0) throw UsageError("--frames must be >= 0 (0 = all frames), got " + std::to_string(a.frames));
   if (a.threads < 0) throw UsageError("--threads must be >= 0 (0 = all cores), got " + std::to_string(a.threads));
-  Config cfg;
-  if (!a.config.empty()) cfg = value_or_throw(Config::load(a.config));
-  for (const auto& s : a.sets) ok_or_throw(cfg.set_from_string(s, "--set"));
-  // The dataset.* keys act on the frames before the SLAM sees them (datasets/dataset_config.h).
-  DatasetOptions dopt;
-  dopt.prefetch_frames = 0;
-  ok_or_throw(apply_dataset_config(cfg, &dopt));
-  auto src = value_or_throw(open_dataset(a.data, a.dataset, dopt));
-  // The preset: --preset, else the config's `preset`, else paper. The family whose paper values
-  // apply: the config's `dataset`, else the dataset's loader type.
-  const std::string preset = !a.preset.empty() ? a.preset : value_or_throw(cfg.get_string("preset", "paper"));
-  const std::string family = value_or_throw(cfg.get_string("dataset", src->type_name()));
-  SlamOptions opt = value_or_throw(preset_options(preset, family));
-  if (a.frames > 0) cfg.set("system.max_frames", std::to_string(a.frames), "--frames");
-  if (a.seed >= 0) cfg.set("system.seed", std::to_string(a.seed), "--seed");
-  if (a.threads > 0) cfg.set("system.threads", std::to_string(a.threads), "--threads");
-  // Validate everything before any work (unknown keys, bad values).
-  ok_or_throw(apply_config(cfg, &opt));
-  auto source = make_prefetching_source(std::move(src), 4);
+  // Preset < config < --set < --frames/--seed/--threads, validated before any work
+  // (slam/system/run_setup.h).
+  RunSetup setup = value_or_throw(prepare_run({a.data, a.dataset, a.config, a.sets, "--set", a.preset, a.frames,
+                                               a.seed, a.threads}));
+  const SlamOptions& opt = setup.options;
+  auto source = make_prefetching_source(std::move(setup.source), 4);
   const int total = opt.system.max_frames > 0 ? std::min<int>(opt.system.max_frames, source->size())
                                               : static_cast<int>(source->size());
   ProgressBar bar(total, "unislam run");

@@ -15,6 +15,7 @@
 #include "core/progress.h"
 #include "core/status.h"
 #include "datasets/synth/sequence.h"
+#include "datasets/synth/summary.h"
 
 namespace unislam::app {
 namespace {
@@ -31,16 +32,6 @@ struct SynthCliOptions {
   bool json = false;
   bool overwrite = false;
 };
-
-// synth's output folder: a sequence of its own is marked by synth.json (written last); any
-// other folder, a dataset of the user's included, is never written into or cleared.
-OutputDirRule synth_out_rule() {
-  OutputDirRule r;
-  r.holds = "a synthetic sequence";
-  r.holds_none = "no synthetic sequence";
-  r.markers = {"synth.json"};
-  return r;
-}
 
 CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
   auto* sub = app.add_subcommand("synth", "render a synthetic RGB-D sequence with exact ground truth");
@@ -192,7 +183,7 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
     // Before any work: a folder holding anything but a sequence of ours is refused; ours is
     // emptied with --overwrite, so no frame or pose of the old sequence mixes into the new one.
     std::string notice;
-    ok_or_throw(prepare_output_dir(opt->out, synth_out_rule(), opt->overwrite, &notice));
+    ok_or_throw(prepare_output_dir(opt->out, synth::sequence_output_rule(), opt->overwrite, &notice));
     if (!notice.empty()) log_info("synth: " + notice);
     ProgressBar bar(seq.frames, "synth " + seq.scene);
     auto summary = synth::write_sequence(seq, opt->out, [&bar]() { bar.tick(); });
@@ -203,27 +194,9 @@ CommandRegistrar reg({"synth", [](CLI::App& app) -> std::function<int()> {
     std::optional<eval::UnseenPoints> unseen;
     if (!opt->no_unseen) unseen = value_or_throw(write_dataset_unseen(opt->out, "auto", opt->unseen));
     if (opt->json) {
-      nlohmann::ordered_json j;
-      j["out"] = opt->out;
-      j["scene"] = seq.scene;
-      j["variant"] = opt->variant;
-      j["format"] = opt->format;
-      j["frames"] = summary->frames;
-      j["width"] = seq.width;
-      j["height"] = seq.height;
-      j["seed"] = seq.seed;
-      j["triangles"] = summary->triangles;
-      j["burst_begin"] = summary->burst_begin;
-      j["burst_end"] = summary->burst_end;
-      j["min_clearance_m"] = summary->min_clearance_m;
-      if (unseen) {
-        j["unseen_points"] = unseen->points.size();
-        j["unseen_fraction"] = static_cast<double>(unseen->points.size()) / static_cast<double>(unseen->options.samples);
-      } else {
-        j["unseen_points"] = nullptr;
-        j["unseen_fraction"] = nullptr;
-      }
-      std::printf("%s\n", j.dump().c_str());
+      std::optional<synth::UnseenCount> count;
+      if (unseen) count = synth::UnseenCount{unseen->points.size(), unseen->options.samples};
+      std::printf("%s\n", synth::summary_json(opt->out, seq, opt->variant, opt->format, *summary, count).c_str());
     } else {
       std::printf("wrote %d frames of scene '%s' (%s, %s, %dx%d, %zu triangles) to %s\n", summary->frames,
                   seq.scene.c_str(), opt->variant.c_str(), opt->format.c_str(), seq.width, seq.height,
