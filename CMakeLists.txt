@@ -16,6 +16,7 @@ option(UNISLAM_WERROR "Treat warnings as errors" OFF)
 option(UNISLAM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(UNISLAM_BUILD_FUZZERS "Build the libFuzzer harnesses in fuzz/ (clang only; ci/fuzz.sh)" OFF)
 option(UNISLAM_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+option(UNISLAM_BUILD_PYTHON "Build the Python module (python/, docs/python.md) when pybind11 is found" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -50,6 +51,12 @@ foreach(dir core datasets datasets/synth slam/field slam/render slam/tracking sl
             slam/mesh slam/system eval reports matrix apps/unislam)
   add_subdirectory(${dir})
 endforeach()
+
+# The Python module `unislam` over the same libraries (docs/python.md); its libraries become
+# position-independent code.
+if(UNISLAM_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 # cmake --install: the tool, the libraries, their headers and find_package(unislam).
 include(cmake/install.cmake)

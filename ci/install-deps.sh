@@ -6,8 +6,9 @@
 # Debian's chromium and a font for the browser test of report.html
 # (tests/integration/test_browser.cpp); --slurm adds Slurm and munge for the one-node cluster of
 # the matrix's Slurm test (tests/integration/slurm_matrix.sh); --onnx adds Debian's python3-onnx
-# and numpy for the LPIPS test, which writes a tiny ONNX network (tests/eval/test_lpips.py).
-# ci/test.sh passes all three, ci/demo.sh none.
+# and numpy for the LPIPS test, which writes a tiny ONNX network (tests/eval/test_lpips.py);
+# --python adds pybind11, Python's headers, numpy and pytest for the Python module and its
+# pytest suite (python/, docs/python.md). ci/test.sh passes all of them but --fuzz, ci/demo.sh none.
 set -euo pipefail
 
 packages=(
@@ -22,7 +23,8 @@ for arg in "$@"; do
     --browser) packages+=(chromium fonts-dejavu-core) ;;
     --slurm) packages+=(slurm-wlm munge) ;;
     --onnx) packages+=(python3-onnx python3-numpy) ;;
-    *) echo "install-deps: unknown argument '$arg' (expected --fuzz, --browser, --slurm, --onnx or nothing)" >&2
+    --python) packages+=(pybind11-dev python3-dev python3-numpy python3-pytest) ;;
+    *) echo "install-deps: unknown argument '$arg' (expected --fuzz, --browser, --slurm, --onnx, --python or nothing)" >&2
        exit 1 ;;
   esac
 done

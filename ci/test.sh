@@ -2,15 +2,20 @@
 # The README's test command: installs dependencies, builds (tests and benchmarks, warnings as
 # errors) and runs the whole ctest suite: unit, integration and slurm (ctest runs every label).
 # Chromium (install-deps.sh --browser, for the browser test of report.html) and Slurm with munge
-# (--slurm, for the matrix's one-node cluster test) and python3-onnx (--onnx, for the LPIPS test)
+# (--slurm, for the matrix's one-node cluster test), python3-onnx (--onnx, for the LPIPS test) and
+# pybind11 with numpy and pytest (--python, for the Python module and its tests, label python)
 # come in only here. UNISLAM_CI=1: the LPIPS test fails, rather than skips, without python3-onnx.
+# The module is left in BUILD_DIR/python: PYTHONPATH=build/python python3 -c "import unislam"
+# (docs/python.md), checked last.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-"$root/ci/install-deps.sh" --browser --slurm --onnx
+"$root/ci/install-deps.sh" --browser --slurm --onnx --python
 export UNISLAM_CI=1
 "$root/ci/check-doc-citations.sh" --self-test  # before the build: a bad citation fails fast
 "$root/ci/check-doc-citations.sh"
 export BUILD_DIR=${BUILD_DIR:-$root/build}
-"$root/ci/build.sh" -DUNISLAM_BUILD_TESTS=ON -DUNISLAM_BUILD_BENCHMARKS=ON -DUNISLAM_WERROR=ON
+"$root/ci/build.sh" -DUNISLAM_BUILD_TESTS=ON -DUNISLAM_BUILD_BENCHMARKS=ON -DUNISLAM_WERROR=ON \
+  -DUNISLAM_BUILD_PYTHON=ON
 cd "$BUILD_DIR"
 ctest --output-on-failure -j "${JOBS:-2}" --timeout 900
+PYTHONPATH="$BUILD_DIR/python" python3 -c "import unislam; print('python module: unislam', unislam.__version__)"
