@@ -64,8 +64,13 @@ struct DemoArgs {
   int depth_views = 200;
   bool no_unseen = false;  // Depth L1 views without the sequences' unseen points
   bool overwrite = false;  // empty a folder holding an earlier demo first (its data cache too)
+  bool json = false;       // the result as one JSON object on stdout
   std::vector<std::string> sets;
 };
+
+nlohmann::ordered_json optional_json(const std::optional<double>& v) {
+  return v ? nlohmann::ordered_json(*v) : nlohmann::ordered_json(nullptr);
+}
 
 // One evaluation's result file, or why there is none.
 using EvalJson = std::function<Result<nlohmann::json>()>;
@@ -192,6 +197,7 @@ int demo_command(const DemoArgs& a) {
   for (VariantKind kind : kVariants)
     variants.push_back({a.scene + "-" + variant_name(sequence_options(a, w, h, kind)), kind});
   std::vector<RunRecord> records;
+  nlohmann::ordered_json runs_json = nlohmann::ordered_json::array();  // --json's "runs"
   std::vector<std::string> failed;  // the steps that failed; any makes the demo exit 1
   std::string figures_md;
   for (const auto& v : variants) {
@@ -227,10 +233,7 @@ int demo_command(const DemoArgs& a) {
     control.on_frame = [&](const FrameReport& r) {
       char buf[128];
       std::snprintf(buf, sizeof(buf), "%.2f fps  unc %.1e  %s", r.fps, r.uncertainty, r.events.c_str());
-      bar.tick(1, buf);
-      if (!bar.enabled() && (r.frame % 25 == 0 || r.frame + 1 == r.frames_total))
-        log_info("demo: " + v.name + " frame " + std::to_string(r.frame) + "/" + std::to_string(r.frames_total) +
-                 " " + buf);
+      bar.tick(1, buf);  // without a terminal: progress lines at a bounded rate (core/progress.h)
     };
     ok_or_throw(run_slam(opt, *src, run, control));
     bar.finish();
@@ -291,6 +294,27 @@ int demo_command(const DemoArgs& a) {
     step("eval render of " + run + "/renders/color", render_json, eval::metric_file_path(run, eval::MetricKind::kRender));
     records.push_back(value_or_throw(read_run_dir(run)));
     records.back().scene = v.name;
+    {
+      const RunRecord& rec = records.back();
+      nlohmann::ordered_json rj;
+      rj["name"] = v.name;
+      rj["data"] = data;
+      rj["run_dir"] = run;
+      nlohmann::ordered_json metrics;
+      for (eval::MetricKind k : {eval::MetricKind::kTraj, eval::MetricKind::kMesh, eval::MetricKind::kDepthL1,
+                                 eval::MetricKind::kRender}) {
+        const std::string f = eval::metric_file_path(run, k);
+        metrics[fs::path(f).stem().string()] = fs::exists(f) ? nlohmann::ordered_json(f) : nullptr;
+      }
+      rj["metrics"] = metrics;
+      rj["ate_rmse_m"] = optional_json(rec.ate_rmse_m);
+      rj["accuracy_m"] = optional_json(rec.accuracy_m);
+      rj["completion_m"] = optional_json(rec.completion_m);
+      rj["depth_l1_m"] = optional_json(rec.depth_l1_m);
+      rj["psnr_db"] = optional_json(rec.psnr_db);
+      rj["fps"] = optional_json(rec.fps);
+      runs_json.push_back(rj);
+    }
 
     // 4. Pictures: rendered beside ground truth, uncertainty, top-down trajectory, all at one
     // frame: on the sensor sequence the rendered frame whose depth camera sees most of what the
@@ -363,6 +387,16 @@ int demo_command(const DemoArgs& a) {
     }
     // The masked fraction over frames: the plot of report.html as a file, and its groups.
     if (stats) {
+      // The tracked frames' mean masked fraction (stats.json tracking.masked_fraction).
+      double sum = 0;
+      int tracked = 0;
+      for (const auto& f : stats->frames)
+        if (f.tracking) {
+          sum += f.tracking->masked_fraction;
+          ++tracked;
+        }
+      runs_json.back()["tracked_frames"] = tracked;
+      runs_json.back()["mean_masked_fraction"] = tracked > 0 ? nlohmann::ordered_json(sum / tracked) : nullptr;
       const std::string svg_name = v.name + "_masked_fraction.svg";
       ok_or_throw(write_file_atomic(fig + "/" + svg_name, masked_fraction_plot(*stats, surf)));
       figures_md += "Tracking rays the pixel-uncertainty mask took out of the tracking loss, per tracked frame "
@@ -425,7 +459,21 @@ int demo_command(const DemoArgs& a) {
                        std::to_string(a.frames) + " frames, seed " + std::to_string(a.seed) +
                        ", clean, degraded and sensor. report.md holds the same tables with notes on the protocol.");
   ok_or_throw(write_html_report(records, tables, a.out, html));
-  std::printf("%s\n%s\n", (a.out + "/report.md").c_str(), (a.out + "/report.html").c_str());
+  if (a.json) {
+    nlohmann::ordered_json j;
+    j["out"] = a.out;
+    j["report_md"] = a.out + "/report.md";
+    j["report_html"] = a.out + "/report.html";
+    j["preset"] = a.preset;
+    j["frames"] = a.frames;
+    j["size"] = a.size;
+    j["seed"] = a.seed;
+    j["runs"] = runs_json;
+    j["failed"] = failed;
+    std::printf("%s\n", j.dump().c_str());
+  } else {
+    std::printf("%s\n%s\n", (a.out + "/report.md").c_str(), (a.out + "/report.html").c_str());
+  }
   if (!failed.empty()) {
     // The report is written with what there is; the exit status says it is incomplete.
     std::string list;
@@ -473,6 +521,10 @@ CommandRegistrar reg({"demo",
                         sub->add_flag("--no-unseen", a->no_unseen,
                                       "Depth L1 views may see what no frame saw (as eval depth-l1 --no-unseen); "
                                       "needed for very short sequences, where no view avoids the unseen points");
+                        sub->add_flag("--json", a->json,
+                                      "print one JSON object to stdout: the report files and per sequence its "
+                                      "data, run folder, metrics files and headline numbers (also when a step "
+                                      "failed, listed in \"failed\"; exit 1 then)");
                         sub->add_option("--set", a->sets, "override a SLAM config key (key=value)")->take_all();
                         return [a]() { return demo_command(*a); };
                       },

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "apps/unislam/commands.h"
 #include "apps/unislam/matrix_cell.h"
@@ -34,9 +35,22 @@ std::string self_exe() {
   return std::string(buf, static_cast<size_t>(n));
 }
 
+// --json: one object on stdout (the logs stay on stderr).
+void print_json(const nlohmann::ordered_json& j) { std::printf("%s\n", j.dump().c_str()); }
+
+nlohmann::ordered_json cell_json(const CellSummary& c) {
+  nlohmann::ordered_json j;
+  j["index"] = c.index;
+  j["label"] = c.label;
+  j["state"] = to_string(c.state);
+  j["detail"] = c.detail;
+  return j;
+}
+
 struct PlanArgs {
   std::string spec, out;
   std::vector<std::string> sets;
+  bool json = false;
 };
 
 int plan_command(const PlanArgs& a) {
@@ -46,6 +60,22 @@ int plan_command(const PlanArgs& a) {
   ok_or_throw(check_spec(spec, a.spec));  // every file and every cell's options, before any work
   const MatrixPlan plan = value_or_throw(
       plan_matrix(spec, a.out, [](const std::string& name) { log_info("matrix: synthesising " + name); }));
+  if (a.json) {
+    nlohmann::ordered_json j;
+    j["dir"] = plan.dir;
+    j["cells"] = plan.cells.size();
+    j["datasets"] = spec.datasets.size();
+    j["runs"] = spec.runs.size();
+    j["seeds"] = spec.seeds.size();
+    j["variants"] = spec.variants.size();
+    j["cells_tsv"] = plan.dir + "/cells.tsv";
+    j["spec"] = plan.dir + "/spec.resolved.yaml";
+    nlohmann::ordered_json labels = nlohmann::ordered_json::array();
+    for (const auto& c : plan.cells) labels.push_back(c.label);
+    j["labels"] = labels;
+    print_json(j);
+    return kExitOk;
+  }
   std::printf("planned %zu cells (%zu datasets x %zu presets/configs x %zu seeds x %zu variants) in %s\n",
               plan.cells.size(), spec.datasets.size(), spec.runs.size(), spec.seeds.size(), spec.variants.size(),
               (plan.dir + "/cells.tsv").c_str());
@@ -55,11 +85,13 @@ int plan_command(const PlanArgs& a) {
 struct RunCellArgs {
   std::string dir;
   int cell = -1;
+  bool json = false;
 };
 
 struct LocalArgs {
   std::string dir;
   int jobs = 1;
+  bool json = false;
 };
 
 int local_command(const LocalArgs& a) {
@@ -85,6 +117,17 @@ int local_command(const LocalArgs& a) {
                                          cell_paths(plan, c).log;
     throw InputError(std::to_string(r.failed_cells.size()) + " cell(s) failed:" + list);
   }
+  if (a.json) {
+    nlohmann::ordered_json j;
+    j["dir"] = plan.dir;
+    j["cells"] = plan.cells.size();
+    j["ran"] = r.ran;
+    j["done"] = r.done;
+    j["failed"] = r.failed;
+    j["skipped_running"] = r.skipped_running;
+    print_json(j);
+    return kExitOk;
+  }
   if (r.skipped_running > 0)
     std::printf("%d cell(s) are being run by another process; `unislam matrix status %s` shows them\n",
                 r.skipped_running, a.dir.c_str());
@@ -92,11 +135,35 @@ int local_command(const LocalArgs& a) {
   return kExitOk;
 }
 
-int status_command(const std::string& dir) {
-  const MatrixPlan plan = value_or_throw(load_plan(dir));
+struct StatusArgs {
+  std::string dir;
+  bool json = false;
+};
+
+int status_command(const StatusArgs& a) {
+  const MatrixPlan plan = value_or_throw(load_plan(a.dir));
   const auto cells = summarize_cells(plan);
   int n[5] = {};
   for (const auto& c : cells) ++n[static_cast<int>(c.state)];
+  if (a.json) {
+    nlohmann::ordered_json j;
+    j["dir"] = plan.dir;
+    nlohmann::ordered_json counts;
+    for (CellState st : {CellState::kDone, CellState::kRunning, CellState::kFailed, CellState::kInterrupted,
+                         CellState::kPending})
+      counts[to_string(st)] = n[static_cast<int>(st)];
+    j["counts"] = counts;
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    for (const auto& c : cells) list.push_back(cell_json(c));
+    j["cells"] = list;
+    j["slurm_jobs"] = submitted_jobs(plan);
+    if (!submitted_jobs(plan).empty()) {
+      auto lines = sacct_lines(plan);
+      j["sacct"] = lines ? *lines : "error: " + lines.status().message();
+    }
+    print_json(j);
+    return kExitOk;
+  }
   std::printf("%s: %zu cells: %d done, %d running, %d failed, %d interrupted, %d pending\n", plan.dir.c_str(),
               cells.size(), n[static_cast<int>(CellState::kDone)], n[static_cast<int>(CellState::kRunning)],
               n[static_cast<int>(CellState::kFailed)], n[static_cast<int>(CellState::kInterrupted)],
@@ -114,6 +181,7 @@ int status_command(const std::string& dir) {
 
 struct ReportArgs {
   std::string dir, out;
+  bool json = false;
 };
 
 int report_command(const ReportArgs& a) {
@@ -131,6 +199,19 @@ int report_command(const ReportArgs& a) {
   ok_or_throw(prepare_output_dir(out, rule, false, &notice));
   if (!notice.empty()) log_info("matrix report: " + notice);
   const MatrixReportResult r = value_or_throw(write_matrix_report(plan, a.out));
+  if (a.json) {
+    nlohmann::ordered_json j;
+    j["out"] = r.out_dir;
+    j["cells"] = plan.cells.size();
+    j["reported"] = r.reported;
+    j["pareto"] = plan.spec.report.pareto;
+    nlohmann::ordered_json missing = nlohmann::ordered_json::array();
+    for (const auto& m : r.missing) missing.push_back(cell_json(m));
+    j["missing"] = missing;
+    j["files"] = files_in(r.out_dir);
+    print_json(j);
+    return kExitOk;
+  }
   std::printf("%d of %zu cells reported (%s) to %s\n", r.reported, plan.cells.size(),
               plan.spec.report.pareto ? "Pareto study" : "tables", r.out_dir.c_str());
   for (const auto& m : r.missing)
@@ -143,6 +224,7 @@ struct SlurmArgs {
   std::string dir;
   SlurmOptions options;
   bool submit = false;
+  bool json = false;
 };
 
 int slurm_command(SlurmArgs a) {
@@ -153,11 +235,18 @@ int slurm_command(SlurmArgs a) {
   const std::string script = plan.dir + "/slurm/matrix.sbatch";
   ok_or_throw(ensure_dir(plan.dir + "/slurm"));
   ok_or_throw(write_file_atomic(script, slurm_script(plan, a.options)));
-  std::printf("%s\n", script.c_str());
-  if (a.submit) {
-    const std::string id = value_or_throw(submit_slurm(plan, script));
-    std::printf("submitted job %s\n", id.c_str());
+  const std::string id = a.submit ? value_or_throw(submit_slurm(plan, script)) : "";
+  if (a.json) {
+    nlohmann::ordered_json j;
+    j["script"] = script;
+    j["cells"] = plan.cells.size();
+    j["cpus"] = a.options.cpus;
+    j["job_id"] = a.submit ? nlohmann::ordered_json(id) : nullptr;
+    print_json(j);
+    return kExitOk;
   }
+  std::printf("%s\n", script.c_str());
+  if (a.submit) std::printf("submitted job %s\n", id.c_str());
   return kExitOk;
 }
 
@@ -184,6 +273,7 @@ CommandRegistrar reg({"matrix", [](CLI::App& app) -> std::function<int()> {
                                         "cells.tsv, spec.resolved.yaml, synthesised datasets");
   p->add_option("spec", plan->spec, "the spec (docs/matrix.md, \"The spec\")")->required();
   p->add_option("--out", plan->out, "the matrix folder: new, empty, or planned from the same spec")->required();
+  p->add_flag("--json", plan->json, "print one JSON object to stdout: the folder, the cells and their labels");
   p->add_option("--set", plan->sets,
                 "override the spec: KEY=YAML for a top-level key (seeds=[0]), synth.KEY=V for every recipe "
                 "(synth.size=64x48), variants.only=[a,b] to keep some variants");
@@ -193,17 +283,20 @@ CommandRegistrar reg({"matrix", [](CLI::App& app) -> std::function<int()> {
                                        "when done, resumed when interrupted");
   r->add_option("dir", run->dir, "the planned matrix folder")->required();
   r->add_option("--cell", run->cell, "the cell's index (cells.tsv)")->required();
+  r->add_flag("--json", run->json, "print one JSON object to stdout: the cell's done marker and its state");
 
   auto local = std::make_shared<LocalArgs>();
   auto* l = sub->add_subcommand("local", "run every unfinished cell on this machine, N at a time (threads "
                                          "divided among them: the global --threads, or all cores, over N)");
   l->add_option("dir", local->dir, "the planned matrix folder")->required();
   l->add_option("--jobs", local->jobs, "cells at once")->capture_default_str();
+  l->add_flag("--json", local->json, "print one JSON object to stdout: cells run, done, failed (progress on stderr)");
 
-  auto status_dir = std::make_shared<std::string>();
+  auto status = std::make_shared<StatusArgs>();
   auto* s = sub->add_subcommand("status", "cells done / running / failed / interrupted / pending from the "
                                           "markers, and sacct's lines of the submitted Slurm jobs");
-  s->add_option("dir", *status_dir, "the planned matrix folder")->required();
+  s->add_option("dir", status->dir, "the planned matrix folder")->required();
+  s->add_flag("--json", status->json, "print one JSON object to stdout: the counts and every cell's state");
 
   auto report = std::make_shared<ReportArgs>();
   auto* rep = sub->add_subcommand("report", "the tables (median of the seeds, [min, max]) of every finished "
@@ -211,6 +304,8 @@ CommandRegistrar reg({"matrix", [](CLI::App& app) -> std::function<int()> {
   rep->add_option("dir", report->dir, "the planned matrix folder")->required();
   rep->add_option("--out", report->out,
                   "output folder (default DIR/report): new, empty or an earlier matrix report's, which is replaced");
+  rep->add_flag("--json", report->json,
+                "print one JSON object to stdout: the folder, the cells reported and missing, the files");
 
   auto slurm = std::make_shared<SlurmArgs>();
   auto* sl = sub->add_subcommand("slurm", "write DIR/slurm/matrix.sbatch, a Slurm job array of one task per cell "
@@ -225,12 +320,13 @@ CommandRegistrar reg({"matrix", [](CLI::App& app) -> std::function<int()> {
       ->capture_default_str();
   sl->add_option("--job-name", slurm->options.job_name, "sbatch --job-name")->capture_default_str();
   sl->add_flag("--submit", slurm->submit, "submit with sbatch and print the job id");
+  sl->add_flag("--json", slurm->json, "print one JSON object to stdout: the script, and the job id with --submit");
 
   return [=]() -> int {
     if (p->parsed()) return plan_command(*plan);
-    if (r->parsed()) return run_matrix_cell(value_or_throw(load_plan(run->dir)), run->cell);
+    if (r->parsed()) return run_matrix_cell(value_or_throw(load_plan(run->dir)), run->cell, run->json);
     if (l->parsed()) return local_command(*local);
-    if (s->parsed()) return status_command(*status_dir);
+    if (s->parsed()) return status_command(*status);
     if (rep->parsed()) return report_command(*report);
     if (sl->parsed()) return slurm_command(*slurm);
     return kExitUsage;

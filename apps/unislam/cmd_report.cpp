@@ -2,7 +2,6 @@
 // or with --pareto the accuracy-against-speed study of a preset's configurations (reports/pareto.h).
 #include <algorithm>
 #include <cstdio>
-#include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -40,15 +39,6 @@ void prepare_report_out(const ReportArgs& a) {
   std::string notice;
   ok_or_throw(prepare_output_dir(a.out, rule, a.overwrite, &notice));
   if (!notice.empty()) log_info("report: " + notice);
-}
-
-// The regular files in `dir`, sorted: what --json lists as written.
-std::vector<std::string> files_in(const std::string& dir) {
-  std::vector<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir))
-    if (e.is_regular_file()) names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
-  return names;
 }
 
 std::vector<std::string> split_commas(const std::string& s) {

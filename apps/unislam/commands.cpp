@@ -1,7 +1,9 @@
 // The subcommand registry's storage, and the former option names kept as aliases.
 #include "apps/unislam/commands.h"
 
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 
 #include "core/status.h"
 
@@ -30,6 +32,14 @@ int run_reporting_errors(const std::function<int()>& run) {
     print_error("internal error: an exception that is not a std::exception");
     return kExitBadInput;
   }
+}
+
+std::vector<std::string> files_in(const std::string& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.is_regular_file()) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 namespace {

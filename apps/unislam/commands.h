@@ -40,6 +40,9 @@ void print_error(const std::string& message);
 // reaches std::terminate.
 int run_reporting_errors(const std::function<int()>& run);
 
+// The names of the regular files in `dir`, sorted: what a --json result lists as written.
+std::vector<std::string> files_in(const std::string& dir);
+
 struct Command {
   std::string name;
   // Adds the subcommand (and its options) to the app; returns the run function, called when the

@@ -144,19 +144,27 @@ int attempt_number(const CellPaths& p) {
   return n;
 }
 
+// A cell that was done before this call: its done marker, or the text line.
+int print_done_before(const CellPaths& p, const MatrixCell& cell, int index, bool json) {
+  if (json) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::parse(value_or_throw(read_file(p.done)));
+    j["state"] = "done before";
+    std::printf("%s\n", j.dump().c_str());
+  } else {
+    std::printf("cell %d (%s): done before\n", index, cell.label.c_str());
+  }
+  return kExitOk;
+}
 }  // namespace
 
-int run_matrix_cell(const MatrixPlan& plan, int index) {
+int run_matrix_cell(const MatrixPlan& plan, int index, bool json) {
   if (index < 0 || index >= static_cast<int>(plan.cells.size()))
     throw InputError("--cell " + std::to_string(index) + ": expected a cell of " + plan.dir + ", 0 to " +
                      std::to_string(plan.cells.size() - 1));
   const MatrixCell& cell = plan.cells[index];
   const CellPaths p = cell_paths(plan, index);
   ok_or_throw(ensure_dir(p.dir));
-  if (fs::exists(p.done)) {
-    std::printf("cell %d (%s): done before\n", index, cell.label.c_str());
-    return kExitOk;
-  }
+  if (fs::exists(p.done)) return print_done_before(p, cell, index, json);
   const CellLock lock(p.lock);
   if (!lock.held()) {
     std::string who;
@@ -164,10 +172,8 @@ int run_matrix_cell(const MatrixPlan& plan, int index) {
     while (!who.empty() && who.back() == '\n') who.pop_back();
     throw InputError("cell " + std::to_string(index) + " (" + cell.label + ") is being run by another process" + who);
   }
-  if (fs::exists(p.done)) {  // finished while this process waited for nothing: checked under the lock
-    std::printf("cell %d (%s): done before\n", index, cell.label.c_str());
-    return kExitOk;
-  }
+  // Finished while this process waited for nothing: checked under the lock.
+  if (fs::exists(p.done)) return print_done_before(p, cell, index, json);
   auto sink = value_or_throw(LogFileSink::open(p.log, /*append=*/true));
   const int attempt = attempt_number(p);
   const std::string slurm = slurm_task(p);
@@ -235,7 +241,12 @@ int run_matrix_cell(const MatrixPlan& plan, int index) {
   ok_or_throw(write_file_atomic(p.done, done.dump(2) + "\n"));  // the marker of a finished cell, last
   fs::remove(p.running, ec);
   log_info("matrix: cell " + std::to_string(index) + " done in " + format_duration(secs));
-  std::printf("cell %d (%s): done\n", index, cell.label.c_str());
+  if (json) {
+    done["state"] = "done";
+    std::printf("%s\n", done.dump().c_str());
+  } else {
+    std::printf("cell %d (%s): done\n", index, cell.label.c_str());
+  }
   return kExitOk;
 }
 

@@ -8,7 +8,8 @@
 namespace unislam::app {
 
 // Runs cell `index` of `plan` (skipped when done; refused while another process holds it);
-// exit code 0, or an InputError after writing the `failed` marker.
-int run_matrix_cell(const matrix::MatrixPlan& plan, int index);
+// exit code 0, or an InputError after writing the `failed` marker. With `json` stdout gets the
+// cell's done marker as one JSON object, with "state": "done" or "done before".
+int run_matrix_cell(const matrix::MatrixPlan& plan, int index, bool json = false);
 
 }  // namespace unislam::app

@@ -6,7 +6,8 @@
 // dark, glossy, backdrop and mover pixels (recomputed here from its synth.json), the caption
 // gives that frame's masked fraction as its stats.json records it, and the masked-fraction plot
 // has one point per tracked frame and a band per run of frames that see the window, glass or the
-// moving object.
+// moving object. `demo --json` prints the result whose fields are the files written, and the
+// sensor sequence's masked fraction is above 0.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -43,8 +44,37 @@ size_t lines(const std::string& path) {
 TEST(Demo, DataIsKeyedByItsOptionsAndAFailedStepExitsOne) {
   TempDir dir;
   const std::string out = dir.file("demo");
-  const ToolRun first = run_unislam("demo --out " + out + " --frames 8" + kDemo);
+  const ToolRun first = run_unislam("demo --json --out " + out + " --frames 8" + kDemo);
   ASSERT_EQ(first.rc, 0) << first.err;
+  // --json: one object on stdout (the log on stderr), whose fields are the files the demo wrote.
+  const auto result = nlohmann::json::parse(first.out);
+  EXPECT_EQ(result.at("report_md"), out + "/report.md");
+  EXPECT_TRUE(fs::exists(result.at("report_html").get<std::string>()));
+  EXPECT_TRUE(result.at("failed").empty());
+  ASSERT_EQ(result.at("runs").size(), 3u);
+  for (const auto& run : result.at("runs")) {
+    const std::string dir = run.at("run_dir");
+    EXPECT_EQ(dir, out + "/runs/" + run.at("name").get<std::string>());
+    const auto traj = nlohmann::json::parse(read_text_file(run.at("metrics").at("traj").get<std::string>()));
+    EXPECT_EQ(run.at("ate_rmse_m"), traj.at("result").at("ate_m").at("rmse")) << dir;
+    const auto mesh = nlohmann::json::parse(read_text_file(run.at("metrics").at("mesh").get<std::string>()));
+    EXPECT_EQ(run.at("accuracy_m"), mesh.at("result").at("sample_to_sample").at("accuracy_m")) << dir;
+    EXPECT_TRUE(fs::exists(run.at("metrics").at("render").get<std::string>())) << dir;
+    // The mean masked fraction is stats.json's over the tracked frames.
+    const auto stats = nlohmann::json::parse(read_text_file(dir + "/stats.json"));
+    double sum = 0;
+    int tracked = 0;
+    for (const auto& f : stats.at("frames"))
+      if (f.contains("tracking")) {
+        sum += f.at("tracking").at("masked_fraction").get<double>();
+        ++tracked;
+      }
+    EXPECT_EQ(run.at("tracked_frames"), tracked) << dir;
+    EXPECT_DOUBLE_EQ(run.at("mean_masked_fraction").get<double>(), sum / tracked) << dir;
+  }
+  // The sensor sequence's dark, glossy and far parts and its mover make the mask take rays out.
+  EXPECT_EQ(result.at("runs").at(2).at("name"), "room-sensor");
+  EXPECT_GT(result.at("runs").at(2).at("mean_masked_fraction").get<double>(), 0.0);
   const std::string clean8 = out + "/data/room-clean-64x48-8f-seed0";
   EXPECT_EQ(lines(clean8 + "/traj.txt"), 8u);
   EXPECT_TRUE(fs::exists(out + "/data/room-degraded-64x48-8f-seed0/synth.json"));
@@ -60,8 +90,9 @@ TEST(Demo, DataIsKeyedByItsOptionsAndAFailedStepExitsOne) {
   EXPECT_TRUE(Contains(read_text_file(out + "/report.md"), "views redrawn while they see an unseen point"));
 
   // Another frame count: another dataset beside the first, and runs over its 9 frames.
-  const ToolRun second = run_unislam("demo --out " + out + " --frames 9" + kDemo + "--set mesh.write=false");
+  const ToolRun second = run_unislam("demo --json --out " + out + " --frames 9" + kDemo + "--set mesh.write=false");
   EXPECT_EQ(second.rc, 1);
+  EXPECT_EQ(nlohmann::json::parse(second.out).at("failed").size(), 3u);  // the result, with what failed
   const std::string clean9 = out + "/data/room-clean-64x48-9f-seed0";
   EXPECT_TRUE(Contains(second.err, "demo: synthesising room-clean (64x48, 9 frames)"));
   EXPECT_EQ(nlohmann::json::parse(read_text_file(clean9 + "/synth.json")).at("frames"), 9);
@@ -153,6 +184,12 @@ TEST(Demo, SensorSequencePicturesAreAtTheFrameTheMasksAreFor) {
     if (f.at("frame") == expected) recorded = f.at("tracking").at("masked_fraction").get<double>();
   }
   ASSERT_GE(recorded, 0) << "frame " << expected << " has no tracking record";
+  // The mask took rays out of the sensor sequence's tracking: a masked fraction written as 0
+  // would leave the caption and plot checks below agreeing with it.
+  double masked = 0;
+  for (const auto& f : stats.at("frames"))
+    if (f.contains("tracking")) masked += f.at("tracking").at("masked_fraction").get<double>();
+  EXPECT_GT(masked, 0.0) << "the sensor sequence's masked fraction is 0 on every frame";
   EXPECT_EQ(tracked, static_cast<size_t>(frames - 1));  // every frame but the first
   const std::regex caption("the tracking of frame " + frame + " masked ([0-9.e+-]+) % of its tracking rays");
   const std::string html = read_text_file(out + "/report.html");

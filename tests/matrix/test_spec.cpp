@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "matrix/plan.h"
 #include "matrix/slurm.h"
@@ -372,6 +373,68 @@ TEST(MatrixCli, CellOutOfRangeAndBadJobsExitOne) {
   const auto status = run_unislam("matrix status '" + dir + "'");
   EXPECT_EQ(status.rc, 0);
   EXPECT_TRUE(Contains(status.out, "1 cells: 0 done, 0 running, 0 failed, 0 interrupted, 1 pending"));
+}
+
+// --json of plan, status, local, run, report and slurm: one JSON object on stdout each, its fields
+// those of the files the folder holds.
+TEST(MatrixCli, JsonResultsMatchTheFolder) {
+  const TempDir tmp;
+  const std::string spec = tmp.file("s.yaml");
+  std::ofstream(spec) << "datasets: [{synth: {size: 32x32, frames: 4}}]\npresets: [fast]\nseeds: [0]\n"
+                         "evaluations: [traj]\nset: {field.log2_table_geometry: 12, "
+                         "field.log2_table_appearance: 12, mesh.voxel_m: 0.05}\n";
+  const std::string dir = tmp.file("m");
+  auto run_json = [](const std::string& args) {
+    const auto r = run_unislam("--log-level warning " + args + " --json");
+    EXPECT_EQ(r.rc, 0) << args << "\n" << r.err;
+    return nlohmann::json::parse(r.out);  // throws (the test fails) unless stdout is one JSON value
+  };
+  const auto plan = run_json("matrix plan '" + spec + "' --out '" + dir + "'");
+  EXPECT_EQ(plan.at("dir"), dir);
+  ASSERT_EQ(plan.at("cells"), 1);
+  EXPECT_EQ(plan.at("cells_tsv"), dir + "/cells.tsv");
+  std::ifstream tsv(dir + "/cells.tsv");
+  std::string header, row;
+  std::getline(tsv, header);
+  std::getline(tsv, row);
+  EXPECT_EQ(row.substr(0, row.find('\t', 2)), "0\t" + plan.at("labels").at(0).get<std::string>());
+  EXPECT_TRUE(fs::exists(plan.at("spec").get<std::string>()));
+
+  auto status = run_json("matrix status '" + dir + "'");
+  EXPECT_EQ(status.at("counts").at("pending"), 1);
+  EXPECT_EQ(status.at("cells").at(0).at("state"), "pending");
+  EXPECT_EQ(status.at("cells").at(0).at("label"), plan.at("labels").at(0));
+
+  const auto local = run_json("matrix local '" + dir + "'");
+  EXPECT_EQ(local.at("ran"), 1);
+  EXPECT_EQ(local.at("done"), 1);
+  EXPECT_EQ(local.at("failed"), 0);
+  EXPECT_TRUE(fs::exists(dir + "/cells/0/done"));
+  // matrix run of a done cell: its done marker.
+  const auto cell = run_json("matrix run '" + dir + "' --cell 0");
+  EXPECT_EQ(cell.at("state"), "done before");
+  const auto marker = nlohmann::json::parse(test::read_text_file(dir + "/cells/0/done"));
+  EXPECT_EQ(cell.at("run_dir"), marker.at("run_dir"));
+  EXPECT_EQ(cell.at("finished_utc"), marker.at("finished_utc"));
+  status = run_json("matrix status '" + dir + "'");
+  EXPECT_EQ(status.at("counts").at("done"), 1);
+  EXPECT_EQ(status.at("counts").at("pending"), 0);
+  EXPECT_EQ(status.at("cells").at(0).at("state"), "done");
+
+  const auto report = run_json("matrix report '" + dir + "'");
+  EXPECT_EQ(report.at("out"), dir + "/report");
+  EXPECT_EQ(report.at("reported"), 1);
+  EXPECT_TRUE(report.at("missing").empty());
+  size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir + "/report")) files += e.is_regular_file();
+  EXPECT_EQ(report.at("files").size(), files);
+  for (const auto& f : report.at("files")) EXPECT_TRUE(fs::exists(dir + "/report/" + f.get<std::string>())) << f;
+  EXPECT_TRUE(Contains(report.at("files").dump(), "\"tables.md\""));
+
+  const auto slurm = run_json("matrix slurm '" + dir + "'");
+  EXPECT_EQ(slurm.at("script"), dir + "/slurm/matrix.sbatch");
+  EXPECT_TRUE(Contains(test::read_text_file(slurm.at("script").get<std::string>()), "--array=0-0"));
+  EXPECT_TRUE(slurm.at("job_id").is_null());
 }
 
 }  // namespace
