@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <type_traits>
 
 #if defined(__AVX512F__)
@@ -25,14 +26,23 @@ Status HashGridConfig::Check() const {
     return Status::Error("features_per_level must be 1, 2 or 4");
   if (log2_table_size < 4 || log2_table_size > 24) return Status::Error("log2_table_size must be in [4, 24]");
   if (base_resolution < 1) return Status::Error("base_resolution must be >= 1");
+  if (base_resolution > kMaxHashResolution)
+    return Status::Error("base_resolution must be <= " + std::to_string(kMaxHashResolution));
   if (finest_resolution < base_resolution) return Status::Error("finest_resolution must be >= base_resolution");
+  if (finest_resolution > kMaxHashResolution)
+    return Status::Error("finest_resolution must be <= " + std::to_string(kMaxHashResolution) +
+                         " (cells per side of the finest level), got " + std::to_string(finest_resolution));
   if (!(init_range >= 0)) return Status::Error("init_range must be >= 0");
   return Status::Ok();
 }
 
 int finest_resolution_for(double max_side_m, double voxel_m, int base_resolution) {
   UNISLAM_CHECK(max_side_m > 0 && voxel_m > 0, "finest_resolution_for: sizes must be positive");
-  return std::max(base_resolution, static_cast<int>(std::ceil(max_side_m / voxel_m - 1e-9)));
+  // Compared as a double first: casting a value beyond int is undefined (found by fuzz_checkpoint,
+  // a field file whose box and voxel gave 2.7e185 cells).
+  const double cells = std::ceil(max_side_m / voxel_m - 1e-9);
+  if (!(cells < static_cast<double>(std::numeric_limits<int>::max()))) return std::numeric_limits<int>::max();
+  return std::max(base_resolution, static_cast<int>(cells));
 }
 
 void TouchedRows::reset(int64_t num_rows, std::vector<int64_t> begins) {

@@ -21,7 +21,12 @@ struct HashGridConfig {
   Status Check() const;  // the first problem, naming the member
 };
 
-// R = ceil(max side / voxel), never below the base resolution.
+// The largest resolution of a level (cells per side): 2^20 cells is a 10 km box at 1 cm. The
+// bound keeps a level's vertex count (cubed) within 64 bits and its cell indices within 32.
+inline constexpr int kMaxHashResolution = 1 << 20;
+
+// R = ceil(max side / voxel), never below the base resolution; a ratio beyond int (a huge box
+// or a tiny voxel) gives INT_MAX, which Check() then refuses.
 int finest_resolution_for(double max_side_m, double voxel_m, int base_resolution = 16);
 
 // Rows touched by a backward pass, for the sparse Adam (docs/performance.md: only ~8% of the table

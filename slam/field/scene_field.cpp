@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <sstream>
 #include <type_traits>
 #include <utility>
@@ -72,6 +73,16 @@ Status SceneFieldConfig::Check() const {
   if (!(truncation_m > 0)) return Status::Error("render.truncation_m must be > 0");
   if (!(beta_init > 0)) return Status::Error("render.beta_init must be > 0");
   if (Status s = FieldOptions::Check(); !s.ok()) return s;
+  // The hash grids' finest resolution depends on the box too (a damaged checkpoint's field file or
+  // a huge system.bounds can ask for more cells than the grid can index).
+  if (geometry_encoding == EncodingKind::kHash || appearance_encoding == EncodingKind::kHash) {
+    const std::array<double, 3> sides = box_sides(*this);
+    const int r = finest_resolution_for(std::max({sides[0], sides[1], sides[2]}), voxel_m, base_resolution);
+    if (r > kMaxHashResolution)
+      return Status::Error("field.voxel_m is too small for this scene box: its longest side over the voxel is " +
+                           (r == std::numeric_limits<int>::max() ? std::string("beyond 2^31") : std::to_string(r)) +
+                           " cells, more than the hash grid's " + std::to_string(kMaxHashResolution));
+  }
   // The tri-plane's size depends on the box: checked here, before anything is allocated.
   if (geometry_encoding == EncodingKind::kTriPlane || appearance_encoding == EncodingKind::kTriPlane) {
     if (Status s = triplane_config(*this, box_sides(*this)).Check(); !s.ok())

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 
 namespace unislam::field {
 
@@ -32,7 +34,11 @@ inline void cell_of(T p, int cells, uint32_t* cell, T* frac, T* inside) {
 }
 
 int cells_for(double side_m, double cell_m) {
-  return std::max(1, static_cast<int>(std::ceil(side_m / cell_m - 1e-9)));
+  // A ratio beyond int saturates (casting it would be undefined; found by fuzz_checkpoint, a field
+  // file's box over its plane cell), and Check() then refuses the size.
+  const double cells = std::ceil(side_m / cell_m - 1e-9);
+  if (!(cells < static_cast<double>(std::numeric_limits<int>::max()))) return std::numeric_limits<int>::max();
+  return std::max(1, static_cast<int>(cells));
 }
 }  // namespace
 
@@ -50,10 +56,17 @@ Status TriPlaneConfig::Check() const {
   for (double cell : {coarse_m, fine_m})
     for (const auto& ax : kPlaneAxes)
       rows += (cells_for(extent_m[ax[0]], cell) + 1.0) * (cells_for(extent_m[ax[1]], cell) + 1.0) + kRowAlign;
-  if (rows * channels > static_cast<double>(kMaxParams))
-    return Status::Error("triplane_fine_m is too small for this scene box: the planes would hold " +
-                         std::to_string(static_cast<int64_t>(rows * channels)) + " parameters (at most " +
-                         std::to_string(kMaxParams) + ")");
+  if (rows * channels > static_cast<double>(kMaxParams)) {
+    // Printed as a double beyond 2^53: the count can exceed int64 (saturated cells_for).
+    const double n = rows * channels;
+    char count[32];
+    if (n < 9007199254740992.0)
+      std::snprintf(count, sizeof(count), "%lld", static_cast<long long>(n));
+    else
+      std::snprintf(count, sizeof(count), "%.3g", n);
+    return Status::Error(std::string("triplane_fine_m is too small for this scene box: the planes would hold ") +
+                         count + " parameters (at most " + std::to_string(kMaxParams) + ")");
+  }
   return Status::Ok();
 }
 

@@ -72,7 +72,10 @@ std::string KeyframeDatabase::serialize() const {
 Status KeyframeDatabase::deserialize(const std::string& data, const std::string& source) {
   size_t pos = 0;
   auto get = [&](void* p, size_t n) {
-    if (pos + n > data.size()) return false;
+    if (n > data.size() - pos) return false;
+    // A keyframe without pixels (a frame without valid depth) has no buffer: memcpy's pointers
+    // must not be null even for 0 bytes (found by fuzz_checkpoint).
+    if (n == 0) return true;
     std::memcpy(p, data.data() + pos, n);
     pos += n;
     return true;

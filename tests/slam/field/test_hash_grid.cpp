@@ -89,6 +89,14 @@ TEST(HashGrid, LayoutHasDenseThenHashedLevels) {
   EXPECT_GE(g.num_rows(), end);
   EXPECT_EQ(finest_resolution_for(3.2, 0.01), 320);
   EXPECT_EQ(finest_resolution_for(0.1, 0.01), 16);  // never below the base resolution
+  // Beyond int the ratio saturates (casting it was undefined behaviour, found by fuzz_checkpoint),
+  // and Check() refuses a resolution the grid cannot index.
+  EXPECT_EQ(finest_resolution_for(1e200, 1e-6), std::numeric_limits<int>::max());
+  HashGridConfig big = small_config();
+  big.finest_resolution = kMaxHashResolution + 1;
+  EXPECT_EQ(big.Check().message(), "finest_resolution must be <= 1048576 (cells per side of the finest level), got 1048577");
+  big.base_resolution = big.finest_resolution;
+  EXPECT_EQ(big.Check().message(), "base_resolution must be <= 1048576");
 }
 
 TEST(HashGrid, ForwardMatchesBruteForceOracle) {

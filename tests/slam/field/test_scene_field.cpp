@@ -439,6 +439,22 @@ TEST(SceneField, ConfigValidationNamesTheKey) {
       << c.Check().message();
   c.geometry_encoding = EncodingKind::kHash;  // no tri-plane: the box does not limit the plane cell
   EXPECT_TRUE(c.Check().ok()) << c.Check().message();
+  // A box and voxel whose ratio is beyond int: converting it was undefined behaviour (found by
+  // fuzz_checkpoint in a field file's configuration); now an error naming the voxel.
+  c = small_config();
+  c.bounds_max_m = {1e180, 1, 1};
+  c.voxel_m = 1e-6;
+  EXPECT_EQ(c.Check().message(),
+            "field.voxel_m is too small for this scene box: its longest side over the voxel is beyond 2^31 cells, "
+            "more than the hash grid's 1048576");
+  c.bounds_max_m = {3000, 1, 1};  // 3 km at 1 mm: within int, beyond the grid's indexing
+  c.voxel_m = 1e-3;
+  EXPECT_NE(c.Check().message().find("over the voxel is 300"), std::string::npos)
+      << c.Check().message();
+  c.geometry_encoding = EncodingKind::kTriPlane;  // no hash grid: the voxel does not limit it
+  c.appearance_encoding = EncodingKind::kTriPlane;
+  c.triplane_fine_m = c.triplane_coarse_m = 1000;
+  EXPECT_TRUE(c.Check().ok()) << c.Check().message();
   EXPECT_TRUE(small_config().Check().ok());
 }
 

@@ -105,6 +105,12 @@ TEST(TriPlane, ConfigErrorsNameTheMember) {
   c.fine_m = 1e-4;  // 20000 x 13000 vertices in the xy plane alone
   EXPECT_NE(c.Check().message().find("triplane_fine_m is too small for this scene box"), std::string::npos)
       << c.Check().message();
+  // A side over its cell beyond int: converting it was undefined behaviour (found by
+  // fuzz_checkpoint in a field file's box); now the same size error.
+  c = small_config();
+  c.extent_m = {1e200, 1, 1};
+  EXPECT_NE(c.Check().message().find("triplane_fine_m is too small for this scene box"), std::string::npos)
+      << c.Check().message();
   EXPECT_TRUE(small_config().Check().ok());
 }
 

@@ -66,6 +66,17 @@ TEST(KeyframeDatabase, FrameWithoutDepthStillBecomesAKeyframe) {
   db.add(f, SE3d::Identity(), rng);
   EXPECT_EQ(db.size(), 1u);
   EXPECT_TRUE(db[0].pixels.empty());
+  // Such a keyframe crosses a checkpoint too. Found by fuzz_checkpoint: reading its empty pixel
+  // list passed a null pointer to memcpy (undefined behaviour, reported under ci/sanitize.sh).
+  db.add(make_frame(8, 8, 4), SE3d::Identity(), rng);
+  const std::string bytes = db.serialize();
+  KeyframeDatabase back;
+  ASSERT_TRUE(back.deserialize(bytes, "keyframes.bin").ok());
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_TRUE(back[0].pixels.empty());
+  EXPECT_EQ(back[0].frame_index, 3);
+  EXPECT_EQ(back[1].pixels.size(), db[1].pixels.size());
+  EXPECT_EQ(back.serialize(), bytes);
 }
 
 }  // namespace
