@@ -22,7 +22,9 @@ unislam_add_fuzzer(fuzz_cam_json DEPS unislam_datasets)
 unislam_add_fuzzer(fuzz_bounds_json DEPS unislam_datasets)
 unislam_add_fuzzer(fuzz_image DEPS unislam_core)
 unislam_add_fuzzer(fuzz_exr DEPS unislam_core)
+# The checkpoint readers live in unislam_system, so this harness builds the SLAM libraries too.
+unislam_add_fuzzer(fuzz_checkpoint DEPS unislam_system)
 
 add_executable(fuzz_make_seeds make_seeds.cpp)
-target_link_libraries(fuzz_make_seeds PRIVATE unislam_flags unislam_core)
+target_link_libraries(fuzz_make_seeds PRIVATE unislam_flags unislam_core unislam_system nlohmann_json::nlohmann_json)
 target_include_directories(fuzz_make_seeds PRIVATE ${PROJECT_SOURCE_DIR})

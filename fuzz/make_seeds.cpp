@@ -4,11 +4,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 
+#include "core/fileutil.h"
 #include "core/image_io.h"
 #include "core/mesh.h"
 #include "fuzz/fuzz_support.h"
+#include "slam/system/checkpoint.h"
 
 namespace {
 using namespace unislam;
@@ -57,6 +60,15 @@ void trajectory_seeds() {
   text("fuzz_trajectory", "replica.txt",
        "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n0 -1 0 0.5 1 0 0 0.25 0 0 1 -1 0 0 0 1\n");
   text("fuzz_trajectory", "kitti.txt", "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0.1 0 1 0 0 0 0 1 0.2\n");
+  // EuRoC ground truth (state_groundtruth_estimate0/data.csv): its header names the [ns] column.
+  text("fuzz_trajectory", "euroc.csv",
+       "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], "
+       "v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], "
+       "b_w_RS_S_z [rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n"
+       "1403636580838555648,4.688319,-1.786938,0.783338,0.534108,-0.153029,-0.827383,-0.082152,-0.027876,"
+       "0.033207,0.800006,-0.003172,0.021267,0.078502,-0.025266,0.136696,0.075593\n"
+       "1403636580843555328,4.688177,-1.786770,0.787350,0.534640,-0.152990,-0.826976,-0.082863,-0.029272,"
+       "0.033992,0.804161,-0.003172,0.021267,0.078502,-0.025266,0.136696,0.075593\n");
   text("fuzz_trajectory", "scannet_pose.txt", "-inf -inf -inf -inf\n-inf -inf -inf -inf\n"
                                               "-inf -inf -inf -inf\n-inf -inf -inf -inf\n");
   text("fuzz_trajectory", "intrinsic.txt", "577.59 0 318.91 0\n0 578.73 242.68 0\n0 0 1 0\n0 0 0 1\n");
@@ -106,6 +118,65 @@ void json_seeds() {
   text("fuzz_bounds_json", "bare.json", "[[0, 1], [0, 2], [-3e-1, 4.5E0]]\n");
 }
 
+// A checkpoint as a run writes it (detail::write_checkpoint): state.json, the field file and the
+// keyframes file in one input, of a field small enough to keep inputs short (two hash levels of
+// 8 and 27 rows, no hidden layer). Also older state.json versions without the checksums (4) and
+// the fingerprint (2), and a field file without optimiser state.
+void checkpoint_seeds() {
+  const std::string sep = fuzz::kFileSeparator;
+  const std::string dir = g_root + "/fuzz_checkpoint.tmp";
+  field::SceneFieldConfig fc;
+  fc.levels = 2;
+  fc.base_resolution = 2;
+  fc.voxel_m = 0.7;
+  fc.log2_table_geometry = 10;
+  fc.log2_table_appearance = 10;
+  fc.hidden_width = 2;
+  fc.hidden_layers = 0;
+  const field::SceneField<float> field(fc, 1);
+  const field::FieldOptimizer<float> optimizer(field, field::FieldOptimizerConfig{});
+  KeyframeDatabase kfs(0.5);
+  Rng rng(3);
+  for (int k = 0; k < 2; ++k) {
+    RgbdFrame f;
+    f.index = 3 * k;
+    f.color = ImageF(4, 2, 3, 0.25f * k);
+    f.depth_m = DepthImage(4, 2, 1, 1.0f + k);
+    kfs.add(f, SE3d::Identity(), rng);
+  }
+  detail::Checkpoint c;
+  c.next_frame = 4;
+  c.bounds = {-1, 1, -1, 1, -1, 1};
+  c.rng = Rng(1).state();
+  c.rng_mapper = Rng(2).state();
+  c.schedule.last_local_ba_frame = 3;
+  for (int i = 0; i < 4; ++i) c.poses.push_back(SE3d::Identity());
+  c.frames.resize(1);
+  c.fingerprint = {{"tracking.iterations", "8"}};
+  fs::remove_all(dir);
+  check(detail::write_checkpoint(dir, c, field, &optimizer, kfs));
+  auto read = [](const std::string& path) {
+    auto r = read_file(path);
+    check(r.status());
+    return *r;
+  };
+  const std::string state = read(dir + "/state.json");
+  const std::string field_bytes = read(dir + "/field_000004.bin");
+  const std::string keyframes = read(dir + "/keyframes_000004.bin");
+  text("fuzz_checkpoint", "v5.txt", state + sep + field_bytes + sep + keyframes);
+  nlohmann::json v4 = nlohmann::json::parse(state);
+  v4["version"] = 4;
+  v4.erase("keyframes_sha256");
+  v4.erase("state_sha256");
+  nlohmann::json v2 = v4;
+  v2["version"] = 2;
+  v2.erase("fingerprint");
+  check(field::save_field_state<float>(dir + "/no_optimizer.bin", field, nullptr));
+  text("fuzz_checkpoint", "v4.txt", v4.dump(1) + "\n" + sep + field_bytes + sep + keyframes);
+  text("fuzz_checkpoint", "v2_no_optimizer.txt", v2.dump(1) + "\n" + sep + read(dir + "/no_optimizer.bin") + sep + keyframes);
+  fs::remove_all(dir);
+}
+
 void image_seeds() {
   fs::create_directories(g_root + "/fuzz_image");
   ImageU8 rgb(4, 3, 3);
@@ -136,5 +207,6 @@ int main(int argc, char** argv) {
   config_seeds();
   json_seeds();
   image_seeds();
+  checkpoint_seeds();
   return 0;
 }
