@@ -1,6 +1,7 @@
 // CI regression: the whole pipeline (unislam synth -> run -> eval) on tiny synthetic sequences,
 // asserting ATE, accuracy and completion ratio against thresholds set from measured values with
-// a documented margin (docs/regression.md). A second case breaks the pipeline on purpose
+// a documented margin (docs/regression.md); the synchronous ATE bound is tight enough that
+// throwing away BA's refined poses fails it. A further case breaks the pipeline on purpose
 // (tracking disabled) and asserts that the same thresholds catch it.
 #include <gtest/gtest.h>
 
@@ -17,9 +18,15 @@ namespace {
 using json = nlohmann::json;
 
 // Measured on the reference configuration below (docs/regression.md); thresholds add margin.
-constexpr double kMaxAteRmseM = 0.020;    // measured 0.70 cm (1.02 cm before the fast preset change)
+// The synchronous loop is deterministic, so its ATE bound is tight: measured 0.58 cm, bound
+// 0.70 cm (1.2x); the same run with BA's refined poses thrown away (not written back to the
+// trajectory) measured 0.92 cm and with mapping.ba=none 0.74 cm, both outside it.
+constexpr double kMaxAteRmseM = 0.0070;
+// The two-thread loop depends on thread timing: measured 0.61 cm and 1.02 cm on other days;
+// 1.5x the larger. (BA thrown away measured 0.66 cm there: the synchronous case catches it.)
+constexpr double kMaxAteRmseThreadedM = 0.015;
 constexpr double kMaxAccuracyM = 0.010;   // measured 0.53 cm: ~2x margin
-constexpr double kMinCompletionRatio5cm = 0.97;  // measured 99.8 %
+constexpr double kMinCompletionRatio5cm = 0.97;  // measured 99.9 %
 
 // The suite's folder (data and runs), created in SetUpTestSuite and removed in TearDownTestSuite.
 std::unique_ptr<test::TempDir> g_root;
@@ -81,11 +88,12 @@ TEST_F(Regression, FastPresetOnTheCleanRoomMeetsItsThresholds) {
   EXPECT_GT(s.cr5, kMinCompletionRatio5cm);
 }
 
-// The two-thread loop is not deterministic; it must still meet the same thresholds (measured
-// 1.1 cm ATE on 100 frames against 0.9 cm for the synchronous loop, docs/slam.md).
+// The two-thread loop is not deterministic; it must meet the same accuracy and completion
+// thresholds and its own ATE bound (measured 1.1 cm ATE on 100 frames against 0.9 cm for the
+// synchronous loop, docs/slam.md).
 TEST_F(Regression, ThreadedModeMeetsTheSameThresholds) {
   const Scores s = run_and_score("threaded", "--set system.mode=threaded");
-  EXPECT_LT(s.ate_m, kMaxAteRmseM);
+  EXPECT_LT(s.ate_m, kMaxAteRmseThreadedM);
   EXPECT_LT(s.acc_m, kMaxAccuracyM);
   EXPECT_GT(s.cr5, kMinCompletionRatio5cm);
 }
