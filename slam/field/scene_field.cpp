@@ -113,6 +113,23 @@ template <class T>
 SceneField<T>::SceneField(const SceneFieldConfig& cfg, uint64_t seed) : cfg_(cfg) {
   const Status s = cfg.Check();
   UNISLAM_CHECK(s.ok(), "SceneFieldConfig: " + s.message());
+  build_layout();
+  params_.assign(num_params(), T(0));
+  grads_.assign(num_params(), T(0));
+  Rng rng(seed);
+  Rng r_geo = rng.fork(0), r_app = rng.fork(1), r_gm = rng.fork(2), r_am = rng.fork(3);
+  geo_grid_.init_params(params_.data() + geometry_grid_offset(), r_geo);
+  if (!shared_) app_grid_.init_params(params_.data() + appearance_grid_offset(), r_app);
+  geo_mlp_.init_params(params_.data() + geometry_mlp_offset(), r_gm);
+  app_mlp_.init_params(params_.data() + appearance_mlp_offset(), r_am);
+  params_[beta_offset()] = static_cast<T>(cfg.beta_init);
+  geo_touched_ = geo_grid_.make_touched();
+  if (!shared_) app_touched_ = app_grid_.make_touched();
+}
+
+template <class T>
+void SceneField<T>::build_layout() {
+  const SceneFieldConfig& cfg = cfg_;
   for (int a = 0; a < 3; ++a) {
     lo_[a] = static_cast<T>(cfg.bounds_min_m[a]);
     inv_extent_[a] = static_cast<T>(1.0 / (cfg.bounds_max_m[a] - cfg.bounds_min_m[a]));
@@ -131,18 +148,6 @@ SceneField<T>::SceneField(const SceneFieldConfig& cfg, uint64_t seed) : cfg_(cfg
   m.output_dim = 3;
   m.output_activation = Activation::kSigmoid;  // RGB in [0,1]
   app_mlp_ = Mlp<T>(m);
-
-  params_.assign(num_params(), T(0));
-  grads_.assign(num_params(), T(0));
-  Rng rng(seed);
-  Rng r_geo = rng.fork(0), r_app = rng.fork(1), r_gm = rng.fork(2), r_am = rng.fork(3);
-  geo_grid_.init_params(params_.data() + geometry_grid_offset(), r_geo);
-  if (!shared_) app_grid_.init_params(params_.data() + appearance_grid_offset(), r_app);
-  geo_mlp_.init_params(params_.data() + geometry_mlp_offset(), r_gm);
-  app_mlp_.init_params(params_.data() + appearance_mlp_offset(), r_am);
-  params_[beta_offset()] = static_cast<T>(cfg.beta_init);
-  geo_touched_ = geo_grid_.make_touched();
-  if (!shared_) app_touched_ = app_grid_.make_touched();
 }
 
 template <class T>
@@ -287,14 +292,29 @@ Result<SceneField<T>> SceneField<T>::read(std::istream& is, const std::string& n
   SceneFieldConfig cfg;
   if (!read_config(is, version, &cfg)) return error_at(name, "truncated field configuration");
   if (Status s = cfg.Check(); !s.ok()) return error_at(name, "invalid field configuration: " + s.message());
-  SceneField<T> field(cfg, 0);
+  // The layout alone first: a damaged configuration can describe gigabytes of parameters, so
+  // nothing is allocated until the count matches and the input holds that many values.
+  SceneField<T> field;
+  field.cfg_ = cfg;
+  field.build_layout();
   uint64_t n = 0;
   if (!get(is, &n)) return error_at(name, "truncated parameter count");
-  if (n != field.params_.size())
+  const uint64_t layout = static_cast<uint64_t>(field.num_params());
+  if (n != layout)
     return error_at(name, "parameter count " + std::to_string(n) + " does not match the layout (" +
-                              std::to_string(field.params_.size()) + ")");
+                              std::to_string(layout) + ")");
+  const std::streampos at = is.tellg();
+  is.seekg(0, std::ios::end);
+  const std::streamoff left = is.tellg() - at;
+  is.seekg(at);
+  if (at < 0 || !is || left < 0 || n > static_cast<uint64_t>(left) / sizeof(T))
+    return error_at(name, "truncated parameters");
+  field.params_.resize(n);
   if (!is.read(reinterpret_cast<char*>(field.params_.data()), static_cast<std::streamsize>(n * sizeof(T))))
     return error_at(name, "truncated parameters");
+  field.grads_.assign(n, T(0));
+  field.geo_touched_ = field.geo_grid_.make_touched();
+  if (!field.shared_) field.app_touched_ = field.app_grid_.make_touched();
   for (T v : field.params_)
     if (!std::isfinite(static_cast<double>(v))) return error_at(name, "non-finite parameter");
   return field;

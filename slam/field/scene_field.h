@@ -85,6 +85,9 @@ class SceneField {
   static Result<SceneField> read(std::istream& is, const std::string& name, uint32_t version = 2);
 
  private:
+  // The encodings and decoders of cfg_ (valid) with their offsets; no parameter is allocated.
+  void build_layout();
+
   SceneFieldConfig cfg_;
   Encoding<T> geo_grid_, app_grid_;  // app_grid_ is empty when shared_
   bool shared_ = false;

@@ -271,6 +271,44 @@ TEST(SceneField, BadFilesGiveErrors) {
   EXPECT_FALSE(SceneField<float>::load(dir + "/d.bin").ok());
 }
 
+// A field file whose configuration describes 8.5 GB of parameters (32 levels of up to 2^24 rows of 4
+// features, two grids) but holds a few bytes is an error before anything is allocated: first the
+// count, then the values it does not hold. Building the field to compare the counts, as the
+// reader did, allocated and initialised the whole layout.
+TEST(SceneField, HugeLayoutInASmallFileIsAnErrorWithoutAllocatingIt) {
+  const test::TempDir tmp;
+  ASSERT_TRUE(SceneField<float>(small_config(), 2).save(tmp.path() + "/small.bin").ok());
+  std::string file = read_file(tmp.path() + "/small.bin").value();
+  constexpr size_t kHeader = 32, kVoxel = kHeader + 48, kInts = kVoxel + 8, kCount = kHeader + 131;
+  const double voxel = 1e-3;  // 2000 cells on the 2 m side: the fine levels use the whole table
+  const int32_t ints[5] = {32, 4, 16, 24, 24};  // levels, features, base resolution, both tables
+  std::memcpy(&file[kVoxel], &voxel, 8);
+  std::memcpy(&file[kInts], ints, sizeof(ints));
+  auto load_with_count = [&](uint64_t n) {
+    std::string f = file.substr(0, kCount);
+    f.append(reinterpret_cast<const char*>(&n), 8);
+    f += std::string(64, '\0');
+    const std::string body = f.substr(kHeader);
+    uint64_t h = 1469598103934665603ull;  // FNV-1a 64, as the file format
+    for (unsigned char ch : body) h = (h ^ ch) * 1099511628211ull;
+    const uint64_t size = body.size();
+    std::memcpy(&f[16], &size, 8);
+    std::memcpy(&f[24], &h, 8);
+    EXPECT_TRUE(write_file_atomic(tmp.path() + "/huge.bin", f).ok());
+    Result<SceneField<float>> r = SceneField<float>::load(tmp.path() + "/huge.bin");
+    EXPECT_FALSE(r.ok());
+    return r.ok() ? std::string() : r.status().message();
+  };
+  const std::string mismatch = load_with_count(1);
+  const std::string prefix = "parameter count 1 does not match the layout (";
+  const size_t at = mismatch.find(prefix);
+  ASSERT_NE(at, std::string::npos) << mismatch;
+  const uint64_t layout = std::stoull(mismatch.substr(at + prefix.size()));
+  EXPECT_GT(layout, uint64_t{1} << 30);  // 2.1e9 floats: 8.5 GB, and as much again for the gradients
+  const std::string truncated = load_with_count(layout);
+  EXPECT_NE(truncated.find("truncated parameters"), std::string::npos) << truncated;
+}
+
 // The four encoding pairs of the model-design ablation: layout, decoder widths, and queries that
 // equal the composed parts.
 TEST(SceneField, EncodingKindsSetTheLayoutAndQueries) {
