@@ -106,7 +106,7 @@ py::object mesh(py::object gt, py::object est, const std::string& protocol, py::
   in.save_culled_dir = optional_path(save_culled, "save_culled");
   const std::string data_dir = optional_path(data, "data"), traj = optional_path(traj_file, "traj");
   const std::string cam_json = optional_path(cam, "cam"), virtual_path = optional_path(virtual_cams, "virtual_cams");
-  if (traj.empty() == false && data_dir.empty() && cam_json.empty())
+  if (!traj.empty() && data_dir.empty() && cam_json.empty())
     throw py::value_error("traj needs cam (a cam.json with width height fx fy cx cy)");
   MeshEvalResult r;
   {

@@ -39,3 +39,31 @@ def test_synth_refuses_as_the_tool(tmp_path):
     with pytest.raises(ValueError, match="expected WxH"):
         unislam.synth("room", tmp_path / "x", frames=2, size="32")
     assert "room" in unislam.synth_scenes()
+
+
+def test_the_gil_is_released_while_cpp_works(tmp_path):
+    # A Python thread ticks every 2 ms while synth renders. Were the GIL held through the C++ work,
+    # the thread could not tick until it ends: one gap of nearly the whole call.
+    import threading
+    import time
+
+    ticks, stop = [], threading.Event()
+
+    def ticker():
+        while not stop.is_set():
+            ticks.append(time.monotonic())
+            time.sleep(0.002)
+
+    t = threading.Thread(target=ticker)
+    t.start()
+    try:
+        time.sleep(0.05)
+        t0 = time.monotonic()
+        unislam.synth("room", tmp_path / "s", frames=12, size=(96, 72), unseen=False)
+        t1 = time.monotonic()
+    finally:
+        stop.set()
+        t.join()
+    inside = [x for x in ticks if t0 <= x <= t1]
+    longest_gap = max(b - a for a, b in zip([t0] + inside, inside + [t1]))
+    assert longest_gap < 0.5 * (t1 - t0), (longest_gap, t1 - t0)
