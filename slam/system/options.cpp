@@ -190,6 +190,9 @@ void visit(SlamOptions& o, V& v) {
   v("system.render_final", s.render_final,
     "renders/ come from the final map at the final trajectory, after the last frame (false: each frame when the "
     "loop has mapped it, from the map of that moment)");
+  v("system.render_depth_guide", s.render_depth_guide,
+    "renders place their near-surface samples around the frame's measured depth, as the reference code's evaluation "
+    "does (the sensor depth becomes an input of the image); false: from the model alone");
   v("system.bounds", s.bounds, "scene box [xmin, xmax, ymin, ymax, zmin, zmax] in metres (empty = estimate)");
   v("system.bounds_margin_m", s.bounds_margin_m, "margin added to estimated bounds");
   v("system.max_frames", s.max_frames, "stop after this many frames (0 = all)");

@@ -47,6 +47,10 @@ struct SystemOptions {
   // false: frame k is rendered when the loop has mapped it, from the map as it was then; true:
   // after the last frame, from the final map at the final trajectory (docs/evaluation.md).
   bool render_final = false;
+  // true: a render places its near-surface samples around the frame's measured depth (as the
+  // reference code's evaluation renders), so the sensor's depth is an input of the image; false:
+  // the samples come from the model alone (docs/evaluation.md).
+  bool render_depth_guide = false;
   std::vector<double> bounds;      // xmin xmax ymin ymax zmin zmax; empty = from the first frame
   double bounds_margin_m = 0.5;    // margin when bounds are estimated
   int max_frames = 0;              // 0 = all

@@ -534,9 +534,13 @@ void RunState::follow_keyframe(int k, const SE3d& before, size_t current) {
 void RunState::maybe_render(size_t i, const RgbdFrame& frame) {
   if (opt_.system.render_final) return;  // rendered by finish(), from the final map
   if (opt_.system.render_every <= 0 || i % static_cast<size_t>(opt_.system.render_every) != 0) return;
-  const render::RenderedImage img = renderer_.render_image(*field_, cam_, pose(i));
+  const render::RenderedImage img = renderer_.render_image(*field_, cam_, pose(i), render_guide(frame));
   const Status s = write_renders(out_dir_ + "/renders", static_cast<int>(i), frame, img);
   if (!s) log_warning("renders: " + s.message());
+}
+
+const DepthImage* RunState::render_guide(const RgbdFrame& frame) const {
+  return opt_.system.render_depth_guide ? &frame.depth_m : nullptr;
 }
 
 Status RunState::render_final_views() {
@@ -548,7 +552,7 @@ Status RunState::render_final_views() {
   for (size_t i = 0; i < n_frames_; i += every) {
     auto frame = source_.frame(i);  // the input beside the render in compare/ and depth/
     if (!frame) return frame.status();
-    const render::RenderedImage img = renderer_.render_image(*field_, cam_, poses[i]);
+    const render::RenderedImage img = renderer_.render_image(*field_, cam_, poses[i], render_guide(*frame));
     if (Status s = write_renders(out_dir_ + "/renders", static_cast<int>(i), *frame, img); !s) return s;
     ++written;
   }

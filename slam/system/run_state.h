@@ -88,6 +88,8 @@ class RunState {
   // With system.render_final: every render_every-th frame from the final map at the final
   // trajectory (after the loop, before the mesh); errors name the file.
   Status render_final_views();
+  // The frame's depth as the renders' sample guide with system.render_depth_guide, else null.
+  const DepthImage* render_guide(const RgbdFrame& frame) const;
 
   // The checkpoint after frames [0, next_frame): copied into memory here, written on a second
   // thread while the loop goes on (at most one write in flight; core/background_writer.h).

@@ -1,6 +1,7 @@
-// The two evaluation modes of a run, through the built tool: tracking.use_ground_truth (every frame
-// takes its ground-truth pose; an upper bound with perfect poses) and system.render_final (renders
-// from the final map at the final trajectory rather than from the map of each frame's moment).
+// The evaluation modes of a run, through the built tool: tracking.use_ground_truth (every frame
+// takes its ground-truth pose; an upper bound with perfect poses), system.render_final (renders
+// from the final map at the final trajectory rather than from the map of each frame's moment) and
+// system.render_depth_guide (samples around the frame's measured depth).
 // Each run is a few frames of 48x36 with a few iterations.
 #include <gtest/gtest.h>
 
@@ -117,6 +118,20 @@ TEST_F(EvalModes, FinalRendersComeFromTheFinalMap) {
   EXPECT_NE(bytes(final_dir, "frame000000"), bytes(loop, "frame000000"));
   // Rendering never changes the poses.
   EXPECT_EQ(read_text_file(final_dir + "/traj.txt"), read_text_file(loop + "/traj.txt"));
+}
+
+TEST_F(EvalModes, ADepthGuidedRenderUsesTheFramesDepth) {
+  TempDir dir;
+  const std::string opts = "--set system.render_every=2 --set system.render_final=true ";
+  ASSERT_EQ(run(dir.file("model"), opts).rc, 0);
+  const ToolRun r = run(dir.file("guided"), opts + "--set system.render_depth_guide=true");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  // Same map and poses; only where the samples of each ray lie differs.
+  EXPECT_EQ(read_text_file(dir.file("guided/traj.txt")), read_text_file(dir.file("model/traj.txt")));
+  for (const char* f : {"frame000000", "frame000002", "frame000004"}) {
+    const std::string path = std::string("/renders/depth/") + f + ".png";
+    EXPECT_NE(read_text_file(dir.file("guided") + path), read_text_file(dir.file("model") + path)) << f;
+  }
 }
 
 }  // namespace
