@@ -40,9 +40,10 @@ set(UNISLAM_PYTHON_INSTALL_DIR "lib/python${Python_VERSION_MAJOR}.${Python_VERSI
 install(TARGETS unislam_python LIBRARY DESTINATION "${UNISLAM_PYTHON_INSTALL_DIR}")
 
 # The pytest suite (label python): every function against the tool's --json on the same input.
+# No cache or bytecode is written into the source tree.
 if(UNISLAM_BUILD_TESTS)
   add_test(NAME test_python COMMAND "${UNISLAM_PYTHON}" -m pytest -q -p no:cacheprovider
                                     "${CMAKE_CURRENT_SOURCE_DIR}/tests")
   set_tests_properties(test_python PROPERTIES LABELS python TIMEOUT 300
-    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;UNISLAM_BIN=$<TARGET_FILE:unislam>;UNISLAM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${CMAKE_BINARY_DIR}/python;UNISLAM_BIN=$<TARGET_FILE:unislam>;UNISLAM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()
