@@ -19,6 +19,16 @@ if(UNISLAM_SANITIZE)
                                                  -fno-sanitize-recover=undefined)
   target_link_options(unislam_flags INTERFACE -fsanitize=address,undefined)
 endif()
+# ThreadSanitizer (ci/tsan.sh): its runtime cannot share a process with ASan's, hence its own
+# option and build folder.
+if(UNISLAM_TSAN)
+  if(UNISLAM_SANITIZE OR UNISLAM_BUILD_FUZZERS)
+    message(FATAL_ERROR "UNISLAM_TSAN cannot be combined with UNISLAM_SANITIZE or UNISLAM_BUILD_FUZZERS "
+                        "(ThreadSanitizer and AddressSanitizer do not link together): use a separate build folder")
+  endif()
+  target_compile_options(unislam_flags INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(unislam_flags INTERFACE -fsanitize=thread)
+endif()
 # libFuzzer harnesses (fuzz/, ci/fuzz.sh): every library they link is instrumented for coverage
 # and built with ASan + UBSan; only the harness executables link libFuzzer's main
 # (-fsanitize=fuzzer, fuzz/CMakeLists.txt). Any UB report aborts, so the fuzzer records it.

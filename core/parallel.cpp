@@ -1,4 +1,4 @@
-// parallel_for on TBB with a fixed chunk list.
+// parallel_for on TBB with a fixed chunk list (on threads of its own under ThreadSanitizer).
 #include "core/parallel.h"
 
 #include <tbb/global_control.h>
@@ -10,6 +10,27 @@
 #include <algorithm>
 #include <memory>
 #include <mutex>
+
+// ThreadSanitizer builds (ci/tsan.sh) run the chunks on threads of their own instead of TBB's.
+// TSan instruments our code and TBB's header templates (the range splitting, the task objects)
+// but not the scheduler in libtbb that hands those objects between workers, so every parallel_for
+// showed as hundreds of races inside TBB's own code; a suppression wide enough to hide them
+// would match every stack under parallel_for and hide real races between chunks too. Here the
+// ordering (thread start and join, an atomic chunk counter) is visible to TSan, so chunks that
+// race with each other or with the caller are still reported. Same chunks, same results.
+#if defined(__SANITIZE_THREAD__)
+#define UNISLAM_PARALLEL_FOR_OWN_THREADS 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define UNISLAM_PARALLEL_FOR_OWN_THREADS 1
+#endif
+#endif
+#ifdef UNISLAM_PARALLEL_FOR_OWN_THREADS
+#include <atomic>
+#include <exception>
+#include <thread>
+#include <vector>
+#endif
 
 namespace unislam {
 namespace {
@@ -68,6 +89,28 @@ void parallel_for(int64_t begin, int64_t end, int64_t grain,
     for (int64_t c = 0; c < chunks; ++c) fn(begin + c * grain, std::min(end, begin + (c + 1) * grain), c);
     return;
   }
+#ifdef UNISLAM_PARALLEL_FOR_OWN_THREADS
+  // The caller and num_threads() - 1 threads take chunks in turn; the first exception is
+  // rethrown once all have stopped, as tbb::parallel_for does.
+  std::atomic<int64_t> next{0};
+  std::mutex error_mutex;
+  std::exception_ptr error;
+  auto work = [&] {
+    ScopedDeterministicFpMode fp_mode;
+    try {
+      for (int64_t c; (c = next.fetch_add(1)) < chunks;) fn(begin + c * grain, std::min(end, begin + (c + 1) * grain), c);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+      next = chunks;
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int64_t t = 1; t < std::min<int64_t>(num_threads(), chunks); ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+#else
   tbb::parallel_for(
       tbb::blocked_range<int64_t>(0, chunks, 1),
       [&](const tbb::blocked_range<int64_t>& r) {
@@ -76,6 +119,7 @@ void parallel_for(int64_t begin, int64_t end, int64_t grain,
           fn(begin + c * grain, std::min(end, begin + (c + 1) * grain), c);
       },
       tbb::simple_partitioner());
+#endif
 }
 
 }  // namespace unislam
