@@ -136,7 +136,7 @@ std::string data_folder(const std::string& out, const synth::SequenceOptions& so
 }
 
 // Whether `dir` holds a complete sequence made with `so`: synth.json (written last) records the
-// same options.
+// same options (a sequence without `pixel_samples` was made with one colour ray per pixel).
 bool cached_sequence_matches(const std::string& dir, const synth::SequenceOptions& so) {
   auto text = read_file(dir + "/synth.json");
   if (!text) return false;
@@ -144,7 +144,7 @@ bool cached_sequence_matches(const std::string& dir, const synth::SequenceOption
     const auto j = nlohmann::json::parse(*text);
     return j.at("scene") == so.scene && j.at("seed") == so.seed && j.at("frames") == so.frames &&
            j.at("width") == so.width && j.at("height") == so.height &&
-           j.at("variant") == variant_name(so);
+           j.at("variant") == variant_name(so) && j.value("pixel_samples", 1) == so.pixel_samples;
   } catch (const std::exception&) {
     return false;
   }
@@ -223,6 +223,9 @@ int demo_command(const DemoArgs& a) {
     SlamOptions opt = value_or_throw(preset_options(a.preset, src->type_name()));
     Config cfg;
     cfg.set("system.render_every", std::to_string(a.render_every), "demo");
+    // The rendering table scores the run's result: the final map at the final trajectory
+    // (rendered as each frame went, early frames would show the map of their moment).
+    cfg.set("system.render_final", "true", "demo");
     cfg.set("system.seed", std::to_string(a.seed), "demo");
     cfg.set("system.label", a.preset, "demo");
     for (const auto& s : a.sets) ok_or_throw(cfg.set_from_string(s, "--set"));
@@ -433,7 +436,7 @@ int demo_command(const DemoArgs& a) {
         "cylinder, exposure and white-balance drift, colour taken 10 ms after depth; docs/synth.md), and its "
         "pictures are taken at the rendered frame that sees most of them. Trajectories are scored after SE(3) "
         "alignment; meshes under the co-slam protocol with ground-truth poses for culling; rendering on every " +
-        std::to_string(a.render_every) + "th frame from the model alone. Depth L1 renders the culled meshes from random virtual views, "
+        std::to_string(a.render_every) + "th frame from the final map at the final trajectory, from the model alone. Depth L1 renders the culled meshes from random virtual views, "
         "redrawn while they see a point of the ground truth that no frame saw (the sequence's unseen.ply; the "
         "table's caption says whether it was used): without them it mostly measures where the two meshes' "
         "unobserved holes differ, not the surface error (docs/evaluation.md). Raw metrics: `runs/*/metrics/*.json`; the same tables as LaTeX, CSV and "

@@ -32,9 +32,10 @@ struct SequenceOptions {
   double depth_scale = 0;         // units per metre; 0 = the format's (6553.5 Replica, 5000 TUM)
   int jpeg_quality = 95;          // Replica colour JPEGs
   // Colour rays per pixel side: n x n rays over each pixel's area, averaged (a real sensor
-  // integrates its pixel; one centre ray aliases texture finer than a pixel). Depth stays the
-  // centre ray's. 1: one ray through the centre.
-  int pixel_samples = 1;
+  // integrates its pixel; one centre ray aliases texture finer than a pixel: on office the
+  // point-sampled frames differ from the area-integrated ones by 29 dB PSNR, docs/evaluation.md).
+  // Depth stays the centre ray's. 1: one ray through the centre (the sequences made before).
+  int pixel_samples = 3;
   double max_edge_m = 0.05;       // mesh subdivision
   PathOptions path;               // frames and seed are taken from above
   DegradeOptions degrade;

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <vector>
 
 #include "core/fileutil.h"
 #include "core/image_io.h"
@@ -14,6 +15,7 @@
 #include "core/parallel.h"
 #include "core/raycaster.h"
 #include "core/trajectory.h"
+#include "datasets/synth/render.h"
 #include "datasets/synth/sequence.h"
 #include "tests/datasets/synth/synth_test_util.h"
 
@@ -112,8 +114,10 @@ TEST(SynthSequence, WrittenDepthMatchesRecastAgainstWrittenMesh) {
 }
 
 TEST(SynthSequence, KnownPixelHasTheTextureColour) {
-  // TUM colour is lossless PNG: the written pixel is the texture at the exact hit, rounded.
-  const SequenceOptions o = small("office", false, OutputFormat::kTum);
+  // TUM colour is lossless PNG: with one colour ray per pixel the written pixel is the texture at
+  // the exact hit, rounded.
+  SequenceOptions o = small("office", false, OutputFormat::kTum);
+  o.pixel_samples = 1;
   TempDir dir;
   ASSERT_TRUE(write_sequence(o, dir.path()).ok());
   const SequencePlan plan = plan_sequence(o).value();  // for the per-face materials
@@ -144,6 +148,44 @@ TEST(SynthSequence, KnownPixelHasTheTextureColour) {
       for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(rgb.at(j, i, ch), c[ch], 0.6) << k << " " << j << "," << i;
     }
   }
+}
+
+TEST(SynthSequence, KnownPixelIsTheMeanTextureOverItsArea) {
+  // The default: 3 x 3 colour rays per pixel. Oracle: one ray cast by hand through each sub-pixel
+  // centre (j + (s + 1/2)/3 - 1/2, i + (t + 1/2)/3 - 1/2), the texture at its hit, averaged.
+  const SequenceOptions o = small("office", false, OutputFormat::kTum);
+  ASSERT_EQ(o.pixel_samples, 3);
+  TempDir dir;
+  ASSERT_TRUE(write_sequence(o, dir.path()).ok());
+  const SequencePlan plan = plan_sequence(o).value();
+  const Trajectory gt = read_trajectory(dir.file("groundtruth.txt"), TrajectoryFormat::kTum).value();
+  const PinholeCamera cam = camera_from_json(dir.file("cam.json"));
+  const ImageU8 rgb = read_rgb8(dir.path() + "/rgb/0.000000.png").value();
+  const SE3d& pose = gt.world_from_cam[0];
+  int differs_from_centre = 0;
+  for (const auto& [j, i] : {std::pair{80, 60}, std::pair{3, 4}, std::pair{150, 111}, std::pair{40, 90}}) {
+    std::vector<Ray> rays;
+    for (int t = 0; t < 3; ++t)
+      for (int u = 0; u < 3; ++u) {
+        const double x = j + (u + 0.5) / 3 - 0.5, y = i + (t + 0.5) / 3 - 0.5;
+        Ray ray;
+        ray.origin = pose.translation().cast<float>();
+        ray.direction = (pose.linear() * Vec3d((x - cam.cx) / cam.fx, (y - cam.cy) / cam.fy, 1.0)).cast<float>();
+        ray.t_near = 0.01f;
+        ray.t_far = 20.0f;
+        rays.push_back(ray);
+      }
+    const std::vector<RayHit> hits = plan.caster->cast(rays);
+    Vec3f mean = Vec3f::Zero();
+    for (size_t k = 0; k < hits.size(); ++k) {
+      ASSERT_TRUE(hits[k].hit());
+      mean += plan.scene.color_at(hits[k].prim_id, rays[k].origin + hits[k].t * rays[k].direction) / 9.0f;
+    }
+    const Vec3f centre = plan.scene.color_at(hits[4].prim_id, rays[4].origin + hits[4].t * rays[4].direction);
+    for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(rgb.at(j, i, ch), 255.0f * mean[ch], 0.6) << j << "," << i;
+    if ((255.0f * (centre - mean)).cwiseAbs().maxCoeff() > 1.0f) ++differs_from_centre;
+  }
+  EXPECT_GT(differs_from_centre, 0);  // somewhere the area colour is not the centre ray's
 }
 
 TEST(SynthSequence, ReplicaJpegIsCloseToTheExactColour) {
@@ -253,9 +295,10 @@ TEST(SynthSequence, BurstFramesAreMotionBlurred) {
   ASSERT_GT(plan.path.burst_begin, 0);
   auto blur_of = [&](int k) {
     const RgbdImage deg = render_sequence_frame(plan, k);
-    const RgbdImage sharp = render_rgbd(plan.scene, *plan.caster, plan.camera, plan.path.world_from_cam[k]);
+    const ImageF sharp = render_color_area(plan.scene, *plan.caster, plan.camera, plan.path.world_from_cam[k],
+                                           o.pixel_samples);
     double e = 0;
-    for (size_t i = 0; i < deg.color.data.size(); ++i) e += std::abs(deg.color.data[i] - sharp.color.data[i]);
+    for (size_t i = 0; i < deg.color.data.size(); ++i) e += std::abs(deg.color.data[i] - sharp.data[i]);
     return e / deg.color.data.size();
   };
   EXPECT_EQ(blur_of(plan.path.burst_begin - 1), 0.0);      // before the burst: sharp
