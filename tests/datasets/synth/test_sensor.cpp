@@ -12,6 +12,7 @@
 #include "core/mesh.h"
 #include "core/parallel.h"
 #include "core/raycaster.h"
+#include "datasets/synth/render.h"
 #include "datasets/synth/sensor.h"
 #include "datasets/synth/sequence.h"
 #include "tests/datasets/synth/synth_test_util.h"
@@ -45,7 +46,11 @@ SequenceOptions isolated() {
 class SensorSequence : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    auto p = plan_sequence(isolated());
+    // One colour ray per pixel: the oracles below shade the centre ray's hit (the area mean is
+    // SensorVariant.ColourDriftsSmoothlyAndIsTakenAfterTheDepth's and test_sequence.cpp's).
+    SequenceOptions o = isolated();
+    o.pixel_samples = 1;
+    auto p = plan_sequence(o);
     ASSERT_TRUE(p.ok()) << p.status().message();
     plan_ = new SequencePlan(std::move(p).value());
     gt_ = new TriangleMesh(plan_->sensor->gt_mesh());
@@ -333,14 +338,16 @@ TEST(SensorVariant, ColourDriftsSmoothlyAndIsTakenAfterTheDepth) {
   for (int k : {0, 10, 40}) {
     ASSERT_FALSE(k > 0 && k - 1 >= plan.path.burst_begin && k - 1 < plan.path.burst_end);
     const SE3d later = poses[k] * se3_exp(a * se3_log(inverse(poses[k]) * poses[k + 1]));
-    const RgbdImage want = render_rgbd(w.statics, *w.caster, plan.camera, later);
-    const RgbdImage at_depth = render_rgbd(w.statics, *w.caster, plan.camera, poses[k]);
+    // Colour over each pixel's area (the default 3 x 3 rays) of the scene without the moving object.
+    ASSERT_EQ(o.pixel_samples, 3);
+    const ImageF want = render_color_area(w.statics, *w.caster, plan.camera, later, o.pixel_samples);
+    const ImageF at_depth = render_color_area(w.statics, *w.caster, plan.camera, poses[k], o.pixel_samples);
     const RgbdImage got = render_sequence_frame(plan, k);
     double moved = 0;
     for (size_t i = 0; i < got.color.data.size(); ++i) {
       const float g = w.gains[k][static_cast<int>(i % 3)];
-      ASSERT_NEAR(got.color.data[i], std::clamp(want.color.data[i] * g, 0.0f, 1.0f), 2e-5f) << k << " " << i;
-      moved += std::abs(std::clamp(at_depth.color.data[i] * g, 0.0f, 1.0f) - got.color.data[i]);
+      ASSERT_NEAR(got.color.data[i], std::clamp(want.data[i] * g, 0.0f, 1.0f), 2e-5f) << k << " " << i;
+      moved += std::abs(std::clamp(at_depth.data[i] * g, 0.0f, 1.0f) - got.color.data[i]);
     }
     EXPECT_GT(moved / static_cast<double>(got.color.data.size()), 1e-3) << "the offset must show, frame " << k;
   }
