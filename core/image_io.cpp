@@ -14,6 +14,7 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <utility>
 
 #include "core/fileutil.h"
 
@@ -287,6 +288,19 @@ namespace {
 // empty name, a multi-part file with an empty part) and checks that each value fits in the file
 // before OpenEXR reads it: a 184-byte file whose attribute claimed 1.6 GB kept OpenEXR busy for
 // seconds and ~300 MB (found by fuzz_exr). Empty when the walk reaches the end of the header.
+// The size of a value of one of OpenEXR's fixed-size attribute types (its file layout), 0 for the
+// others (strings, channel lists, previews, opaque types).
+int64_t exr_fixed_type_size(const std::string& type) {
+  static const std::pair<const char*, int64_t> kSizes[] = {
+      {"box2i", 16}, {"box2f", 16}, {"v2i", 8}, {"v2f", 8}, {"v2d", 16}, {"v3i", 12}, {"v3f", 12}, {"v3d", 24},
+      {"int", 4}, {"float", 4}, {"double", 8}, {"compression", 1}, {"lineOrder", 1}, {"envmap", 1},
+      {"deepImageState", 1}, {"chromaticities", 32}, {"m33f", 36}, {"m33d", 72}, {"m44f", 64}, {"m44d", 128},
+      {"timecode", 8}, {"keycode", 28}, {"rational", 8}, {"tiledesc", 9}};
+  for (const auto& [name, size] : kSizes)
+    if (type == name) return size;
+  return 0;
+}
+
 Status check_exr_attribute_sizes(const std::string& path, int64_t file_bytes) {
   std::ifstream in(path, std::ios::binary);
   char magic_version[8];
@@ -320,6 +334,12 @@ Status check_exr_attribute_sizes(const std::string& path, int64_t file_bytes) {
       if (size < 0 || size > left)
         return error_at(path, "OpenEXR header attribute '" + name + "' claims " + std::to_string(size) +
                                   " bytes, expected at most the " + std::to_string(left) + " left in the file");
+      // OpenEXR reads a value of a fixed-size type whole whatever size the file declares, and
+      // goes on from a shifted position: a 134-byte file with a 1-byte box2i dataWindow kept it
+      // busy for seconds (found by fuzz_exr).
+      if (const int64_t fixed = exr_fixed_type_size(type); fixed > 0 && size != fixed)
+        return error_at(path, "OpenEXR header attribute '" + name + "' of type " + type + " has " + std::to_string(size) +
+                                  " bytes, expected " + std::to_string(fixed));
       in.seekg(size, std::ios::cur);
     }
     // Single-part: one header. Multi-part: headers until an empty one (no attributes).

@@ -365,6 +365,19 @@ TEST(ImageIo, ExrAttributeLargerThanTheFileIsAnError) {
   r = read_exr(path);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().message(), path + ": unreadable OpenEXR: the header is cut short or holds a name over 255 characters");
+  // A value of a fixed-size type declared with another size (found by fuzz_exr: a 1-byte box2i
+  // dataWindow, which OpenEXR read as 16 bytes and then worked on for seconds).
+  ASSERT_TRUE(write_file_atomic(path, with_size(1)).ok());  // compression has 1 byte: passes the walk
+  EXPECT_TRUE(read_exr(path).ok());
+  const std::string window("dataWindow\0box2i\0", 17);
+  const size_t window_at = bytes.find(window);
+  ASSERT_NE(window_at, std::string::npos);
+  std::string shrunk = bytes;
+  shrunk[window_at + window.size()] = 1;
+  ASSERT_TRUE(write_file_atomic(path, shrunk).ok());
+  r = read_exr(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message(), path + ": OpenEXR header attribute 'dataWindow' of type box2i has 1 bytes, expected 16");
   // The untouched file still reads back exactly.
   auto back = read_exr(dir.file("ok.exr"));
   ASSERT_TRUE(back.ok()) << back.status().message();
