@@ -226,11 +226,11 @@ RgbdImage render_sequence_frame(const SequencePlan& plan, int k, SurfaceShares* 
   // The step into frame k is fast when step k-1 lies in the burst: blur its colour.
   const bool fast = k > 0 && k - 1 >= plan.path.burst_begin && k - 1 < plan.path.burst_end;
   if (plan.sensor) return render_sensor_frame(plan, k, fast, shares);
-  RgbdImage img = fast && o.degrade.blur_samples > 1
-                      ? render_rgbd_blurred(plan.scene, *plan.caster, plan.camera, poses[k - 1], poses[k],
-                                            o.degrade.blur_samples, o.degrade.blur_exposure, o.pixel_samples)
-                      : render_rgbd(plan.scene, *plan.caster, plan.camera, poses[k]);
-  if (!(fast && o.degrade.blur_samples > 1) && o.pixel_samples > 1)
+  const bool blurred = fast && o.degrade.blur_samples > 1;
+  RgbdImage img = blurred ? render_rgbd_blurred(plan.scene, *plan.caster, plan.camera, poses[k - 1], poses[k],
+                                                o.degrade.blur_samples, o.degrade.blur_exposure, o.pixel_samples)
+                          : render_rgbd(plan.scene, *plan.caster, plan.camera, poses[k]);
+  if (!blurred && o.pixel_samples > 1)  // the blurred render integrates each sub-exposure itself
     img.color = render_color_area(plan.scene, *plan.caster, plan.camera, poses[k], o.pixel_samples);
   Rng rng = Rng(o.seed ^ kNoiseStream).fork(static_cast<uint64_t>(k));
   degrade_depth(&img.depth_m, o.degrade, o.effective_depth_scale(), &rng);
