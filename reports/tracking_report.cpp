@@ -14,7 +14,7 @@ namespace {
 
 const svg::Rgb kBurst{250, 224, 178};
 const svg::Rgb kMoved{31, 119, 180}, kIcp{214, 39, 40}, kResidual{44, 160, 44}, kUnmapped{148, 103, 189},
-    kIters{23, 23, 23};
+    kIters{23, 23, 23}, kBeta{140, 86, 75};
 
 struct Series {
   std::vector<double> frame, moved_cm, icp_cm, residual_cm, unmapped_pct, iterations;
@@ -91,7 +91,21 @@ std::string tracking_diagnosis_plot(const RunStats& stats, const std::optional<s
   svg::Plot iters = frame_plot(stats, "Tracking iterations per frame", "iterations", burst);
   iters.set_y_range(0, top_of(s.iterations));
   iters.add_line(s.frame, s.iterations, kIters, "iterations", 1.2);
-  return "<div class=\"stack\">" + motion.svg() + unmapped.svg() + iters.svg() + "</div>\n";
+  std::string plots = motion.svg() + unmapped.svg() + iters.svg();
+  // The field's sharpness, on every read frame (frame 0 too); files written before the key have none.
+  std::vector<double> beta_frame, beta;
+  for (const FrameStats& f : stats.frames)
+    if (f.field_beta) {
+      beta_frame.push_back(static_cast<double>(f.frame));
+      beta.push_back(*f.field_beta);
+    }
+  if (!beta.empty()) {
+    svg::Plot sharp = frame_plot(stats, "The field's sharpness beta after each frame's mapping", "beta", burst);
+    sharp.set_y_range(0, top_of(beta));
+    sharp.add_line(beta_frame, beta, kBeta, "beta", 1.2);
+    plots += sharp.svg();
+  }
+  return "<div class=\"stack\">" + plots + "</div>\n";
 }
 
 std::string tracking_diagnosis_sentence(const RunStats& stats) {

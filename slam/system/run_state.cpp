@@ -195,6 +195,7 @@ Status RunState::initialise(size_t i, const RgbdFrame& frame, FrameStats* fst) {
   set_pose(i, pose0);
   if (opt_.tracking.init == "icp") remember_pyramid(i, make_depth_pyramid(frame.depth_m, cam_, opt_.tracking.icp));
   fst->keyframes = kfs_.size();
+  fst->field_beta = field_->beta();
   return Status::Ok();
 }
 
@@ -548,6 +549,7 @@ std::vector<MappingEvent> RunState::map(const MappingInput& in, FrameStats* fst)
     kfs_.add(in.frame, request.world_from_current, in.rng);
   }
   fst->keyframes = kfs_.size();
+  fst->field_beta = field_->beta();
   return *fst->events;
 }
 

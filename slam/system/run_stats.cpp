@@ -127,6 +127,7 @@ void visit(S& f, V& v) {
   v("mapped_for_unmapped_space", f.mapped_for_unmapped_space, kOnlyWhenSet);
   v("events", f.events);
   v("keyframes", f.keyframes);
+  v("field_beta", f.field_beta);
 }
 
 template <Record<RunTotals> S, class V>

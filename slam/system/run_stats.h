@@ -111,6 +111,9 @@ struct FrameStats {
   bool mapped_for_unmapped_space = false;     // mapping.unmapped_fraction; written only when true
   std::optional<std::vector<MappingEvent>> events;  // read frames (may be empty)
   std::optional<uint64_t> keyframes;                // keyframes after the frame (read frames)
+  // The field's SDF-to-density sharpness beta (paper eq. 2) after the frame's mapping (read
+  // frames): a falling beta blurs every surface, so the rendered depth falls short of it.
+  std::optional<double> field_beta;
   bool operator==(const FrameStats&) const = default;
 };
 

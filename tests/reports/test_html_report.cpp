@@ -54,6 +54,7 @@ class HtmlReport : public ::testing::Test {
         f.tracking->rays = 100;
         f.tracking->masked_fraction = 0.01 * i;
       }
+      if (full) f.field_beta = 10.0 - 0.5 * i;
       std::vector<MappingEvent> ev;
       MappingEvent e;
       e.ms = 30;
@@ -126,9 +127,10 @@ TEST_F(HtmlReport, HoldsEveryTableAndEachPlot) {
   EXPECT_NE(h.find("<title>test &amp; report</title>"), std::string::npos);
   for (const auto& t : tables) EXPECT_NE(h.find("<table id=\"table-" + t.id() + "\">"), std::string::npos) << t.id();
   // Full run: trajectory, ATE, uncertainty, speed, timing, masked fraction, the three tracking
-  // diagnosis plots, two map colour bars; bare run: uncertainty, timing, masked fraction and the
-  // tracking diagnosis (it has stats.json only).
-  EXPECT_EQ(count(h, "<svg "), 11u + 6u);
+  // diagnosis plots and the field's sharpness (its frames record field_beta), two map colour
+  // bars; bare run: uncertainty, timing, masked fraction and the tracking diagnosis (it has
+  // stats.json only, without field_beta).
+  EXPECT_EQ(count(h, "<svg "), 12u + 6u);
   const std::set<std::string> in_both = {"Time per frame", "Image uncertainty and mapping events",
                                          "Tracking rays masked by the pixel uncertainty",
                                          "Pose moved by tracking and by ICP; median depth residual",
@@ -139,7 +141,7 @@ TEST_F(HtmlReport, HoldsEveryTableAndEachPlot) {
                             "Tracking rays masked by the pixel uncertainty",
                             "Pose moved by tracking and by ICP; median depth residual",
                             "Tracking rays in unmapped space (accumulated weight &lt; 0.5)",
-                            "Tracking iterations per frame"}) {
+                            "Tracking iterations per frame", "The field&#39;s sharpness beta after each frame&#39;s mapping"}) {
     const std::string t = title;
     EXPECT_EQ(count(h, ">" + t), in_both.count(t) ? 2u : 1u) << title;
   }

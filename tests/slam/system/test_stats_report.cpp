@@ -14,6 +14,7 @@
 #include "datasets/dataset.h"
 #include "datasets/synth/sequence.h"
 #include "reports/run_report.h"
+#include "slam/field/scene_field.h"
 #include "slam/system/checkpoint.h"
 #include "slam/system/run_stats.h"
 #include "slam/system/slam_system.h"
@@ -163,6 +164,17 @@ class StatsThroughReports : public ::testing::Test {
     // stats.json, its elapsed_s is a little later).
     auto c = detail::read_checkpoint(dir + "/checkpoint", true);
     ASSERT_TRUE(c.ok()) << c.status().message();
+
+    // field_beta: the field's sharpness after each read frame's mapping. Mapping trains it away
+    // from render.beta_init from frame 0 on, and the last frame's is the final field's.
+    for (size_t i = 0; i < n; ++i)
+      EXPECT_EQ(s.frames[i].field_beta.has_value(), s.frames[i].keyframes.has_value()) << "frame " << i;
+    ASSERT_TRUE(s.frames[0].field_beta.has_value());
+    EXPECT_NE(*s.frames[0].field_beta, o.render.beta_init);
+    field::SceneField<float> final_field;
+    ASSERT_TRUE(field::load_field_state<float>(dir + "/checkpoint/" + c->field_file, &final_field, nullptr).ok());
+    ASSERT_TRUE(s.frames.back().field_beta.has_value());
+    EXPECT_EQ(*s.frames.back().field_beta, static_cast<double>(final_field.beta()));
     EXPECT_EQ(c->next_frame, n);
     EXPECT_EQ(c->frames, s.frames);
     RunTotals ct = c->totals;
