@@ -15,6 +15,8 @@ export UNISLAM_CI=1
 "$root/ci/check-doc-citations.sh" --self-test  # before the build: a bad citation fails fast
 "$root/ci/check-doc-citations.sh"
 export BUILD_DIR=${BUILD_DIR:-$root/build}
+# Absolute: the .pth file below names it, and python resolves a relative entry against the site folder.
+BUILD_DIR=$(realpath -m "$BUILD_DIR")
 "$root/ci/build.sh" -DUNISLAM_BUILD_TESTS=ON -DUNISLAM_BUILD_BENCHMARKS=ON -DUNISLAM_WERROR=ON \
   -DUNISLAM_BUILD_PYTHON=ON
 cd "$BUILD_DIR"
