@@ -58,6 +58,22 @@ svg::Plot frame_plot(const RunStats& stats, const std::string& title, const std:
   return p;
 }
 
+// The field's sharpness beta on every read frame (frame 0 too); empty for files written before
+// the key, which have none.
+std::string sharpness_plot(const RunStats& stats, const std::optional<std::pair<int, int>>& burst) {
+  std::vector<double> frame, beta;
+  for (const FrameStats& f : stats.frames)
+    if (f.field_beta) {
+      frame.push_back(static_cast<double>(f.frame));
+      beta.push_back(*f.field_beta);
+    }
+  if (beta.empty()) return "";
+  svg::Plot p = frame_plot(stats, "The field's sharpness beta after each frame's mapping", "beta", burst);
+  p.set_y_range(0, top_of(beta));
+  p.add_line(frame, beta, kBeta, "beta", 1.2);
+  return p.svg();
+}
+
 }  // namespace
 
 Result<std::optional<std::pair<int, int>>> read_burst_steps(const std::string& path) {
@@ -91,21 +107,8 @@ std::string tracking_diagnosis_plot(const RunStats& stats, const std::optional<s
   svg::Plot iters = frame_plot(stats, "Tracking iterations per frame", "iterations", burst);
   iters.set_y_range(0, top_of(s.iterations));
   iters.add_line(s.frame, s.iterations, kIters, "iterations", 1.2);
-  std::string plots = motion.svg() + unmapped.svg() + iters.svg();
-  // The field's sharpness, on every read frame (frame 0 too); files written before the key have none.
-  std::vector<double> beta_frame, beta;
-  for (const FrameStats& f : stats.frames)
-    if (f.field_beta) {
-      beta_frame.push_back(static_cast<double>(f.frame));
-      beta.push_back(*f.field_beta);
-    }
-  if (!beta.empty()) {
-    svg::Plot sharp = frame_plot(stats, "The field's sharpness beta after each frame's mapping", "beta", burst);
-    sharp.set_y_range(0, top_of(beta));
-    sharp.add_line(beta_frame, beta, kBeta, "beta", 1.2);
-    plots += sharp.svg();
-  }
-  return "<div class=\"stack\">" + plots + "</div>\n";
+  return "<div class=\"stack\">" + motion.svg() + unmapped.svg() + iters.svg() + sharpness_plot(stats, burst) +
+         "</div>\n";
 }
 
 std::string tracking_diagnosis_sentence(const RunStats& stats) {
