@@ -7,7 +7,8 @@
 
 namespace unislam {
 
-int KeyframeDatabase::add(const RgbdFrame& frame, const SE3d& world_from_cam, Rng& rng) {
+int KeyframeDatabase::add(const RgbdFrame& frame, const SE3d& world_from_cam, Rng& rng,
+                          const std::vector<uint8_t>* excluded) {
   Keyframe kf;
   kf.frame_index = frame.index;
   kf.world_from_cam = world_from_cam;
@@ -15,7 +16,7 @@ int KeyframeDatabase::add(const RgbdFrame& frame, const SE3d& world_from_cam, Rn
   const auto& d = frame.depth_m;
   valid.reserve(d.pixel_count());
   for (uint32_t i = 0; i < d.data.size(); ++i)
-    if (std::isfinite(d.data[i]) && d.data[i] > 0) valid.push_back(i);
+    if (std::isfinite(d.data[i]) && d.data[i] > 0 && !(excluded && (*excluded)[i])) valid.push_back(i);
   const size_t keep = std::min(valid.size(), static_cast<size_t>(std::llround(pixel_fraction_ * valid.size())));
   for (size_t k = 0; k < keep; ++k) {
     const size_t j = k + rng.uniform_int(valid.size() - k);

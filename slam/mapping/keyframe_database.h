@@ -38,8 +38,10 @@ class KeyframeDatabase {
 
   // Stores round(fraction * valid) distinct valid-depth pixels drawn uniformly without
   // replacement (a partial Fisher-Yates shuffle). Frames without valid depth store nothing
-  // but still become keyframes (their pose is kept). Returns the keyframe's index.
-  int add(const RgbdFrame& frame, const SE3d& world_from_cam, Rng& rng);
+  // but still become keyframes (their pose is kept). Pixels marked in `excluded` (per pixel,
+  // row-major; null: none) are not candidates. Returns the keyframe's index.
+  int add(const RgbdFrame& frame, const SE3d& world_from_cam, Rng& rng,
+          const std::vector<uint8_t>* excluded = nullptr);
 
   size_t size() const { return keyframes_.size(); }
   bool empty() const { return keyframes_.empty(); }

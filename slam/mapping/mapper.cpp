@@ -123,10 +123,11 @@ void MappingCall::add_sources(bool optimize_poses) {
   const int held = opt_.fix_window_oldest ? oldest : 0;
   for (Source& s : sources_) s.optimise = optimize_poses && s.keyframe != held;
   const RgbdFrame* current = req_.current;
-  if (current && current->depth_m.pixel_count() > 0) {
+  if (current && current->depth_m.pixel_count() > 0 && (!req_.current_pixels || !req_.current_pixels->empty())) {
     Source s;
     s.keyframe = -1;
-    s.pool_size = static_cast<int64_t>(current->depth_m.pixel_count());
+    s.pool_size = static_cast<int64_t>(req_.current_pixels ? req_.current_pixels->size()
+                                                            : current->depth_m.pixel_count());
     s.pose = PoseParams::from_se3(req_.world_from_current);
     s.optimise = optimize_poses && !req_.fix_current_pose && (oldest >= 0 || !opt_.fix_window_oldest);
     s.adam = field::DenseAdam<double>(0, 7, pose_adam);
@@ -157,8 +158,9 @@ void MappingCall::gather_rays(const std::vector<int64_t>& picks) {
       rays.depth[r] = px.depth_m;
     } else {
       const int w = current->depth_m.width;
-      x = static_cast<int>(local % w);
-      y = static_cast<int>(local / w);
+      const int64_t idx = req_.current_pixels ? static_cast<int64_t>((*req_.current_pixels)[local]) : local;
+      x = static_cast<int>(idx % w);
+      y = static_cast<int>(idx / w);
       rays.r[r] = current->color.at(x, y, 0);
       rays.g[r] = current->color.at(x, y, 1);
       rays.b[r] = current->color.at(x, y, 2);

@@ -44,6 +44,9 @@ struct MapRequest {
   SE3d world_from_current = SE3d::Identity();
   // The current pose is held (the very first frame, which fixes the map's frame).
   bool fix_current_pose = false;
+  // The current frame's pixels its rays may come from (row-major indices, ascending); null: all
+  // (mapping.moving_margin_m leaves a moving object's pixels out).
+  const std::vector<uint32_t>* current_pixels = nullptr;
   int iterations = 0;
 };
 

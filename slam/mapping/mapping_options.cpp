@@ -60,7 +60,7 @@ Status MappingOptions::Check() const {
        {positive("mapping.every", every), positive("mapping.rays", rays), non_negative("mapping.iterations", iterations),
         non_negative("mapping.first_frame_iterations", first_frame_iterations),
         non_negative("mapping.lr_grid", lr_grid), non_negative("mapping.lr_decoder", lr_decoder),
-        non_negative("mapping.lr_pose", lr_pose), positive("mapping.uncertainty_threshold", uncertainty_threshold),
+        non_negative("mapping.lr_pose", lr_pose), non_negative("mapping.moving_margin_m", moving_margin_m), positive("mapping.uncertainty_threshold", uncertainty_threshold),
         positive("mapping.local_window", local_window),
         positive("mapping.local_iteration_factor", local_iteration_factor),
         non_negative("mapping.loop_min_gap_frames", loop_min_gap_frames),

@@ -79,6 +79,11 @@ struct MappingOptions {
   // space (accumulated weight < 0.5) is mapped at once, as the periodic mapping would, instead of
   // waiting for the next periodic frame (beyond the paper; 0: off, the paper's fixed interval).
   double unmapped_fraction = 0;
+  // A mapped frame's pixels that see something nearer than the map's surface by more than this
+  // (m), where the map holds the space as empty, are left out of its mapping and of its keyframe:
+  // a moving object does not train the static map (beyond the paper, slam/mapping/moving_mask.h;
+  // 0: off, every pixel trains it, the paper).
+  double moving_margin_m = 0;
   int local_ba_cooldown_frames = 0;  // frames after a local BA during which none is activated
   int llco_cooldown_frames = 0;      // frames after an LLCO during which none runs
   CovisibilityOptions covisibility;  // mapping.covisibility.*

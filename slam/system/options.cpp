@@ -143,6 +143,9 @@ void visit_mapping(MappingOptions& m, V& v) {
   v("mapping.every", m.every, "global BA every n frames");
   v("mapping.unmapped_fraction", m.unmapped_fraction,
     "map a frame at once when more of its tracking rays than this fall in unmapped space (0 = off, the paper)");
+  v("mapping.moving_margin_m", m.moving_margin_m,
+    "leave out of a frame's mapping and keyframe the pixels whose depth is nearer than the map's surface, rendered "
+    "without the depth guide, by more than this (m): a moving object (0 = off, the paper; beyond the paper)");
   v("mapping.rays", m.rays, "rays per mapping iteration");
   v("mapping.iterations", m.iterations, "iterations per mapping call");
   v("mapping.first_frame_iterations", m.first_frame_iterations, "iterations on the first frame");

@@ -11,6 +11,7 @@
 #include "core/log.h"
 #include "core/parallel.h"
 #include "datasets/replica.h"
+#include "slam/mapping/moving_mask.h"
 #include "slam/system/checkpoint.h"
 #include "slam/system/run_outputs.h"
 #include "slam/system/slam_system.h"
@@ -516,6 +517,16 @@ std::vector<MappingEvent> RunState::map(const MappingInput& in, FrameStats* fst)
   MapRequest request;
   request.current = &in.frame;
   request.world_from_current = tracked.pose;
+  // mapping.moving_margin_m: a moving object's pixels, found at the tracked pose before any of this
+  // frame's mapping, take no part in it nor in its keyframe.
+  MovingMask moving;
+  const bool maps = plan.schedule.extra != ExtraMapping::kNone || plan.schedule.periodic;
+  if (mo.moving_margin_m > 0 && maps && tracked.tracked) {
+    moving = moving_object_mask(*field_, renderer_, cam_, in.frame, tracked.pose, mo.moving_margin_m,
+                                0.5 * opt_.render.truncation_m);
+    request.current_pixels = &moving.kept;
+    fst->moving_pixel_fraction = moving.valid_fraction;
+  }
   auto run = [&](MappingEventType type, std::vector<int> window, int iterations) {
     request.window = std::move(window);
     request.iterations = iterations;
@@ -546,7 +557,7 @@ std::vector<MappingEvent> RunState::map(const MappingInput& in, FrameStats* fst)
   // frame becomes a keyframe.
   if (!fst->events->empty()) {
     set_pose(i, request.world_from_current);
-    kfs_.add(in.frame, request.world_from_current, in.rng);
+    kfs_.add(in.frame, request.world_from_current, in.rng, request.current_pixels ? &moving.excluded : nullptr);
   }
   fst->keyframes = kfs_.size();
   fst->field_beta = field_->beta();

@@ -125,6 +125,7 @@ void visit(S& f, V& v) {
   v("cooled_down", f.cooled_down);
   v("periodic_replaced", f.periodic_replaced, kOnlyWhenSet);
   v("mapped_for_unmapped_space", f.mapped_for_unmapped_space, kOnlyWhenSet);
+  v("moving_pixel_fraction", f.moving_pixel_fraction);
   v("events", f.events);
   v("keyframes", f.keyframes);
   v("field_beta", f.field_beta);

@@ -109,6 +109,9 @@ struct FrameStats {
   std::optional<std::string> cooled_down;     // "local_ba" or "llco": triggered but suppressed
   bool periodic_replaced = false;             // written only when true
   bool mapped_for_unmapped_space = false;     // mapping.unmapped_fraction; written only when true
+  // mapping.moving_margin_m: of the mapped frame's valid-depth pixels, the share left out as
+  // moving (frames that were mapped with it on).
+  std::optional<double> moving_pixel_fraction;
   std::optional<std::vector<MappingEvent>> events;  // read frames (may be empty)
   std::optional<uint64_t> keyframes;                // keyframes after the frame (read frames)
   // The field's SDF-to-density sharpness beta (paper eq. 2) after the frame's mapping (read

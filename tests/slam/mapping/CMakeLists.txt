@@ -1,2 +1,3 @@
 unislam_add_test(test_mapping_keyframes SOURCES test_keyframes.cpp test_covisibility.cpp test_schedule.cpp DEPS unislam_mapping)
 unislam_add_test(test_mapping_mapper SOURCES test_mapper.cpp DEPS unislam_mapping TIMEOUT 300)
+unislam_add_test(test_mapping_moving_mask SOURCES test_moving_mask.cpp DEPS unislam_mapping TIMEOUT 300)

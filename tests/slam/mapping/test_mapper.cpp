@@ -8,9 +8,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/rng.h"
@@ -213,6 +215,47 @@ TEST_F(MapperOnRoom, AWindowOfTheCurrentFrameAloneHoldsItsPose) {
   EXPECT_EQ(r.poses_optimized, 0);
   EXPECT_EQ(r.world_from_current.matrix(), start.matrix());
   EXPECT_NE(s.field.params(), params);  // the field was mapped
+}
+
+// MapRequest::current_pixels: the current frame's rays come only from the listed pixels. A frame
+// whose left half has a non-finite colour, mapped alone at its true pose: listing the right half
+// only, no iteration meets a non-finite loss; without the list every iteration draws left-half
+// pixels and is skipped. An empty list gives the current frame no rays at all.
+TEST_F(MapperOnRoom, TheCurrentFrameDrawsOnlyFromItsListedPixels) {
+  const PinholeCamera& cam = fitted_->cam;
+  RgbdFrame frame = fitted_->frames[0];
+  std::vector<uint32_t> right_half;
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x) {
+      if (x < cam.width / 2) {
+        frame.color.at(x, y, 0) = std::numeric_limits<float>::quiet_NaN();
+      } else {
+        right_half.push_back(static_cast<uint32_t>(y * cam.width + x));
+      }
+    }
+  MappingOptions mc;
+  mc.rays = 256;
+  Mapper m(mc, /*optimize_poses=*/false);
+  render::Renderer<float> renderer;
+  auto map = [&](const std::vector<uint32_t>* pixels) {
+    MappedRoom s = *fitted_;
+    MapRequest req = current_request({}, frame, s.truth[0], 10, /*fix_current_pose=*/true);
+    req.current_pixels = pixels;
+    const std::vector<float> params = s.field.params();
+    const MapResult r = m.run({s.field, s.opt, renderer, s.kfs, s.cam, s.rng}, req);
+    return std::pair{r, s.field.params() != params};
+  };
+  const auto [listed, listed_moved] = map(&right_half);
+  EXPECT_EQ(listed.current_rays, 10 * 256);
+  EXPECT_EQ(listed.skipped_nonfinite_steps, 0);
+  EXPECT_TRUE(listed_moved);
+  const auto [all, all_moved] = map(nullptr);
+  EXPECT_EQ(all.skipped_nonfinite_steps, 10);
+  EXPECT_FALSE(all_moved);
+  const std::vector<uint32_t> none;
+  const auto [empty, empty_moved] = map(&none);
+  EXPECT_EQ(empty.current_rays, 0);
+  EXPECT_FALSE(empty_moved);  // no frame to draw from: nothing mapped
 }
 
 // MapRequest::fix_current_pose holds the current pose even where it would move (a window with

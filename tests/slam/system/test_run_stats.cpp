@@ -96,6 +96,7 @@ RunStats full_stats() {
                                         event(MappingEventType::kMapping, 6)};
   f1.keyframes = 2;
   f1.field_beta = 9.5;
+  f1.moving_pixel_fraction = 0.25;
   FrameStats f2;
   f2.frame = 2;
   f2.timestamp = 0.066;
@@ -230,7 +231,7 @@ TEST(RunStatsCodec, KeysAreTheDocumentedOnes) {
       "frames[].tracking.icp.rmse_m", "frames[].tracking.icp.shift_m", "frames[].tracking.icp.shift_deg",
       "frames[].tracking.icp.loss", "frames[].tracking.icp.velocity_loss", "frames[].mapped_for_unmapped_space",
       "totals.icp_starts", "totals.escalated_frames", "totals.recovered_frames", "totals.unrecovered_frames",
-      "totals.unmapped_mappings", "frames[].field_beta",
+      "totals.unmapped_mappings", "frames[].field_beta", "frames[].moving_pixel_fraction",
       "frames[].uncertainty", "frames[].uncertainty_at_tracking", "frames[].valid_depth_fraction", "label", "mode",
       "preset", "seed", "threads", "totals", "totals.checkpoint_s", "totals.checkpoint_write_s", "totals.cooled_down", "totals.elapsed_s",
       "totals.failed_frames",
@@ -451,6 +452,7 @@ TEST(RunStatsCodec, AMissingOrMistypedRequiredKeyIsRefusedNamingItsPath) {
       "totals.skipped_nonfinite_mapping_steps", "totals.skipped_nonfinite_retracking_steps",
       "totals.skipped_nonfinite_steps", "totals.icp_starts", "totals.escalated_frames", "totals.recovered_frames",
       "totals.unrecovered_frames", "totals.unmapped_mappings", "frames[].field_beta",
+      "frames[].moving_pixel_fraction",
       // Written only when they apply to the frame.
       "frames[].valid_depth_fraction", "frames[].error", "frames[].handling", "frames[].tracking",
       "frames[].uncertainty", "frames[].retracking", "frames[].uncertainty_at_tracking", "frames[].lead_frames",
