@@ -16,25 +16,25 @@ MovingMask moving_object_mask(const field::SceneField<float>& field, render::Ren
   const int b = moving_mask_block_px(W);
   const int bw = (W + b - 1) / b, bh = (H + b - 1) / b;
   // One unguided ray (depth 0) per block centre that has valid depth.
-  render::RayBatch<float> rays;
-  std::vector<int> block_of;
+  std::vector<int> block_of, centre_x, centre_y;
   std::vector<float> measured;
-  const Mat3d rot = world_from_cam.linear();
-  const Vec3d o = world_from_cam.translation();
   for (int by = 0; by < bh; ++by)
     for (int bx = 0; bx < bw; ++bx) {
       const int x = std::min(W - 1, bx * b + b / 2), y = std::min(H - 1, by * b + b / 2);
       const float d = depth.at(x, y);
       if (!(std::isfinite(d) && d > 0)) continue;
       block_of.push_back(by * bw + bx);
+      centre_x.push_back(x);
+      centre_y.push_back(y);
       measured.push_back(d);
     }
   const int64_t n = static_cast<int64_t>(block_of.size());
+  render::RayBatch<float> rays;
   rays.resize(n);
+  const Mat3d rot = world_from_cam.linear();
+  const Vec3d o = world_from_cam.translation();
   for (int64_t k = 0; k < n; ++k) {
-    const int blk = block_of[k];
-    const int x = std::min(W - 1, (blk % bw) * b + b / 2), y = std::min(H - 1, (blk / bw) * b + b / 2);
-    const Vec3d dw = rot * cam.pixel_center_ray(x, y);  // z = 1 in the camera: t is z-depth
+    const Vec3d dw = rot * cam.pixel_center_ray(centre_x[k], centre_y[k]);  // z = 1 in the camera: t is z-depth
     rays.ox[k] = static_cast<float>(o.x());
     rays.oy[k] = static_cast<float>(o.y());
     rays.oz[k] = static_cast<float>(o.z());
