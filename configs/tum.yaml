@@ -38,6 +38,9 @@ tracking:
   huber_depth_m: 0.05
   huber_rgb: 0.1
 mapping:
+  # Beyond the paper (docs/method.md): pixels of a moving object, seen in space the map holds as
+  # empty, are left out of mapping and keyframes; 0 is the paper.
+  moving_margin_m: 0.3
   every: 4                     # constant mapping with global BA every n frames
   rays: 4000
   iterations: 20

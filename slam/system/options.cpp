@@ -457,6 +457,11 @@ SlamOptions preset_options(Preset preset, DatasetFamily family) {
   o.tracking.icp_min_shift_deg = 1.0;
   o.tracking.huber_depth_m = 0.05;
   o.tracking.huber_rgb = 0.1;
+  // Mapping without the moving object (beyond the paper; docs/method.md): pixels nearer than the
+  // map's surface by 30 cm, in space it holds as empty, train neither the map nor the keyframe.
+  // Measured on the same sequences (docs/slam.md, "The moving object"); --set
+  // mapping.moving_margin_m=0 gives the paper's mapping.
+  o.mapping.moving_margin_m = 0.3;
   if (preset == Preset::kFast) {
     // CPU real-time: fewer rays, iterations and samples, smaller tables and at most one
     // activated local BA every other frame, chosen from the measured accuracy/speed front

@@ -1,7 +1,7 @@
 // CI regression: the whole pipeline (unislam synth -> run -> eval) on tiny synthetic sequences,
 // asserting ATE, accuracy and completion ratio against thresholds set from measured values with
 // a documented margin (docs/regression.md); the synchronous ATE bound is tight enough that
-// throwing away BA's refined poses fails it. A further case breaks the pipeline on purpose
+// running without BA fails it. A further case breaks the pipeline on purpose
 // (tracking disabled) and asserts that the same thresholds catch it.
 #include <gtest/gtest.h>
 
@@ -18,15 +18,15 @@ namespace {
 using json = nlohmann::json;
 
 // Measured on the reference configuration below (docs/regression.md); thresholds add margin.
-// The synchronous loop is deterministic, so its ATE bound is tight: measured 0.58 cm, bound
-// 0.70 cm (1.2x); the same run with BA's refined poses thrown away (not written back to the
-// trajectory) measured 0.92 cm and with mapping.ba=none 0.74 cm, both outside it.
+// The synchronous loop is deterministic, so its ATE bound is tight: measured 0.62 cm, bound
+// 0.70 cm (1.13x); with mapping.ba=none 0.90 cm, outside it (docs/regression.md).
 constexpr double kMaxAteRmseM = 0.0070;
-// The two-thread loop depends on thread timing: measured 0.61 cm and 1.02 cm on other days;
-// 1.5x the larger. (BA thrown away measured 0.66 cm there: the synchronous case catches it.)
+// The two-thread loop depends on thread timing: measured 0.53 cm, 0.61 cm and 1.02 cm on other
+// days; 1.5x the largest. (BA thrown away measured 0.66 cm there, before mapping.moving_margin_m:
+// the synchronous case is the one that guards BA.)
 constexpr double kMaxAteRmseThreadedM = 0.015;
 constexpr double kMaxAccuracyM = 0.010;   // measured 0.53 cm: ~2x margin
-constexpr double kMinCompletionRatio5cm = 0.97;  // measured 99.9 %
+constexpr double kMinCompletionRatio5cm = 0.97;  // measured 99.7 %
 
 // The suite's folder (data and runs), created in SetUpTestSuite and removed in TearDownTestSuite.
 std::unique_ptr<test::TempDir> g_root;

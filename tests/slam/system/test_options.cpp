@@ -280,6 +280,11 @@ TEST(SlamOptions, PresetsSetTheFieldAndRendererSections) {
   EXPECT_DOUBLE_EQ(lm.weights.depth, 0.1);
   EXPECT_FALSE(lm.reweight.rgb);
   EXPECT_FALSE(lm.drop_depth_outliers);
+  // Both presets leave a moving object out of mapping (beyond the paper); the option's own
+  // default is the paper's mapping.
+  EXPECT_DOUBLE_EQ(fast.mapping.moving_margin_m, 0.3);
+  EXPECT_DOUBLE_EQ(tum.mapping.moving_margin_m, 0.3);
+  EXPECT_DOUBLE_EQ(MappingOptions{}.moving_margin_m, 0.0);
 }
 
 TEST(SlamOptions, EveryKeyIsDocumented) {
