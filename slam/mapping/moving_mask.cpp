@@ -45,7 +45,7 @@ MovingMask moving_object_mask(const field::SceneField<float>& field, render::Ren
     rays.depth[k] = 0;  // no guide: samples span the ray to the scene box
   }
   render::RayRenders<float> out;
-  if (n > 0) renderer.render_rays(field, rays, &out);
+  if (n > 0) renderer.render_geometry(field, rays, &out);
   // Candidates: a mapped surface lies beyond the measured depth. Of them, the moving blocks are
   // those whose measured point the map holds as empty space (SDF at least half the truncation):
   // a thin part the coarse unguided samples stepped over is mapped, its SDF near 0.

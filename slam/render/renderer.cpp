@@ -59,8 +59,9 @@ StepStats Renderer<T>::run(RenderMode mode, const SceneField<T>& field, SceneFie
   p.backward = mode == RenderMode::kTrackingStep || mode == RenderMode::kMappingStep;
   p.params = mode == RenderMode::kMappingStep && grads_field != nullptr;
   p.pose = p.backward && ray_grads != nullptr;
-  p.jitter = mode != RenderMode::kRender;
+  p.jitter = mode != RenderMode::kRender && mode != RenderMode::kRenderGeometry;
   p.render = mode == RenderMode::kRender || mode == RenderMode::kRenderJittered;
+  p.geometry_only = mode == RenderMode::kRenderGeometry;
   p.field = &field;
   p.grads_field = grads_field;
   p.rays = &rays;
@@ -147,12 +148,23 @@ StepStats Renderer<T>::evaluate_loss(const SceneField<T>& field, const RayBatch<
 }
 
 template <class T>
+void Renderer<T>::render_geometry(const SceneField<T>& field, const RayBatch<T>& rays, RayRenders<T>* out) {
+  LossConfig lc;
+  run(RenderMode::kRenderGeometry, field, nullptr, rays, lc, 0, nullptr, nullptr);
+  collect_renders(rays.size(), out);
+}
+
+template <class T>
 void Renderer<T>::render_rays(const SceneField<T>& field, const RayBatch<T>& rays,
                               RayRenders<T>* out, const uint64_t* jitter_seed) {
   LossConfig lc;
   run(jitter_seed ? RenderMode::kRenderJittered : RenderMode::kRender, field, nullptr, rays, lc,
       jitter_seed ? *jitter_seed : 0, nullptr, nullptr);
-  const int64_t R = rays.size();
+  collect_renders(rays.size(), out);
+}
+
+template <class T>
+void Renderer<T>::collect_renders(int64_t R, RayRenders<T>* out) const {
   const int S = cfg_.samples_per_ray();
   for (auto* v : {&out->r, &out->g, &out->b, &out->depth, &out->p, &out->beta_m, &out->depth_std})
     v->resize(R);

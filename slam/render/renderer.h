@@ -63,6 +63,7 @@ struct StepStats {
 enum class RenderMode {
   kRender,          // forward only, samples at bin centres (visualisation)
   kRenderJittered,  // forward only, the steps' jittered samples for a seed
+  kRenderGeometry,  // forward only, bin centres, depth and p without any colour evaluation
   kTrackingLoss,    // tracking losses (valid-depth rays only), no gradients
   kMappingLoss,     // mapping losses, no gradients
   kTrackingStep,    // tracking losses and d loss / d rays (map frozen)
@@ -108,12 +109,17 @@ class Renderer {
   // Samples sit at bin centres unless jitter_seed is given (then they are the steps' samples).
   void render_rays(const field::SceneField<T>& field, const RayBatch<T>& rays, RayRenders<T>* out,
                    const uint64_t* jitter_seed = nullptr);
+  // The same at bin centres without the colour: out's depth, p, beta_m and depth_std are
+  // render_rays' exactly (they depend on the geometry alone), its colours 0.
+  void render_geometry(const field::SceneField<T>& field, const RayBatch<T>& rays, RayRenders<T>* out);
   // Every pixel of a camera (no distortion applied), for visualisation.
   RenderedImage render_image(const field::SceneField<T>& field, const PinholeCamera& camera,
                              const SE3d& world_from_cam, const DepthImage* depth_guide = nullptr);
 
  private:
   struct Plan;
+  // The per-ray outputs of the pass just run, for R rays.
+  void collect_renders(int64_t R, RayRenders<T>* out) const;
   // A subset of the batch's samples in tile order: tile t owns entries [begin[t], begin[t+1]),
   // its feature blocks start at begin[t] * K with leading dimension = the tile's count.
   struct SampleList {

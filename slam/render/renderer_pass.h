@@ -38,6 +38,7 @@ struct Renderer<T>::Plan {
   bool pose = false;      // d loss / d rays for some rays
   bool jitter = false;    // jittered samples
   bool render = false;    // every ray's colour is an output
+  bool geometry_only = false;  // render without colour: depth and p only, no colour work at all
   const field::SceneField<T>* field = nullptr;
   field::SceneField<T>* grads_field = nullptr;
   const RayBatch<T>* rays = nullptr;

@@ -67,7 +67,7 @@ void Renderer<T>::classify(Plan* pp, StepStats* st) {
       if (cf) ++st->confident_rays;
     }
     const bool base_in = keep[r] && takes_loss;
-    ray_rgb_in_[r] = base_in && takes_rgb && (!loss.reweight.rgb || cf);
+    ray_rgb_in_[r] = !p.geometry_only && base_in && takes_rgb && (!loss.reweight.rgb || cf);
     ray_depth_in_[r] = valid && keep[r] && (!loss.reweight.depth || cf);
     ray_sdf_in_[r] = valid && keep[r] && (!loss.reweight.sdf || cf);
     const bool rgb_masked = base_in && takes_rgb && loss.reweight.rgb && !cf;

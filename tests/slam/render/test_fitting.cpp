@@ -297,6 +297,42 @@ TEST_F(Fitting, PoseOnlyOptimisationRecoversPerturbedCamera) {
 }
 
 
+// render_geometry skips the colour only: on the fitted field, with the depth guide and without
+// it (the two-pass path), its depth, p, uncertainty and depth spread are render_rays' bit for bit,
+// with both renderers' default weight threshold and the exact path (threshold 0); its colours
+// are 0 where render_rays' are not.
+TEST_F(Fitting, RenderingTheGeometryAloneGivesTheSameDepthAndOpacity) {
+  Rng rng(41);
+  const int kRays = 300;
+  PixelSet px;
+  const int view = 2;
+  for (int k = 0; k < kRays; ++k)
+    px.add(scene_->cam, scene_->views[view], rng.uniform(0, scene_->cam.width - 1),
+           rng.uniform(0, scene_->cam.height - 1));
+  RayBatch<float> rays;
+  rays.resize(kRays);
+  fill_rays(PoseParams::from_se3(scene_->views[view]), px, 0, &rays);
+  for (int k = 0; k < kRays; k += 2) rays.depth[k] = 0;  // every other ray without the guide
+  for (double threshold : {1e-3, 0.0}) {
+    RenderOptions cfg;
+    cfg.weight_threshold = threshold;
+    Renderer<float> renderer(cfg);
+    RayRenders<float> full, geometry;
+    renderer.render_rays(*field_, rays, &full);
+    renderer.render_geometry(*field_, rays, &geometry);
+    double colour = 0;
+    for (int k = 0; k < kRays; ++k) {
+      EXPECT_EQ(geometry.depth[k], full.depth[k]) << k;
+      EXPECT_EQ(geometry.p[k], full.p[k]) << k;
+      EXPECT_EQ(geometry.beta_m[k], full.beta_m[k]) << k;
+      EXPECT_EQ(geometry.depth_std[k], full.depth_std[k]) << k;
+      EXPECT_EQ(geometry.r[k] + geometry.g[k] + geometry.b[k], 0.0f) << k;
+      colour += full.r[k] + full.g[k] + full.b[k];
+    }
+    EXPECT_GT(colour, 0.1 * kRays);
+  }
+}
+
 // The skipping renderer (RenderOptions::weight_threshold > 0) against the full evaluation
 // (threshold 0) on the fitted field. Geometry is evaluated at every sample, so depth, p and
 // uncertainty and the depth and SDF loss terms are identical; colour, the colour loss and every
