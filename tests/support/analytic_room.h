@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include "core/camera.h"
@@ -134,6 +135,17 @@ inline void fit_room_field(field::SceneField<float>* field, field::FieldOptimize
     renderer.mapping_step(field, rays, render::LossConfig::mapping(), rng.next_u64());
     opt->step(field);
   }
+}
+
+// The three views room_view(0..2) traced at their true poses into *frames, and *field fitted to
+// them: 100 steps of 256 rays per view (about 4.5 s of CPU time), the suites' shared fixture.
+inline void fit_room_views(const PinholeCamera& cam, std::vector<RgbdFrame>* frames,
+                           std::unique_ptr<field::SceneField<float>>* field) {
+  for (int k = 0; k < 3; ++k) frames->push_back(trace_room_frame(cam, room_view(k), k));
+  *field = std::make_unique<field::SceneField<float>>(room_field_config(), 1);
+  field::FieldOptimizer<float> opt(**field, field::FieldOptimizerConfig());
+  Rng rng(2);
+  fit_room_field(field->get(), &opt, *frames, cam, 100, 256, rng);
 }
 
 }  // namespace unislam::test

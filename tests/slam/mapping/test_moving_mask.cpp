@@ -17,8 +17,6 @@
 namespace unislam {
 namespace {
 
-using field::FieldOptimizer;
-using field::FieldOptimizerConfig;
 using field::SceneField;
 
 constexpr int kX0 = 24, kX1 = 40, kY0 = 16, kY1 = 28;  // the square [kX0, kX1) x [kY0, kY1)
@@ -51,11 +49,7 @@ double excluded_outside(const MovingMask& m, int width, int height, int border) 
 class MovingMaskOnRoom : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    for (int k = 0; k < 3; ++k) frames_.push_back(test::trace_room_frame(cam_, test::room_view(k), k));
-    field_ = std::make_unique<SceneField<float>>(test::room_field_config(), 1);
-    FieldOptimizer<float> opt(*field_, FieldOptimizerConfig());
-    Rng rng(2);
-    test::fit_room_field(field_.get(), &opt, frames_, cam_, 100, 256, rng);
+    test::fit_room_views(cam_, &frames_, &field_);
   }
   static void TearDownTestSuite() {
     field_.reset();

@@ -109,11 +109,7 @@ double pose_difference(const SE3d& a, const SE3d& b) { return (a.matrix() - b.ma
 class TrackerOnRoom : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    for (int k = 0; k < 3; ++k) frames_.push_back(test::trace_room_frame(cam_, test::room_view(k), k));
-    field_ = std::make_unique<SceneField<float>>(test::room_field_config(), 1);
-    FieldOptimizer<float> opt(*field_, FieldOptimizerConfig());
-    Rng rng(2);
-    test::fit_room_field(field_.get(), &opt, frames_, cam_, 100, 256, rng);
+    test::fit_room_views(cam_, &frames_, &field_);
   }
   static void TearDownTestSuite() {
     field_.reset();
